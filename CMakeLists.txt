@@ -1,0 +1,36 @@
+cmake_minimum_required(VERSION 3.22)
+project(canopy VERSION 0.1.0 LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+option(CANOPY_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(CANOPY_BUILD_BENCH "Build canopy_bench (Google Benchmark)" ON)
+option(CANOPY_WERROR "Treat warnings as errors" OFF)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(CanopyHelpers)
+include(CanopyDependencies)
+
+if(CANOPY_BUILD_TESTS)
+  enable_testing()
+endif()
+
+add_subdirectory(common)
+add_subdirectory(world_gen)
+add_subdirectory(physics)
+add_subdirectory(vehicles)
+add_subdirectory(planner)
+add_subdirectory(render)
+add_subdirectory(experiments)
+
+if(CANOPY_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,23 @@
+# planner: onboard autonomy. Eigen, NLopt and Boost.Geometry only: no Bullet, GL or simulator.
+# Each subfolder lists its own sources in sources.cmake (appending to CANOPY_PLANNER_SOURCES).
+set(CANOPY_PLANNER_SOURCES "")
+foreach(sub mapping formation active_sensing)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/sources.cmake)
+    include(${CMAKE_CURRENT_SOURCE_DIR}/${sub}/sources.cmake)
+  endif()
+endforeach()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/autopilot.cc)
+  list(APPEND CANOPY_PLANNER_SOURCES autopilot.cc)
+endif()
+
+if(CANOPY_PLANNER_SOURCES)
+  canopy_add_library(planner
+    SOURCES ${CANOPY_PLANNER_SOURCES}
+    DEPS canopy::common Eigen3::Eigen Boost::boost
+    PRIVATE_DEPS NLopt::nlopt_cxx)
+else()
+  add_library(canopy_planner INTERFACE)
+  add_library(canopy::planner ALIAS canopy_planner)
+  target_include_directories(canopy_planner INTERFACE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(canopy_planner INTERFACE canopy::common Eigen3::Eigen Boost::boost)
+endif()

@@ -1,0 +1,1 @@
+canopy_add_test(common_test SOURCES random_test.cc angles_test.cc DEPS canopy::common)
