@@ -1,7 +1,20 @@
-# Placeholder until the experiments sources land.
-add_library(canopy_experiments INTERFACE)
-add_library(canopy::experiments ALIAS canopy_experiments)
-target_include_directories(canopy_experiments INTERFACE ${PROJECT_SOURCE_DIR})
+canopy_add_library(experiments
+  SOURCES
+    config_io.cc
+    scenario.cc
+    builtin_scenarios.cc
+    reference_trajectory.cc
+    metrics.cc
+    simulation.cc
+    run_directory.cc
+    trial.cc
+  DEPS canopy::vehicles canopy::physics canopy::world_gen canopy::planner canopy::common
+       yaml-cpp nlohmann_json::nlohmann_json fmt::fmt)
+
+add_executable(canopy main.cc)
+target_link_libraries(canopy PRIVATE canopy::experiments CLI11::CLI11 spdlog::spdlog)
+canopy_set_warnings(canopy)
+
 if(CANOPY_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

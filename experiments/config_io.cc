@@ -1,0 +1,184 @@
+#include "experiments/config_io.h"
+
+#include <sstream>
+
+namespace canopy::experiments {
+namespace {
+
+std::string Describe(const YAML::Node& n) {
+  if (n.IsScalar()) return "'" + n.Scalar() + "'";
+  if (n.IsSequence()) return "a list";
+  if (n.IsMap()) return "a map";
+  return "null";
+}
+
+std::string FormatRange(Range r) {
+  std::ostringstream out;
+  out << "[" << r.min << ", " << r.max << "]";
+  return out.str();
+}
+
+}  // namespace
+
+YamlReader::YamlReader(const YAML::Node& node, std::string file, std::string path)
+    : node_(node), file_(std::move(file)), path_(std::move(path)) {}
+
+void YamlReader::Fail(const YAML::Node& at, const std::string& key, const std::string& what) const {
+  const int line = at.IsDefined() ? at.Mark().line + 1 : line();
+  throw ScenarioError(file_, line, key.empty() ? (path_.empty() ? "<root>" : path_) : Join(key),
+                      what);
+}
+
+YAML::Node YamlReader::Take(const char* key) {
+  visited_.insert(key);
+  return node_[key];
+}
+
+void YamlReader::Finish() const {
+  for (auto it = node_.begin(); it != node_.end(); ++it) {
+    const std::string key = it->first.as<std::string>();
+    if (!visited_.count(key)) Fail(it->first, key, "unknown key");
+  }
+}
+
+double YamlReader::Number(const YAML::Node& n, const char* key, Range range) const {
+  if (!n.IsScalar()) Fail(n, key, "expected a number, got " + Describe(n));
+  double v = 0.0;
+  if (!YAML::convert<double>::decode(n, v)) Fail(n, key, "expected a number, got " + Describe(n));
+  if (!std::isfinite(v)) Fail(n, key, "must be finite, got " + n.Scalar());
+  if (v < range.min || v > range.max) {
+    Fail(n, key, "value " + n.Scalar() + " out of range " + FormatRange(range));
+  }
+  return v;
+}
+
+void YamlReader::Field(const char* key, double& value, Range range) {
+  const YAML::Node n = Take(key);
+  if (n) value = Number(n, key, range);
+}
+
+void YamlReader::Field(const char* key, int& value, Range range) {
+  const YAML::Node n = Take(key);
+  if (!n) return;
+  long long v = 0;
+  if (!n.IsScalar() || !YAML::convert<long long>::decode(n, v)) {
+    Fail(n, key, "expected an integer, got " + Describe(n));
+  }
+  if (v < range.min || v > range.max || v < std::numeric_limits<int>::min() ||
+      v > std::numeric_limits<int>::max()) {
+    Fail(n, key, "value " + n.Scalar() + " out of range " + FormatRange(range));
+  }
+  value = static_cast<int>(v);
+}
+
+void YamlReader::Field(const char* key, std::uint64_t& value) {
+  const YAML::Node n = Take(key);
+  if (!n) return;
+  if (!n.IsScalar() || n.Scalar().empty() || n.Scalar()[0] == '-' ||
+      !YAML::convert<std::uint64_t>::decode(n, value)) {
+    Fail(n, key, "expected a non-negative integer, got " + Describe(n));
+  }
+}
+
+void YamlReader::Field(const char* key, bool& value) {
+  const YAML::Node n = Take(key);
+  if (!n) return;
+  if (!n.IsScalar() || !YAML::convert<bool>::decode(n, value)) {
+    Fail(n, key, "expected true or false, got " + Describe(n));
+  }
+}
+
+void YamlReader::Field(const char* key, std::string& value) {
+  const YAML::Node n = Take(key);
+  if (!n) return;
+  if (!n.IsScalar()) Fail(n, key, "expected a string, got " + Describe(n));
+  value = n.Scalar();
+}
+
+void YamlReader::Choice(const char* key, std::string& value,
+                        const std::vector<std::string>& choices) {
+  const YAML::Node n = Take(key);
+  if (!n) return;
+  if (!n.IsScalar()) Fail(n, key, "expected a string, got " + Describe(n));
+  for (const std::string& c : choices) {
+    if (c == n.Scalar()) {
+      value = c;
+      return;
+    }
+  }
+  std::string list;
+  for (const std::string& c : choices) list += (list.empty() ? "" : ", ") + c;
+  Fail(n, key, "'" + n.Scalar() + "' is not one of: " + list);
+}
+
+void YamlReader::Field(const char* key, Eigen::Vector2d& value, Range range) {
+  const YAML::Node n = Take(key);
+  if (!n) return;
+  if (!n.IsSequence() || n.size() != 2) Fail(n, key, "expected a list of 2 numbers");
+  for (int i = 0; i < 2; ++i) value[i] = Number(n[i], key, range);
+}
+
+void YamlReader::Field(const char* key, Eigen::Vector3d& value, Range range) {
+  const YAML::Node n = Take(key);
+  if (!n) return;
+  if (!n.IsSequence() || n.size() != 3) Fail(n, key, "expected a list of 3 numbers");
+  for (int i = 0; i < 3; ++i) value[i] = Number(n[i], key, range);
+}
+
+void YamlReader::Field(const char* key, std::optional<Eigen::Vector3d>& value, Range range) {
+  if (!node_[key]) {
+    visited_.insert(key);
+    return;
+  }
+  Eigen::Vector3d v = value.value_or(Eigen::Vector3d::Zero());
+  Field(key, v, range);
+  value = v;
+}
+
+void YamlReader::Field(const char* key, std::vector<Eigen::Vector3d>& value, Range range) {
+  const YAML::Node n = Take(key);
+  if (!n) return;
+  if (!n.IsSequence()) Fail(n, key, "expected a list of [x, y, z] points");
+  value.clear();
+  for (size_t i = 0; i < n.size(); ++i) {
+    const YAML::Node p = n[i];
+    if (!p.IsSequence() || p.size() != 3) Fail(p, key, "expected [x, y, z] at index " + std::to_string(i));
+    value.emplace_back(Number(p[0], key, range), Number(p[1], key, range), Number(p[2], key, range));
+  }
+}
+
+void YamlWriter::Field(const char* key, const double& value, Range) {
+  *out_ << YAML::Key << key << YAML::Value << value;
+}
+void YamlWriter::Field(const char* key, const int& value, Range) {
+  *out_ << YAML::Key << key << YAML::Value << value;
+}
+void YamlWriter::Field(const char* key, const std::uint64_t& value) {
+  *out_ << YAML::Key << key << YAML::Value << value;
+}
+void YamlWriter::Field(const char* key, const bool& value) {
+  *out_ << YAML::Key << key << YAML::Value << value;
+}
+void YamlWriter::Field(const char* key, const std::string& value) {
+  *out_ << YAML::Key << key << YAML::Value << value;
+}
+void YamlWriter::Field(const char* key, const Eigen::Vector2d& value, Range) {
+  *out_ << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq << value.x()
+        << value.y() << YAML::EndSeq;
+}
+void YamlWriter::Field(const char* key, const Eigen::Vector3d& value, Range) {
+  *out_ << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq << value.x()
+        << value.y() << value.z() << YAML::EndSeq;
+}
+void YamlWriter::Field(const char* key, const std::optional<Eigen::Vector3d>& value, Range r) {
+  if (value) Field(key, *value, r);
+}
+void YamlWriter::Field(const char* key, const std::vector<Eigen::Vector3d>& value, Range) {
+  *out_ << YAML::Key << key << YAML::Value << YAML::BeginSeq;
+  for (const Eigen::Vector3d& p : value) {
+    *out_ << YAML::Flow << YAML::BeginSeq << p.x() << p.y() << p.z() << YAML::EndSeq;
+  }
+  *out_ << YAML::EndSeq;
+}
+
+}  // namespace canopy::experiments

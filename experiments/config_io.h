@@ -1,0 +1,134 @@
+#pragma once
+
+#include <yaml-cpp/yaml.h>
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace canopy::experiments {
+
+/// Bad input in a scenario: what() is "file:line: key: what is wrong".
+class ScenarioError : public std::runtime_error {
+ public:
+  ScenarioError(const std::string& file, int line, const std::string& key, const std::string& what)
+      : std::runtime_error(file + ":" + std::to_string(line) + ": " + key + ": " + what),
+        file_(file), line_(line), key_(key) {}
+  const std::string& file() const { return file_; }
+  int line() const { return line_; }
+  const std::string& key() const { return key_; }
+
+ private:
+  std::string file_;
+  int line_;
+  std::string key_;
+};
+
+/// Inclusive numeric range for a field.
+struct Range {
+  double min = -std::numeric_limits<double>::infinity();
+  double max = std::numeric_limits<double>::infinity();
+};
+inline constexpr Range kAny{};
+inline constexpr Range kPositive{1e-300, std::numeric_limits<double>::infinity()};
+inline constexpr Range kNonNegative{0.0, std::numeric_limits<double>::infinity()};
+inline constexpr Range kUnit{0.0, 1.0};
+
+/// Reads config structs from YAML with strict checks: every key must be known, every value of
+/// the right type, finite and in range. Visitors are written once per struct as
+/// `template <class V> void VisitFields(V& v, T& config)` and serve reading and writing alike.
+class YamlReader {
+ public:
+  YamlReader(const YAML::Node& node, std::string file, std::string path);
+  static constexpr bool kReading = true;
+
+  void Field(const char* key, double& value, Range range = kAny);
+  void Field(const char* key, int& value, Range range = kAny);
+  void Field(const char* key, std::uint64_t& value);
+  void Field(const char* key, bool& value);
+  void Field(const char* key, std::string& value);
+  void Field(const char* key, Eigen::Vector2d& value, Range range = kAny);
+  void Field(const char* key, Eigen::Vector3d& value, Range range = kAny);
+  void Field(const char* key, std::optional<Eigen::Vector3d>& value, Range range = kAny);
+  void Field(const char* key, std::vector<Eigen::Vector3d>& value, Range range = kAny);
+  /// A string restricted to `choices`.
+  void Choice(const char* key, std::string& value, const std::vector<std::string>& choices);
+
+  /// Nested map: calls VisitFields(reader, config) on the sub-node when present.
+  template <class T>
+  void Section(const char* key, T& config) {
+    const YAML::Node sub = Take(key);
+    if (!sub) return;
+    if (!sub.IsMap()) Fail(sub, key, "expected a map");
+    YamlReader reader(sub, file_, Join(key));
+    VisitFields(reader, config);
+    reader.Finish();
+    reader.RunValidate(config);
+  }
+
+  /// Checks that no unknown key is left; call once after visiting.
+  void Finish() const;
+  /// Calls config.Validate() if it exists, turning std::invalid_argument into a ScenarioError
+  /// at this map's line.
+  template <class T>
+  void RunValidate(const T& config) const {
+    if constexpr (requires { config.Validate(); }) {
+      try {
+        config.Validate();
+      } catch (const std::invalid_argument& e) {
+        Fail(node_, "", e.what());
+      }
+    }
+  }
+  [[noreturn]] void Fail(const YAML::Node& at, const std::string& key, const std::string& what) const;
+  bool Has(const char* key) const { return static_cast<bool>(node_[key]); }
+  int line() const { return node_.Mark().line + 1; }
+  const std::string& file() const { return file_; }
+
+ private:
+  YAML::Node Take(const char* key);
+  std::string Join(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+  double Number(const YAML::Node& n, const char* key, Range range) const;
+
+  YAML::Node node_;
+  std::string file_;
+  std::string path_;
+  std::set<std::string> visited_;
+};
+
+/// Writes config structs as YAML through the same VisitFields functions (the resolved scenario).
+class YamlWriter {
+ public:
+  explicit YamlWriter(YAML::Emitter* out) : out_(out) {}
+  static constexpr bool kReading = false;
+
+  void Field(const char* key, const double& value, Range = kAny);
+  void Field(const char* key, const int& value, Range = kAny);
+  void Field(const char* key, const std::uint64_t& value);
+  void Field(const char* key, const bool& value);
+  void Field(const char* key, const std::string& value);
+  void Field(const char* key, const Eigen::Vector2d& value, Range = kAny);
+  void Field(const char* key, const Eigen::Vector3d& value, Range = kAny);
+  void Field(const char* key, const std::optional<Eigen::Vector3d>& value, Range = kAny);
+  void Field(const char* key, const std::vector<Eigen::Vector3d>& value, Range = kAny);
+  void Choice(const char* key, const std::string& value, const std::vector<std::string>&) {
+    Field(key, value);
+  }
+  template <class T>
+  void Section(const char* key, T& config) {
+    *out_ << YAML::Key << key << YAML::Value << YAML::BeginMap;
+    VisitFields(*this, config);
+    *out_ << YAML::EndMap;
+  }
+
+ private:
+  YAML::Emitter* out_;
+};
+
+}  // namespace canopy::experiments

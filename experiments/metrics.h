@@ -1,0 +1,50 @@
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace canopy::experiments {
+
+/// Wall-time statistics of one kind of onboard call, ms.
+struct TimingStats {
+  std::vector<double> samples_ms;
+  void Add(double ms) { samples_ms.push_back(ms); }
+  /// {median, p95, max, count}; null figures when there are no samples.
+  std::optional<double> Median() const;
+  std::optional<double> Percentile(double q) const;
+  std::optional<double> Max() const;
+};
+
+/// Figures of one trial (DESIGN.md's metrics.json). Absent figures stay empty and are written as
+/// null, never as a made-up 0.
+struct Metrics {
+  std::string scenario;
+  std::uint64_t seed = 0;
+  bool success = false;
+  bool reached_goal = false;
+  int collisions = 0;
+  std::vector<int> crashed_agents;
+  std::optional<double> flight_time_s;
+  std::optional<double> mean_speed_mps;
+  std::optional<double> path_length_m;
+  std::optional<double> e_dist_mean;
+  std::optional<double> e_dist_max;
+  std::optional<double> min_clearance_m;
+  std::optional<double> fov_overlap_rate_mean;
+  std::optional<double> tracking_rms_m;  ///< Position RMS to the reference (all UAVs, all samples).
+  std::optional<double> bandwidth_map_kbps;
+  std::optional<double> bandwidth_consensus_kbps;
+  std::optional<double> bandwidth_dpso_kbps;
+  std::optional<double> bandwidth_total_kbps;
+  TimingStats gmm_fit, occupancy_insert, esdf_update, formation_plan, dpso;
+  double sim_time_s = 0.0;
+  double wall_time_s = 0.0;
+  std::string failure_reason;  ///< Empty on success.
+};
+
+/// metrics.json text. `include_wall_time` false drops wall-clock figures (for bit-identical
+/// comparisons).
+std::string MetricsToJson(const Metrics& metrics, bool include_wall_time = true);
+
+}  // namespace canopy::experiments

@@ -1,0 +1,291 @@
+#include "experiments/scenario.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "experiments/config_io.h"
+#include "world_gen/world_io.h"
+
+namespace canopy::experiments {
+
+// Field visitors: one per struct, shared by reading and writing.
+
+template <class V>
+void VisitFields(V& v, world_gen::ForestParams& p) {
+  v.Field("area_min", p.area_min);
+  v.Field("area_max", p.area_max);
+  v.Field("num_trees", p.num_trees, Range{0, 100000});
+  v.Field("density", p.density, Range{0, 10});
+  v.Field("min_diameter", p.min_diameter, kPositive);
+  v.Field("max_diameter", p.max_diameter, kPositive);
+  v.Field("min_spacing", p.min_spacing, kNonNegative);
+  v.Field("min_gap", p.min_gap, kNonNegative);
+  v.Field("min_height", p.min_height, kPositive);
+  v.Field("max_height", p.max_height, kPositive);
+  v.Field("start", p.start_W);
+  v.Field("goal", p.goal_W);
+  v.Field("keep_out_radius", p.keep_out_radius, kNonNegative);
+  v.Field("margin", p.margin, kNonNegative);
+  v.Field("max_attempts", p.max_attempts, Range{1, 1e8});
+}
+
+template <class V>
+void VisitFields(V& v, world_gen::SharpCornerParams& p) {
+  v.Field("corridor_width", p.corridor_width, kPositive);
+  v.Field("leg1_length", p.leg1_length, kPositive);
+  v.Field("leg2_length", p.leg2_length, kPositive);
+  v.Field("wall_height", p.wall_height, kPositive);
+  v.Field("wall_thickness", p.wall_thickness, kPositive);
+  v.Field("num_obstacles", p.num_obstacles, Range{0, 1000});
+  v.Field("obstacle_diameter", p.obstacle_diameter, kPositive);
+  v.Field("obstacle_zone", p.obstacle_zone, kPositive);
+  v.Field("flight_height", p.flight_height);
+  v.Field("max_attempts", p.max_attempts, Range{1, 1e8});
+}
+
+template <class V>
+void VisitFields(V& v, world_gen::NarrowCorridorParams& p) {
+  v.Field("corridor_width", p.corridor_width, kPositive);
+  v.Field("corridor_length", p.corridor_length, kPositive);
+  v.Field("funnel_width", p.funnel_width, kPositive);
+  v.Field("funnel_length", p.funnel_length, kPositive);
+  v.Field("wall_height", p.wall_height, kPositive);
+  v.Field("wall_thickness", p.wall_thickness, kPositive);
+  v.Field("num_trees", p.num_trees, Range{0, 10000});
+  v.Field("approach_length", p.approach_length, kPositive);
+  v.Field("flight_height", p.flight_height);
+}
+
+template <class V>
+void VisitFields(V& v, world_gen::EmptyParams& p) {
+  v.Field("bounds_min", p.bounds_min);
+  v.Field("bounds_max", p.bounds_max);
+  v.Field("start", p.start_W);
+  v.Field("goal", p.goal_W);
+}
+
+template <class V>
+void VisitFields(V& v, WorldSpec& w) {
+  v.Choice("generator", w.generator, {"forest", "sharp_corner", "narrow_corridor", "empty", "file"});
+  v.Field("file", w.file);
+  v.Section("forest", w.forest);
+  v.Section("sharp_corner", w.sharp_corner);
+  v.Section("narrow_corridor", w.narrow_corridor);
+  v.Section("empty", w.empty);
+}
+
+template <class V>
+void VisitFields(V& v, vehicles::QuadrotorParams& p) {
+  v.Field("mass", p.mass, kPositive);
+  v.Field("inertia", p.inertia_B, kPositive);
+  v.Field("arm_length", p.arm_length, kPositive);
+  v.Field("thrust_coefficient_rpm", p.thrust_coefficient_rpm, kPositive);
+  v.Field("torque_coefficient_rpm", p.torque_coefficient_rpm, kPositive);
+  v.Field("min_speed_rpm", p.min_speed_rpm, kNonNegative);
+  v.Field("max_speed_rpm", p.max_speed_rpm, kPositive);
+  v.Field("motor_time_constant", p.motor_time_constant, kPositive);
+  v.Field("linear_drag", p.linear_drag_B, kNonNegative);
+  v.Field("collision_radius", p.collision_radius, kPositive);
+  v.Field("collision_height", p.collision_height, kPositive);
+}
+
+template <class V>
+void VisitFields(V& v, VehicleSpec& s) {
+  const std::string before = s.preset;
+  v.Choice("preset", s.preset, {"default_980g", "crazyflie2x"});
+  if constexpr (V::kReading) {
+    if (s.preset != before || v.Has("preset")) {
+      s.params = s.preset == "crazyflie2x" ? vehicles::QuadrotorParams::Crazyflie2x()
+                                           : vehicles::QuadrotorParams::Default980g();
+    }
+  }
+  v.Section("overrides", s.params);
+}
+
+template <class V>
+void VisitFields(V& v, ReferenceSpec& r) {
+  v.Choice("type", r.type, {"hover", "step", "circle", "figure_eight"});
+  v.Field("step_size", r.step_size);
+  v.Field("step_time", r.step_time, kNonNegative);
+  v.Field("radius", r.radius, kPositive);
+  v.Field("peak_speed", r.peak_speed, kPositive);
+  v.Field("yaw_rate", r.yaw_rate, Range{-20, 20});
+}
+
+template <class V>
+void VisitFields(V& v, FormationSpec& f) {
+  v.Choice("shape", f.shape, {"diamond", "line", "rectangle", "triangle", "points"});
+  v.Field("points", f.points);
+  v.Field("scale", f.scale, kPositive);
+}
+
+template <class V>
+void VisitFields(V& v, MissionSpec& m) {
+  v.Choice("mode", m.mode, {"formation", "reference"});
+  v.Field("num_uavs", m.num_uavs, Range{1, 64});
+  v.Field("spacing", m.spacing, kPositive);
+  v.Section("reference", m.reference);
+  v.Field("takeoff", m.takeoff);
+  v.Field("goal_radius", m.goal_radius, kPositive);
+  v.Field("time_limit_s", m.time_limit_s, Range{1e-3, 1e5});
+}
+
+template <class V>
+void VisitFields(V& v, vehicles::DepthCameraParams& c) {
+  v.Field("fov_deg", c.fov_deg, Range{1, 170});
+  v.Field("width_px", c.width_px, Range{2, 640});
+  v.Field("height_px", c.height_px, Range{2, 480});
+  v.Field("max_range", c.max_range, kPositive);
+  v.Field("rate_hz", c.rate_hz, Range{0.1, 1000});
+  v.Field("noise_stddev_per_m2", c.noise_stddev_per_m2, kNonNegative);
+  v.Field("dropout_probability", c.dropout_probability, kUnit);
+  v.Field("remove_ground", c.remove_ground);
+  v.Field("ground_clearance", c.ground_clearance, kNonNegative);
+}
+
+template <class V>
+void VisitFields(V& v, vehicles::NetworkParams& n) {
+  v.Field("latency_s", n.latency_s, kNonNegative);
+  v.Field("jitter_s", n.jitter_s, kNonNegative);
+  v.Field("loss_probability", n.loss_probability, kUnit);
+  v.Field("range_m", n.range_m, kNonNegative);
+}
+
+template <class V>
+void VisitFields(V& v, RatesSpec& r) {
+  v.Field("physics_hz", r.physics_hz, Range{10, 100000});
+  v.Field("control_hz", r.control_hz, Range{1, 100000});
+  v.Field("record_hz", r.record_hz, Range{0.1, 10000});
+}
+
+template <class V>
+void VisitFields(V& v, OutputsSpec& o) {
+  v.Field("video", o.video);
+  v.Field("video_fps", o.video_fps, Range{1, 240});
+  v.Field("video_width", o.video_width, Range{64, 3840});
+  v.Field("video_height", o.video_height, Range{64, 2160});
+  v.Choice("view", o.view, {"chase", "top", "side_by_side"});
+  v.Field("topdown", o.topdown);
+  v.Field("dump_map", o.dump_map);
+}
+
+template <class V>
+void VisitFields(V& v, Scenario& s) {
+  v.Field("name", s.name);
+  v.Field("seed", s.seed);
+  v.Section("world", s.world);
+  v.Section("vehicle", s.vehicle);
+  v.Section("formation", s.formation);
+  v.Field("start", s.start_W);
+  v.Field("goal", s.goal_W);
+  v.Section("mission", s.mission);
+  v.Section("camera", s.camera);
+  v.Section("network", s.network);
+  v.Section("rates", s.rates);
+  v.Section("outputs", s.outputs);
+}
+
+void ReferenceSpec::Validate() const {
+  if (type == "circle" || type == "figure_eight") {
+    if (!(radius > 0.0)) throw std::invalid_argument("radius: must be > 0");
+  }
+}
+
+void RatesSpec::Validate() const {
+  const double ratio = physics_hz / control_hz;
+  if (ratio < 1.0 || std::abs(ratio - std::round(ratio)) > 1e-9) {
+    throw std::invalid_argument("control_hz: physics_hz / control_hz must be an integer >= 1 (got " +
+                                std::to_string(ratio) + ")");
+  }
+}
+
+namespace {
+
+void CheckScenario(const Scenario& s, const YamlReader& root) {
+  if (s.world.generator == "file" && s.world.file.empty()) {
+    root.Fail(YAML::Node(), "world.file", "required when world.generator is 'file'");
+  }
+  if (s.formation.shape == "points" && s.formation.points.size() < 2) {
+    root.Fail(YAML::Node(), "formation.points", "shape 'points' needs at least 2 points");
+  }
+}
+
+}  // namespace
+
+Scenario ParseScenario(const std::string& yaml_text, const std::string& file_name) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw ScenarioError(file_name, e.mark.line + 1, "<document>", "not valid YAML: " + e.msg);
+  }
+  if (!root.IsMap()) throw ScenarioError(file_name, 1, "<root>", "expected a map of sections");
+  Scenario s;
+  s.source_file = file_name;
+  YamlReader reader(root, file_name, "");
+  VisitFields(reader, s);
+  reader.Finish();
+  CheckScenario(s, reader);
+  return s;
+}
+
+Scenario LoadScenario(const std::string& name_or_path) {
+  for (const BuiltinScenario& b : BuiltinScenarios()) {
+    if (name_or_path == b.name) {
+      Scenario s = ParseScenario(b.yaml, std::string("<builtin:") + b.name + ">");
+      return s;
+    }
+  }
+  std::ifstream in(name_or_path);
+  if (!in) {
+    throw ScenarioError(name_or_path, 0, "<file>",
+                        "no such file and no built-in scenario of that name (see `canopy list`)");
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  Scenario s = ParseScenario(text.str(), name_or_path);
+  s.source_dir = std::filesystem::path(name_or_path).parent_path().string();
+  return s;
+}
+
+std::string ScenarioToYaml(const Scenario& scenario) {
+  YAML::Emitter out;
+  out.SetDoublePrecision(17);
+  out << YAML::BeginMap;
+  YamlWriter writer(&out);
+  Scenario copy = scenario;
+  VisitFields(writer, copy);
+  out << YAML::EndMap;
+  return std::string(out.c_str()) + "\n";
+}
+
+world_gen::GeneratedWorld BuildWorld(const Scenario& s) {
+  world_gen::GeneratedWorld g;
+  const std::uint64_t seed = s.seed;
+  if (s.world.generator == "forest") {
+    g = world_gen::GenerateForest(s.world.forest, seed);
+  } else if (s.world.generator == "sharp_corner") {
+    g = world_gen::GenerateSharpCorner(s.world.sharp_corner, seed);
+  } else if (s.world.generator == "narrow_corridor") {
+    g = world_gen::GenerateNarrowCorridor(s.world.narrow_corridor, seed);
+  } else if (s.world.generator == "empty") {
+    g = world_gen::GenerateEmpty(s.world.empty);
+  } else {
+    std::filesystem::path p(s.world.file);
+    if (p.is_relative() && !s.source_dir.empty()) p = std::filesystem::path(s.source_dir) / p;
+    g.world = world_gen::LoadWorld(p.string());
+    g.start_W = Eigen::Vector3d::Zero();
+    g.goal_W = Eigen::Vector3d::Zero();
+    if (!s.start_W || !s.goal_W) {
+      throw ScenarioError(s.source_file, 0, "start/goal", "required with world.generator 'file'");
+    }
+  }
+  if (s.start_W) g.start_W = *s.start_W;
+  if (s.goal_W) g.goal_W = *s.goal_W;
+  return g;
+}
+
+}  // namespace canopy::experiments

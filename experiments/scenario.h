@@ -1,0 +1,117 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "vehicles/depth_camera.h"
+#include "vehicles/network.h"
+#include "vehicles/quadrotor_model.h"
+#include "world_gen/generators.h"
+
+namespace canopy::experiments {
+
+/// Which world a scenario flies in.
+struct WorldSpec {
+  std::string generator = "forest";  ///< forest | sharp_corner | narrow_corridor | empty | file.
+  std::string file;                  ///< World JSON, for generator "file" (relative to the scenario).
+  world_gen::ForestParams forest;
+  world_gen::SharpCornerParams sharp_corner;
+  world_gen::NarrowCorridorParams narrow_corridor;
+  world_gen::EmptyParams empty;
+};
+
+/// Airframe: a preset, then any field overridden.
+struct VehicleSpec {
+  std::string preset = "default_980g";  ///< default_980g | crazyflie2x.
+  vehicles::QuadrotorParams params = vehicles::QuadrotorParams::Default980g();
+};
+
+/// Reference trajectory for "reference" missions (no planner): every UAV flies the same shape
+/// offset by its start position.
+struct ReferenceSpec {
+  std::string type = "hover";  ///< hover | step | circle | figure_eight.
+  double step_size = 1.0;      ///< Position step along W x, m (step).
+  double step_time = 1.0;      ///< Time of the step, s (step).
+  double radius = 2.0;         ///< Circle radius or figure-eight half-width, m, > 0.
+  double peak_speed = 2.0;     ///< Peak speed of circle / figure-eight, m/s, > 0.
+  double yaw_rate = 0.0;       ///< Constant yaw rate of the reference, rad/s (a yaw ramp).
+  void Validate() const;
+};
+
+/// Reference formation.
+struct FormationSpec {
+  std::string shape = "diamond";        ///< diamond | line | rectangle | triangle | points.
+  std::vector<Eigen::Vector3d> points;  ///< Reference positions for shape "points", m.
+  double scale = 1.0;                   ///< Multiplies the reference formation, > 0.
+};
+
+/// What the UAVs do.
+struct MissionSpec {
+  std::string mode = "formation";  ///< formation | reference.
+  int num_uavs = 4;                ///< UAVs of a reference mission (formation: from the shape).
+  double spacing = 2.0;            ///< Start spacing of a reference mission along y, m.
+  ReferenceSpec reference;
+  bool takeoff = false;            ///< Start landed on the ground instead of hovering.
+  double goal_radius = 2.5;        ///< A UAV has arrived within this distance of the goal, m.
+  double time_limit_s = 60.0;      ///< Trial ends (failed unless all arrived), s, > 0.
+};
+
+/// Loop rates.
+struct RatesSpec {
+  double physics_hz = 1000.0;   ///< Physics step rate, Hz (the physics step is 1 / this).
+  double control_hz = 500.0;    ///< Attitude controller rate, Hz; physics_hz / control_hz integer.
+  double record_hz = 50.0;      ///< trajectory.csv rows per UAV per second, Hz.
+  void Validate() const;
+};
+
+/// What a run writes besides metrics and logs.
+struct OutputsSpec {
+  bool video = false;          ///< Render video.mp4 live (needs EGL).
+  double video_fps = 30.0;     ///< Frames per sim second.
+  int video_width = 960;       ///< px.
+  int video_height = 540;      ///< px.
+  std::string view = "chase";  ///< chase | top | side_by_side.
+  bool topdown = true;         ///< topdown.png figure at the end.
+  bool dump_map = false;       ///< Map dump (occupancy points + ESDF slice PNG) at the end.
+};
+
+/// A complete, validated scenario. Same scenario and seed => bit-identical logs.
+struct Scenario {
+  std::string name = "unnamed";
+  std::uint64_t seed = 1;
+  WorldSpec world;
+  VehicleSpec vehicle;
+  FormationSpec formation;
+  std::optional<Eigen::Vector3d> start_W;  ///< Formation centre start; default the generator's.
+  std::optional<Eigen::Vector3d> goal_W;   ///< Formation centre goal; default the generator's.
+  MissionSpec mission;
+  vehicles::DepthCameraParams camera;
+  vehicles::NetworkParams network;
+  RatesSpec rates;
+  OutputsSpec outputs;
+  std::string source_file = "<builtin>";  ///< Where it was read from (not written out).
+  std::string source_dir;                 ///< Directory for relative paths (not written out).
+};
+
+/// Parses a scenario. Throws ScenarioError ("file:line: key: what is wrong") on any bad input.
+Scenario ParseScenario(const std::string& yaml_text, const std::string& file_name);
+/// Loads a scenario file, or a built-in scenario when `name_or_path` names one.
+Scenario LoadScenario(const std::string& name_or_path);
+/// The resolved scenario with every default spelled out, as YAML.
+std::string ScenarioToYaml(const Scenario& scenario);
+
+/// Built-in scenarios: name, one-line description, YAML text.
+struct BuiltinScenario {
+  const char* name;
+  const char* description;
+  const char* yaml;
+};
+const std::vector<BuiltinScenario>& BuiltinScenarios();
+
+/// The generated (or loaded) world of a scenario, with start and goal resolved.
+world_gen::GeneratedWorld BuildWorld(const Scenario& scenario);
+
+}  // namespace canopy::experiments

@@ -1,0 +1,74 @@
+#include "experiments/scenario.h"
+
+#include <gtest/gtest.h>
+
+#include "experiments/config_io.h"
+
+namespace canopy::experiments {
+namespace {
+
+void ExpectRejected(const std::string& yaml, const std::string& prefix) {
+  try {
+    ParseScenario(yaml, "s.yaml");
+    FAIL() << "accepted:\n" << yaml;
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind(prefix, 0), 0u) << e.what();
+  }
+}
+
+TEST(ScenarioTest, EveryBuiltinParsesAndBuildsItsWorld) {
+  ASSERT_FALSE(BuiltinScenarios().empty());
+  for (const BuiltinScenario& b : BuiltinScenarios()) {
+    SCOPED_TRACE(b.name);
+    const Scenario s = LoadScenario(b.name);
+    EXPECT_EQ(s.name, b.name);
+    EXPECT_NO_THROW(BuildWorld(s));
+  }
+}
+
+TEST(ScenarioTest, ResolvedYamlRoundTrips) {
+  for (const BuiltinScenario& b : BuiltinScenarios()) {
+    SCOPED_TRACE(b.name);
+    const Scenario s = LoadScenario(b.name);
+    const std::string text = ScenarioToYaml(s);
+    const Scenario back = ParseScenario(text, "resolved.yaml");
+    EXPECT_EQ(ScenarioToYaml(back), text);
+  }
+}
+
+TEST(ScenarioTest, RejectsBadInputWithKeyAndLine) {
+  ExpectRejected("name: x\nsede: 3\n", "s.yaml:2: sede: unknown key");
+  ExpectRejected("name: x\nseed: -3\n", "s.yaml:2: seed: expected a non-negative integer");
+  ExpectRejected("world:\n  generator: jungle\n", "s.yaml:2: world.generator: 'jungle' is not one of");
+  ExpectRejected("world:\n  forest:\n    num_trees: many\n",
+                 "s.yaml:3: world.forest.num_trees: expected an integer");
+  ExpectRejected("world:\n  forest:\n    min_diameter: .nan\n",
+                 "s.yaml:3: world.forest.min_diameter: must be finite");
+  ExpectRejected("vehicle:\n  overrides:\n    mass: -0.5\n",
+                 "s.yaml:3: vehicle.overrides.mass: value -0.5 out of range");
+  ExpectRejected("camera:\n  fov_deg: 200\n", "s.yaml:2: camera.fov_deg: value 200 out of range");
+  ExpectRejected("network:\n  loss_probability: 1.5\n",
+                 "s.yaml:2: network.loss_probability: value 1.5 out of range");
+  ExpectRejected("rates:\n  physics_hz: 1000\n  control_hz: 300\n", "s.yaml:2: rates: control_hz");
+  ExpectRejected("world:\n  forest:\n    min_diameter: 2\n    max_diameter: 1\n",
+                 "s.yaml:3: world.forest: ForestParams: max_diameter");
+  ExpectRejected("start: [1, 2]\n", "s.yaml:1: start: expected a list of 3 numbers");
+  ExpectRejected("mission: [1]\n", "s.yaml:1: mission: expected a map");
+  ExpectRejected("- 1\n- 2\n", "s.yaml:1: <root>: expected a map");
+  ExpectRejected("name: [unclosed\n", "s.yaml:");
+}
+
+TEST(ScenarioTest, PresetThenOverrides) {
+  const Scenario s =
+      ParseScenario("vehicle:\n  preset: crazyflie2x\n  overrides:\n    mass: 0.03\n", "s.yaml");
+  EXPECT_DOUBLE_EQ(s.vehicle.params.mass, 0.03);
+  EXPECT_DOUBLE_EQ(s.vehicle.params.arm_length,
+                   vehicles::QuadrotorParams::Crazyflie2x().arm_length);
+}
+
+TEST(ScenarioTest, UnknownFileIsBadInput) {
+  EXPECT_THROW(LoadScenario("/nonexistent/scenario.yaml"), ScenarioError);
+}
+
+}  // namespace
+}  // namespace canopy::experiments

@@ -1,0 +1,62 @@
+#include "experiments/simulation.h"
+
+#include <gtest/gtest.h>
+
+#include <sstream>
+
+namespace canopy::experiments {
+namespace {
+
+TEST(SimulationTest, HoverHoldsWithoutCrash) {
+  Scenario s = LoadScenario("hover");
+  s.mission.time_limit_s = 3.0;
+  Simulation sim(s);
+  sim.Run();
+  const Metrics& m = sim.metrics();
+  EXPECT_TRUE(m.success);
+  EXPECT_EQ(m.collisions, 0);
+  EXPECT_NEAR(m.sim_time_s, 3.0, 1e-9);
+  ASSERT_TRUE(m.tracking_rms_m.has_value());
+  EXPECT_LT(*m.tracking_rms_m, 0.01);
+  for (int i = 0; i < sim.num_uavs(); ++i) {
+    const UavSnapshot u = sim.Snapshot(i);
+    EXPECT_LT((u.state.p_W - u.reference.p_W).norm(), 0.01);
+    EXPECT_LT(u.state.v_W.norm(), 0.01);
+  }
+}
+
+TEST(SimulationTest, SameSeedGivesBitIdenticalLogs) {
+  Scenario s = LoadScenario("figure_eight");
+  s.mission.time_limit_s = 2.0;
+  s.mission.num_uavs = 2;
+  Simulation a(s), b(s);
+  a.Run();
+  b.Run();
+  EXPECT_EQ(a.trajectory_csv(), b.trajectory_csv());
+  EXPECT_EQ(a.events_csv(), b.events_csv());
+  EXPECT_GT(a.trajectory_csv().size(), 1000u);
+}
+
+TEST(SimulationTest, FlyingIntoAWallIsACrashAndTheBodyFalls) {
+  Scenario s = ParseScenario(R"(name: into_wall
+world: {generator: sharp_corner}
+mission: {mode: reference, num_uavs: 1, time_limit_s: 8,
+          reference: {type: step, step_size: 20.0, step_time: 0.5}}
+)", "test.yaml");
+  Simulation sim(s);
+  sim.Run();
+  const Metrics& m = sim.metrics();
+  EXPECT_FALSE(m.success);
+  EXPECT_GE(m.collisions, 1);
+  ASSERT_EQ(m.crashed_agents.size(), 1u);
+  EXPECT_NE(sim.events_csv().find("crash"), std::string::npos);
+  EXPECT_NE(sim.events_csv().find("obstacle"), std::string::npos);
+  // After the crash the rotors are off and the body has fallen to the ground.
+  const UavSnapshot u = sim.Snapshot(0);
+  EXPECT_TRUE(u.crashed);
+  EXPECT_LT(u.state.p_W.z(), 0.3);
+  EXPECT_LT(u.rotor_speed.norm(), 1.0);
+}
+
+}  // namespace
+}  // namespace canopy::experiments
