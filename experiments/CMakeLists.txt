@@ -8,11 +8,14 @@ canopy_add_library(experiments
     simulation.cc
     run_directory.cc
     trial.cc
+    batch.cc
   DEPS canopy::vehicles canopy::physics canopy::world_gen canopy::planner canopy::common
        yaml-cpp nlohmann_json::nlohmann_json fmt::fmt)
 
 add_executable(canopy main.cc)
 target_link_libraries(canopy PRIVATE canopy::experiments CLI11::CLI11 spdlog::spdlog)
+target_compile_definitions(canopy PRIVATE
+  CANOPY_REPORT_SCRIPT_PATH="${CMAKE_CURRENT_SOURCE_DIR}/report/report.py")
 canopy_set_warnings(canopy)
 
 if(CANOPY_BUILD_BENCH)

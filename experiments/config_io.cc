@@ -24,8 +24,8 @@ YamlReader::YamlReader(const YAML::Node& node, std::string file, std::string pat
     : node_(node), file_(std::move(file)), path_(std::move(path)) {}
 
 void YamlReader::Fail(const YAML::Node& at, const std::string& key, const std::string& what) const {
-  const int line = at.IsDefined() ? at.Mark().line + 1 : line();
-  throw ScenarioError(file_, line, key.empty() ? (path_.empty() ? "<root>" : path_) : Join(key),
+  const int at_line = (at.IsDefined() && at.Mark().line >= 0) ? at.Mark().line + 1 : line();
+  throw ScenarioError(file_, at_line, key.empty() ? (path_.empty() ? "<root>" : path_) : Join(key),
                       what);
 }
 

@@ -7,6 +7,12 @@
 #include <iostream>
 #include <string>
 
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+
+#include "experiments/batch.h"
 #include "experiments/config_io.h"
 #include "experiments/scenario.h"
 #include "experiments/trial.h"
@@ -52,6 +58,29 @@ int CmdRun(const std::string& scenario_arg, std::optional<std::uint64_t> seed, s
   return kExitOk;
 }
 
+int CmdBatch(canopy::experiments::BatchOptions options) {
+  options.canopy_exe = std::filesystem::read_symlink("/proc/self/exe");
+  const int missing = canopy::experiments::RunBatch(options);
+  std::cerr << "canopy: batch written to " << options.out_dir.string() << " (summary.csv)";
+  if (missing) std::cerr << "; " << missing << " trials did not produce a run directory";
+  std::cerr << "\n";
+  return missing ? kExitFailed : kExitOk;
+}
+
+int CmdReport(const std::string& dir) {
+  if (!std::filesystem::is_directory(dir)) {
+    std::cerr << "canopy report: " << dir << ": not a directory\n";
+    return kExitBadInput;
+  }
+  const char* env = std::getenv("CANOPY_REPORT_SCRIPT");
+  const std::string script = env ? env : CANOPY_REPORT_SCRIPT_PATH;
+  // Debian's own python3, which sees Debian's python3-matplotlib.
+  const std::string cmd = "/usr/bin/python3 '" + script + "' '" + dir + "'";
+  const int rc = std::system(cmd.c_str());
+  if (rc == -1 || !WIFEXITED(rc)) return kExitFailed;
+  return WEXITSTATUS(rc);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -74,6 +103,23 @@ int main(int argc, char** argv) {
 
   app.add_subcommand("list", "List built-in scenarios and vehicle presets");
 
+  canopy::experiments::BatchOptions batch_options;
+  std::string batch_out;
+  auto* batch = app.add_subcommand("batch", "Run N seeded trials (resumable) and summarise them");
+  batch->add_option("scenario", batch_options.scenario, "Scenario YAML file or built-in name")
+      ->required();
+  batch->add_option("--trials", batch_options.trials, "Number of trials")->required();
+  batch->add_option("--jobs", batch_options.jobs, "Trials at once");
+  batch->add_option("--engine", batch_options.engine, "local | parallel | slurm");
+  batch->add_option("--out", batch_out, "Batch directory")->required();
+  batch->add_option("--first-seed", batch_options.first_seed, "Seed of trial 0 (default: scenario seed)");
+  batch->add_option("--sshloginfile", batch_options.sshloginfile, "parallel engine: hosts file");
+  batch->add_option("--partition", batch_options.slurm_partition, "slurm engine: partition");
+
+  std::string report_dir;
+  auto* report = app.add_subcommand("report", "Tables and plots for a batch or a set of batches");
+  report->add_option("dir", report_dir, "Batch directory, or a directory of batches")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -85,6 +131,11 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("list")) return CmdList();
     if (app.got_subcommand("validate")) return CmdValidate(scenario_arg);
     if (app.got_subcommand("run")) return CmdRun(scenario_arg, seed, out, video);
+    if (app.got_subcommand("batch")) {
+      batch_options.out_dir = batch_out;
+      return CmdBatch(batch_options);
+    }
+    if (app.got_subcommand("report")) return CmdReport(report_dir);
   } catch (const ScenarioError& e) {
     std::cerr << e.what() << "\n";
     return kExitBadInput;

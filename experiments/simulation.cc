@@ -95,7 +95,7 @@ Simulation::Simulation(const Scenario& scenario) : scenario_(scenario) {
   metrics_.seed = scenario_.seed;
   // Spin the rotors up to hover for a hovering start, so t = 0 is in equilibrium.
   if (!scenario_.mission.takeoff) {
-    for (auto& u : uavs_) u->vehicle->SetRotorSpeedsForHover();
+    for (auto& u : uavs_) u->vehicle->SetRotorSpeeds(Eigen::Vector4d::Constant(model_->HoverSpeed()));
   }
   ControlStep();
   Record();

@@ -13,7 +13,7 @@ packages=(
   libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libgbm1
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-matplotlib python3-yaml
-  parallel
+  parallel slurm-wlm munge ffmpeg
 )
 
 missing=()

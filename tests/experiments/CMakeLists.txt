@@ -7,3 +7,8 @@ canopy_add_test(experiments_test
     run_directory_test.cc
     simulation_test.cc
   DEPS canopy::experiments)
+
+# Batch engines end to end (local, GNU parallel, single-node Slurm on loopback) and the report.
+add_test(NAME experiments_batch_engines
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/engines_test.sh $<TARGET_FILE:canopy>)
+set_tests_properties(experiments_batch_engines PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)

@@ -1,0 +1,172 @@
+#!/usr/bin/python3
+"""canopy report: tables and plots for a batch directory or a directory of batches.
+
+Usage: report.py DIR
+A batch is a directory holding summary.csv and summary.json (written by `canopy batch`).
+DIR is either one batch or a directory whose subdirectories are batches (one per variant).
+If DIR/paper.json exists ({"variant": {"success": 0.85, "e_dist_mean": 0.39, ...}}), the
+paper's figures are put beside ours. Writes DIR/report.md and DIR/plots/*.png.
+Runs on Debian's python3 with python3-matplotlib.
+"""
+import csv
+import json
+import math
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+METRICS = [
+    ("e_dist_mean", "e_dist mean (m)"),
+    ("e_dist_max", "e_dist max (m)"),
+    ("min_clearance_m", "min clearance (m)"),
+    ("fov_overlap_rate_mean", "FOV overlap rate"),
+    ("mean_speed_mps", "mean speed (m/s)"),
+    ("flight_time_s", "flight time (s)"),
+    ("bandwidth_map_kbps", "map bandwidth (kbps/UAV)"),
+    ("bandwidth_consensus_kbps", "consensus bandwidth (kbps/UAV)"),
+    ("bandwidth_dpso_kbps", "DPSO bandwidth (kbps/UAV)"),
+    ("bandwidth_total_kbps", "total bandwidth (kbps/UAV)"),
+]
+
+
+def load_batch(path):
+    with open(os.path.join(path, "summary.json")) as f:
+        summary = json.load(f)
+    rows = []
+    with open(os.path.join(path, "summary.csv")) as f:
+        for row in csv.DictReader(f):
+            rows.append(row)
+    return summary, rows
+
+
+def column(rows, key):
+    out = []
+    for r in rows:
+        v = r.get(key, "")
+        if v not in ("", None):
+            out.append(float(v))
+    return out
+
+
+def fmt(x, digits=3):
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "-"
+    return f"{x:.{digits}f}"
+
+
+def main(argv):
+    if len(argv) != 2:
+        sys.stderr.write(__doc__)
+        return 2
+    root = argv[1]
+    if not os.path.isdir(root):
+        sys.stderr.write(f"report: {root}: not a directory\n")
+        return 2
+    batches = {}
+    if os.path.exists(os.path.join(root, "summary.json")):
+        batches[os.path.basename(os.path.normpath(root))] = load_batch(root)
+    else:
+        for name in sorted(os.listdir(root)):
+            sub = os.path.join(root, name)
+            if os.path.isdir(sub) and os.path.exists(os.path.join(sub, "summary.json")):
+                batches[name] = load_batch(sub)
+    if not batches:
+        sys.stderr.write(f"report: {root}: no batch (summary.json) found\n")
+        return 2
+    paper = {}
+    if os.path.exists(os.path.join(root, "paper.json")):
+        with open(os.path.join(root, "paper.json")) as f:
+            paper = json.load(f)
+    plots = os.path.join(root, "plots")
+    os.makedirs(plots, exist_ok=True)
+    names = list(batches)
+
+    lines = ["# Canopy report", "", f"Source: `{root}`", ""]
+    lines += ["## Success rate (95 % Wilson interval)", ""]
+    header = "| variant | trials | success | 95 % interval |"
+    sep = "|---|---|---|---|"
+    if paper:
+        header += " paper success |"
+        sep += "---|"
+    lines += [header, sep]
+    for n in names:
+        s = batches[n][0]["success"]
+        row = (f"| {n} | {batches[n][0]['trials']} | {100 * s['rate']:.0f} % | "
+               f"[{100 * s['wilson95_low']:.0f}, {100 * s['wilson95_high']:.0f}] % |")
+        if paper:
+            p = paper.get(n, {}).get("success")
+            row += f" {100 * p:.0f} % |" if p is not None else " - |"
+        lines.append(row)
+    lines.append("")
+
+    lines += ["## Metrics (mean over trials; median in brackets)", ""]
+    present = [(k, label) for k, label in METRICS if any(column(batches[n][1], k) for n in names)]
+    header = "| variant | " + " | ".join(label for _, label in present) + " |"
+    lines += [header, "|" + "---|" * (len(present) + 1)]
+    for n in names:
+        cells = []
+        for k, _ in present:
+            v = column(batches[n][1], k)
+            if v:
+                med = sorted(v)[len(v) // 2]
+                cells.append(f"{fmt(sum(v) / len(v))} ({fmt(med)})")
+            else:
+                cells.append("-")
+        lines.append(f"| {n} | " + " | ".join(cells) + " |")
+    lines.append("")
+    if paper:
+        lines += ["## Beside the paper", "", "| variant | metric | ours (mean) | paper |",
+                  "|---|---|---|---|"]
+        for n in names:
+            for k, pv in sorted(paper.get(n, {}).items()):
+                if k == "success":
+                    ours = batches[n][0]["success"]["rate"]
+                else:
+                    v = column(batches[n][1], k)
+                    ours = sum(v) / len(v) if v else None
+                lines.append(f"| {n} | {k} | {fmt(ours, 4)} | {fmt(pv, 4)} |")
+        lines.append("")
+    rtf = [batches[n][0].get("real_time_factor_median") for n in names]
+    if any(r is not None for r in rtf):
+        lines += ["## Real-time factor (median per variant)", ""]
+        lines += [f"- {n}: {fmt(r, 1)}x" for n, r in zip(names, rtf) if r is not None]
+        lines.append("")
+
+    # Plots.
+    fig, ax = plt.subplots(figsize=(max(4, 1.2 * len(names)), 3.5))
+    rates = [batches[n][0]["success"]["rate"] for n in names]
+    lo = [r - batches[n][0]["success"]["wilson95_low"] for n, r in zip(names, rates)]
+    hi = [batches[n][0]["success"]["wilson95_high"] - r for n, r in zip(names, rates)]
+    ax.bar(names, rates, yerr=[lo, hi], capsize=4, color="#4a7")
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("success rate")
+    ax.tick_params(axis="x", rotation=30)
+    fig.tight_layout()
+    fig.savefig(os.path.join(plots, "success.png"), dpi=120)
+    plt.close(fig)
+    lines += ["## Plots", "", "![success](plots/success.png)", ""]
+    for key, label in present:
+        data = [column(batches[n][1], key) for n in names]
+        if not any(data):
+            continue
+        fig, ax = plt.subplots(figsize=(max(4, 1.2 * len(names)), 3.5))
+        ax.boxplot([d if d else [float("nan")] for d in data], labels=names)
+        ax.set_ylabel(label)
+        ax.tick_params(axis="x", rotation=30)
+        fig.tight_layout()
+        fig.savefig(os.path.join(plots, f"{key}.png"), dpi=120)
+        plt.close(fig)
+        lines += [f"![{key}](plots/{key}.png)", ""]
+    tmp = os.path.join(root, "report.md.tmp")
+    with open(tmp, "w") as f:
+        f.write("\n".join(lines) + "\n")
+    os.replace(tmp, os.path.join(root, "report.md"))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))

@@ -1,0 +1,406 @@
+#include "planner/autopilot.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <stdexcept>
+
+#include "common/angles.h"
+#include "common/check.h"
+
+namespace canopy::planner {
+namespace {
+
+double NowMs() {
+  return std::chrono::duration<double, std::milli>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+// State message layout (little-endian): magic "CST" + version, sender u32, tick u32, t f64,
+// p/v/a 9 x f64.
+constexpr std::uint8_t kStateMagic[3] = {'C', 'S', 'T'};
+constexpr std::uint8_t kStateVersion = 1;
+constexpr size_t kStateSize = 4 + 4 + 4 + 8 + 9 * 8;
+
+template <class T>
+void Put(std::vector<std::uint8_t>* out, T value) {
+  std::uint8_t b[sizeof(T)];
+  std::memcpy(b, &value, sizeof(T));
+  out->insert(out->end(), b, b + sizeof(T));  // the simulated network is little-endian x86
+}
+
+template <class T>
+T Get(std::span<const std::uint8_t> bytes, size_t* offset) {
+  T value;
+  std::memcpy(&value, bytes.data() + *offset, sizeof(T));
+  *offset += sizeof(T);
+  return value;
+}
+
+// Penalty added to the cost of a candidate whose solver still reported it unsafe, so that every
+// safe candidate wins over it while it remains better than keeping nothing.
+constexpr double kUnsafePenalty = 1e6;
+
+}  // namespace
+
+void AutopilotParams::Validate() const {
+  map.Validate();
+  planner.Validate();
+  yaw.Validate();
+  camera.Validate();
+  auto positive = [](const char* name, double v) {
+    if (!(v > 0.0) || !std::isfinite(v)) {
+      throw std::invalid_argument(std::string("AutopilotParams: ") + name + " = " +
+                                  std::to_string(v) + " must be > 0");
+    }
+  };
+  positive("lead_time", lead_time);
+  positive("yaw_plan_spacing", yaw_plan_spacing);
+  positive("max_yaw_rate", max_yaw_rate);
+  positive("brake_deceleration", brake_deceleration);
+  positive("goal_reached_distance", goal_reached_distance);
+  if (yaw_plan_points < 1) {
+    throw std::invalid_argument("AutopilotParams: yaw_plan_points = " +
+                                std::to_string(yaw_plan_points) + " must be >= 1");
+  }
+  if (!(brake_clearance >= 0.0)) {
+    throw std::invalid_argument("AutopilotParams: brake_clearance must be >= 0");
+  }
+}
+
+std::vector<std::uint8_t> SerializeStateMessage(std::uint32_t sender, std::uint32_t tick,
+                                                double t, const Eigen::Vector3d& p_W,
+                                                const Eigen::Vector3d& v_W,
+                                                const Eigen::Vector3d& a_W) {
+  std::vector<std::uint8_t> out;
+  out.reserve(kStateSize);
+  out.insert(out.end(), kStateMagic, kStateMagic + 3);
+  out.push_back(kStateVersion);
+  Put(&out, sender);
+  Put(&out, tick);
+  Put(&out, t);
+  for (const Eigen::Vector3d* v : {&p_W, &v_W, &a_W}) {
+    for (int k = 0; k < 3; ++k) Put(&out, (*v)[k]);
+  }
+  return out;
+}
+
+std::optional<StateMessage> ParseStateMessage(std::span<const std::uint8_t> bytes) {
+  if (bytes.size() != kStateSize) return std::nullopt;
+  if (std::memcmp(bytes.data(), kStateMagic, 3) != 0 || bytes[3] != kStateVersion) {
+    return std::nullopt;
+  }
+  size_t off = 4;
+  StateMessage m;
+  m.sender = Get<std::uint32_t>(bytes, &off);
+  m.tick = Get<std::uint32_t>(bytes, &off);
+  m.t = Get<double>(bytes, &off);
+  for (Eigen::Vector3d* v : {&m.p_W, &m.v_W, &m.a_W}) {
+    for (int k = 0; k < 3; ++k) (*v)[k] = Get<double>(bytes, &off);
+  }
+  if (!std::isfinite(m.t) || !m.p_W.allFinite() || !m.v_W.allFinite() || !m.a_W.allFinite()) {
+    return std::nullopt;
+  }
+  return m;
+}
+
+Autopilot::Autopilot(int id, const formation::Formation& formation, const Eigen::Vector3d& goal_W,
+                     const std::vector<Eigen::Vector3d>& start_positions_W, double start_yaw,
+                     const AutopilotParams& params, std::uint64_t seed)
+    : id_(id),
+      formation_(formation),
+      goal_W_(goal_W),
+      hover_W_(start_positions_W),
+      start_yaw_(start_yaw),
+      params_(params),
+      seed_(seed),
+      map_([&] {
+        mapping::MapBuilderParams p = params.map;
+        p.sender_id = static_cast<std::uint32_t>(id);
+        return p;
+      }()),
+      map_rng_(Rng::ForStream(seed, 0x4d6170ULL + static_cast<std::uint64_t>(id))),
+      last_yaw_(start_yaw) {
+  formation_.Validate();
+  params_.Validate();
+  CANOPY_REQUIRE(static_cast<int>(start_positions_W.size()) == formation_.num_agents(),
+                 "start_positions_W has " << start_positions_W.size() << " entries for "
+                                          << formation_.num_agents() << " agents");
+  CANOPY_REQUIRE(id >= 0 && id < formation_.num_agents(), "id = " << id << " out of range");
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const auto& s : start_positions_W) centre += s;
+  map_.Recenter(centre / static_cast<double>(start_positions_W.size()));
+}
+
+std::vector<std::uint8_t> Autopilot::OnDepthFrame(double t, const Eigen::Vector3d& origin_W,
+                                                  std::span<const Eigen::Vector3d> points_W) {
+  const double t0 = NowMs();
+  std::vector<std::uint8_t> bytes = map_.OnOwnFrame(t, origin_W, points_W, &map_rng_);
+  last_map_ms_ = NowMs() - t0;
+  return bytes;
+}
+
+void Autopilot::OnMapMessage(std::span<const std::uint8_t> bytes) {
+  const double t0 = NowMs();
+  map_.OnMessage(bytes);
+  last_map_ms_ = NowMs() - t0;
+}
+
+namespace {
+// The plan in force at time t: the pending one once its start time has come.
+const SwarmPlan* PlanAtImpl(const std::optional<SwarmPlan>& active,
+                            const std::optional<SwarmPlan>& pending, double t) {
+  if (pending && t >= pending->t_start) return &*pending;
+  return active ? &*active : nullptr;
+}
+}  // namespace
+
+Autopilot::StartState Autopilot::PlannedState(int agent, double t) const {
+  const TrackingReference r = AgentReference(agent, t);
+  return {r.p_W, r.v_W, r.a_W};
+}
+
+TrackingReference Autopilot::AgentReference(int agent, double t) const {
+  TrackingReference r;
+  if (agent == id_ && braking_ && t >= brake_t0_) {
+    const double speed = brake_from_.v_W.norm();
+    const double stop_time = speed / params_.brake_deceleration;
+    const double tau = std::min(t - brake_t0_, stop_time);
+    const Eigen::Vector3d dir = speed > 1e-9 ? Eigen::Vector3d(brake_from_.v_W / speed)
+                                             : Eigen::Vector3d::Zero();
+    r.p_W = brake_from_.p_W + brake_from_.v_W * tau -
+            0.5 * params_.brake_deceleration * tau * tau * dir;
+    if (t - brake_t0_ < stop_time) {
+      r.v_W = brake_from_.v_W - params_.brake_deceleration * tau * dir;
+      r.a_W = -params_.brake_deceleration * dir;
+    }
+    r.yaw = brake_from_.yaw;
+    return r;
+  }
+  const SwarmPlan* plan = PlanAtImpl(active_, pending_, t);
+  if (!plan) {
+    r.p_W = hover_W_[static_cast<size_t>(agent)];
+    r.yaw = start_yaw_;
+    return r;
+  }
+  const formation::UniformBspline& s = plan->trajectories[static_cast<size_t>(agent)];
+  const double tau = std::max(0.0, t - plan->t_start);
+  if (tau >= s.duration()) {
+    r.p_W = s.Position(s.duration());
+  } else {
+    r.p_W = s.Position(tau);
+    r.v_W = s.Velocity(tau);
+    r.a_W = s.Acceleration(tau);
+    r.j_W = s.Jerk(tau);
+  }
+  return r;
+}
+
+void Autopilot::AdvancePlans(double t) {
+  if (pending_ && t >= pending_->t_start) {
+    active_ = std::move(pending_);
+    pending_.reset();
+  }
+  if (pending_yaw_ && !pending_yaw_->times.empty() && t >= pending_yaw_->times.front()) {
+    active_yaw_ = std::move(pending_yaw_);
+    pending_yaw_.reset();
+  }
+}
+
+double Autopilot::PlannedYaw(double t) const {
+  if (active_yaw_ && !active_yaw_->times.empty()) {
+    return active_sensing::InterpolateYaw(*active_yaw_, id_, t);
+  }
+  return start_yaw_;
+}
+
+TrackingReference Autopilot::Reference(double t) {
+  AdvancePlans(t);
+  TrackingReference r = AgentReference(id_, t);
+  if (!(braking_ && t >= brake_t0_)) {
+    const double target = PlannedYaw(t);
+    // Slope of the piecewise-linear yaw plan, limited to what the airframe can follow.
+    double rate = 0.0;
+    if (active_yaw_ && active_yaw_->times.size() >= 2) {
+      const double h = 1e-3;
+      rate = WrapAngle(active_sensing::InterpolateYaw(*active_yaw_, id_, t + h) - target) / h;
+      rate = std::clamp(rate, -params_.max_yaw_rate, params_.max_yaw_rate);
+    }
+    r.yaw = target;
+    r.yaw_rate = rate;
+  }
+  last_yaw_ = r.yaw;
+  return r;
+}
+
+std::vector<std::uint8_t> Autopilot::BeginTick(std::uint32_t tick, double t_tick) {
+  tick_ = tick;
+  tick_t_start_ = t_tick + params_.lead_time;
+  tick_states_.clear();
+  std::erase_if(candidates_, [&](const formation::FormationCandidate& c) { return c.tick != tick; });
+  const StartState own = PlannedState(id_, tick_t_start_);
+  tick_states_[id_] = own;
+  return SerializeStateMessage(static_cast<std::uint32_t>(id_), tick, tick_t_start_, own.p_W,
+                               own.v_W, own.a_W);
+}
+
+void Autopilot::OnStateMessage(std::span<const std::uint8_t> bytes) {
+  const std::optional<StateMessage> m = ParseStateMessage(bytes);
+  if (!m || m->tick != tick_ || static_cast<int>(m->sender) >= num_agents() ||
+      static_cast<int>(m->sender) == id_) {
+    return;
+  }
+  tick_states_[static_cast<int>(m->sender)] = StartState{m->p_W, m->v_W, m->a_W};
+}
+
+std::vector<std::uint8_t> Autopilot::PlanTick(std::uint32_t tick) {
+  CANOPY_CHECK(tick == tick_);
+  formation::FormationPlanRequest request;
+  request.formation = formation_;
+  request.goal_W = goal_W_;
+  request.planner_id = static_cast<std::uint32_t>(id_);
+  request.t_start = tick_t_start_;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (int j = 0; j < num_agents(); ++j) {
+    auto it = tick_states_.find(j);
+    const StartState s = it != tick_states_.end() ? it->second : PlannedState(j, tick_t_start_);
+    request.starts.push_back({s.p_W, s.v_W, s.a_W});
+    centre += s.p_W;
+  }
+  centre /= static_cast<double>(num_agents());
+  if ((centre - goal_W_).norm() < params_.goal_reached_distance) goal_reached_ = true;
+  if (goal_reached_) return {};
+  const double t0 = NowMs();
+  map_.Recenter(centre);
+  map_.UpdateEsdf();
+  last_esdf_ms_ = NowMs() - t0;
+  request.map = &map_.esdf();
+  Rng rng = Rng::ForStream(seed_, (static_cast<std::uint64_t>(tick) << 16) ^
+                                      (0x504c414eULL + static_cast<std::uint64_t>(id_)));
+  const double t1 = NowMs();
+  formation::FormationPlan plan = formation::PlanFormation(request, params_.planner, &rng);
+  last_plan_ms_ = NowMs() - t1;
+  last_own_plan_ = plan;
+  if (plan.trajectories.empty() ||
+      (plan.status != formation::PlanStatus::kOk && plan.status != formation::PlanStatus::kUnsafe) ||
+      !std::isfinite(plan.cost)) {
+    return {};
+  }
+  const double cost = plan.status == formation::PlanStatus::kOk ? plan.cost : plan.cost + kUnsafePenalty;
+  formation::FormationCandidate own = formation::MakeFormationCandidate(
+      tick, static_cast<std::uint32_t>(id_), cost, plan.trajectories);
+  candidates_.push_back(own);
+  return formation::SerializeFormationCandidate(own);
+}
+
+void Autopilot::OnCandidateMessage(std::span<const std::uint8_t> bytes) {
+  std::optional<formation::FormationCandidate> c = formation::ParseFormationCandidate(bytes);
+  if (!c || c->tick != tick_ || c->num_agents != num_agents() ||
+      static_cast<int>(c->sender) == id_) {
+    return;
+  }
+  for (const auto& held : candidates_) {
+    if (held.sender == c->sender && held.tick == c->tick) return;
+  }
+  candidates_.push_back(std::move(*c));
+}
+
+bool Autopilot::ActiveUnsafe(double t) const {
+  const SwarmPlan* plan = PlanAtImpl(active_, pending_, t);
+  if (!plan) return false;
+  const formation::UniformBspline& s = plan->trajectories[static_cast<size_t>(id_)];
+  for (double tau = std::max(0.0, t - plan->t_start); tau <= s.duration(); tau += 0.05) {
+    const Eigen::Vector3d p = s.Position(tau);
+    if (map_.esdf().InMap(p) && map_.esdf().Distance(p) < params_.brake_clearance) return true;
+  }
+  return false;
+}
+
+void Autopilot::StartBraking(double t) {
+  if (braking_) return;
+  brake_from_ = AgentReference(id_, t);
+  brake_from_.yaw = last_yaw_;
+  brake_t0_ = t;
+  braking_ = true;
+}
+
+AdoptResult Autopilot::Adopt(std::uint32_t tick) {
+  AdoptResult result;
+  std::vector<formation::FormationCandidate> pool;
+  for (const auto& c : candidates_) {
+    if (c.tick != tick) continue;
+    if (params_.consensus == ConsensusMode::kOwnResult && static_cast<int>(c.sender) != id_) continue;
+    pool.push_back(c);
+  }
+  result.num_candidates = static_cast<int>(pool.size());
+  const std::optional<size_t> best = formation::SelectLowestCost(pool, tick);
+  if (best) {
+    const formation::FormationCandidate& c = pool[*best];
+    SwarmPlan plan;
+    plan.trajectories = formation::TrajectoriesOf(c);
+    plan.t_start = tick_t_start_;
+    plan.tick = tick;
+    plan.sender = c.sender;
+    plan.cost = c.cost;
+    pending_ = std::move(plan);
+    braking_ = false;
+    result.adopted = true;
+    result.sender = c.sender;
+    result.cost = c.cost;
+    return result;
+  }
+  if (!goal_reached_ && ActiveUnsafe(tick_t_start_)) {
+    StartBraking(tick_t_start_);
+    result.braking = true;
+  }
+  return result;
+}
+
+std::optional<active_sensing::YawPlanRequest> Autopilot::MakeYawRequest() const {
+  if (!PlanAtImpl(active_, pending_, tick_t_start_)) return std::nullopt;
+  active_sensing::YawPlanRequest req;
+  const int n = num_agents();
+  for (int k = 0; k < params_.yaw_plan_points; ++k) {
+    const double t = tick_t_start_ + k * params_.yaw_plan_spacing;
+    req.times.push_back(t);
+    std::vector<Eigen::Vector3d> p(static_cast<size_t>(n)), v(static_cast<size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      const TrackingReference r = AgentReference(i, t);
+      p[static_cast<size_t>(i)] = r.p_W;
+      v[static_cast<size_t>(i)] = r.v_W;
+    }
+    req.p_W.push_back(std::move(p));
+    req.v_W.push_back(std::move(v));
+  }
+  for (int i = 0; i < n; ++i) {
+    const active_sensing::YawPlan* yaw =
+        pending_yaw_ ? &*pending_yaw_ : (active_yaw_ ? &*active_yaw_ : nullptr);
+    req.current_yaw.push_back(yaw ? active_sensing::InterpolateYaw(*yaw, i, tick_t_start_)
+                                  : WrapAngle(start_yaw_));
+  }
+  req.camera = params_.camera;
+  req.map = &map_.grid();
+  return req;
+}
+
+void Autopilot::SetYawPlan(const active_sensing::YawPlan& plan) {
+  CANOPY_REQUIRE(!plan.times.empty(), "empty yaw plan");
+  CANOPY_REQUIRE(static_cast<int>(plan.yaw.front().size()) == num_agents(),
+                 "yaw plan has " << plan.yaw.front().size() << " agents, expected "
+                                 << num_agents());
+  std::vector<double> current;
+  for (int i = 0; i < num_agents(); ++i) {
+    const active_sensing::YawPlan* yaw =
+        pending_yaw_ ? &*pending_yaw_ : (active_yaw_ ? &*active_yaw_ : nullptr);
+    current.push_back(yaw ? active_sensing::InterpolateYaw(*yaw, i, plan.times.front())
+                          : WrapAngle(start_yaw_));
+  }
+  // The first decision time is the plan start; rate-limit from the yaw flown just before it.
+  pending_yaw_ = active_sensing::RateLimitYaw(plan, current, plan.times.front() - params_.lead_time,
+                                              params_.max_yaw_rate);
+}
+
+}  // namespace canopy::planner

@@ -1,0 +1,188 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "planner/active_sensing/yaw_plan.h"
+#include "planner/formation/formation.h"
+#include "planner/formation/formation_planner.h"
+#include "planner/formation/stgo.h"
+#include "planner/mapping/map_builder.h"
+
+namespace canopy::planner {
+
+/// How a UAV picks the trajectories it flies after a planning tick.
+enum class ConsensusMode {
+  kStgo,       ///< Adopt the lowest-cost candidate of all UAVs (the paper's STGO).
+  kOwnResult,  ///< Fly its own result (the paper's "GMM only" ablation).
+};
+
+/// How a UAV chooses its yaw.
+enum class YawPolicy {
+  kDpso,      ///< Active sensing: Theta planned by distributed PSO (Sec. IV).
+  kVelocity,  ///< The paper's baseline: yaw = velocity heading.
+};
+
+/// Configuration of one UAV's onboard stack.
+struct AutopilotParams {
+  mapping::MapBuilderParams map;                   ///< Mapping and map sharing.
+  formation::FormationPlannerParams planner;       ///< Formation motion planning.
+  active_sensing::YawPlannerConfig yaw;            ///< Active sensing (DPSO and weights).
+  active_sensing::CameraFrustum camera;            ///< The camera the yaw planner reasons about.
+  ConsensusMode consensus = ConsensusMode::kStgo;  ///< See ConsensusMode.
+  YawPolicy yaw_policy = YawPolicy::kDpso;         ///< See YawPolicy.
+  double lead_time = 0.25;        ///< A tick's plan starts this long after the tick, s, > 0.
+  int yaw_plan_points = 5;        ///< m: yaw decision times along the trajectories, >= 1.
+  double yaw_plan_spacing = 0.5;  ///< Time between yaw decision times, s, > 0.
+  double max_yaw_rate = 1.5;      ///< Yaw reference rate limit, rad/s, > 0.
+  double brake_deceleration = 2.5;  ///< Deceleration of an emergency stop, m/s^2, > 0.
+  double brake_clearance = 0.15;  ///< Brake when the flown trajectory comes closer than this to
+                                  ///< an obstacle of the own map, m, >= 0.
+  double goal_reached_distance = 0.5;  ///< Formation centre within this of the goal: no more
+                                       ///< planning, m, > 0.
+  void Validate() const;
+};
+
+/// Setpoint for the vehicle's tracking controller (flat outputs), W.
+struct TrackingReference {
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();
+  Eigen::Vector3d v_W = Eigen::Vector3d::Zero();
+  Eigen::Vector3d a_W = Eigen::Vector3d::Zero();
+  Eigen::Vector3d j_W = Eigen::Vector3d::Zero();
+  double yaw = 0.0;
+  double yaw_rate = 0.0;
+};
+
+/// What Adopt did.
+struct AdoptResult {
+  bool adopted = false;         ///< A new plan was adopted for this tick.
+  std::uint32_t sender = 0;     ///< Whose candidate.
+  double cost = 0.0;
+  int num_candidates = 0;       ///< Candidates held for the tick.
+  bool braking = false;         ///< No plan adopted and the current one was unsafe: braking.
+};
+
+/// Trajectories of all agents that a UAV flies by (the adopted candidate).
+struct SwarmPlan {
+  std::vector<formation::UniformBspline> trajectories;  ///< One per agent.
+  double t_start = 0.0;    ///< Absolute time of spline time 0, s.
+  std::uint32_t tick = 0;
+  std::uint32_t sender = 0;
+  double cost = 0.0;
+};
+
+/// One UAV's onboard autonomy: its map (own frames through its own GMM, received messages),
+/// synchronous formation planning with STGO, and its yaw plan. Simulator-agnostic: it sees
+/// point clouds, message bytes and times, and returns references and message bytes.
+///
+/// A planning tick runs in three phases that the caller schedules (with network latency in
+/// between): BeginTick (broadcast own start state) -> PlanTick (solve for all agents, broadcast
+/// the candidate) -> Adopt (lowest cost wins). The plan takes effect lead_time after the tick,
+/// so the reference stays continuous.
+class Autopilot {
+ public:
+  /// `start_positions_W`: every agent's start position (formation order); the UAV hovers at its
+  /// own until the first plan. `seed` seeds the GMM initialisation and the planner perturbation.
+  Autopilot(int id, const formation::Formation& formation, const Eigen::Vector3d& goal_W,
+            const std::vector<Eigen::Vector3d>& start_positions_W, double start_yaw,
+            const AutopilotParams& params, std::uint64_t seed);
+
+  int id() const { return id_; }
+  int num_agents() const { return formation_.num_agents(); }
+
+  // Perception.
+  /// Fits the frame, inserts it, returns the map message to broadcast (empty: nothing to send).
+  std::vector<std::uint8_t> OnDepthFrame(double t, const Eigen::Vector3d& origin_W,
+                                         std::span<const Eigen::Vector3d> points_W);
+  /// A received map message; malformed ones are counted and ignored.
+  void OnMapMessage(std::span<const std::uint8_t> bytes);
+
+  // Planning tick.
+  /// Starts tick `tick` at time t_tick; returns the own start-state message to broadcast.
+  std::vector<std::uint8_t> BeginTick(std::uint32_t tick, double t_tick);
+  void OnStateMessage(std::span<const std::uint8_t> bytes);
+  /// Recentres the map, updates the ESDF and solves for all agents; returns the candidate
+  /// message to broadcast (empty when the goal is reached and no planning is needed).
+  std::vector<std::uint8_t> PlanTick(std::uint32_t tick);
+  void OnCandidateMessage(std::span<const std::uint8_t> bytes);
+  /// Adopts the lowest-cost candidate held for `tick` (ties: lowest sender).
+  AdoptResult Adopt(std::uint32_t tick);
+
+  // Yaw.
+  /// The yaw planning problem over the plan adopted at the last tick (null map: fill in).
+  std::optional<active_sensing::YawPlanRequest> MakeYawRequest() const;
+  /// Sets the yaw plan (from DPSO or the velocity policy); it takes effect with the plan.
+  void SetYawPlan(const active_sensing::YawPlan& plan);
+
+  /// Reference for the own controller at time t (advances to pending plans whose time came).
+  TrackingReference Reference(double t);
+  /// Reference of any agent under the plan this UAV flies by (for logging and start states).
+  TrackingReference AgentReference(int agent, double t) const;
+
+  const mapping::MapBuilder& map() const { return map_; }
+  mapping::MapBuilder& mutable_map() { return map_; }
+  const std::optional<SwarmPlan>& active_plan() const { return active_; }
+  const std::optional<formation::FormationPlan>& last_own_plan() const { return last_own_plan_; }
+  bool goal_reached() const { return goal_reached_; }
+  bool braking() const { return braking_; }
+  const AutopilotParams& params() const { return params_; }
+  /// Wall time of the last calls, ms (timing measurements only).
+  double last_map_ms() const { return last_map_ms_; }
+  double last_esdf_ms() const { return last_esdf_ms_; }
+  double last_plan_ms() const { return last_plan_ms_; }
+
+ private:
+  struct StartState {
+    Eigen::Vector3d p_W, v_W, a_W;
+  };
+  void AdvancePlans(double t);
+  StartState PlannedState(int agent, double t) const;
+  double PlannedYaw(double t) const;
+  bool ActiveUnsafe(double t) const;
+  void StartBraking(double t);
+
+  int id_;
+  formation::Formation formation_;
+  Eigen::Vector3d goal_W_;
+  std::vector<Eigen::Vector3d> hover_W_;
+  double start_yaw_;
+  AutopilotParams params_;
+  std::uint64_t seed_;
+  mapping::MapBuilder map_;
+  Rng map_rng_;
+  std::optional<SwarmPlan> active_;
+  std::optional<SwarmPlan> pending_;
+  std::optional<active_sensing::YawPlan> active_yaw_;
+  std::optional<active_sensing::YawPlan> pending_yaw_;
+  std::optional<formation::FormationPlan> last_own_plan_;
+  std::uint32_t tick_ = 0;
+  double tick_t_start_ = 0.0;
+  std::map<int, StartState> tick_states_;
+  std::vector<formation::FormationCandidate> candidates_;
+  bool goal_reached_ = false;
+  bool braking_ = false;
+  double brake_t0_ = 0.0;
+  TrackingReference brake_from_;
+  double last_yaw_ = 0.0;
+  double last_map_ms_ = 0.0, last_esdf_ms_ = 0.0, last_plan_ms_ = 0.0;
+};
+
+/// Start-state message of a planning tick (sender, tick, time, p/v/a as float64).
+std::vector<std::uint8_t> SerializeStateMessage(std::uint32_t sender, std::uint32_t tick,
+                                                double t, const Eigen::Vector3d& p_W,
+                                                const Eigen::Vector3d& v_W,
+                                                const Eigen::Vector3d& a_W);
+struct StateMessage {
+  std::uint32_t sender = 0, tick = 0;
+  double t = 0.0;
+  Eigen::Vector3d p_W, v_W, a_W;
+};
+/// Parses a state message; std::nullopt for malformed bytes (never reads out of bounds).
+std::optional<StateMessage> ParseStateMessage(std::span<const std::uint8_t> bytes);
+
+}  // namespace canopy::planner

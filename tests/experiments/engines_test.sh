@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# Batch engines: local, GNU parallel and a single-node Slurm on loopback give identical
+# summaries for the same seeds, and a resumed batch equals an uninterrupted one.
+#   engines_test.sh CANOPY_EXE
+set -euo pipefail
+canopy="$1"
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+work="$(mktemp -d /tmp/canopy_engines.XXXXXX)"
+cleanup() {
+  if [[ -n "${slurm_started:-}" ]]; then slurm_local_stop "$work/slurm"; fi
+  rm -rf "$work"
+}
+trap cleanup EXIT
+
+scenario="$work/short.yaml"
+cat > "$scenario" <<YAML
+name: engines_short
+seed: 100
+world: {generator: empty}
+mission: {mode: reference, num_uavs: 2, spacing: 3.0, time_limit_s: 1.0,
+          reference: {type: circle, radius: 1.0, peak_speed: 1.0}}
+rates: {record_hz: 20}
+YAML
+
+fail() { echo "engines_test: FAIL: $*" >&2; exit 1; }
+
+"$canopy" batch "$scenario" --trials 4 --jobs 2 --engine local --out "$work/local"
+[[ -f "$work/local/summary.csv" ]] || fail "local: no summary.csv"
+[[ $(tail -n +2 "$work/local/summary.csv" | wc -l) -eq 4 ]] || fail "local: expected 4 rows"
+
+# Resume: 2 trials, then 4 with the first two kept, equals the uninterrupted run.
+"$canopy" batch "$scenario" --trials 2 --engine local --out "$work/resumed"
+stamp=$(stat -c %Y "$work/resumed/trial_0000/metrics.json")
+"$canopy" batch "$scenario" --trials 4 --engine local --out "$work/resumed" 2> "$work/resume.log"
+grep -q "resuming, 2 trials already done" "$work/resume.log" || fail "resume not detected"
+[[ $(stat -c %Y "$work/resumed/trial_0000/metrics.json") == "$stamp" ]] || fail "trial 0 was rerun"
+cmp "$work/local/summary.csv" "$work/resumed/summary.csv" || fail "resumed != uninterrupted"
+
+# GNU parallel.
+if ! command -v parallel >/dev/null; then fail "GNU parallel not installed (scripts/setup.sh)"; fi
+"$canopy" batch "$scenario" --trials 4 --jobs 2 --engine parallel --out "$work/parallel"
+cmp "$work/local/summary.csv" "$work/parallel/summary.csv" || fail "parallel != local"
+
+# Slurm on loopback.
+if ! command -v slurmctld >/dev/null; then fail "slurm-wlm not installed (scripts/setup.sh)"; fi
+if [[ $(id -u) -ne 0 ]]; then
+  echo "engines_test: slurm part needs root; skipped" >&2
+else
+  # shellcheck source=slurm_local.sh
+  source "$here/slurm_local.sh"
+  slurm_local_start "$work/slurm"
+  slurm_started=1
+  "$canopy" batch "$scenario" --trials 4 --engine slurm --out "$work/slurm_batch"
+  cmp "$work/local/summary.csv" "$work/slurm_batch/summary.csv" || fail "slurm != local"
+fi
+
+# Report from the small batches (a directory of batches).
+mkdir -p "$work/set"
+cp -r "$work/local" "$work/set/local"
+cp -r "$work/parallel" "$work/set/parallel"
+"$canopy" report "$work/set"
+[[ -s "$work/set/report.md" ]] || fail "no report.md"
+[[ -s "$work/set/plots/success.png" ]] || fail "no success plot"
+grep -q "| local | 4 |" "$work/set/report.md" || fail "report lacks the local row"
+echo "engines_test: 1 passed, 0 failed"
