@@ -1,4 +1,7 @@
-# Placeholder until the physics sources land.
-add_library(canopy_physics INTERFACE)
-add_library(canopy::physics ALIAS canopy_physics)
-target_include_directories(canopy_physics INTERFACE ${PROJECT_SOURCE_DIR})
+# The only library that sees Bullet (double-precision build, linked privately).
+canopy_add_library(physics
+  SOURCES
+    world.cc
+    world_raycast.cc
+  DEPS canopy::world_gen canopy::common Eigen3::Eigen
+  PRIVATE_DEPS PkgConfig::BULLET)
