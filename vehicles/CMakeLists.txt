@@ -1,4 +1,7 @@
-# Placeholder until the vehicles sources land.
-add_library(canopy_vehicles INTERFACE)
-add_library(canopy::vehicles ALIAS canopy_vehicles)
-target_include_directories(canopy_vehicles INTERFACE ${PROJECT_SOURCE_DIR})
+canopy_add_library(vehicles
+  SOURCES
+    quadrotor_model.cc
+    quadrotor.cc
+    se3_controller.cc
+    depth_camera.cc
+  DEPS canopy::physics canopy::world_gen canopy::common Eigen3::Eigen)

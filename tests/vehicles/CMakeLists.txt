@@ -1,0 +1,3 @@
+canopy_add_test(vehicles_test
+  SOURCES se3_controller_test.cc
+  DEPS canopy::vehicles canopy::physics canopy::world_gen canopy::common)

@@ -1,0 +1,179 @@
+#include "vehicles/se3_controller.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <memory>
+
+#include "common/angles.h"
+#include "tests/vehicles/closed_loop.h"
+#include "world_gen/generators.h"
+
+namespace canopy::vehicles {
+namespace {
+
+using testing::FlyClosedLoop;
+using testing::StartAt;
+
+class Se3ControllerTest : public ::testing::TestWithParam<QuadrotorParams> {
+ protected:
+  Se3ControllerTest()
+      : model_(std::make_shared<QuadrotorModel>(GetParam())),
+        gains_(Se3ControllerParams::For(*model_)),
+        world_(world_gen::GenerateEmpty({}).world) {}
+  std::shared_ptr<const QuadrotorModel> model_;
+  Se3ControllerParams gains_;
+  physics::World world_;
+};
+
+FlatOutput Hold(const Eigen::Vector3d& p_W, double yaw = 0.0) {
+  FlatOutput r;
+  r.p_W = p_W;
+  r.yaw = yaw;
+  return r;
+}
+
+TEST_P(Se3ControllerTest, HoverHoldsAtTheAnalyticRotorSpeed) {
+  const Eigen::Vector3d p0(0, 0, 2);
+  Quadrotor q(model_, &world_, StartAt(p0));
+  const auto log = FlyClosedLoop(&world_, &q, gains_, [&](double) { return Hold(p0); }, 3.0);
+  const double w_hover = std::sqrt(model_->mass() * kGravity / (4.0 * model_->kf()));
+  EXPECT_NEAR(model_->HoverSpeed(), w_hover, 1e-12 * w_hover);
+  for (std::size_t k = log.t.size() / 2; k < log.t.size(); ++k) {
+    for (int i = 0; i < 4; ++i) EXPECT_NEAR(log.rotor_speeds[k][i], w_hover, 0.01 * w_hover);
+    EXPECT_NEAR((log.states[k].p_W - p0).norm(), 0.0, 1e-3);
+  }
+}
+
+TEST_P(Se3ControllerTest, OneMetreStepSettlesWithin2sAndOvershootsLessThan10Percent) {
+  const Eigen::Vector3d p0(0, 0, 2);
+  Quadrotor q(model_, &world_, StartAt(p0));
+  const Eigen::Vector3d goal = p0 + Eigen::Vector3d::UnitX();
+  const auto log = FlyClosedLoop(&world_, &q, gains_, [&](double) { return Hold(goal); }, 4.0);
+  double overshoot = 0.0;
+  double last_outside = 0.0;  // last time the error exceeded 5 % of the step
+  double max_tilt = 0.0;
+  for (std::size_t k = 0; k < log.t.size(); ++k) {
+    overshoot = std::max(overshoot, log.states[k].p_W.x() - goal.x());
+    max_tilt = std::max(max_tilt, std::acos((log.states[k].q_WB * Eigen::Vector3d::UnitZ()).z()));
+    if ((log.states[k].p_W - goal).norm() > 0.05) last_outside = log.t[k];
+  }
+  EXPECT_LT(overshoot, 0.1);
+  EXPECT_GT(max_tilt, 0.1);  // it did fly the step
+  EXPECT_LT(max_tilt, gains_.max_tilt + 0.05);
+  EXPECT_LT(last_outside, 2.0);
+  EXPECT_NEAR((log.states.back().p_W - goal).norm(), 0.0, 5e-3);
+}
+
+// Figure-eight (Gerono lemniscate) at 2 m/s peak: p = c + (A sin wt, B sin 2wt, 0).
+FlatOutput FigureEight(double t) {
+  const double A = 3.0, B = 1.5;
+  const double w = 2.0 / std::sqrt(A * A + 4.0 * B * B);  // peak speed at t = 0
+  FlatOutput r;
+  r.p_W = Eigen::Vector3d(A * std::sin(w * t), B * std::sin(2 * w * t), 2.0);
+  r.v_W = Eigen::Vector3d(A * w * std::cos(w * t), 2 * B * w * std::cos(2 * w * t), 0.0);
+  r.a_W = Eigen::Vector3d(-A * w * w * std::sin(w * t), -4 * B * w * w * std::sin(2 * w * t), 0.0);
+  r.j_W = Eigen::Vector3d(-A * w * w * w * std::cos(w * t),
+                          -8 * B * w * w * w * std::cos(2 * w * t), 0.0);
+  return r;
+}
+
+TEST_P(Se3ControllerTest, TracksAFigureEightAt2MetresPerSecondWithin5cmRms) {
+  const FlatOutput r0 = FigureEight(0.0);
+  EXPECT_NEAR(r0.v_W.norm(), 2.0, 1e-12);
+  Quadrotor q(model_, &world_, StartAt(r0.p_W, r0.v_W));
+  const double period = 2.0 * M_PI / (2.0 / std::sqrt(9.0 + 9.0));
+  const auto log = FlyClosedLoop(&world_, &q, gains_, FigureEight, period);
+  double sum2 = 0.0;
+  double peak_speed = 0.0;
+  for (std::size_t k = 0; k < log.t.size(); ++k) {
+    sum2 += (log.states[k].p_W - log.refs[k].p_W).squaredNorm();
+    peak_speed = std::max(peak_speed, log.states[k].v_W.norm());
+  }
+  const double rms = std::sqrt(sum2 / log.t.size());
+  EXPECT_LT(rms, 0.05) << GetParam().name;
+  EXPECT_GT(peak_speed, 1.9);
+  RecordProperty("figure_eight_rms_m", std::to_string(rms));
+}
+
+TEST_P(Se3ControllerTest, YawTracksAOneRadianPerSecondRamp) {
+  const Eigen::Vector3d p0(0, 0, 2);
+  Quadrotor q(model_, &world_, StartAt(p0));
+  auto ramp = [&](double t) {
+    FlatOutput r = Hold(p0, WrapAngle(1.0 * t));
+    r.yaw_rate = 1.0;
+    return r;
+  };
+  const auto log = FlyClosedLoop(&world_, &q, gains_, ramp, 6.0);
+  for (std::size_t k = 0; k < log.t.size(); ++k) {
+    if (log.t[k] < 2.0) continue;
+    const Eigen::Vector3d x_B = log.states[k].q_WB * Eigen::Vector3d::UnitX();
+    const double yaw = std::atan2(x_B.y(), x_B.x());
+    ASSERT_LT(std::abs(WrapAngle(yaw - log.refs[k].yaw)), 0.05) << "t " << log.t[k];
+    ASSERT_NEAR(log.states[k].w_B.z(), 1.0, 0.05) << "t " << log.t[k];
+    ASSERT_LT((log.states[k].p_W - p0).norm(), 0.02);
+  }
+}
+
+TEST_P(Se3ControllerTest, ClosedLoopIsBitIdenticalAcrossRuns) {
+  auto run = [&] {
+    physics::World world(world_gen::GenerateEmpty({}).world);
+    const FlatOutput r0 = FigureEight(0.0);
+    Quadrotor q(model_, &world, StartAt(r0.p_W, r0.v_W));
+    return FlyClosedLoop(&world, &q, gains_, FigureEight, 2.0).states.back();
+  };
+  const physics::BodyState a = run();
+  const physics::BodyState b = run();
+  EXPECT_EQ(0, std::memcmp(a.p_W.data(), b.p_W.data(), 3 * sizeof(double)));
+  EXPECT_EQ(0, std::memcmp(a.q_WB.coeffs().data(), b.q_WB.coeffs().data(), 4 * sizeof(double)));
+}
+
+INSTANTIATE_TEST_SUITE_P(Presets, Se3ControllerTest,
+                         ::testing::Values(QuadrotorParams::Default980g(),
+                                           QuadrotorParams::Crazyflie2x()),
+                         [](const auto& info) { return info.param.name; });
+
+TEST(Se3ControllerFeedForwardTest, JerkGivesTheFlatnessBodyRate) {
+  const QuadrotorModel model(QuadrotorParams::Default980g());
+  const Se3ControllerParams gains = Se3ControllerParams::For(model);
+  physics::BodyState s = StartAt(Eigen::Vector3d(0, 0, 1));
+  FlatOutput r = Hold(s.p_W);
+  r.j_W = Eigen::Vector3d(2.0, -1.0, 0.0);
+  r.yaw_rate = 0.3;
+  const ControlOutput u = ComputeControl(model, gains, s, r);
+  // Level, hovering: h = j / g; p = -h . y_B, q = h . x_B, r = yaw_rate.
+  EXPECT_NEAR(u.w_B_desired.x(), -1.0 / kGravity * -1.0, 1e-12);
+  EXPECT_NEAR(u.w_B_desired.y(), 2.0 / kGravity, 1e-12);
+  EXPECT_NEAR(u.w_B_desired.z(), 0.3, 1e-12);
+  EXPECT_NEAR(u.thrust, model.mass() * kGravity, 1e-12);
+  // The rate error is zero-feedback only once the body turns at the desired rate.
+  s.w_B = u.w_B_desired;
+  const ControlOutput u2 = ComputeControl(model, gains, s, r);
+  const Eigen::Vector3d gyro = s.w_B.cross(model.inertia_B().cwiseProduct(s.w_B)) -
+                               model.inertia_B().cwiseProduct(s.w_B.cross(s.w_B));
+  EXPECT_NEAR((u2.torque_B - gyro).norm(), 0.0, 1e-12);
+}
+
+TEST(Se3ControllerParamsTest, RejectsNonPositiveGainsNamingThem) {
+  Se3ControllerParams g = Se3ControllerParams::For(QuadrotorModel(QuadrotorParams::Crazyflie2x()));
+  EXPECT_NO_THROW(g.Validate());
+  g.kR.y() = -1.0;
+  try {
+    g.Validate();
+    ADD_FAILURE();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("kR[1]"), std::string::npos) << e.what();
+  }
+  g = Se3ControllerParams::For(QuadrotorModel(QuadrotorParams::Crazyflie2x()));
+  g.max_tilt = 2.0;
+  try {
+    g.Validate();
+    ADD_FAILURE();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("max_tilt"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace canopy::vehicles
