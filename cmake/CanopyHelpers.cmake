@@ -1,6 +1,11 @@
 # Helpers shared by every folder: warnings, libraries, tests.
 
 set(CANOPY_WARNINGS -Wall -Wextra -Wpedantic)
+# GCC 12 reports false -Wrestrict errors inside libstdc++ for `"literal" + std::string`
+# (GCC bug 105329, fixed in GCC 13); every other -Wall warning stays on.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  list(APPEND CANOPY_WARNINGS -Wno-restrict)
+endif()
 
 function(canopy_set_warnings target)
   target_compile_options(${target} PRIVATE ${CANOPY_WARNINGS})

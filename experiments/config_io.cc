@@ -1,5 +1,7 @@
 #include "experiments/config_io.h"
 
+#include <fmt/format.h>
+
 #include <sstream>
 
 namespace canopy::experiments {
@@ -147,8 +149,13 @@ void YamlReader::Field(const char* key, std::vector<Eigen::Vector3d>& value, Ran
   }
 }
 
+namespace {
+// Shortest text that reads back to the same double.
+std::string Shortest(double x) { return fmt::format("{}", x); }
+}  // namespace
+
 void YamlWriter::Field(const char* key, const double& value, Range) {
-  *out_ << YAML::Key << key << YAML::Value << value;
+  *out_ << YAML::Key << key << YAML::Value << Shortest(value);
 }
 void YamlWriter::Field(const char* key, const int& value, Range) {
   *out_ << YAML::Key << key << YAML::Value << value;
@@ -163,12 +170,12 @@ void YamlWriter::Field(const char* key, const std::string& value) {
   *out_ << YAML::Key << key << YAML::Value << value;
 }
 void YamlWriter::Field(const char* key, const Eigen::Vector2d& value, Range) {
-  *out_ << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq << value.x()
-        << value.y() << YAML::EndSeq;
+  *out_ << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq << Shortest(value.x())
+        << Shortest(value.y()) << YAML::EndSeq;
 }
 void YamlWriter::Field(const char* key, const Eigen::Vector3d& value, Range) {
-  *out_ << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq << value.x()
-        << value.y() << value.z() << YAML::EndSeq;
+  *out_ << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq << Shortest(value.x())
+        << Shortest(value.y()) << Shortest(value.z()) << YAML::EndSeq;
 }
 void YamlWriter::Field(const char* key, const std::optional<Eigen::Vector3d>& value, Range r) {
   if (value) Field(key, *value, r);
@@ -176,7 +183,8 @@ void YamlWriter::Field(const char* key, const std::optional<Eigen::Vector3d>& va
 void YamlWriter::Field(const char* key, const std::vector<Eigen::Vector3d>& value, Range) {
   *out_ << YAML::Key << key << YAML::Value << YAML::BeginSeq;
   for (const Eigen::Vector3d& p : value) {
-    *out_ << YAML::Flow << YAML::BeginSeq << p.x() << p.y() << p.z() << YAML::EndSeq;
+    *out_ << YAML::Flow << YAML::BeginSeq << Shortest(p.x()) << Shortest(p.y()) << Shortest(p.z())
+          << YAML::EndSeq;
   }
   *out_ << YAML::EndSeq;
 }

@@ -9,6 +9,17 @@ namespace canopy::experiments {
 
 namespace fs = std::filesystem;
 
+namespace {
+// ".<name><suffix><pid>", built by appending (GCC 12 warns falsely on "." + std::string).
+std::string HiddenSibling(const fs::path& dir, const char* suffix) {
+  std::string name(".");
+  name.append(dir.filename().string());
+  name.append(suffix);
+  name.append(std::to_string(::getpid()));
+  return name;
+}
+}  // namespace
+
 void WriteFileAtomic(const fs::path& path, const std::string& contents) {
   const fs::path tmp = path.string() + ".tmp" + std::to_string(::getpid());
   {
@@ -30,7 +41,7 @@ RunDirectoryWriter::RunDirectoryWriter(fs::path final_dir) : final_dir_(std::mov
   if (final_dir_.filename().empty()) final_dir_ = final_dir_.parent_path();
   const fs::path parent = final_dir_.has_parent_path() ? final_dir_.parent_path() : fs::path(".");
   fs::create_directories(parent);
-  temp_dir_ = parent / ("." + final_dir_.filename().string() + ".partial" + std::to_string(::getpid()));
+  temp_dir_ = parent / HiddenSibling(final_dir_, ".partial");
   fs::remove_all(temp_dir_);
   fs::create_directories(temp_dir_);
 }
@@ -50,7 +61,7 @@ void RunDirectoryWriter::Commit() {
   std::error_code ec;
   fs::path old;
   if (fs::exists(final_dir_)) {
-    old = final_dir_.parent_path() / ("." + final_dir_.filename().string() + ".old" + std::to_string(::getpid()));
+    old = final_dir_.parent_path() / HiddenSibling(final_dir_, ".old");
     fs::remove_all(old);
     fs::rename(final_dir_, old, ec);
     if (ec) throw std::runtime_error("cannot move aside " + final_dir_.string() + ": " + ec.message());

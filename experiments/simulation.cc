@@ -13,13 +13,11 @@
 namespace canopy::experiments {
 namespace {
 
+// Sim time after the last crash before a trial whose UAVs have all crashed ends, s.
+constexpr double kCrashSettleTime = 2.0;
+
 double WallSeconds() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
-double YawOf(const Eigen::Quaterniond& q) {
-  const Eigen::Matrix3d R = q.toRotationMatrix();
-  return std::atan2(R(1, 0), R(0, 0));
 }
 
 }  // namespace
@@ -126,6 +124,7 @@ void Simulation::Crash(int i, const std::string& reason, int other) {
   u.crashed = true;
   u.vehicle->MarkCrashed();
   metrics_.crashed_agents.push_back(i);
+  last_crash_time_ = time();
   LogEvent("crash", i, other, reason);
 }
 
@@ -226,9 +225,10 @@ void Simulation::Step() {
 
 bool Simulation::done() const {
   if (time() >= scenario_.mission.time_limit_s - 0.5 * dt_) return true;
+  // Once every UAV has crashed, keep simulating a little so the fall is logged (and filmed).
   bool all_crashed = true;
   for (const auto& u : uavs_) all_crashed &= u->crashed;
-  return all_crashed;
+  return all_crashed && time() >= last_crash_time_ + kCrashSettleTime;
 }
 
 void Simulation::Run(const std::function<void(const Simulation&)>& on_frame, double frame_rate_hz) {

@@ -88,6 +88,7 @@ class Simulation {
   std::int64_t tracking_samples_ = 0;
   double min_clearance_ = 1e300;
   double wall_start_ = 0.0;
+  double last_crash_time_ = 0.0;
 };
 
 /// Start positions of the UAVs of a scenario (formation slots around the start, or a line for

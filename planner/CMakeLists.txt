@@ -6,7 +6,10 @@ foreach(sub mapping formation active_sensing)
     include(${CMAKE_CURRENT_SOURCE_DIR}/${sub}/sources.cmake)
   endif()
 endforeach()
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/autopilot.cc)
+# The Autopilot ties mapping, formation and active sensing together.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/mapping/sources.cmake AND
+   EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/formation/sources.cmake AND
+   EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/active_sensing/sources.cmake)
   list(APPEND CANOPY_PLANNER_SOURCES autopilot.cc)
 endif()
 

@@ -4,4 +4,5 @@ canopy_add_library(vehicles
     quadrotor.cc
     se3_controller.cc
     depth_camera.cc
+    network.cc
   DEPS canopy::physics canopy::world_gen canopy::common Eigen3::Eigen)

@@ -1,3 +1,4 @@
 canopy_add_test(vehicles_test
   SOURCES se3_controller_test.cc
   DEPS canopy::vehicles canopy::physics canopy::world_gen canopy::common)
+canopy_add_test(network_test SOURCES network_test.cc DEPS canopy::vehicles)
