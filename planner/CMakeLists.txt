@@ -14,7 +14,7 @@ if(CANOPY_PLANNER_SOURCES)
   canopy_add_library(planner
     SOURCES ${CANOPY_PLANNER_SOURCES}
     DEPS canopy::common Eigen3::Eigen Boost::boost
-    PRIVATE_DEPS NLopt::nlopt_cxx)
+    PRIVATE_DEPS NLopt::nlopt)
 else()
   add_library(canopy_planner INTERFACE)
   add_library(canopy::planner ALIAS canopy_planner)

@@ -1,0 +1,91 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "common/random.h"
+#include "planner/mapping/esdf.h"
+#include "planner/mapping/gmm.h"
+#include "planner/mapping/map_message.h"
+#include "planner/mapping/occupancy_grid.h"
+
+namespace canopy::planner::mapping {
+
+/// What a UAV shares of its own frames.
+enum class ShareMode {
+  kGmm,       ///< A GMM message per frame (the paper's method).
+  kRawCloud,  ///< The voxel-downsampled cloud (the bandwidth baseline).
+  kNone,      ///< Nothing: each UAV maps only its own camera.
+};
+
+/// Settings of one UAV's map.
+struct MapBuilderParams {
+  std::uint32_t sender_id = 0;         ///< This UAV's id, written into its messages.
+  ShareMode share_mode = ShareMode::kGmm;  ///< See ShareMode.
+  double voxel_size = 0.1;             ///< Downsampling voxel edge before the fit, m, > 0.
+  EmParams em;                         ///< GMM fit.
+  OccupancyGridParams grid;            ///< Occupancy grid window and sensor model.
+  EsdfParams esdf;                     ///< Distance field.
+  void Validate() const;               ///< Throws std::invalid_argument naming the bad field.
+};
+
+/// Counters of a MapBuilder.
+struct MapBuilderStats {
+  std::int64_t own_frames = 0;         ///< OnOwnFrame calls.
+  std::int64_t messages_inserted = 0;  ///< Received messages parsed and inserted.
+  std::int64_t messages_rejected = 0;  ///< Received messages that failed to parse.
+  int last_num_components = 0;         ///< K of the last own fit (0 when none).
+  int last_em_iterations = 0;          ///< EM iterations of the last own fit.
+  std::int64_t last_num_points = 0;    ///< Points after downsampling of the last own frame.
+};
+
+/// One UAV's map (the mapping part of planner::Autopilot): its own frames go in through its own
+/// GMM exactly as a receiver would rebuild them, received messages go in the same way, so every
+/// UAV that received the same messages (in the same order) holds a bit-identical grid.
+class MapBuilder {
+ public:
+  /// Grid window centred on center_W. Throws std::invalid_argument on bad params.
+  explicit MapBuilder(const MapBuilderParams& params,
+                      const Eigen::Vector3d& center_W = Eigen::Vector3d::Zero());
+
+  /// One own camera frame (sim time t, camera position origin_W, points in W): downsample;
+  /// kGmm: fit (draws from rng), build the message, insert its resampled points and return its
+  /// bytes; kRawCloud: insert the downsampled cloud as received from the float32 message and
+  /// return the raw message; kNone: insert the downsampled cloud, return nothing. A frame with
+  /// no points returns nothing and changes nothing. Throws std::invalid_argument on a null rng
+  /// (kGmm) or non-finite input.
+  std::vector<std::uint8_t> OnOwnFrame(double t, const Eigen::Vector3d& origin_W,
+                                       std::span<const Eigen::Vector3d> points_W,
+                                       canopy::Rng* rng);
+
+  /// A message received from another UAV (GMM or raw cloud): parse, resample (GMM), raycast
+  /// from its sensor origin. Malformed bytes are counted in stats().messages_rejected and
+  /// ignored. Returns true when the message was inserted.
+  bool OnMessage(std::span<const std::uint8_t> bytes);
+
+  /// Moves the map window (OccupancyGrid::Recenter); the next UpdateEsdf recomputes it all.
+  void Recenter(const Eigen::Vector3d& center_W);
+  /// Brings the ESDF up to date; returns the number of cells written.
+  std::int64_t UpdateEsdf();
+
+  const OccupancyGrid& grid() const { return grid_; }
+  const Esdf& esdf() const { return esdf_; }
+  const MapBuilderStats& stats() const { return stats_; }
+  const MapBuilderParams& params() const { return params_; }
+  /// Sequence number the next own frame will carry.
+  std::uint32_t next_sequence() const { return next_sequence_; }
+
+ private:
+  void InsertParsed(std::span<const std::uint8_t> bytes);
+
+  MapBuilderParams params_;
+  OccupancyGrid grid_;
+  Esdf esdf_;
+  MapBuilderStats stats_;
+  std::uint32_t next_sequence_ = 0;
+};
+
+}  // namespace canopy::planner::mapping

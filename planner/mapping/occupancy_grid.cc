@@ -1,0 +1,278 @@
+#include "planner/mapping/occupancy_grid.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "common/check.h"
+#include "planner/mapping/raycast.h"
+
+namespace canopy::planner::mapping {
+namespace {
+
+double Logit(double p) { return std::log(p / (1.0 - p)); }
+
+int FloorMod(int a, int n) {
+  const int m = a % n;
+  return m < 0 ? m + n : m;
+}
+
+}  // namespace
+
+void OccupancyGridParams::Validate() const {
+  auto fail = [](const char* field, const std::string& value) {
+    throw std::invalid_argument(std::string("OccupancyGridParams.") + field +
+                                " is invalid: " + value);
+  };
+  if (!(resolution > 0.0) || !std::isfinite(resolution)) fail("resolution", std::to_string(resolution));
+  for (int i = 0; i < 3; ++i) {
+    if (size_cells[i] < 2 || size_cells[i] > 4096) {
+      fail("size_cells", std::to_string(size_cells[i]));
+    }
+  }
+  if (static_cast<long long>(size_cells.x()) * size_cells.y() * size_cells.z() > (1LL << 30)) {
+    fail("size_cells", "more than 2^30 cells");
+  }
+  if (!(p_hit > 0.5 && p_hit < 1.0)) fail("p_hit", std::to_string(p_hit));
+  if (!(p_miss > 0.0 && p_miss < 0.5)) fail("p_miss", std::to_string(p_miss));
+  if (!(p_min > 0.0 && p_min < 0.5)) fail("p_min", std::to_string(p_min));
+  if (!(p_max > 0.5 && p_max < 1.0)) fail("p_max", std::to_string(p_max));
+  if (!(p_occupied >= 0.5 && p_occupied < p_max)) fail("p_occupied", std::to_string(p_occupied));
+  if (!(max_range > 0.0) || !std::isfinite(max_range)) fail("max_range", std::to_string(max_range));
+}
+
+void CellBox::Extend(const Eigen::Vector3i& cell) {
+  if (empty()) {
+    min = cell;
+    max = cell;
+  } else {
+    min = min.cwiseMin(cell);
+    max = max.cwiseMax(cell);
+  }
+}
+
+OccupancyGrid::OccupancyGrid(const OccupancyGridParams& params, const Eigen::Vector3d& center_W)
+    : params_(params) {
+  params_.Validate();
+  CANOPY_REQUIRE(center_W.allFinite(), "center_W is not finite");
+  hit_log_odds_ = static_cast<float>(Logit(params_.p_hit));
+  miss_log_odds_ = static_cast<float>(Logit(params_.p_miss));
+  min_log_odds_ = static_cast<float>(Logit(params_.p_min));
+  max_log_odds_ = static_cast<float>(Logit(params_.p_max));
+  occupied_log_odds_ = static_cast<float>(Logit(params_.p_occupied));
+  const std::size_t n = static_cast<std::size_t>(params_.size_cells.prod());
+  log_odds_.assign(n, 0.0f);
+  known_.assign(n, 0);
+  update_flag_.assign(n, 0);
+  origin_ = CellIndex(center_W) - params_.size_cells / 2;
+  for (int i = 0; i < 3; ++i) base_[i] = FloorMod(origin_[i], params_.size_cells[i]);
+}
+
+Eigen::Vector3i OccupancyGrid::CellIndex(const Eigen::Vector3d& p_W) const {
+  return (p_W / params_.resolution).array().floor().cast<int>();
+}
+
+Eigen::Vector3d OccupancyGrid::CellCenter(const Eigen::Vector3i& cell) const {
+  return (cell.cast<double>().array() + 0.5) * params_.resolution;
+}
+
+bool OccupancyGrid::InWindow(const Eigen::Vector3i& cell) const {
+  return ((cell - origin_).array() >= 0).all() &&
+         ((cell - origin_).array() < params_.size_cells.array()).all();
+}
+
+int OccupancyGrid::StorageIndex(const Eigen::Vector3i& cell) const {
+  const Eigen::Vector3i& n = params_.size_cells;
+  int s[3];
+  for (int i = 0; i < 3; ++i) {
+    s[i] = cell[i] - origin_[i] + base_[i];
+    if (s[i] >= n[i]) s[i] -= n[i];
+  }
+  return s[0] + n[0] * (s[1] + n[1] * s[2]);
+}
+
+Eigen::Vector3i OccupancyGrid::StorageToCell(int storage_index) const {
+  const Eigen::Vector3i& n = params_.size_cells;
+  const int s[3] = {storage_index % n[0], (storage_index / n[0]) % n[1],
+                    storage_index / (n[0] * n[1])};
+  Eigen::Vector3i cell;
+  for (int i = 0; i < 3; ++i) {
+    int offset = s[i] - base_[i];
+    if (offset < 0) offset += n[i];
+    cell[i] = origin_[i] + offset;
+  }
+  return cell;
+}
+
+Eigen::Vector3d OccupancyGrid::WindowMin() const {
+  return origin_.cast<double>() * params_.resolution;
+}
+
+Eigen::Vector3d OccupancyGrid::WindowMax() const {
+  return (origin_ + params_.size_cells).cast<double>() * params_.resolution;
+}
+
+bool OccupancyGrid::InMap(const Eigen::Vector3d& p_W) const {
+  return p_W.allFinite() && InWindow(CellIndex(p_W));
+}
+
+bool OccupancyGrid::CellOccupied(const Eigen::Vector3i& cell) const {
+  return InWindow(cell) && OccupiedAt(StorageIndex(cell));
+}
+
+bool OccupancyGrid::CellKnown(const Eigen::Vector3i& cell) const {
+  return InWindow(cell) && known_[StorageIndex(cell)] != 0;
+}
+
+double OccupancyGrid::CellLogOdds(const Eigen::Vector3i& cell) const {
+  return InWindow(cell) ? static_cast<double>(log_odds_[StorageIndex(cell)]) : 0.0;
+}
+
+double OccupancyGrid::LogOdds(const Eigen::Vector3d& p_W) const {
+  return InMap(p_W) ? CellLogOdds(CellIndex(p_W)) : 0.0;
+}
+
+double OccupancyGrid::OccupancyProbability(const Eigen::Vector3d& p_W) const {
+  const double l = LogOdds(p_W);
+  return 1.0 / (1.0 + std::exp(-l));
+}
+
+bool OccupancyGrid::IsOccupied(const Eigen::Vector3d& p_W) const {
+  return InMap(p_W) && CellOccupied(CellIndex(p_W));
+}
+
+bool OccupancyGrid::IsKnown(const Eigen::Vector3d& p_W) const {
+  return InMap(p_W) && CellKnown(CellIndex(p_W));
+}
+
+std::vector<Eigen::Vector3i> OccupancyGrid::OccupiedCells() const {
+  std::vector<Eigen::Vector3i> cells;
+  const Eigen::Vector3i& n = params_.size_cells;
+  for (int z = 0; z < n.z(); ++z) {
+    for (int y = 0; y < n.y(); ++y) {
+      for (int x = 0; x < n.x(); ++x) {
+        const Eigen::Vector3i cell = origin_ + Eigen::Vector3i(x, y, z);
+        if (OccupiedAt(StorageIndex(cell))) cells.push_back(cell);
+      }
+    }
+  }
+  return cells;
+}
+
+CellBox OccupancyGrid::TakeChangedRegion() {
+  const CellBox out = changed_;
+  changed_ = CellBox();
+  return out;
+}
+
+void OccupancyGrid::ClearStorageSlice(int axis, int slice) {
+  const Eigen::Vector3i& n = params_.size_cells;
+  const int a1 = (axis + 1) % 3;
+  const int a2 = (axis + 2) % 3;
+  int s[3];
+  s[axis] = slice;
+  for (int i = 0; i < n[a1]; ++i) {
+    for (int j = 0; j < n[a2]; ++j) {
+      s[a1] = i;
+      s[a2] = j;
+      const int idx = s[0] + n[0] * (s[1] + n[1] * s[2]);
+      log_odds_[idx] = 0.0f;
+      known_[idx] = 0;
+    }
+  }
+}
+
+void OccupancyGrid::Recenter(const Eigen::Vector3d& center_W) {
+  CANOPY_REQUIRE(center_W.allFinite(), "center_W is not finite");
+  const Eigen::Vector3i new_origin = CellIndex(center_W) - params_.size_cells / 2;
+  if (new_origin == origin_) return;
+  const Eigen::Vector3i& n = params_.size_cells;
+  for (int axis = 0; axis < 3; ++axis) {
+    const int shift = new_origin[axis] - origin_[axis];
+    if (shift == 0) continue;
+    // Old global indices along this axis that leave the window.
+    int first = origin_[axis];
+    int last = origin_[axis] + n[axis];  // exclusive
+    if (std::abs(shift) < n[axis]) {
+      if (shift > 0) {
+        last = origin_[axis] + shift;
+      } else {
+        first = origin_[axis] + n[axis] + shift;
+      }
+    }
+    for (int g = first; g < last; ++g) ClearStorageSlice(axis, FloorMod(g, n[axis]));
+  }
+  origin_ = new_origin;
+  for (int i = 0; i < 3; ++i) base_[i] = FloorMod(origin_[i], n[i]);
+  changed_ = CellBox();
+  ++window_version_;
+}
+
+void OccupancyGrid::InsertRays(const Eigen::Vector3d& origin_W,
+                               std::span<const Eigen::Vector3d> points_W) {
+  CANOPY_REQUIRE(origin_W.allFinite(), "origin_W is not finite");
+  const double res = params_.resolution;
+  const double eps = 1e-6 * res;
+  const Eigen::Vector3d lo = WindowMin().array() + eps;
+  const Eigen::Vector3d hi = WindowMax().array() - eps;
+  const Eigen::Vector3i& n = params_.size_cells;
+  for (const Eigen::Vector3d& p : points_W) {
+    if (!p.allFinite()) continue;
+    Eigen::Vector3d d = p - origin_W;
+    bool hit = true;
+    const double length = d.norm();
+    if (length > params_.max_range) {
+      d *= params_.max_range / length;
+      hit = false;
+    }
+    // Clip the segment origin + t d, t in [0, 1], to the window (slab method).
+    double t0 = 0.0;
+    double t1 = 1.0;
+    bool outside = false;
+    for (int i = 0; i < 3 && !outside; ++i) {
+      if (d[i] == 0.0) {
+        outside = origin_W[i] < lo[i] || origin_W[i] > hi[i];
+        continue;
+      }
+      double ta = (lo[i] - origin_W[i]) / d[i];
+      double tb = (hi[i] - origin_W[i]) / d[i];
+      if (ta > tb) std::swap(ta, tb);
+      t0 = std::max(t0, ta);
+      t1 = std::min(t1, tb);
+      outside = t0 > t1;
+    }
+    if (outside) continue;
+    if (t1 < 1.0) hit = false;
+    const Eigen::Vector3d start = origin_W + t0 * d;
+    const Eigen::Vector3d end = origin_W + t1 * d;
+    const Eigen::Vector3i end_cell = CellIndex(end);
+    TraverseCells(start, end, res, [&](const Eigen::Vector3i& cell) {
+      // The clipped segment stays in the window up to rounding; guard anyway.
+      for (int i = 0; i < 3; ++i) {
+        const int off = cell[i] - origin_[i];
+        if (off < 0 || off >= n[i]) return;
+      }
+      const int idx = StorageIndex(cell);
+      const bool is_hit = hit && cell == end_cell;
+      std::uint8_t& flag = update_flag_[idx];
+      if (flag == 0) touched_.push_back(idx);
+      if (is_hit) {
+        flag = 2;
+      } else if (flag == 0) {
+        flag = 1;
+      }
+    });
+  }
+  for (int idx : touched_) {
+    const bool was_occupied = OccupiedAt(idx);
+    float l = log_odds_[idx] + (update_flag_[idx] == 2 ? hit_log_odds_ : miss_log_odds_);
+    l = std::clamp(l, min_log_odds_, max_log_odds_);
+    log_odds_[idx] = l;
+    known_[idx] = 1;
+    update_flag_[idx] = 0;
+    if (OccupiedAt(idx) != was_occupied) changed_.Extend(StorageToCell(idx));
+  }
+  touched_.clear();
+}
+
+}  // namespace canopy::planner::mapping

@@ -1,0 +1,127 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "planner/map_interfaces.h"
+
+namespace canopy::planner::mapping {
+
+/// Occupancy grid settings. Probabilities are PAPER.md's (ego-planner-swarm grid_map).
+/// Window default 20 x 20 x 4 m (200 x 200 x 40 cells, 1.6 M cells, 8 MB): it holds a
+/// 4-UAV formation (about 3 m across) plus the 5 m camera range on every side.
+struct OccupancyGridParams {
+  double resolution = 0.1;          ///< Cell edge, m, > 0.
+  Eigen::Vector3i size_cells = Eigen::Vector3i(200, 200, 40);  ///< Window size, cells, each >= 2.
+  double p_hit = 0.65;              ///< Inverse sensor model at the ray end, in (0.5, 1).
+  double p_miss = 0.35;             ///< Inverse sensor model along the ray, in (0, 0.5).
+  double p_min = 0.12;              ///< Lower clamp of the cell probability, in (0, 0.5).
+  double p_max = 0.97;              ///< Upper clamp, in (0.5, 1).
+  double p_occupied = 0.80;         ///< A cell is occupied when its probability exceeds this,
+                                    ///< in [0.5, p_max).
+  /// Rays longer than this are cut here and only clear space (no hit), m, > 0. Camera range
+  /// (5 m) plus room for the spread of points resampled from a GMM.
+  double max_range = 6.0;
+  void Validate() const;            ///< Throws std::invalid_argument naming the bad field.
+};
+
+/// Axis-aligned box of global cell indices, both corners included.
+struct CellBox {
+  Eigen::Vector3i min = Eigen::Vector3i::Zero();
+  Eigen::Vector3i max = Eigen::Vector3i::Constant(-1);
+  bool empty() const { return (max.array() < min.array()).any(); }
+  void Extend(const Eigen::Vector3i& cell);
+};
+
+/// Log-odds occupancy grid in a ring buffer that moves with a given centre (Usenko et al. 2017).
+/// Global cell index g = floor(p_W / resolution); the window covers g in
+/// [window_origin, window_origin + size_cells). Cells outside the window are unknown (p 0.5).
+class OccupancyGrid : public OccupancyQuery {
+ public:
+  /// Window centred on center_W. Throws std::invalid_argument on bad params.
+  explicit OccupancyGrid(const OccupancyGridParams& params,
+                         const Eigen::Vector3d& center_W = Eigen::Vector3d::Zero());
+
+  /// Moves the window so that it is centred on center_W (to the cell). Cells that stay inside
+  /// keep their state; cells that leave are reset to unknown. Bumps window_version() when the
+  /// window moved.
+  void Recenter(const Eigen::Vector3d& center_W);
+
+  /// Inserts one scan: for each point a ray from origin_W, by 3-D DDA. Cells along the ray get
+  /// a miss, the cell containing the point a hit; each cell is updated at most once per call
+  /// (a hit wins over a miss). Rays are clipped to the window; a ray longer than max_range is
+  /// cut there and only misses; a point outside the window gives no hit. Non-finite points are
+  /// skipped. W, m.
+  void InsertRays(const Eigen::Vector3d& origin_W, std::span<const Eigen::Vector3d> points_W);
+
+  // OccupancyQuery.
+  double OccupancyProbability(const Eigen::Vector3d& p_W) const override;
+  double resolution() const override { return params_.resolution; }
+  bool InMap(const Eigen::Vector3d& p_W) const override;
+
+  /// Log-odds of the cell containing p_W (0 when unknown or outside).
+  double LogOdds(const Eigen::Vector3d& p_W) const;
+  bool IsOccupied(const Eigen::Vector3d& p_W) const;
+  bool IsKnown(const Eigen::Vector3d& p_W) const;
+
+  /// Global cell index of a point, and the centre of a cell, W.
+  Eigen::Vector3i CellIndex(const Eigen::Vector3d& p_W) const;
+  Eigen::Vector3d CellCenter(const Eigen::Vector3i& cell) const;
+  bool InWindow(const Eigen::Vector3i& cell) const;
+  /// Position of a window cell in the storage arrays (requires InWindow(cell)).
+  int StorageIndex(const Eigen::Vector3i& cell) const;
+  bool CellOccupied(const Eigen::Vector3i& cell) const;
+  bool CellKnown(const Eigen::Vector3i& cell) const;
+  double CellLogOdds(const Eigen::Vector3i& cell) const;
+  /// Occupied test by storage index, for the ESDF.
+  bool OccupiedAt(int storage_index) const { return log_odds_[storage_index] > occupied_log_odds_; }
+
+  /// Global indices of all occupied cells of the window, ordered by z, y, x.
+  std::vector<Eigen::Vector3i> OccupiedCells() const;
+
+  const Eigen::Vector3i& window_origin() const { return origin_; }
+  const Eigen::Vector3i& size_cells() const { return params_.size_cells; }
+  /// Window bounds, W, m.
+  Eigen::Vector3d WindowMin() const;
+  Eigen::Vector3d WindowMax() const;
+  /// Incremented whenever Recenter moves the window.
+  std::uint64_t window_version() const { return window_version_; }
+
+  /// Cells whose occupied/free state flipped since the last TakeChangedRegion (bounding box).
+  const CellBox& changed_region() const { return changed_; }
+  /// Returns changed_region() and clears it (called by the ESDF update).
+  CellBox TakeChangedRegion();
+
+  /// Raw storage (log-odds, and 1 = known), for comparisons and dumps.
+  std::span<const float> log_odds_storage() const { return log_odds_; }
+  std::span<const std::uint8_t> known_storage() const { return known_; }
+  const OccupancyGridParams& params() const { return params_; }
+  double hit_log_odds() const { return hit_log_odds_; }
+  double miss_log_odds() const { return miss_log_odds_; }
+  double min_log_odds() const { return min_log_odds_; }
+  double max_log_odds() const { return max_log_odds_; }
+  double occupied_log_odds() const { return occupied_log_odds_; }
+
+ private:
+  Eigen::Vector3i StorageToCell(int storage_index) const;
+  void ClearStorageSlice(int axis, int slice);
+
+  OccupancyGridParams params_;
+  float hit_log_odds_;
+  float miss_log_odds_;
+  float min_log_odds_;
+  float max_log_odds_;
+  float occupied_log_odds_;
+  Eigen::Vector3i origin_;
+  Eigen::Vector3i base_;  ///< Storage coordinate of window_origin (origin mod size).
+  std::vector<float> log_odds_;
+  std::vector<std::uint8_t> known_;
+  std::vector<std::uint8_t> update_flag_;  ///< Per-insert scratch: 0 none, 1 miss, 2 hit.
+  std::vector<int> touched_;
+  CellBox changed_;
+  std::uint64_t window_version_ = 0;
+};
+
+}  // namespace canopy::planner::mapping

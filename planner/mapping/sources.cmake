@@ -1,0 +1,9 @@
+# planner/mapping: GMM map sharing, occupancy grid, ESDF (PAPER.md section 1).
+list(APPEND CANOPY_PLANNER_SOURCES
+  mapping/voxel_downsample.cc
+  mapping/gmm.cc
+  mapping/map_message.cc
+  mapping/resample.cc
+  mapping/occupancy_grid.cc
+  mapping/esdf.cc
+  mapping/map_builder.cc)
