@@ -1,0 +1,82 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "planner/formation/formation.h"
+#include "planner/map_interfaces.h"
+
+namespace canopy::planner::formation {
+
+/// Front end of the formation planner (Peng et al. Sec. V, PAPER.md section 3).
+///
+/// A* runs for the formation centre on an 8-connected grid in the horizontal plane at the start
+/// centre's height (the forest's obstacles are vertical trunks, so a 3-D search adds cost and no
+/// paths); a cell is free when the DistanceField's value there is at least
+/// inflation = shrink_scale * FormationRadius + safety_margin. The heights of the returned points
+/// are interpolated between the start and goal heights by the fraction of the xy distance
+/// covered. The search ends at the goal cell, or - when the goal lies outside the known map -
+/// at the first boundary cell it expands (the heuristic pulls towards the goal, so that is the
+/// boundary point reached first in the goal's direction).
+struct FrontEndParams {
+  double resolution = 0.2;          ///< Grid cell edge, m, > 0.
+  double shrink_scale = 0.4;        ///< Formation scale at interior turning points, (0, 1].
+  double safety_margin = 0.35;      ///< Added to the shrunk formation radius, m, >= 0.
+  double boundary_margin = 0.4;     ///< Known map = map box shrunk by this in xy, m, >= 0.
+  double start_escape_radius = 1.5; ///< Near the start, cells only need positive distance, m.
+  double heuristic_weight = 1.2;    ///< A* heuristic weight (1 = optimal), >= 1.
+  int max_expansions = 60000;       ///< Node cap; exceeding it returns kExpansionLimit, > 0.
+  double end_slot_clearance = 0.5;  ///< The end formation is full size when every slot clears
+                                    ///< obstacles by this much, else shrink_scale, m, >= 0.
+  void Validate() const;            ///< Throws std::invalid_argument naming the bad field.
+};
+
+enum class FrontEndStatus {
+  kOk,                ///< Path to the goal or to the known map's boundary.
+  kStartInCollision,  ///< The formation centre's start has no positive clearance.
+  kStartOutsideMap,   ///< The start centre lies outside the known map.
+  kGoalInCollision,   ///< The goal lies in the known map but is not free.
+  kNoPath,            ///< The reachable free space was exhausted.
+  kExpansionLimit,    ///< max_expansions reached before the goal or the boundary.
+};
+
+/// Human-readable name of a status ("ok", "no_path", ...).
+const char* ToString(FrontEndStatus status);
+
+/// Output of the front end. Points in W, m.
+struct FrontEndResult {
+  FrontEndStatus status = FrontEndStatus::kNoPath;
+  bool reached_goal = false;   ///< True when the path ends at the goal, false at the boundary.
+  int num_expansions = 0;      ///< A* nodes expanded.
+  double inflation = 0.0;      ///< Clearance used for the centre path, m.
+  std::vector<Eigen::Vector3d> center_path;     ///< A* cell centres, start to end.
+  std::vector<Eigen::Vector3d> turning_points;  ///< Simplified centre path, first = start.
+  std::vector<double> turning_yaws;             ///< Formation heading at each turning point, rad.
+  std::vector<double> turning_scales;           ///< Formation scale at each turning point.
+  /// agent_paths[i][k]: agent i's initial path; k = 0 is its start, k >= 1 its slot at
+  /// turning point k.
+  std::vector<std::vector<Eigen::Vector3d>> agent_paths;
+};
+
+/// A* centre path and its simplification only (no formation placement); used by PlanFrontEnd.
+/// `result` gets status, reached_goal, num_expansions, inflation, center_path, turning_points.
+void FindCenterPath(const DistanceField& map, const Eigen::Vector3d& start_W,
+                    const Eigen::Vector3d& goal_W, double inflation, const FrontEndParams& params,
+                    FrontEndResult* result);
+
+/// Formation placement on an existing centre path (result->turning_points, which a caller may
+/// have perturbed): fills turning_yaws, turning_scales and agent_paths as PlanFrontEnd does.
+void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
+                     const std::vector<Eigen::Vector3d>& agent_starts_W,
+                     const FrontEndParams& params, FrontEndResult* result);
+
+/// The full front end for a formation whose agents start at `agent_starts_W` (one per agent, in
+/// the formation's agent order): centre path from their centroid towards goal_W (formation
+/// centre), turning points, and each agent's initial path through its slots, placed with the
+/// heading of the path (the bisector of the incoming and outgoing directions at interior points,
+/// the incoming one at the end). Throws std::invalid_argument on inconsistent sizes.
+FrontEndResult PlanFrontEnd(const DistanceField& map, const Formation& formation,
+                            const std::vector<Eigen::Vector3d>& agent_starts_W,
+                            const Eigen::Vector3d& goal_W, const FrontEndParams& params);
+
+}  // namespace canopy::planner::formation

@@ -1,0 +1,296 @@
+#include "planner/formation/formation_planner.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include "common/check.h"
+#include "planner/formation/min_accel_polynomial.h"
+
+namespace canopy::planner::formation {
+namespace {
+
+double MsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+PlanStatus FromFrontEnd(FrontEndStatus s) {
+  switch (s) {
+    case FrontEndStatus::kOk: return PlanStatus::kOk;
+    case FrontEndStatus::kStartInCollision: return PlanStatus::kStartInCollision;
+    case FrontEndStatus::kStartOutsideMap: return PlanStatus::kStartOutsideMap;
+    case FrontEndStatus::kGoalInCollision: return PlanStatus::kGoalInCollision;
+    case FrontEndStatus::kNoPath: return PlanStatus::kNoPath;
+    case FrontEndStatus::kExpansionLimit: return PlanStatus::kExpansionLimit;
+  }
+  return PlanStatus::kNoPath;
+}
+
+// Seeded xy perturbation of the interior turning points, kept only where the centre stays free
+// and the segments to its neighbours keep clearance (checked at the path's inflation).
+void PerturbTurningPoints(const DistanceField& map, double stddev, canopy::Rng* rng,
+                          FrontEndResult* fe) {
+  std::vector<Eigen::Vector3d>& tp = fe->turning_points;
+  for (size_t k = 1; k + 1 < tp.size(); ++k) {
+    const Eigen::Vector3d candidate = tp[k] + Eigen::Vector3d(rng->Normal(0.0, stddev),
+                                                               rng->Normal(0.0, stddev), 0.0);
+    bool ok = true;
+    for (const Eigen::Vector3d* other : {&tp[k - 1], &tp[k + 1]}) {
+      const double len = (candidate - *other).norm();
+      const int steps = std::max(1, static_cast<int>(std::ceil(len / 0.1)));
+      for (int s = 1; s <= steps && ok; ++s) {
+        const Eigen::Vector3d p = candidate + (*other - candidate) * (static_cast<double>(s) / steps);
+        const bool near_start = (p - tp.front()).norm() < 1e-9;
+        ok = near_start || map.Distance(p) >= fe->inflation;
+      }
+      ok = ok && map.Distance(candidate) >= fe->inflation;
+    }
+    if (ok) tp[k] = candidate;
+  }
+}
+
+std::vector<double> PackFree(const ControlPoints& q) {
+  std::vector<double> x;
+  for (const Eigen::Matrix3Xd& qi : q) {
+    for (Eigen::Index j = kFirstFreeControlPoint; j < qi.cols(); ++j) {
+      x.insert(x.end(), {qi(0, j), qi(1, j), qi(2, j)});
+    }
+  }
+  return x;
+}
+
+void UnpackFree(const std::vector<double>& x, ControlPoints* q) {
+  size_t k = 0;
+  for (Eigen::Matrix3Xd& qi : *q) {
+    for (Eigen::Index j = kFirstFreeControlPoint; j < qi.cols(); ++j) {
+      qi(0, j) = x[k];
+      qi(1, j) = x[k + 1];
+      qi(2, j) = x[k + 2];
+      k += 3;
+    }
+  }
+}
+
+}  // namespace
+
+void FormationPlannerParams::Validate() const {
+  auto fail = [](const char* field, double value) {
+    throw std::invalid_argument(std::string("FormationPlannerParams::Validate: ") + field +
+                                " = " + std::to_string(value));
+  };
+  weights.Validate();
+  front_end.Validate();
+  lbfgs.Validate();
+  if (!(dt > 0.0)) fail("dt", dt);
+  if (!(max_velocity > 0.0)) fail("max_velocity", max_velocity);
+  if (!(max_acceleration > 0.0)) fail("max_acceleration", max_acceleration);
+  if (!(cruise_speed > 0.0 && cruise_speed <= max_velocity)) fail("cruise_speed", cruise_speed);
+  if (!(min_segment_duration > 0.0)) fail("min_segment_duration", min_segment_duration);
+  if (!(safety_distance > 0.0)) fail("safety_distance", safety_distance);
+  if (!(reciprocal_distance > 0.0)) fail("reciprocal_distance", reciprocal_distance);
+  if (reciprocal_samples_per_interval < 1) {
+    fail("reciprocal_samples_per_interval", reciprocal_samples_per_interval);
+  }
+  if (fit_samples_per_interval < 1) fail("fit_samples_per_interval", fit_samples_per_interval);
+  if (!(perturbation_stddev >= 0.0)) fail("perturbation_stddev", perturbation_stddev);
+  if (!(min_clearance >= 0.0)) fail("min_clearance", min_clearance);
+  if (!(min_separation >= 0.0)) fail("min_separation", min_separation);
+  if (safety_samples_per_interval < 1) {
+    fail("safety_samples_per_interval", safety_samples_per_interval);
+  }
+  if (max_retries < 0) fail("max_retries", max_retries);
+  if (!(retry_weight_growth > 1.0)) fail("retry_weight_growth", retry_weight_growth);
+}
+
+const char* ToString(PlanStatus status) {
+  switch (status) {
+    case PlanStatus::kOk: return "ok";
+    case PlanStatus::kStartInCollision: return "start_in_collision";
+    case PlanStatus::kStartOutsideMap: return "start_outside_map";
+    case PlanStatus::kGoalInCollision: return "goal_in_collision";
+    case PlanStatus::kNoPath: return "no_path";
+    case PlanStatus::kExpansionLimit: return "expansion_limit";
+    case PlanStatus::kOptimizerFailed: return "optimizer_failed";
+    case PlanStatus::kUnsafe: return "unsafe";
+  }
+  return "unknown";
+}
+
+FormationCostProblem MakeCostProblem(const DistanceField& map, const Formation& formation,
+                                     const FormationPlannerParams& params, double dt,
+                                     std::vector<Eigen::Vector3d> end_points) {
+  FormationCostProblem problem;
+  problem.map = &map;
+  problem.formation = formation;
+  problem.dt = dt;
+  problem.max_velocity = params.max_velocity;
+  problem.max_acceleration = params.max_acceleration;
+  problem.safety_distance = params.safety_distance;
+  problem.reciprocal_distance = params.reciprocal_distance;
+  problem.reciprocal_samples_per_interval = params.reciprocal_samples_per_interval;
+  problem.end_points = std::move(end_points);
+  return problem;
+}
+
+ControlPoints ControlPointsOf(const std::vector<UniformBspline>& trajectories) {
+  CANOPY_REQUIRE(!trajectories.empty(), "trajectories is empty");
+  ControlPoints q;
+  for (const UniformBspline& b : trajectories) {
+    CANOPY_REQUIRE(b.num_control_points() == trajectories.front().num_control_points() &&
+                       b.dt() == trajectories.front().dt(),
+                   "trajectories differ in point count or dt");
+    q.push_back(b.control_points());
+  }
+  return q;
+}
+
+void SampleSafety(const DistanceField& map, const std::vector<UniformBspline>& trajectories,
+                  int samples_per_interval, double* min_clearance, double* min_separation) {
+  CANOPY_REQUIRE(!trajectories.empty() && samples_per_interval >= 1,
+                 "need trajectories and samples_per_interval >= 1");
+  const UniformBspline& first = trajectories.front();
+  const int num_samples = (first.num_control_points() - 3) * samples_per_interval + 1;
+  double clearance = std::numeric_limits<double>::infinity();
+  double separation = std::numeric_limits<double>::infinity();
+  std::vector<Eigen::Vector3d> p(trajectories.size());
+  for (int k = 0; k < num_samples; ++k) {
+    const double t = first.duration() * k / std::max(1, num_samples - 1);
+    for (size_t i = 0; i < trajectories.size(); ++i) {
+      p[i] = trajectories[i].Position(t);
+      clearance = std::min(clearance, map.Distance(p[i]));
+    }
+    for (size_t a = 0; a < p.size(); ++a) {
+      for (size_t b = a + 1; b < p.size(); ++b) separation = std::min(separation, (p[a] - p[b]).norm());
+    }
+  }
+  if (min_clearance != nullptr) *min_clearance = clearance;
+  if (min_separation != nullptr) *min_separation = separation;
+}
+
+FormationPlan PlanFormation(const FormationPlanRequest& request,
+                            const FormationPlannerParams& params, canopy::Rng* rng) {
+  params.Validate();
+  request.formation.Validate();
+  CANOPY_REQUIRE(request.map != nullptr, "request.map is null");
+  CANOPY_REQUIRE(static_cast<int>(request.starts.size()) == request.formation.num_agents(),
+                 "request.starts has " << request.starts.size() << " entries for "
+                                       << request.formation.num_agents() << " agents");
+  for (const AgentStartState& s : request.starts) {
+    CANOPY_REQUIRE(s.p_W.allFinite() && s.v_W.allFinite() && s.a_W.allFinite(),
+                   "request.starts holds a non-finite state");
+  }
+  CANOPY_REQUIRE(request.goal_W.allFinite(), "request.goal_W is not finite");
+  const DistanceField& map = *request.map;
+  const int num_agents = request.formation.num_agents();
+
+  const auto t0 = std::chrono::steady_clock::now();
+  FormationPlan plan;
+  plan.t_start = request.t_start;
+  std::vector<Eigen::Vector3d> starts_p;
+  for (const AgentStartState& s : request.starts) starts_p.push_back(s.p_W);
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& p : starts_p) center += p;
+  center /= num_agents;
+  const double inflation = params.front_end.shrink_scale * FormationRadius(request.formation) +
+                           params.front_end.safety_margin;
+  FindCenterPath(map, center, request.goal_W, inflation, params.front_end, &plan.front_end);
+  if (plan.front_end.status != FrontEndStatus::kOk) {
+    plan.status = FromFrontEnd(plan.front_end.status);
+    plan.front_end_ms = MsSince(t0);
+    return plan;
+  }
+  if (rng != nullptr && params.perturbation_stddev > 0.0) {
+    canopy::Rng local = canopy::Rng::ForStream(rng->NextU64(), request.planner_id);
+    PerturbTurningPoints(map, params.perturbation_stddev, &local, &plan.front_end);
+  }
+  PlaceAgentPaths(map, request.formation, starts_p, params.front_end, &plan.front_end);
+  plan.front_end_ms = MsSince(t0);
+
+  // Common time allocation: every agent's segment k gets the longest agent's duration.
+  const auto t1 = std::chrono::steady_clock::now();
+  const size_t num_wp = plan.front_end.turning_points.size();
+  std::vector<Eigen::Matrix3Xd> waypoints(num_agents, Eigen::Matrix3Xd(3, num_wp));
+  std::vector<double> durations(num_wp - 1, 0.0);
+  for (int i = 0; i < num_agents; ++i) {
+    for (size_t k = 0; k < num_wp; ++k) {
+      waypoints[i].col(static_cast<Eigen::Index>(k)) = plan.front_end.agent_paths[i][k];
+    }
+    const std::vector<double> d = AllocateSegmentTimes(
+        waypoints[i], params.cruise_speed, params.max_acceleration, params.min_segment_duration);
+    for (size_t k = 0; k < d.size(); ++k) durations[k] = std::max(durations[k], d[k]);
+  }
+  ControlPoints q;
+  double dt = params.dt;
+  for (int i = 0; i < num_agents; ++i) {
+    const AgentStartState& s = request.starts[i];
+    const MinAccelPolynomial poly = SolveMinAccelPolynomial(waypoints[i], durations, s.v_W, s.a_W);
+    const UniformBspline fit = FitUniformBspline(poly, params.dt, s.p_W, s.v_W, s.a_W,
+                                                 params.fit_samples_per_interval);
+    dt = fit.dt();
+    q.push_back(fit.control_points());
+  }
+  std::vector<Eigen::Vector3d> end_points;
+  for (int i = 0; i < num_agents; ++i) end_points.push_back(plan.front_end.agent_paths[i].back());
+  const FormationCostProblem problem =
+      MakeCostProblem(map, request.formation, params, dt, std::move(end_points));
+
+  FormationCostWeights weights = params.weights;
+  std::vector<double> x = PackFree(q);
+  ControlPoints work = q;
+  ControlPoints grad;
+  bool finite = true;
+  for (int attempt = 0; attempt <= params.max_retries; ++attempt) {
+    const CostCallback callback = [&](const std::vector<double>& xv, std::vector<double>* g) {
+      UnpackFree(xv, &work);
+      const double value = EvaluateFormationCost(problem, weights, work, g ? &grad : nullptr);
+      if (g != nullptr) {
+        size_t k = 0;
+        for (const Eigen::Matrix3Xd& gi : grad) {
+          for (Eigen::Index j = kFirstFreeControlPoint; j < gi.cols(); ++j) {
+            (*g)[k] = gi(0, j);
+            (*g)[k + 1] = gi(1, j);
+            (*g)[k + 2] = gi(2, j);
+            k += 3;
+          }
+        }
+      }
+      return value;
+    };
+    const OptimizerResult r = MinimizeLbfgs(callback, &x, params.lbfgs);
+    plan.optimizer_status = r.status;
+    plan.num_evaluations += r.num_evaluations;
+    finite = std::isfinite(r.cost);
+    if (!finite) break;
+    UnpackFree(x, &q);
+    plan.trajectories.clear();
+    for (int i = 0; i < num_agents; ++i) plan.trajectories.emplace_back(q[i], dt);
+    SampleSafety(map, plan.trajectories, params.safety_samples_per_interval, &plan.min_clearance,
+                 &plan.min_separation);
+    const bool clear_ok = plan.min_clearance >= params.min_clearance;
+    const bool separation_ok = plan.min_separation >= params.min_separation;
+    if (clear_ok && separation_ok) break;
+    if (attempt == params.max_retries) break;
+    ++plan.num_retries;
+    if (!clear_ok) weights.obstacle *= params.retry_weight_growth;
+    if (!separation_ok) weights.reciprocal *= params.retry_weight_growth;
+  }
+  if (!finite) {
+    plan.status = PlanStatus::kOptimizerFailed;
+    plan.trajectories.clear();
+    plan.back_end_ms = MsSince(t1);
+    return plan;
+  }
+  plan.cost = EvaluateFormationCost(problem, params.weights, q, nullptr, &plan.breakdown);
+  plan.status = plan.min_clearance >= params.min_clearance &&
+                        plan.min_separation >= params.min_separation
+                    ? PlanStatus::kOk
+                    : PlanStatus::kUnsafe;
+  plan.back_end_ms = MsSince(t1);
+  return plan;
+}
+
+}  // namespace canopy::planner::formation

@@ -1,0 +1,107 @@
+#include "planner/formation/nlopt_adapter.h"
+
+#include <cmath>
+#include <limits>
+#include <nlopt.hpp>
+#include <stdexcept>
+#include <string>
+
+#include "common/check.h"
+
+namespace canopy::planner::formation {
+namespace {
+
+struct CallbackData {
+  const CostCallback* cost = nullptr;
+  std::vector<double> best_x;
+  double best_cost = std::numeric_limits<double>::infinity();
+  int num_evaluations = 0;
+  bool non_finite = false;
+  nlopt::opt* opt = nullptr;
+};
+
+double Trampoline(const std::vector<double>& x, std::vector<double>& grad, void* data) {
+  auto* d = static_cast<CallbackData*>(data);
+  ++d->num_evaluations;
+  const double value = (*d->cost)(x, grad.empty() ? nullptr : &grad);
+  bool finite = std::isfinite(value);
+  for (double g : grad) finite = finite && std::isfinite(g);
+  if (!finite) {
+    d->non_finite = true;
+    d->opt->force_stop();
+    return std::numeric_limits<double>::max();
+  }
+  if (value < d->best_cost) {
+    d->best_cost = value;
+    d->best_x = x;
+  }
+  return value;
+}
+
+}  // namespace
+
+void LbfgsOptions::Validate() const {
+  auto fail = [](const char* field, double value) {
+    throw std::invalid_argument(std::string("LbfgsOptions::Validate: ") + field + " = " +
+                                std::to_string(value));
+  };
+  if (max_evaluations <= 0) fail("max_evaluations", max_evaluations);
+  if (!(max_time_s > 0.0)) fail("max_time_s", max_time_s);
+  if (!(relative_tolerance >= 0.0)) fail("relative_tolerance", relative_tolerance);
+  if (vector_storage <= 0) fail("vector_storage", vector_storage);
+}
+
+const char* ToString(OptimizerStatus status) {
+  switch (status) {
+    case OptimizerStatus::kConverged: return "converged";
+    case OptimizerStatus::kMaxEvaluations: return "max_evaluations";
+    case OptimizerStatus::kMaxTime: return "max_time";
+    case OptimizerStatus::kRoundoffLimited: return "roundoff_limited";
+    case OptimizerStatus::kForcedStop: return "forced_stop";
+    case OptimizerStatus::kFailure: return "failure";
+  }
+  return "unknown";
+}
+
+OptimizerResult MinimizeLbfgs(const CostCallback& cost, std::vector<double>* x,
+                              const LbfgsOptions& options) {
+  CANOPY_REQUIRE(x != nullptr && !x->empty(), "x is null or empty");
+  CANOPY_REQUIRE(static_cast<bool>(cost), "cost is empty");
+  options.Validate();
+  nlopt::opt opt(nlopt::LD_LBFGS, static_cast<unsigned>(x->size()));
+  CallbackData data;
+  data.cost = &cost;
+  data.best_x = *x;
+  data.opt = &opt;
+  opt.set_min_objective(&Trampoline, &data);
+  opt.set_vector_storage(static_cast<unsigned>(options.vector_storage));
+  opt.set_maxeval(options.max_evaluations);
+  opt.set_maxtime(options.max_time_s);
+  opt.set_ftol_rel(options.relative_tolerance);
+  OptimizerResult result;
+  std::vector<double> work = *x;
+  double final_cost = 0.0;
+  try {
+    const nlopt::result r = opt.optimize(work, final_cost);
+    switch (r) {
+      case nlopt::MAXEVAL_REACHED: result.status = OptimizerStatus::kMaxEvaluations; break;
+      case nlopt::MAXTIME_REACHED: result.status = OptimizerStatus::kMaxTime; break;
+      case nlopt::FORCED_STOP: result.status = OptimizerStatus::kForcedStop; break;
+      default: result.status = OptimizerStatus::kConverged; break;
+    }
+  } catch (const nlopt::roundoff_limited&) {
+    result.status = OptimizerStatus::kRoundoffLimited;
+  } catch (const nlopt::forced_stop&) {
+    result.status = OptimizerStatus::kForcedStop;
+  } catch (const std::runtime_error&) {
+    // nlopt::opt throws std::runtime_error for NLOPT_FAILURE.
+    result.status = OptimizerStatus::kFailure;
+  }
+  if (data.non_finite) result.status = OptimizerStatus::kForcedStop;
+  result.num_evaluations = data.num_evaluations;
+  result.cost = data.best_cost;
+  *x = data.best_x;
+  return result;
+}
+
+}  // namespace canopy::planner::formation
