@@ -103,6 +103,7 @@ void FrontEndParams::Validate() const {
   RequireParam(start_escape_radius >= 0.0, "start_escape_radius", start_escape_radius);
   RequireParam(heuristic_weight >= 1.0, "heuristic_weight", heuristic_weight);
   RequireParam(max_expansions > 0, "max_expansions", max_expansions);
+  RequireParam(max_path_length > 0.0, "max_path_length", max_path_length);
   RequireParam(end_slot_clearance >= 0.0, "end_slot_clearance", end_slot_clearance);
 }
 
@@ -202,6 +203,19 @@ void FindCenterPath(const DistanceField& map, const Eigen::Vector3d& start_W,
   std::reverse(cells.begin(), cells.end());
   cells.front() = start_xy;
   if (goal_known) cells.back() = goal_xy;
+  bool cut = false;
+  double length = 0.0;
+  for (size_t k = 1; k < cells.size(); ++k) {
+    const double step = (cells[k] - cells[k - 1]).norm();
+    if (length + step > params.max_path_length) {
+      const double f = (params.max_path_length - length) / step;
+      cells[k] = cells[k - 1] + f * (cells[k] - cells[k - 1]);
+      cells.resize(k + 1);
+      cut = true;
+      break;
+    }
+    length += step;
+  }
   if (cells.size() == 1) cells.push_back(cells.front());
   for (const Eigen::Vector2d& c : cells) result->center_path.push_back(grid.Point3(c));
   // Line-of-sight pruning on the inflated map: from each kept point jump to the farthest
@@ -219,7 +233,7 @@ void FindCenterPath(const DistanceField& map, const Eigen::Vector3d& start_W,
     result->turning_points.push_back(result->center_path[next]);
     cur = next;
   }
-  result->reached_goal = goal_known;
+  result->reached_goal = goal_known && !cut;
   result->status = FrontEndStatus::kOk;
 }
 
@@ -234,8 +248,10 @@ FrontEndResult PlanFrontEnd(const DistanceField& map, const Formation& formation
   for (const Eigen::Vector3d& p : agent_starts_W) center += p;
   center /= static_cast<double>(agent_starts_W.size());
   const double inflation = params.shrink_scale * FormationRadius(formation) + params.safety_margin;
+  FrontEndParams search = params;
+  search.boundary_margin += FormationRadius(formation);
   FrontEndResult result;
-  FindCenterPath(map, center, goal_W, inflation, params, &result);
+  FindCenterPath(map, center, goal_W, inflation, search, &result);
   if (result.status != FrontEndStatus::kOk) return result;
   PlaceAgentPaths(map, formation, agent_starts_W, params, &result);
   return result;

@@ -171,6 +171,38 @@ void SampleSafety(const DistanceField& map, const std::vector<UniformBspline>& t
   if (min_separation != nullptr) *min_separation = separation;
 }
 
+OptimizerResult OptimizeFormation(const FormationCostProblem& problem,
+                                  const FormationCostWeights& weights, const LbfgsOptions& options,
+                                  ControlPoints* q) {
+  CANOPY_REQUIRE(q != nullptr && !q->empty(), "q is null or empty");
+  for (const Eigen::Matrix3Xd& qi : *q) {
+    CANOPY_REQUIRE(qi.cols() == q->front().cols() && qi.cols() > kFirstFreeControlPoint,
+                   "agents need the same count (> 3) of control points");
+  }
+  std::vector<double> x = PackFree(*q);
+  ControlPoints work = *q;
+  ControlPoints grad;
+  const CostCallback callback = [&](const std::vector<double>& xv, std::vector<double>* g) {
+    UnpackFree(xv, &work);
+    const double value = EvaluateFormationCost(problem, weights, work, g ? &grad : nullptr);
+    if (g != nullptr) {
+      size_t k = 0;
+      for (const Eigen::Matrix3Xd& gi : grad) {
+        for (Eigen::Index j = kFirstFreeControlPoint; j < gi.cols(); ++j) {
+          (*g)[k] = gi(0, j);
+          (*g)[k + 1] = gi(1, j);
+          (*g)[k + 2] = gi(2, j);
+          k += 3;
+        }
+      }
+    }
+    return value;
+  };
+  const OptimizerResult r = MinimizeLbfgs(callback, &x, options);
+  UnpackFree(x, q);
+  return r;
+}
+
 FormationPlan PlanFormation(const FormationPlanRequest& request,
                             const FormationPlannerParams& params, canopy::Rng* rng) {
   params.Validate();
@@ -197,7 +229,9 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
   center /= num_agents;
   const double inflation = params.front_end.shrink_scale * FormationRadius(request.formation) +
                            params.front_end.safety_margin;
-  FindCenterPath(map, center, request.goal_W, inflation, params.front_end, &plan.front_end);
+  FrontEndParams front_end = params.front_end;
+  front_end.boundary_margin += FormationRadius(request.formation);
+  FindCenterPath(map, center, request.goal_W, inflation, front_end, &plan.front_end);
   if (plan.front_end.status != FrontEndStatus::kOk) {
     plan.status = FromFrontEnd(plan.front_end.status);
     plan.front_end_ms = MsSince(t0);
@@ -239,33 +273,13 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
       MakeCostProblem(map, request.formation, params, dt, std::move(end_points));
 
   FormationCostWeights weights = params.weights;
-  std::vector<double> x = PackFree(q);
-  ControlPoints work = q;
-  ControlPoints grad;
   bool finite = true;
   for (int attempt = 0; attempt <= params.max_retries; ++attempt) {
-    const CostCallback callback = [&](const std::vector<double>& xv, std::vector<double>* g) {
-      UnpackFree(xv, &work);
-      const double value = EvaluateFormationCost(problem, weights, work, g ? &grad : nullptr);
-      if (g != nullptr) {
-        size_t k = 0;
-        for (const Eigen::Matrix3Xd& gi : grad) {
-          for (Eigen::Index j = kFirstFreeControlPoint; j < gi.cols(); ++j) {
-            (*g)[k] = gi(0, j);
-            (*g)[k + 1] = gi(1, j);
-            (*g)[k + 2] = gi(2, j);
-            k += 3;
-          }
-        }
-      }
-      return value;
-    };
-    const OptimizerResult r = MinimizeLbfgs(callback, &x, params.lbfgs);
+    const OptimizerResult r = OptimizeFormation(problem, weights, params.lbfgs, &q);
     plan.optimizer_status = r.status;
     plan.num_evaluations += r.num_evaluations;
     finite = std::isfinite(r.cost);
     if (!finite) break;
-    UnpackFree(x, &q);
     plan.trajectories.clear();
     for (int i = 0; i < num_agents; ++i) plan.trajectories.emplace_back(q[i], dt);
     SampleSafety(map, plan.trajectories, params.safety_samples_per_interval, &plan.min_clearance,

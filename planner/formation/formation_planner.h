@@ -101,6 +101,12 @@ FormationCostProblem MakeCostProblem(const DistanceField& map, const Formation& 
                                      const FormationPlannerParams& params, double dt,
                                      std::vector<Eigen::Vector3d> end_points);
 
+/// The back end alone: L-BFGS on Eq. (6) over the free control points (columns >= 3) of *q,
+/// starting from *q and writing the best point back. Throws std::invalid_argument on bad shapes.
+OptimizerResult OptimizeFormation(const FormationCostProblem& problem,
+                                  const FormationCostWeights& weights, const LbfgsOptions& options,
+                                  ControlPoints* q);
+
 /// Control points of all agents' trajectories (same count and dt required).
 ControlPoints ControlPointsOf(const std::vector<UniformBspline>& trajectories);
 

@@ -1,5 +1,6 @@
 #include "planner/formation/nlopt_adapter.h"
 
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <nlopt.hpp>
@@ -10,6 +11,13 @@
 
 namespace canopy::planner::formation {
 namespace {
+
+constexpr int kMaxRestarts = 4;
+constexpr int kMinRestartEvaluations = 10;
+
+double ElapsedS(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
 
 struct CallbackData {
   const CostCallback* cost = nullptr;
@@ -68,36 +76,52 @@ OptimizerResult MinimizeLbfgs(const CostCallback& cost, std::vector<double>* x,
   CANOPY_REQUIRE(x != nullptr && !x->empty(), "x is null or empty");
   CANOPY_REQUIRE(static_cast<bool>(cost), "cost is empty");
   options.Validate();
-  nlopt::opt opt(nlopt::LD_LBFGS, static_cast<unsigned>(x->size()));
+  const auto t0 = std::chrono::steady_clock::now();
   CallbackData data;
   data.cost = &cost;
   data.best_x = *x;
-  data.opt = &opt;
-  opt.set_min_objective(&Trampoline, &data);
-  opt.set_vector_storage(static_cast<unsigned>(options.vector_storage));
-  opt.set_maxeval(options.max_evaluations);
-  opt.set_maxtime(options.max_time_s);
-  opt.set_ftol_rel(options.relative_tolerance);
   OptimizerResult result;
-  std::vector<double> work = *x;
-  double final_cost = 0.0;
-  try {
-    const nlopt::result r = opt.optimize(work, final_cost);
-    switch (r) {
-      case nlopt::MAXEVAL_REACHED: result.status = OptimizerStatus::kMaxEvaluations; break;
-      case nlopt::MAXTIME_REACHED: result.status = OptimizerStatus::kMaxTime; break;
-      case nlopt::FORCED_STOP: result.status = OptimizerStatus::kForcedStop; break;
-      default: result.status = OptimizerStatus::kConverged; break;
+  // NLopt's L-BFGS gives up (failure / roundoff) when a line search fails, e.g. at a kink of the
+  // obstacle term; restarting from the best point with a fresh memory usually goes on.
+  for (int run = 0; run < kMaxRestarts; ++run) {
+    const int remaining = options.max_evaluations - data.num_evaluations;
+    if (run > 0 && remaining < kMinRestartEvaluations) break;
+    nlopt::opt opt(nlopt::LD_LBFGS, static_cast<unsigned>(x->size()));
+    data.opt = &opt;
+    opt.set_min_objective(&Trampoline, &data);
+    opt.set_vector_storage(static_cast<unsigned>(options.vector_storage));
+    opt.set_maxeval(remaining);
+    opt.set_maxtime(options.max_time_s - ElapsedS(t0));
+    if (options.max_time_s - ElapsedS(t0) <= 0.0) break;
+    opt.set_ftol_rel(options.relative_tolerance);
+    std::vector<double> work = data.best_x;
+    const double best_before = data.best_cost;
+    double final_cost = 0.0;
+    try {
+      const nlopt::result r = opt.optimize(work, final_cost);
+      switch (r) {
+        case nlopt::MAXEVAL_REACHED: result.status = OptimizerStatus::kMaxEvaluations; break;
+        case nlopt::MAXTIME_REACHED: result.status = OptimizerStatus::kMaxTime; break;
+        case nlopt::FORCED_STOP: result.status = OptimizerStatus::kForcedStop; break;
+        default: result.status = OptimizerStatus::kConverged; break;
+      }
+    } catch (const nlopt::roundoff_limited&) {
+      result.status = OptimizerStatus::kRoundoffLimited;
+    } catch (const nlopt::forced_stop&) {
+      result.status = OptimizerStatus::kForcedStop;
+    } catch (const std::runtime_error&) {
+      // nlopt::opt throws std::runtime_error for NLOPT_FAILURE.
+      result.status = OptimizerStatus::kFailure;
     }
-  } catch (const nlopt::roundoff_limited&) {
-    result.status = OptimizerStatus::kRoundoffLimited;
-  } catch (const nlopt::forced_stop&) {
-    result.status = OptimizerStatus::kForcedStop;
-  } catch (const std::runtime_error&) {
-    // nlopt::opt throws std::runtime_error for NLOPT_FAILURE.
-    result.status = OptimizerStatus::kFailure;
+    if (data.non_finite) {
+      result.status = OptimizerStatus::kForcedStop;
+      break;
+    }
+    const bool stalled = result.status == OptimizerStatus::kFailure ||
+                         result.status == OptimizerStatus::kRoundoffLimited;
+    const bool improved = data.best_cost < best_before - 1e-12 * std::abs(best_before);
+    if (!stalled || (run > 0 && !improved)) break;
   }
-  if (data.non_finite) result.status = OptimizerStatus::kForcedStop;
   result.num_evaluations = data.num_evaluations;
   result.cost = data.best_cost;
   *x = data.best_x;

@@ -36,7 +36,9 @@ struct OptimizerResult {
 /// Cost callback: value at x, and the gradient into *gradient (same size) when it is not null.
 using CostCallback = std::function<double(const std::vector<double>& x, std::vector<double>*)>;
 
-/// Minimises `cost` from *x with NLopt's LD_LBFGS; *x gets the best point seen. The only place
+/// Minimises `cost` from *x with NLopt's LD_LBFGS; *x gets the best point seen. When L-BFGS
+/// stops on a failed line search (failure / roundoff) it is restarted from the best point, up to
+/// 3 times while it still improves and evaluations remain; caps apply to all runs together. The only place
 /// in Canopy that includes nlopt.hpp; NLopt's exceptions are mapped to OptimizerStatus.
 /// Throws std::invalid_argument on an empty x or bad options.
 OptimizerResult MinimizeLbfgs(const CostCallback& cost, std::vector<double>* x,

@@ -1,0 +1,212 @@
+#include "planner/formation/formation_planner.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+
+#include "common/random.h"
+#include "planner/formation/min_accel_polynomial.h"
+#include "tests/planner/formation/world_distance_field.h"
+#include "world_gen/generators.h"
+
+namespace canopy::planner::formation {
+namespace {
+
+using testing::WorldDistanceField;
+
+world_gen::WorldDescription OneTree(const Eigen::Vector2d& c, double radius) {
+  world_gen::WorldDescription w;
+  world_gen::Cylinder cyl;
+  cyl.id = 1;
+  cyl.center_W = c;
+  cyl.radius = radius;
+  w.cylinders.push_back(cyl);
+  return w;
+}
+
+AgentStartState AtRest(const Eigen::Vector3d& p) {
+  AgentStartState s;
+  s.p_W = p;
+  return s;
+}
+
+std::vector<AgentStartState> StartsAt(const Formation& f, const Eigen::Vector3d& c) {
+  std::vector<AgentStartState> s;
+  for (const Eigen::Vector3d& p : PlaceFormation(f, c, 0.0, 1.0)) s.push_back(AtRest(p));
+  return s;
+}
+
+TEST(OptimizeFormation, MovesATrajectoryOutOfAnObstacle) {
+  const world_gen::WorldDescription world = OneTree({5.0, 0.4}, 0.5);
+  const WorldDistanceField map(world, {-5, -10, 0}, {15, 10, 3});
+  const Formation f = FromPoints("pair", {{0, 0.6, 0}, {0, -0.6, 0}});
+  FormationPlannerParams params;
+  ControlPoints q;
+  std::vector<Eigen::Vector3d> ends;
+  double dt = 0.0;
+  for (int i = 0; i < 2; ++i) {
+    Eigen::Matrix3Xd wp(3, 2);
+    wp.col(0) = f.points_ref[i] + Eigen::Vector3d(0, 0, 1);
+    wp.col(1) = f.points_ref[i] + Eigen::Vector3d(10, 0, 1);
+    const MinAccelPolynomial poly = SolveMinAccelPolynomial(wp, {6.0}, Eigen::Vector3d::Zero(),
+                                                            Eigen::Vector3d::Zero());
+    const UniformBspline b = FitUniformBspline(poly, params.dt, wp.col(0), Eigen::Vector3d::Zero(),
+                                               Eigen::Vector3d::Zero());
+    q.push_back(b.control_points());
+    dt = b.dt();
+    ends.push_back(wp.col(1));
+  }
+  auto min_clearance = [&](const ControlPoints& cp) {
+    std::vector<UniformBspline> t;
+    for (const Eigen::Matrix3Xd& qi : cp) t.emplace_back(qi, dt);
+    double c = 0.0;
+    double s = 0.0;
+    SampleSafety(map, t, 8, &c, &s);
+    return c;
+  };
+  ASSERT_LT(min_clearance(q), -0.2);  // agent 0 passes through the trunk
+  const FormationCostProblem problem = MakeCostProblem(map, f, params, dt, ends);
+  const double before = EvaluateFormationCost(problem, params.weights, q, nullptr);
+  params.lbfgs.max_time_s = 10.0;  // evaluation cap only: deterministic
+  const OptimizerResult r = OptimizeFormation(problem, params.weights, params.lbfgs, &q);
+  EXPECT_NE(r.status, OptimizerStatus::kForcedStop);
+  EXPECT_LT(r.cost, before);
+  EXPECT_GT(min_clearance(q), 0.3);
+}
+
+TEST(PlanFormation, FreeSpaceReachesTheGoalInFormation) {
+  const world_gen::WorldDescription empty;
+  const WorldDistanceField map(empty, {-10, -10, 0}, {10, 10, 3});
+  FormationPlanRequest req;
+  req.map = &map;
+  req.formation = Diamond();
+  req.starts = StartsAt(req.formation, {-5, 0, 1});
+  req.goal_W = {5, 0, 1};
+  FormationPlannerParams params;
+  params.lbfgs.max_time_s = 10.0;
+  canopy::Rng rng(7);
+  const FormationPlan plan = PlanFormation(req, params, &rng);
+  ASSERT_EQ(plan.status, PlanStatus::kOk) << ToString(plan.status);
+  ASSERT_EQ(plan.trajectories.size(), 4u);
+  EXPECT_TRUE(plan.front_end.reached_goal);
+  for (int i = 0; i < 4; ++i) {
+    const UniformBspline& b = plan.trajectories[i];
+    EXPECT_LT((b.Position(0.0) - req.starts[i].p_W).norm(), 1e-9);
+    EXPECT_LT(b.Velocity(0.0).norm(), 1e-9);
+    const Eigen::Vector3d slot = req.goal_W + req.formation.points_ref[i];
+    EXPECT_LT((b.Position(b.duration()) - slot).norm(), 0.15) << "agent " << i;
+  }
+  EXPECT_GT(plan.min_separation, 1.0);
+  EXPECT_LT(plan.breakdown.formation, 1e-2);
+}
+
+TEST(PlanFormation, DeterministicForTheSameSeedAndPlannerId) {
+  const world_gen::GeneratedWorld g = world_gen::GenerateForest(world_gen::ForestParams{}, 3);
+  const Eigen::Vector3d c = g.start_W + Eigen::Vector3d(4, 0, 0);
+  const WorldDistanceField map = WorldDistanceField::Around(g.world, c, 10.0);
+  FormationPlanRequest req;
+  req.map = &map;
+  req.formation = Diamond();
+  req.starts = StartsAt(req.formation, c);
+  req.goal_W = g.goal_W;
+  FormationPlannerParams params;
+  params.lbfgs.max_time_s = 10.0;
+  canopy::Rng rng_a(11);
+  canopy::Rng rng_b(11);
+  const FormationPlan a = PlanFormation(req, params, &rng_a);
+  const FormationPlan b = PlanFormation(req, params, &rng_b);
+  ASSERT_EQ(a.trajectories.size(), b.trajectories.size());
+  ASSERT_FALSE(a.trajectories.empty()) << ToString(a.status);
+  EXPECT_EQ(a.cost, b.cost);
+  for (size_t i = 0; i < a.trajectories.size(); ++i) {
+    EXPECT_EQ(a.trajectories[i].control_points(), b.trajectories[i].control_points());
+  }
+}
+
+TEST(PlanFormation, UnsafeStartEndsInUnsafeAfterBoundedRetries) {
+  const world_gen::WorldDescription world = OneTree({0.0, 0.0}, 0.5);
+  const WorldDistanceField map(world, {-10, -10, 0}, {10, 10, 3});
+  FormationPlanRequest req;
+  req.map = &map;
+  req.formation = FromPoints("pair", {{0, 0.6, 0}, {0, -0.6, 0}});
+  // Agent 0 starts 0.1 m from the trunk: no trajectory from there is clear by 0.35 m.
+  req.starts = {AtRest({-0.6, 0.0, 1.0}), AtRest({-0.6, -1.2, 1.0})};
+  req.goal_W = {-6.0, -0.6, 1.0};
+  FormationPlannerParams params;
+  params.max_retries = 2;
+  const FormationPlan plan = PlanFormation(req, params, nullptr);
+  EXPECT_EQ(plan.status, PlanStatus::kUnsafe);
+  EXPECT_EQ(plan.num_retries, 2);
+  EXPECT_LT(plan.min_clearance, params.min_clearance);
+  EXPECT_EQ(plan.trajectories.size(), 2u);
+}
+
+TEST(PlanFormation, RejectsMalformedRequests) {
+  FormationPlanRequest req;
+  req.formation = Diamond();
+  FormationPlannerParams params;
+  EXPECT_THROW(PlanFormation(req, params, nullptr), std::invalid_argument);  // null map
+  const world_gen::WorldDescription empty;
+  const WorldDistanceField map(empty, {-10, -10, 0}, {10, 10, 3});
+  req.map = &map;
+  req.starts.resize(3);  // 3 starts for 4 agents
+  EXPECT_THROW(PlanFormation(req, params, nullptr), std::invalid_argument);
+  params.dt = -1.0;
+  req.starts = StartsAt(req.formation, {0, 0, 1});
+  EXPECT_THROW(PlanFormation(req, params, nullptr), std::invalid_argument);
+}
+
+// A 4-UAV diamond crosses the default forest in receding-horizon steps, each agent following
+// the plan kinematically for `kStep` s before the next plan from the reached state.
+class ForestCrossing : public ::testing::TestWithParam<std::uint64_t> {};
+
+TEST_P(ForestCrossing, DiamondStaysClearOfTrees) {
+  const world_gen::GeneratedWorld g = world_gen::GenerateForest(world_gen::ForestParams{}, GetParam());
+  const Formation f = Diamond();
+  FormationPlannerParams params;
+  params.lbfgs.max_time_s = 10.0;
+  std::vector<AgentStartState> states = StartsAt(f, g.start_W);
+  canopy::Rng rng(GetParam());
+  constexpr double kStep = 1.0;
+  const WorldDistanceField truth(g.world, {-30, -30, 0}, {30, 30, 3}, 100.0);
+  double min_clearance = 1e9;
+  double min_separation = 1e9;
+  bool arrived = false;
+  for (int step = 0; step < 40 && !arrived; ++step) {
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (const AgentStartState& s : states) c += s.p_W / 4.0;
+    const WorldDistanceField map = WorldDistanceField::Around(g.world, c, 10.0);
+    FormationPlanRequest req{&map, states, g.goal_W, f, 0, step * kStep};
+    const FormationPlan plan = PlanFormation(req, params, &rng);
+    ASSERT_EQ(plan.status, PlanStatus::kOk)
+        << "step " << step << " centre " << c.transpose() << ": " << ToString(plan.status)
+        << " clearance " << plan.min_clearance << " separation " << plan.min_separation;
+    const double t_end = std::min(kStep, plan.trajectories[0].duration());
+    for (int k = 0; k <= 20; ++k) {
+      const double t = t_end * k / 20.0;
+      for (int i = 0; i < 4; ++i) {
+        min_clearance = std::min(min_clearance, truth.Distance(plan.trajectories[i].Position(t)));
+        for (int j = i + 1; j < 4; ++j) {
+          min_separation = std::min(min_separation, (plan.trajectories[i].Position(t) -
+                                                     plan.trajectories[j].Position(t)).norm());
+        }
+      }
+    }
+    for (int i = 0; i < 4; ++i) {
+      states[i] = {plan.trajectories[i].Position(t_end), plan.trajectories[i].Velocity(t_end),
+                   plan.trajectories[i].Acceleration(t_end)};
+    }
+    c.setZero();
+    for (const AgentStartState& s : states) c += s.p_W / 4.0;
+    arrived = (c - g.goal_W).norm() < 1.0;
+  }
+  EXPECT_TRUE(arrived);
+  EXPECT_GT(min_clearance, 0.3);
+  EXPECT_GT(min_separation, 0.5);
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, ForestCrossing, ::testing::Values(1u, 2u, 3u));
+
+}  // namespace
+}  // namespace canopy::planner::formation
