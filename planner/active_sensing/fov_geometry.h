@@ -1,0 +1,42 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <span>
+
+namespace canopy::planner::active_sensing {
+
+/// A camera's field of view projected onto one horizontal plane (Sec. IV, Fig. 3, Peng et al.):
+/// an isosceles triangle with its apex at the camera's xy position, half-angle FOV/2 about the
+/// yaw, and its two equal sides of length max depth. Frame W (xy), m. Vertices counter-clockwise.
+struct FovTriangle {
+  Eigen::Vector2d apex_W = Eigen::Vector2d::Zero();   ///< The camera's xy position, m.
+  Eigen::Vector2d right_W = Eigen::Vector2d::Zero();  ///< apex + depth (cos, sin)(yaw - fov/2), m.
+  Eigen::Vector2d left_W = Eigen::Vector2d::Zero();   ///< apex + depth (cos, sin)(yaw + fov/2), m.
+};
+
+/// Builds the projected FOV triangle of a camera at `p_W` (xy, m) looking along `yaw` (rad, about
+/// W z) with horizontal field of view `horizontal_fov` (rad, in (0, pi)) and side length
+/// `max_depth` (m, > 0). Throws std::invalid_argument on a bad fov or depth.
+FovTriangle MakeFovTriangle(const Eigen::Vector2d& p_W, double yaw, double horizontal_fov,
+                            double max_depth);
+
+/// Area of a triangle, m^2 (0.5 depth^2 sin(fov) for a FovTriangle).
+double TriangleArea(const FovTriangle& triangle);
+
+/// Area of the intersection of two FOV triangles, m^2, by clipping one convex triangle against
+/// the other's three half-planes (Sutherland-Hodgman). The same quantity as
+/// IntersectionAreaBoost, about 30 times faster; tests check that both agree.
+double IntersectionArea(const FovTriangle& a, const FovTriangle& b);
+
+/// Area of the intersection of two FOV triangles, m^2, by boost::geometry::intersection of the
+/// two polygons, as the paper computes it. The reference for IntersectionArea.
+double IntersectionAreaBoost(const FovTriangle& a, const FovTriangle& b);
+
+/// Area of the union of the triangles, m^2, by successive boost::geometry::union_.
+double UnionArea(std::span<const FovTriangle> triangles);
+
+/// FOV overlap rate = 1 - area(union) / sum of areas (PAPER.md section 2), in [0, 1): 0 when the
+/// triangles are disjoint, 1 - 1/N for N identical ones. 0 for an empty set.
+double FovOverlapRate(std::span<const FovTriangle> triangles);
+
+}  // namespace canopy::planner::active_sensing

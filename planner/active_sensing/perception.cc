@@ -1,0 +1,221 @@
+#include "planner/active_sensing/perception.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "common/angles.h"
+#include "common/check.h"
+
+namespace canopy::planner::active_sensing {
+namespace {
+
+constexpr double kTwoPi = 2.0 * std::numbers::pi;
+
+// Half-extents of the lattice box that holds the frustum at every yaw, in lattice steps.
+int HorizontalSteps(const CameraFrustum& camera, double resolution) {
+  return static_cast<int>(
+             std::ceil(camera.max_depth / std::cos(0.5 * camera.horizontal_fov) / resolution)) +
+         1;
+}
+int VerticalSteps(const CameraFrustum& camera, double resolution) {
+  return static_cast<int>(
+             std::ceil(camera.max_depth * std::tan(0.5 * camera.VerticalFov()) / resolution)) +
+         1;
+}
+
+}  // namespace
+
+double CameraFrustum::VerticalFov() const {
+  return 2.0 * std::atan(std::tan(0.5 * horizontal_fov) / aspect_ratio);
+}
+
+void CameraFrustum::Validate() const {
+  CANOPY_REQUIRE(std::isfinite(horizontal_fov) && horizontal_fov > 0.0 &&
+                     horizontal_fov < std::numbers::pi,
+                 "horizontal_fov must be in (0, pi) rad, got " << horizontal_fov);
+  CANOPY_REQUIRE(std::isfinite(aspect_ratio) && aspect_ratio > 0.0,
+                 "aspect_ratio must be > 0, got " << aspect_ratio);
+  CANOPY_REQUIRE(std::isfinite(max_depth) && max_depth > 0.0,
+                 "max_depth must be > 0 m, got " << max_depth);
+}
+
+double CellEntropy(double p) {
+  p = std::clamp(p, 0.0, 1.0);
+  double h = 0.0;
+  if (p > 0.0) h -= p * std::log(p);
+  if (p < 1.0) h -= (1.0 - p) * std::log1p(-p);
+  return h;
+}
+
+FrustumCellTable::FrustumCellTable(const CameraFrustum& camera, double resolution,
+                                   int num_yaw_bins)
+    : camera_(camera), resolution_(resolution), num_yaw_bins_(num_yaw_bins) {
+  camera.Validate();
+  CANOPY_REQUIRE(std::isfinite(resolution) && resolution > 0.0,
+                 "resolution must be > 0 m, got " << resolution);
+  CANOPY_REQUIRE(num_yaw_bins >= 8 && num_yaw_bins <= 65535,
+                 "num_yaw_bins must be in [8, 65535], got " << num_yaw_bins);
+  const int nh = HorizontalSteps(camera, resolution);
+  const int nv = VerticalSteps(camera, resolution);
+  CANOPY_REQUIRE(nh < 32000 && nv < 32000,
+                 "max_depth / resolution too large for the table: " << camera.max_depth << " / "
+                                                                    << resolution);
+  bin_width_ = kTwoPi / num_yaw_bins;
+  const int num_bins = num_yaw_bins;
+  std::vector<double> cos_bin(static_cast<std::size_t>(num_bins));
+  std::vector<double> sin_bin(static_cast<std::size_t>(num_bins));
+  for (int g = 0; g < num_bins; ++g) {
+    cos_bin[static_cast<std::size_t>(g)] = std::cos(BinYaw(g));
+    sin_bin[static_cast<std::size_t>(g)] = std::sin(BinYaw(g));
+  }
+  const double tan_h = std::tan(0.5 * camera.horizontal_fov);
+  const double tan_v = std::tan(0.5 * camera.VerticalFov());
+  const double half_fov = 0.5 * camera.horizontal_fov;
+  // Candidate bins: within fov/2 + two bins of the offset's bearing; the two outer ones are
+  // outside the frustum, so a run never starts before the first candidate or ends after the last.
+  const int half_candidates = static_cast<int>(std::ceil(half_fov / bin_width_)) + 2;
+  std::vector<int> per_bin_diff(static_cast<std::size_t>(num_bins) + 1, 0);
+  for (int i = -nh; i <= nh; ++i) {
+    for (int j = -nh; j <= nh; ++j) {
+      if (i == 0 && j == 0) continue;
+      const double dx = i * resolution;
+      const double dy = j * resolution;
+      const double bearing = std::atan2(dy, dx);
+      const int centre =
+          static_cast<int>(std::floor((bearing + std::numbers::pi) / bin_width_));
+      for (int l = -nv; l <= nv; ++l) {
+        const double dz = l * resolution;
+        Cell cell;
+        cell.i = static_cast<std::int16_t>(i);
+        cell.j = static_cast<std::int16_t>(j);
+        cell.l = static_cast<std::int16_t>(l);
+        bool in_run = false;
+        int previous_g = -1;
+        for (int k = -half_candidates; k <= half_candidates; ++k) {
+          const int g = ((centre + k) % num_bins + num_bins) % num_bins;
+          const bool inside =
+              InFrustum(dx, dy, dz, cos_bin[static_cast<std::size_t>(g)],
+                        sin_bin[static_cast<std::size_t>(g)], camera.max_depth, tan_h, tan_v);
+          // A run is split where the bin index wraps from num_bins - 1 to 0.
+          if (in_run && (!inside || g != previous_g + 1)) {
+            cell.end[cell.num_runs - 1] = static_cast<std::uint16_t>(previous_g + 1);
+            in_run = false;
+          }
+          if (inside && !in_run) {
+            CANOPY_CHECK(cell.num_runs < kMaxRuns);
+            cell.begin[cell.num_runs++] = static_cast<std::uint16_t>(g);
+            in_run = true;
+          }
+          previous_g = g;
+        }
+        CANOPY_CHECK(!in_run);  // The last candidate bin is outside the frustum.
+        if (cell.num_runs == 0) continue;
+        for (int r = 0; r < cell.num_runs; ++r) {
+          ++per_bin_diff[cell.begin[r]];
+          --per_bin_diff[cell.end[r]];
+        }
+        cells_.push_back(cell);
+      }
+    }
+  }
+  cells_per_bin_.resize(static_cast<std::size_t>(num_bins));
+  int running = 0;
+  double sum = 0.0;
+  for (int g = 0; g < num_bins; ++g) {
+    running += per_bin_diff[static_cast<std::size_t>(g)];
+    cells_per_bin_[static_cast<std::size_t>(g)] = running;
+    sum += running;
+  }
+  mean_cells_per_bin_ = sum / num_bins;
+}
+
+double FrustumCellTable::BinYaw(int g) const {
+  return -std::numbers::pi + (g + 0.5) * bin_width_;
+}
+
+PerceptionCache::PerceptionCache(std::vector<double> bin_values) : values_(std::move(bin_values)) {
+  CANOPY_REQUIRE(values_.size() >= 2, "bin_values needs >= 2 bins, got " << values_.size());
+  inv_bin_width_ = static_cast<double>(values_.size()) / kTwoPi;
+}
+
+double PerceptionCache::Value(double yaw, double* derivative) const {
+  CANOPY_CHECK(!values_.empty());
+  const int n = static_cast<int>(values_.size());
+  // Position in bins relative to bin 0's yaw, in [0, n).
+  double u = (WrapAngle(yaw) + std::numbers::pi) * inv_bin_width_ - 0.5;
+  if (u < 0.0) u += n;
+  int g0 = static_cast<int>(u);
+  if (g0 >= n) g0 = n - 1;
+  const double s = u - g0;
+  const int g1 = g0 + 1 == n ? 0 : g0 + 1;
+  const double v0 = values_[static_cast<std::size_t>(g0)];
+  const double v1 = values_[static_cast<std::size_t>(g1)];
+  if (derivative != nullptr) *derivative = (v1 - v0) * inv_bin_width_;
+  return v0 + s * (v1 - v0);
+}
+
+PerceptionCache BuildPerceptionCache(const FrustumCellTable& table, const OccupancyQuery& map,
+                                     const Eigen::Vector3d& p_C_W) {
+  CANOPY_REQUIRE(p_C_W.allFinite(), "p_C_W must be finite");
+  const double res = table.resolution();
+  CANOPY_REQUIRE(std::abs(map.resolution() - res) <= 1e-9 * res,
+                 "map resolution " << map.resolution() << " m differs from the table's " << res);
+  const int num_bins = table.num_yaw_bins();
+  std::vector<double> diff(static_cast<std::size_t>(num_bins) + 1, 0.0);
+  // Consecutive cells are vertical neighbours and mostly share a probability: memoise.
+  double last_p = std::numeric_limits<double>::quiet_NaN();
+  double last_h = 0.0;
+  for (const FrustumCellTable::Cell& cell : table.cells()) {
+    const Eigen::Vector3d p_W = p_C_W + res * Eigen::Vector3d(cell.i, cell.j, cell.l);
+    const double p = map.OccupancyProbability(p_W);
+    if (p != last_p) {
+      last_p = p;
+      last_h = CellEntropy(p);
+    }
+    if (last_h == 0.0) continue;
+    for (int r = 0; r < cell.num_runs; ++r) {
+      diff[cell.begin[r]] += last_h;
+      diff[cell.end[r]] -= last_h;
+    }
+  }
+  std::vector<double> values(static_cast<std::size_t>(num_bins));
+  double running = 0.0;
+  for (int g = 0; g < num_bins; ++g) {
+    running += diff[static_cast<std::size_t>(g)];
+    values[static_cast<std::size_t>(g)] = running;
+  }
+  return PerceptionCache(std::move(values));
+}
+
+double DirectPerceptionValue(const OccupancyQuery& map, const CameraFrustum& camera,
+                             const Eigen::Vector3d& p_C_W, double yaw, int* num_cells) {
+  camera.Validate();
+  CANOPY_REQUIRE(p_C_W.allFinite() && std::isfinite(yaw), "p_C_W and yaw must be finite");
+  const double res = map.resolution();
+  CANOPY_REQUIRE(std::isfinite(res) && res > 0.0, "map resolution must be > 0, got " << res);
+  const int nh = HorizontalSteps(camera, res);
+  const int nv = VerticalSteps(camera, res);
+  const double c = std::cos(yaw);
+  const double s = std::sin(yaw);
+  const double tan_h = std::tan(0.5 * camera.horizontal_fov);
+  const double tan_v = std::tan(0.5 * camera.VerticalFov());
+  double total = 0.0;
+  int count = 0;
+  for (int i = -nh; i <= nh; ++i) {
+    for (int j = -nh; j <= nh; ++j) {
+      for (int l = -nv; l <= nv; ++l) {
+        const double dx = i * res;
+        const double dy = j * res;
+        const double dz = l * res;
+        if (!InFrustum(dx, dy, dz, c, s, camera.max_depth, tan_h, tan_v)) continue;
+        ++count;
+        total += CellEntropy(map.OccupancyProbability(p_C_W + Eigen::Vector3d(dx, dy, dz)));
+      }
+    }
+  }
+  if (num_cells != nullptr) *num_cells = count;
+  return total;
+}
+
+}  // namespace canopy::planner::active_sensing

@@ -1,0 +1,125 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <numbers>
+#include <span>
+#include <vector>
+
+#include "planner/map_interfaces.h"
+
+namespace canopy::planner::active_sensing {
+
+/// The depth camera's view frustum: a pyramid with its apex at the camera, looking level along
+/// the UAV's yaw (camera optical axis = body x, no pitch), horizontal field of view
+/// `horizontal_fov`, vertical field of view from the image aspect ratio, cut at `max_depth`
+/// along the optical axis. Defaults from the paper, Sec. VI (60 deg, 5 m).
+struct CameraFrustum {
+  double horizontal_fov = std::numbers::pi / 3.0;  ///< Horizontal field of view, rad, (0, pi).
+  double aspect_ratio = 4.0 / 3.0;  ///< Image width / height, > 0 (640 x 480 by default).
+  double max_depth = 5.0;           ///< Depth cut along the optical axis, m, > 0.
+  /// Vertical field of view, rad: 2 atan(tan(horizontal_fov / 2) / aspect_ratio).
+  double VerticalFov() const;
+  void Validate() const;  ///< Throws std::invalid_argument naming the bad field.
+};
+
+/// True when the offset (dx, dy, dz) (m, W axes, from the camera) lies inside the frustum of a
+/// camera with yaw whose cosine and sine are `cos_yaw`, `sin_yaw`: forward f = dx c + dy s,
+/// lateral l = -dx s + dy c; inside iff 0 < f <= max_depth, |l| <= f tan(hfov/2) and
+/// |dz| <= f tan(vfov/2). `tan_half_h`, `tan_half_v` are those tangents.
+inline bool InFrustum(double dx, double dy, double dz, double cos_yaw, double sin_yaw,
+                      double max_depth, double tan_half_h, double tan_half_v) {
+  const double f = dx * cos_yaw + dy * sin_yaw;
+  if (!(f > 0.0) || f > max_depth) return false;
+  const double l = -dx * sin_yaw + dy * cos_yaw;
+  return (l < 0.0 ? -l : l) <= f * tan_half_h && (dz < 0.0 ? -dz : dz) <= f * tan_half_v;
+}
+
+/// Entropy of one occupancy cell, nats: H(p) = -p ln p - (1 - p) ln(1 - p), the paper's
+/// -sum p log p taken over the cell's two states (occupied, free); ln 2 for an unknown cell
+/// (p = 0.5), 0 for p = 0 or 1. `p` is clamped to [0, 1].
+double CellEntropy(double p);
+
+/// Which map cells count as "inside the frustum". The map is sampled on the lattice
+/// p_C + resolution (i, j, l), i, j, l integers, p_C the camera position: a lattice with the
+/// map's spacing hits each map cell at most once, whatever the map's origin, and a sample counts
+/// when its offset resolution (i, j, l) lies inside the frustum (InFrustum). The table lists, for
+/// every lattice offset that is inside at some yaw, the yaw bins where it is inside: yaw bin g has
+/// yaw -pi + (g + 1/2) 2 pi / G (half-bin offset, so that no bin yaw lies exactly on a frustum
+/// face through a lattice axis or diagonal). It depends only on the camera and the resolution,
+/// so one table serves every UAV, time and planning cycle.
+class FrustumCellTable {
+ public:
+  /// Builds the table by testing InFrustum at every bin yaw within fov/2 of each offset's bearing.
+  /// Throws std::invalid_argument on a bad camera, resolution (> 0 m) or num_yaw_bins (>= 8).
+  FrustumCellTable(const CameraFrustum& camera, double resolution, int num_yaw_bins = 360);
+
+  /// One lattice offset and the runs of yaw bins [begin, end) where it is inside.
+  struct Cell {
+    std::int16_t i = 0, j = 0, l = 0;  ///< Offset in lattice steps (x, y, z).
+    std::uint16_t num_runs = 0;        ///< 1 to kMaxRuns.
+    std::uint16_t begin[3] = {0, 0, 0};
+    std::uint16_t end[3] = {0, 0, 0};
+  };
+  static constexpr int kMaxRuns = 3;
+
+  const CameraFrustum& camera() const { return camera_; }
+  double resolution() const { return resolution_; }
+  int num_yaw_bins() const { return num_yaw_bins_; }
+  /// Yaw of bin g, rad: -pi + (g + 0.5) 2 pi / num_yaw_bins.
+  double BinYaw(int g) const;
+  /// Yaw spacing of the bins, rad.
+  double bin_width() const { return bin_width_; }
+  const std::vector<Cell>& cells() const { return cells_; }
+  /// Number of lattice cells inside the frustum at bin g (the same for every camera position).
+  int CellsInFrustum(int g) const { return cells_per_bin_[static_cast<std::size_t>(g)]; }
+  /// Mean over bins of CellsInFrustum: the normaliser of the perception term.
+  double MeanCellsInFrustum() const { return mean_cells_per_bin_; }
+
+ private:
+  CameraFrustum camera_;
+  double resolution_;
+  int num_yaw_bins_;
+  double bin_width_;
+  std::vector<Cell> cells_;
+  std::vector<int> cells_per_bin_;
+  double mean_cells_per_bin_ = 0.0;
+};
+
+/// A UAV's perception value (Sec. IV, Peng et al.: PerceptionValue(theta) = entropy of the cells
+/// in its frustum) at one camera position, tabulated on the FrustumCellTable's yaw bins. At a bin
+/// yaw the value equals DirectPerceptionValue there (up to summation order); in between it is
+/// interpolated linearly, periodically in yaw. This is what repeats across particles: all 40 x 20
+/// particle evaluations of one UAV at one t_k share one camera position, so the map is read once
+/// per t_k instead of once per particle.
+class PerceptionCache {
+ public:
+  PerceptionCache() = default;
+  explicit PerceptionCache(std::vector<double> bin_values);
+  /// Perception value at `yaw` (rad, any value, wrapped), nats; with its derivative d/dyaw
+  /// (of the interpolant, nats/rad) when `derivative` is non-null.
+  double Value(double yaw, double* derivative = nullptr) const;
+  /// Value at bin g exactly.
+  double BinValue(int g) const { return values_[static_cast<std::size_t>(g)]; }
+  int num_yaw_bins() const { return static_cast<int>(values_.size()); }
+  const std::vector<double>& bin_values() const { return values_; }
+
+ private:
+  std::vector<double> values_;
+  double inv_bin_width_ = 0.0;
+};
+
+/// Builds a UAV's perception cache at camera position `p_C_W` (m, W) by reading every cell the
+/// table lists once and adding its entropy to the yaw bins where it is inside (difference array,
+/// then a prefix sum). Throws std::invalid_argument when the map's resolution differs from the
+/// table's (relative 1e-9) or p_C_W is not finite.
+PerceptionCache BuildPerceptionCache(const FrustumCellTable& table, const OccupancyQuery& map,
+                                     const Eigen::Vector3d& p_C_W);
+
+/// The direct computation, the reference for the cache: enumerates the lattice around p_C_W,
+/// keeps the offsets inside the frustum at `yaw` and sums their CellEntropy, nats.
+/// `num_cells` (optional) gets the number of cells inside.
+double DirectPerceptionValue(const OccupancyQuery& map, const CameraFrustum& camera,
+                             const Eigen::Vector3d& p_C_W, double yaw, int* num_cells = nullptr);
+
+}  // namespace canopy::planner::active_sensing

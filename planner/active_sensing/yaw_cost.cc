@@ -1,0 +1,158 @@
+#include "planner/active_sensing/yaw_cost.h"
+
+#include <cmath>
+#include <numbers>
+
+#include "common/angles.h"
+#include "common/check.h"
+
+namespace canopy::planner::active_sensing {
+namespace {
+
+// Ordered-pair overlap of triangles built on the stack for small N.
+double OverlapOfYaws(std::span<const Eigen::Vector3d> p_W, std::span<const double> theta,
+                     const CameraFrustum& camera, bool use_boost) {
+  std::vector<FovTriangle> triangles;
+  triangles.reserve(p_W.size());
+  for (std::size_t i = 0; i < p_W.size(); ++i) {
+    triangles.push_back(
+        MakeFovTriangle(p_W[i].head<2>(), theta[i], camera.horizontal_fov, camera.max_depth));
+  }
+  return OverlapCost(triangles, use_boost);
+}
+
+}  // namespace
+
+void YawCostWeights::Validate() const {
+  CANOPY_REQUIRE(std::isfinite(overlap) && overlap >= 0.0, "overlap must be >= 0, got " << overlap);
+  CANOPY_REQUIRE(std::isfinite(velocity) && velocity >= 0.0,
+                 "velocity must be >= 0, got " << velocity);
+  CANOPY_REQUIRE(std::isfinite(perception) && perception >= 0.0,
+                 "perception must be >= 0, got " << perception);
+  CANOPY_REQUIRE(std::isfinite(smoothness) && smoothness >= 0.0,
+                 "smoothness must be >= 0, got " << smoothness);
+}
+
+double OverlapCost(std::span<const FovTriangle> triangles, bool use_boost) {
+  double unordered = 0.0;
+  for (std::size_t i = 0; i < triangles.size(); ++i) {
+    for (std::size_t j = i + 1; j < triangles.size(); ++j) {
+      unordered += use_boost ? IntersectionAreaBoost(triangles[i], triangles[j])
+                             : IntersectionArea(triangles[i], triangles[j]);
+    }
+  }
+  return 2.0 * unordered;  // Eq. (4): sum over i != j, each pair twice.
+}
+
+VelocityHeadings CalcVelocityHeadings(std::span<const Eigen::Vector3d> v_W, double min_speed) {
+  CANOPY_REQUIRE(std::isfinite(min_speed) && min_speed >= 0.0,
+                 "min_speed must be >= 0 m/s, got " << min_speed);
+  VelocityHeadings out;
+  out.heading.resize(v_W.size(), 0.0);
+  out.active.resize(v_W.size(), false);
+  for (std::size_t i = 0; i < v_W.size(); ++i) {
+    CANOPY_REQUIRE(v_W[i].allFinite(), "v_W[" << i << "] must be finite");
+    const double speed = v_W[i].head<2>().norm();
+    out.active[i] = speed >= min_speed && speed > 0.0;
+    out.heading[i] = out.active[i] ? WrapAngle(std::atan2(v_W[i].y(), v_W[i].x())) : 0.0;
+  }
+  return out;
+}
+
+double VelocityCost(std::span<const double> theta, const VelocityHeadings& headings,
+                    std::vector<double>* gradient) {
+  CANOPY_REQUIRE(headings.heading.size() == theta.size() && headings.active.size() == theta.size(),
+                 "headings size " << headings.heading.size() << " != theta size " << theta.size());
+  if (gradient != nullptr) gradient->assign(theta.size(), 0.0);
+  double cost = 0.0;
+  for (std::size_t i = 0; i < theta.size(); ++i) {
+    if (!headings.active[i]) continue;
+    const double e = WrapAngle(theta[i] - headings.heading[i]);
+    cost += e * e;
+    if (gradient != nullptr) (*gradient)[i] = 2.0 * e;
+  }
+  return cost;
+}
+
+double SmoothnessCost(std::span<const double> theta, std::span<const double> previous,
+                      std::vector<double>* gradient) {
+  CANOPY_REQUIRE(previous.size() == theta.size(),
+                 "previous size " << previous.size() << " != theta size " << theta.size());
+  if (gradient != nullptr) gradient->assign(theta.size(), 0.0);
+  double cost = 0.0;
+  for (std::size_t i = 0; i < theta.size(); ++i) {
+    const double e = WrapAngle(theta[i] - previous[i]);
+    cost += e * e;
+    if (gradient != nullptr) (*gradient)[i] = 2.0 * e;
+  }
+  return cost;
+}
+
+double PerceptionCost(std::span<const double> theta, std::span<const PerceptionCache> caches,
+                      std::vector<double>* gradient) {
+  CANOPY_REQUIRE(caches.size() == theta.size(),
+                 "caches size " << caches.size() << " != theta size " << theta.size());
+  if (gradient != nullptr) gradient->assign(theta.size(), 0.0);
+  double cost = 0.0;
+  for (std::size_t i = 0; i < theta.size(); ++i) {
+    double d = 0.0;
+    cost += caches[i].Value(theta[i], gradient != nullptr ? &d : nullptr);
+    if (gradient != nullptr) (*gradient)[i] = d;
+  }
+  return cost;
+}
+
+YawCostProblem::YawCostProblem(std::vector<Eigen::Vector3d> p_C_W, VelocityHeadings headings,
+                               std::vector<double> previous_yaw,
+                               std::vector<PerceptionCache> caches, const CameraFrustum& camera,
+                               double mean_frustum_cells, const YawCostWeights& weights,
+                               bool use_boost_overlap)
+    : p_C_W_(std::move(p_C_W)),
+      headings_(std::move(headings)),
+      previous_yaw_(std::move(previous_yaw)),
+      caches_(std::move(caches)),
+      camera_(camera),
+      weights_(weights),
+      use_boost_overlap_(use_boost_overlap) {
+  camera_.Validate();
+  weights_.Validate();
+  const std::size_t n = p_C_W_.size();
+  CANOPY_REQUIRE(n >= 1, "p_C_W must hold at least one UAV");
+  CANOPY_REQUIRE(headings_.heading.size() == n && headings_.active.size() == n,
+                 "headings size " << headings_.heading.size() << " != " << n);
+  CANOPY_REQUIRE(previous_yaw_.size() == n, "previous_yaw size " << previous_yaw_.size()
+                                                                 << " != " << n);
+  CANOPY_REQUIRE(caches_.size() == n, "caches size " << caches_.size() << " != " << n);
+  for (std::size_t i = 0; i < n; ++i) {
+    CANOPY_REQUIRE(p_C_W_[i].allFinite(), "p_C_W[" << i << "] must be finite");
+    CANOPY_REQUIRE(std::isfinite(previous_yaw_[i]), "previous_yaw[" << i << "] must be finite");
+    CANOPY_REQUIRE(caches_[i].num_yaw_bins() >= 2, "caches[" << i << "] is empty");
+  }
+  CANOPY_REQUIRE(std::isfinite(mean_frustum_cells) && mean_frustum_cells > 0.0,
+                 "mean_frustum_cells must be > 0, got " << mean_frustum_cells);
+  overlap_scale_ = 1.0 / (0.5 * camera_.max_depth * camera_.max_depth *
+                          std::sin(camera_.horizontal_fov));
+  perception_scale_ = 1.0 / (mean_frustum_cells * std::numbers::ln2);
+}
+
+YawCostTerms YawCostProblem::EvaluateTerms(std::span<const double> theta) const {
+  CANOPY_REQUIRE(theta.size() == p_C_W_.size(),
+                 "theta size " << theta.size() << " != " << p_C_W_.size());
+  YawCostTerms terms;
+  terms.overlap = OverlapOfYaws(p_C_W_, theta, camera_, use_boost_overlap_);
+  terms.velocity = VelocityCost(theta, headings_);
+  terms.perception = PerceptionCost(theta, caches_);
+  terms.smoothness = SmoothnessCost(theta, previous_yaw_);
+  // Eq. (4), Peng et al.: J = l1 f_ol + l2 f_v - l3 f_pv + l4 f_s (normalised, see weights).
+  terms.total = weights_.overlap * overlap_scale_ * terms.overlap +
+                weights_.velocity * terms.velocity -
+                weights_.perception * perception_scale_ * terms.perception +
+                weights_.smoothness * terms.smoothness;
+  return terms;
+}
+
+double YawCostProblem::Evaluate(std::span<const double> theta) const {
+  return EvaluateTerms(theta).total;
+}
+
+}  // namespace canopy::planner::active_sensing

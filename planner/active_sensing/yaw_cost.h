@@ -1,0 +1,100 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <span>
+#include <vector>
+
+#include "planner/active_sensing/dpso.h"
+#include "planner/active_sensing/fov_geometry.h"
+#include "planner/active_sensing/perception.h"
+
+namespace canopy::planner::active_sensing {
+
+/// Weights of the yaw cost J = l1 f_ol + l2 f_v - l3 f_pv + l4 f_s (Eq. (4), Peng et al.), applied
+/// to normalised terms so that the defaults weigh them comparably:
+/// - f_ol / A: A = one FOV triangle's area, so 1 = one full triangle of overlap (ordered pairs:
+///   two identical triangles give 2);
+/// - f_v, f_s: rad^2 as they are;
+/// - f_pv / (n ln 2): n = FrustumCellTable::MeanCellsInFrustum, so 1 = one frustum of unknown cells.
+/// With these, turning one UAV by 30 deg costs 0.27 rad^2 of f_v, and the same turn typically
+/// changes f_ol / A and f_pv / (n ln 2) by 0.1 to 1.
+struct YawCostWeights {
+  double overlap = 1.0;     ///< l1, per triangle area of overlap (normalised f_ol), >= 0.
+  double velocity = 0.5;    ///< l2, per rad^2 of f_v, >= 0.
+  double perception = 1.0;  ///< l3, per frustum of unknown cells (normalised f_pv), >= 0.
+  double smoothness = 0.1;  ///< l4, per rad^2 of f_s, >= 0.
+  void Validate() const;    ///< Throws std::invalid_argument naming the bad field.
+};
+
+/// f_ol = sum over ordered pairs i != j of IntersectionArea(T_i, T_j), m^2 (Eq. (4)). Ordered pairs
+/// count every unordered pair twice. `use_boost` selects IntersectionAreaBoost (the paper's way).
+double OverlapCost(std::span<const FovTriangle> triangles, bool use_boost = false);
+
+/// Velocity heading of each UAV, rad: atan2(v_y, v_x), and whether it is used: the horizontal
+/// speed is at least `min_speed` (m/s). Inputs v_W in m/s, W.
+struct VelocityHeadings {
+  std::vector<double> heading;  ///< rad, [-pi, pi).
+  std::vector<bool> active;     ///< false: the UAV is slower than min_speed, f_v ignores it.
+};
+VelocityHeadings CalcVelocityHeadings(std::span<const Eigen::Vector3d> v_W, double min_speed);
+
+/// f_v = sum over active i of wrap(theta_i - heading_i)^2, rad^2 (Eq. (4)). `gradient` (optional,
+/// resized to theta.size()) gets 2 wrap(theta_i - heading_i) for active UAVs, 0 otherwise.
+double VelocityCost(std::span<const double> theta, const VelocityHeadings& headings,
+                    std::vector<double>* gradient = nullptr);
+
+/// f_s = || wrap(Theta_k - Theta_{k-1}) ||^2, rad^2 (Eq. (4)); `gradient` gets
+/// 2 wrap(theta_i - previous_i).
+double SmoothnessCost(std::span<const double> theta, std::span<const double> previous,
+                      std::vector<double>* gradient = nullptr);
+
+/// f_pv = sum_i PerceptionValue_i(theta_i), nats (Eq. (4)), from each UAV's cache; `gradient`
+/// gets the slope of each cache's interpolant.
+double PerceptionCost(std::span<const double> theta, std::span<const PerceptionCache> caches,
+                      std::vector<double>* gradient = nullptr);
+
+/// The raw terms and J at one Theta.
+struct YawCostTerms {
+  double overlap = 0.0;     ///< f_ol, m^2.
+  double velocity = 0.0;    ///< f_v, rad^2.
+  double perception = 0.0;  ///< f_pv, nats.
+  double smoothness = 0.0;  ///< f_s, rad^2.
+  double total = 0.0;       ///< J, dimensionless (normalised, weighted).
+};
+
+/// Eq. (4) at one time t_k for N UAVs: immutable problem data (camera positions, velocity
+/// headings, Theta_{k-1}, perception caches, weights). Evaluate is a pure function of Theta.
+class YawCostProblem final : public DpsoObjective {
+ public:
+  /// `p_C_W[i]`: UAV i's camera position at t_k (m, W); `previous_yaw`: Theta_{k-1} (rad);
+  /// `caches[i]`: BuildPerceptionCache at p_C_W[i]; `mean_frustum_cells`: the f_pv normaliser
+  /// (FrustumCellTable::MeanCellsInFrustum, > 0). Throws std::invalid_argument on size mismatches
+  /// or bad values.
+  YawCostProblem(std::vector<Eigen::Vector3d> p_C_W, VelocityHeadings headings,
+                 std::vector<double> previous_yaw, std::vector<PerceptionCache> caches,
+                 const CameraFrustum& camera, double mean_frustum_cells,
+                 const YawCostWeights& weights, bool use_boost_overlap = false);
+
+  int dimension() const override { return static_cast<int>(p_C_W_.size()); }
+  double Evaluate(std::span<const double> theta) const override;
+  YawCostTerms EvaluateTerms(std::span<const double> theta) const;
+
+  const std::vector<Eigen::Vector3d>& p_C_W() const { return p_C_W_; }
+  const VelocityHeadings& headings() const { return headings_; }
+  const std::vector<double>& previous_yaw() const { return previous_yaw_; }
+  const std::vector<PerceptionCache>& caches() const { return caches_; }
+  const CameraFrustum& camera() const { return camera_; }
+
+ private:
+  std::vector<Eigen::Vector3d> p_C_W_;
+  VelocityHeadings headings_;
+  std::vector<double> previous_yaw_;
+  std::vector<PerceptionCache> caches_;
+  CameraFrustum camera_;
+  YawCostWeights weights_;
+  bool use_boost_overlap_;
+  double overlap_scale_;     // 1 / triangle area.
+  double perception_scale_;  // 1 / (mean frustum cells ln 2).
+};
+
+}  // namespace canopy::planner::active_sensing

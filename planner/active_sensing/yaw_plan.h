@@ -1,0 +1,86 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "common/random.h"
+#include "planner/active_sensing/dpso.h"
+#include "planner/active_sensing/perception.h"
+#include "planner/active_sensing/yaw_cost.h"
+#include "planner/map_interfaces.h"
+
+namespace canopy::planner::active_sensing {
+
+/// Input of yaw planning (Sec. IV, Peng et al.): every UAV's camera position and velocity at m
+/// equally spaced times t_0..t_{m-1} sampled from the adopted trajectories, the current yaws and
+/// the map. Frame W, SI units.
+struct YawPlanRequest {
+  std::vector<double> times;                      ///< t_0..t_{m-1}, s, strictly increasing, m >= 1.
+  std::vector<std::vector<Eigen::Vector3d>> p_W;  ///< [k][i] camera position at t_k, m.
+  std::vector<std::vector<Eigen::Vector3d>> v_W;  ///< [k][i] velocity at t_k, m/s.
+  std::vector<double> current_yaw;                ///< [i] Theta_{-1}, rad.
+  CameraFrustum camera;                           ///< FOV, aspect ratio, max depth.
+  const OccupancyQuery* map = nullptr;            ///< Needed by PlanYawsDpso only; not owned.
+  int num_agents() const { return static_cast<int>(current_yaw.size()); }
+  int num_times() const { return static_cast<int>(times.size()); }
+  /// Throws std::invalid_argument naming the bad field (sizes, order, finiteness). The map is
+  /// checked where it is used.
+  void Validate() const;
+};
+
+/// Settings of the DPSO yaw planner.
+struct YawPlannerConfig {
+  DpsoParams dpso;           ///< Particle swarm and exchange settings.
+  YawCostWeights weights;    ///< Eq. (4) weights.
+  double min_speed = 0.1;    ///< Below this horizontal speed f_v ignores a UAV, m/s, >= 0.
+  bool use_boost_overlap = false;  ///< f_ol by Boost.Geometry (the paper's way) instead of clipping.
+  void Validate() const;     ///< Throws std::invalid_argument naming the bad field.
+};
+
+/// Yaw of every UAV at the plan's times.
+struct YawPlan {
+  std::vector<double> times;             ///< s, as in the request.
+  std::vector<std::vector<double>> yaw;  ///< [k][i], rad, [-pi, pi).
+  double cost = 0.0;                     ///< Sum over k of J_k at the chosen Theta_k (DPSO only).
+};
+
+/// The Eq. (4) problem at t_k: caches built at p_W[k][i] with `table` (the map's resolution),
+/// Theta_{k-1} = `previous_yaw`. What each UAV's onboard planner builds before its DpsoAgent.
+YawCostProblem MakeYawCostProblem(const YawPlanRequest& request, int k,
+                                  std::span<const double> previous_yaw,
+                                  const YawPlannerConfig& config, const FrustumCellTable& table);
+
+/// Plans Theta_0..Theta_{m-1} sequentially (Theta_{k-1} from the previous k, Theta_{-1} = the
+/// current yaws), each by RunDpsoRound over `num_agents` agents sharing one map, with messages
+/// delivered per `delivered` and plan id `plan_id`. `rounds` (optional) gets each k's outcome.
+/// Throws std::invalid_argument on a bad request or config, a missing map or a table whose camera
+/// or resolution differs from the request's and the map's.
+YawPlan PlanYawsDpso(const YawPlanRequest& request, const YawPlannerConfig& config,
+                     const FrustumCellTable& table, int num_agents, std::uint64_t plan_id,
+                     Rng& rng, const DpsoDeliveryFn& delivered,
+                     std::vector<DpsoRoundResult>* rounds = nullptr);
+
+/// The paper's baseline "velocity-direction-consistency" policy: yaw = velocity heading at each
+/// t_k, holding the previous yaw (t_{k-1}, or the current one) while slower than `min_speed`.
+YawPlan VelocityYawPlan(const YawPlanRequest& request, double min_speed = 0.1);
+
+/// Yaw of `agent` at time `t` (s): linear between the plan's times along the shortest angular
+/// path, held constant before t_0 and after t_{m-1}. Result in [-pi, pi).
+double InterpolateYaw(const YawPlan& plan, int agent, double t);
+
+/// One step of a yaw rate limiter: from `previous` towards `target` (rad) by at most
+/// max_yaw_rate dt along the shortest path. Result in [-pi, pi).
+double RateLimitYawStep(double previous, double target, double dt, double max_yaw_rate);
+
+/// The plan as the airframe can follow it: starting from `current_yaw` at `t_now` (s, <= t_0),
+/// each Theta_k is moved towards the planned one by at most max_yaw_rate (rad/s, > 0) times the
+/// time since the previous point. The result has the same times.
+YawPlan RateLimitYaw(const YawPlan& plan, std::span<const double> current_yaw, double t_now,
+                     double max_yaw_rate);
+
+/// FOV overlap rate of a plan at its k-th time (FovOverlapRate of the projected triangles).
+double PlanOverlapRate(const YawPlanRequest& request, const YawPlan& plan, int k);
+
+}  // namespace canopy::planner::active_sensing
