@@ -93,6 +93,8 @@ class DpsoAgent {
   /// Iterations done since Initialise.
   int iteration() const { return iteration_; }
   int agent_id() const { return agent_id_; }
+  /// Particle positions, [particle * dimension + angle], rad, for inspection and plots.
+  const std::vector<double>& positions() const { return position_; }
   /// Number of cost evaluations since Initialise.
   std::int64_t num_evaluations() const { return num_evaluations_; }
 

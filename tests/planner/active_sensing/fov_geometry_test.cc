@@ -1,0 +1,119 @@
+#include "planner/active_sensing/fov_geometry.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <vector>
+
+#include "common/random.h"
+
+namespace canopy::planner::active_sensing {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// A 90-degree FOV of depth sqrt(2) looking along +x from the origin: (0,0), (1,-1), (1,1), area 1.
+FovTriangle RightTriangle(const Eigen::Vector2d& apex, double yaw) {
+  return MakeFovTriangle(apex, yaw, kPi / 2.0, std::sqrt(2.0));
+}
+
+TEST(FovGeometryTest, TriangleVerticesAndArea) {
+  const FovTriangle t = RightTriangle(Eigen::Vector2d::Zero(), 0.0);
+  EXPECT_NEAR((t.right_W - Eigen::Vector2d(1.0, -1.0)).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((t.left_W - Eigen::Vector2d(1.0, 1.0)).norm(), 0.0, 1e-12);
+  EXPECT_NEAR(TriangleArea(t), 1.0, 1e-12);
+  // 0.5 D^2 sin(fov) for the paper's camera.
+  const FovTriangle c = MakeFovTriangle(Eigen::Vector2d(3.0, -2.0), 1.1, kPi / 3.0, 5.0);
+  EXPECT_NEAR(TriangleArea(c), 0.5 * 25.0 * std::sin(kPi / 3.0), 1e-12);
+}
+
+TEST(FovGeometryTest, RejectsBadArguments) {
+  EXPECT_THROW(MakeFovTriangle(Eigen::Vector2d::Zero(), 0.0, 0.0, 5.0), std::invalid_argument);
+  EXPECT_THROW(MakeFovTriangle(Eigen::Vector2d::Zero(), 0.0, kPi, 5.0), std::invalid_argument);
+  EXPECT_THROW(MakeFovTriangle(Eigen::Vector2d::Zero(), 0.0, 1.0, -1.0), std::invalid_argument);
+}
+
+TEST(FovGeometryTest, IdenticalTrianglesOverlapByTheirFullArea) {
+  const FovTriangle t = MakeFovTriangle(Eigen::Vector2d(1.0, 2.0), 0.4, kPi / 3.0, 5.0);
+  EXPECT_NEAR(IntersectionArea(t, t), TriangleArea(t), 1e-9);
+  EXPECT_NEAR(IntersectionAreaBoost(t, t), TriangleArea(t), 1e-9);
+}
+
+TEST(FovGeometryTest, DisjointTrianglesOverlapByZero) {
+  const FovTriangle a = RightTriangle(Eigen::Vector2d::Zero(), 0.0);
+  const FovTriangle b = RightTriangle(Eigen::Vector2d(0.0, 0.0), kPi);  // Looking back: touches at apex.
+  const FovTriangle c = RightTriangle(Eigen::Vector2d(10.0, 0.0), 0.0);
+  EXPECT_NEAR(IntersectionArea(a, b), 0.0, 1e-12);
+  EXPECT_NEAR(IntersectionAreaBoost(a, b), 0.0, 1e-12);
+  EXPECT_EQ(IntersectionArea(a, c), 0.0);
+  EXPECT_NEAR(IntersectionAreaBoost(a, c), 0.0, 1e-12);
+}
+
+TEST(FovGeometryTest, HandComputedPartialOverlaps) {
+  const FovTriangle a = RightTriangle(Eigen::Vector2d::Zero(), 0.0);
+  // Shifted by 0.5 along x: the overlap is the triangle (0.5,0), (1,-0.5), (1,0.5): area 0.25.
+  const FovTriangle shifted = RightTriangle(Eigen::Vector2d(0.5, 0.0), 0.0);
+  EXPECT_NEAR(IntersectionArea(a, shifted), 0.25, 1e-12);
+  // Boost 1.74 rescales coordinates to integers for robustness: intersection points come back
+  // rounded to about 1e-7 of the extent, so it is checked to 1e-7 m^2.
+  EXPECT_NEAR(IntersectionAreaBoost(a, shifted), 0.25, 1e-7);
+  // Rotated by 45 deg about the apex: (0,0), (sqrt2,0), (0,sqrt2). The overlap is the quadrilateral
+  // (0,0), (1,0), (1, sqrt2 - 1), (sqrt2/2, sqrt2/2), area sqrt2 - 1.
+  const FovTriangle rotated = RightTriangle(Eigen::Vector2d::Zero(), kPi / 4.0);
+  EXPECT_NEAR(IntersectionArea(a, rotated), std::sqrt(2.0) - 1.0, 1e-12);
+  EXPECT_NEAR(IntersectionAreaBoost(a, rotated), std::sqrt(2.0) - 1.0, 1e-7);
+  // Symmetric in its arguments.
+  EXPECT_NEAR(IntersectionArea(rotated, a), std::sqrt(2.0) - 1.0, 1e-12);
+}
+
+TEST(FovGeometryTest, ClippingAgreesWithBoostOnRandomTriangles) {
+  Rng rng(7);
+  int overlapping = 0;
+  for (int n = 0; n < 2000; ++n) {
+    const FovTriangle a = MakeFovTriangle(Eigen::Vector2d(rng.Uniform(-3, 3), rng.Uniform(-3, 3)),
+                                          rng.Uniform(-kPi, kPi), rng.Uniform(0.2, 2.5),
+                                          rng.Uniform(0.5, 6.0));
+    const FovTriangle b = MakeFovTriangle(Eigen::Vector2d(rng.Uniform(-3, 3), rng.Uniform(-3, 3)),
+                                          rng.Uniform(-kPi, kPi), rng.Uniform(0.2, 2.5),
+                                          rng.Uniform(0.5, 6.0));
+    const double boost = IntersectionAreaBoost(a, b);
+    // Tolerance: Boost's integer rescaling (see HandComputedPartialOverlaps).
+    EXPECT_NEAR(IntersectionArea(a, b), boost, 1e-5) << "case " << n;
+    if (boost > 1e-3) ++overlapping;
+  }
+  EXPECT_GT(overlapping, 400);  // The comparison covers many real overlaps.
+}
+
+TEST(FovGeometryTest, UnionAndOverlapRateOnSimpleCases) {
+  const FovTriangle a = RightTriangle(Eigen::Vector2d::Zero(), 0.0);
+  const FovTriangle shifted = RightTriangle(Eigen::Vector2d(0.5, 0.0), 0.0);
+  const FovTriangle far = RightTriangle(Eigen::Vector2d(10.0, 0.0), 0.0);
+  {
+    const std::vector<FovTriangle> same = {a, a};
+    EXPECT_NEAR(UnionArea(same), 1.0, 1e-9);
+    EXPECT_NEAR(FovOverlapRate(same), 0.5, 1e-9);
+    const std::vector<FovTriangle> four = {a, a, a, a};
+    EXPECT_NEAR(FovOverlapRate(four), 0.75, 1e-9);
+  }
+  {
+    const std::vector<FovTriangle> disjoint = {a, far};
+    EXPECT_NEAR(UnionArea(disjoint), 2.0, 1e-9);
+    EXPECT_NEAR(FovOverlapRate(disjoint), 0.0, 1e-9);
+  }
+  {
+    // Union = 1 + 1 - 0.25; rate = 1 - 1.75 / 2.
+    const std::vector<FovTriangle> partial = {a, shifted};
+    EXPECT_NEAR(UnionArea(partial), 1.75, 1e-9);
+    EXPECT_NEAR(FovOverlapRate(partial), 0.125, 1e-9);
+    // A third, far one adds its area to both.
+    const std::vector<FovTriangle> three = {a, shifted, far};
+    EXPECT_NEAR(UnionArea(three), 2.75, 1e-9);
+    EXPECT_NEAR(FovOverlapRate(three), 1.0 - 2.75 / 3.0, 1e-9);
+  }
+  EXPECT_EQ(FovOverlapRate(std::vector<FovTriangle>{}), 0.0);
+}
+
+}  // namespace
+}  // namespace canopy::planner::active_sensing

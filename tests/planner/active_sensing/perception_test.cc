@@ -1,0 +1,142 @@
+#include "planner/active_sensing/perception.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#include "common/random.h"
+#include "tests/planner/active_sensing/test_maps.h"
+#include "world_gen/generators.h"
+
+namespace canopy::planner::active_sensing {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr double kLn2 = std::numbers::ln2;
+
+TEST(PerceptionTest, CellEntropyValues) {
+  EXPECT_NEAR(CellEntropy(0.5), kLn2, 1e-15);
+  EXPECT_EQ(CellEntropy(0.0), 0.0);
+  EXPECT_EQ(CellEntropy(1.0), 0.0);
+  EXPECT_NEAR(CellEntropy(0.12), -0.12 * std::log(0.12) - 0.88 * std::log(0.88), 1e-15);
+  EXPECT_NEAR(CellEntropy(0.97), CellEntropy(0.03), 1e-15);
+}
+
+TEST(PerceptionTest, CameraValidateAndVerticalFov) {
+  CameraFrustum camera;
+  EXPECT_NO_THROW(camera.Validate());
+  // 60 deg horizontal, 4:3: tan(v/2) = tan(30 deg) * 3 / 4.
+  EXPECT_NEAR(std::tan(0.5 * camera.VerticalFov()), std::tan(kPi / 6.0) * 0.75, 1e-12);
+  camera.aspect_ratio = 0.0;
+  EXPECT_THROW(camera.Validate(), std::invalid_argument);
+  camera = CameraFrustum{};
+  camera.horizontal_fov = kPi;
+  EXPECT_THROW(camera.Validate(), std::invalid_argument);
+  EXPECT_THROW(FrustumCellTable(CameraFrustum{}, 0.0), std::invalid_argument);
+  EXPECT_THROW(FrustumCellTable(CameraFrustum{}, 0.1, 4), std::invalid_argument);
+}
+
+TEST(PerceptionTest, InFrustumMatchesGeometry) {
+  const double tan_h = std::tan(kPi / 6.0);
+  const double tan_v = 0.75 * tan_h;
+  // Straight ahead inside; behind, beyond depth, outside the side or top faces outside.
+  EXPECT_TRUE(InFrustum(2.0, 0.0, 0.0, 1.0, 0.0, 5.0, tan_h, tan_v));
+  EXPECT_FALSE(InFrustum(-2.0, 0.0, 0.0, 1.0, 0.0, 5.0, tan_h, tan_v));
+  EXPECT_FALSE(InFrustum(5.1, 0.0, 0.0, 1.0, 0.0, 5.0, tan_h, tan_v));
+  EXPECT_FALSE(InFrustum(2.0, 1.2, 0.0, 1.0, 0.0, 5.0, tan_h, tan_v));   // 1.2 > 2 tan 30 = 1.155
+  EXPECT_TRUE(InFrustum(2.0, 1.1, 0.0, 1.0, 0.0, 5.0, tan_h, tan_v));
+  EXPECT_FALSE(InFrustum(2.0, 0.0, 0.9, 1.0, 0.0, 5.0, tan_h, tan_v));   // 0.9 > 0.866
+  // Yawed by 90 deg: +y is ahead.
+  EXPECT_TRUE(InFrustum(0.0, 2.0, 0.0, 0.0, 1.0, 5.0, tan_h, tan_v));
+  EXPECT_FALSE(InFrustum(2.0, 0.0, 0.0, 0.0, 1.0, 5.0, tan_h, tan_v));
+}
+
+TEST(PerceptionTest, AllUnknownFrustumEntropyIsCellsTimesLn2) {
+  const CameraFrustum camera;
+  const double res = 0.1;
+  const testing::UniformOccupancy unknown(res, 0.5);
+  const FrustumCellTable table(camera, res, 360);
+  const Eigen::Vector3d p(0.37, -1.21, 1.05);
+  const PerceptionCache cache = BuildPerceptionCache(table, unknown, p);
+  // The frustum volume 4/3 D^3 tan(h/2) tan(v/2) over the cell volume.
+  const double tan_h = std::tan(0.5 * camera.horizontal_fov);
+  const double tan_v = std::tan(0.5 * camera.VerticalFov());
+  const double expected_cells = 4.0 / 3.0 * std::pow(camera.max_depth, 3) * tan_h * tan_v /
+                                (res * res * res);
+  for (int g : {0, 17, 90, 179, 180, 271, 359}) {
+    int cells = 0;
+    const double direct = DirectPerceptionValue(unknown, camera, p, table.BinYaw(g), &cells);
+    EXPECT_EQ(cells, table.CellsInFrustum(g)) << "bin " << g;
+    EXPECT_NEAR(direct, cells * kLn2, 1e-9 * direct);
+    EXPECT_NEAR(cache.BinValue(g), cells * kLn2, 1e-9 * direct) << "bin " << g;
+    EXPECT_NEAR(cells, expected_cells, 0.03 * expected_cells);
+  }
+  EXPECT_NEAR(table.MeanCellsInFrustum(), expected_cells, 0.03 * expected_cells);
+}
+
+// A map with structure: a forest with seen-free, occupied and unknown cells, and random noise.
+TEST(PerceptionTest, CacheEqualsDirectComputationAtBinYaws) {
+  world_gen::ForestParams forest;
+  forest.area_min = Eigen::Vector2d(-8.0, -8.0);
+  forest.area_max = Eigen::Vector2d(8.0, 8.0);
+  forest.num_trees = 40;
+  forest.start_W = Eigen::Vector3d(-10.0, 0.0, 1.0);
+  forest.goal_W = Eigen::Vector3d(10.0, 0.0, 1.0);
+  const world_gen::GeneratedWorld world = world_gen::GenerateForest(forest, 3);
+  const double res = 0.1;
+  testing::DenseOccupancy map = testing::ForestMap(
+      world.world, Eigen::Vector3d(-9.0, -9.0, 0.0), Eigen::Vector3d(9.0, 9.0, 3.0), res, 0.5);
+  Rng rng(11);
+  for (int n = 0; n < 2000; ++n) {
+    map.Set(static_cast<int>(rng.UniformIndex(static_cast<std::uint64_t>(map.size(0)))),
+            static_cast<int>(rng.UniformIndex(static_cast<std::uint64_t>(map.size(1)))),
+            static_cast<int>(rng.UniformIndex(static_cast<std::uint64_t>(map.size(2)))),
+            rng.Uniform());
+  }
+  const CameraFrustum camera;
+  const FrustumCellTable table(camera, res, 360);
+  const Eigen::Vector3d p(0.43, 0.18, 1.02);
+  const PerceptionCache cache = BuildPerceptionCache(table, map, p);
+  double lowest = 1e300;
+  double highest = 0.0;
+  for (int g = 0; g < 360; g += 7) {
+    const double direct = DirectPerceptionValue(map, camera, p, table.BinYaw(g));
+    EXPECT_NEAR(cache.BinValue(g), direct, 1e-9 * direct) << "bin " << g;
+    // Value() at a bin yaw is the bin value.
+    EXPECT_NEAR(cache.Value(table.BinYaw(g)), cache.BinValue(g), 1e-9 * direct);
+    lowest = std::min(lowest, direct);
+    highest = std::max(highest, direct);
+  }
+  // Looking back at the seen half (x < 0.5) has clearly less entropy than looking ahead.
+  EXPECT_LT(lowest, 0.6 * highest);
+  EXPECT_GT(cache.Value(0.0), cache.Value(kPi - 0.01));
+}
+
+TEST(PerceptionTest, CacheInterpolatesPeriodically) {
+  std::vector<double> values(8);
+  for (int g = 0; g < 8; ++g) values[static_cast<std::size_t>(g)] = g;
+  const PerceptionCache cache(values);
+  const double width = 2.0 * kPi / 8.0;
+  const double yaw0 = -kPi + 0.5 * width;  // Bin 0.
+  EXPECT_NEAR(cache.Value(yaw0), 0.0, 1e-12);
+  EXPECT_NEAR(cache.Value(yaw0 + 0.25 * width), 0.25, 1e-12);
+  EXPECT_NEAR(cache.Value(yaw0 + 3.5 * width), 3.5, 1e-12);
+  // Between bin 7 and bin 0 across the seam at +-pi.
+  EXPECT_NEAR(cache.Value(kPi - 0.25 * width), 7.0 - 0.25 * 7.0, 1e-9);
+  EXPECT_NEAR(cache.Value(-kPi + 0.25 * width), 7.0 - 0.75 * 7.0, 1e-9);
+  EXPECT_NEAR(cache.Value(yaw0 + 2.0 * kPi), 0.0, 1e-9);
+  double d = 0.0;
+  cache.Value(yaw0 + 1.5 * width, &d);
+  EXPECT_NEAR(d, 1.0 / width, 1e-9);
+}
+
+TEST(PerceptionTest, RejectsMismatchedResolution) {
+  const FrustumCellTable table(CameraFrustum{}, 0.2, 72);
+  const testing::UniformOccupancy map(0.1);
+  EXPECT_THROW(BuildPerceptionCache(table, map, Eigen::Vector3d::Zero()), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace canopy::planner::active_sensing

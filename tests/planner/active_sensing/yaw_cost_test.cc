@@ -1,0 +1,146 @@
+#include "planner/active_sensing/yaw_cost.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <numbers>
+#include <stdexcept>
+#include <vector>
+
+#include "common/random.h"
+#include "tests/planner/active_sensing/test_maps.h"
+
+namespace canopy::planner::active_sensing {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// Central differences of f at theta, step h.
+std::vector<double> NumericGradient(const std::function<double(const std::vector<double>&)>& f,
+                                    const std::vector<double>& theta, double h) {
+  std::vector<double> g(theta.size());
+  for (std::size_t i = 0; i < theta.size(); ++i) {
+    std::vector<double> plus = theta;
+    std::vector<double> minus = theta;
+    plus[i] += h;
+    minus[i] -= h;
+    g[i] = (f(plus) - f(minus)) / (2.0 * h);
+  }
+  return g;
+}
+
+TEST(YawCostTest, OverlapCountsOrderedPairs) {
+  const FovTriangle t = MakeFovTriangle(Eigen::Vector2d::Zero(), 0.0, kPi / 3.0, 5.0);
+  const FovTriangle far = MakeFovTriangle(Eigen::Vector2d(20.0, 0.0), 0.0, kPi / 3.0, 5.0);
+  const double area = TriangleArea(t);
+  const std::vector<FovTriangle> two = {t, t};
+  EXPECT_NEAR(OverlapCost(two), 2.0 * area, 1e-9);
+  EXPECT_NEAR(OverlapCost(two, /*use_boost=*/true), 2.0 * area, 1e-9);
+  const std::vector<FovTriangle> three = {t, t, far};
+  EXPECT_NEAR(OverlapCost(three), 2.0 * area, 1e-9);
+  const std::vector<FovTriangle> triple = {t, t, t};
+  EXPECT_NEAR(OverlapCost(triple), 6.0 * area, 1e-9);  // 3 unordered pairs, each twice.
+}
+
+TEST(YawCostTest, VelocityHeadingsAndCostHandComputed) {
+  const std::vector<Eigen::Vector3d> v = {
+      Eigen::Vector3d(1.8, 0.0, 0.3),
+      Eigen::Vector3d(2.0 * std::cos(-kPi + 0.1), 2.0 * std::sin(-kPi + 0.1), 0.0),
+      Eigen::Vector3d(0.05, 0.05, 1.0)};  // 0.07 m/s horizontally: dropped.
+  const VelocityHeadings h = CalcVelocityHeadings(v, 0.1);
+  EXPECT_NEAR(h.heading[0], 0.0, 1e-12);
+  EXPECT_NEAR(h.heading[1], -kPi + 0.1, 1e-12);
+  EXPECT_TRUE(h.active[0]);
+  EXPECT_TRUE(h.active[1]);
+  EXPECT_FALSE(h.active[2]);
+  // 0.3^2 + wrap(pi - 0.1 - (-pi + 0.1))^2 = 0.09 + 0.04; the slow UAV adds nothing.
+  const std::vector<double> theta = {0.3, kPi - 0.1, 2.0};
+  std::vector<double> grad;
+  EXPECT_NEAR(VelocityCost(theta, h, &grad), 0.13, 1e-12);
+  EXPECT_NEAR(grad[0], 0.6, 1e-12);
+  EXPECT_NEAR(grad[1], -0.4, 1e-12);
+  EXPECT_EQ(grad[2], 0.0);
+  EXPECT_THROW(VelocityCost(std::vector<double>{0.0}, h), std::invalid_argument);
+}
+
+TEST(YawCostTest, SmoothnessHandComputedAcrossTheSeam) {
+  const std::vector<double> theta = {kPi - 0.05, 0.5};
+  const std::vector<double> previous = {-kPi + 0.05, 0.2};
+  std::vector<double> grad;
+  // wrap(pi - 0.05 + pi - 0.05) = -0.1; 0.3.
+  EXPECT_NEAR(SmoothnessCost(theta, previous, &grad), 0.01 + 0.09, 1e-12);
+  EXPECT_NEAR(grad[0], -0.2, 1e-12);
+  EXPECT_NEAR(grad[1], 0.6, 1e-12);
+}
+
+TEST(YawCostTest, GradientsMatchCentralDifferences) {
+  Rng rng(5);
+  const std::vector<Eigen::Vector3d> v = {Eigen::Vector3d(1.0, 0.2, 0.0),
+                                          Eigen::Vector3d(-0.3, 1.1, 0.0),
+                                          Eigen::Vector3d(0.0, -1.5, 0.0)};
+  const VelocityHeadings h = CalcVelocityHeadings(v, 0.1);
+  const std::vector<double> previous = {0.4, -2.0, 3.0};
+  std::vector<double> bins(72);
+  for (double& b : bins) b = rng.Uniform(100.0, 200.0);
+  const std::vector<PerceptionCache> caches(3, PerceptionCache(bins));
+  for (int trial = 0; trial < 20; ++trial) {
+    std::vector<double> theta(3);
+    for (double& t : theta) t = rng.Uniform(-kPi, kPi);
+    std::vector<double> analytic;
+    VelocityCost(theta, h, &analytic);
+    auto numeric = NumericGradient(
+        [&](const std::vector<double>& x) { return VelocityCost(x, h); }, theta, 1e-6);
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(analytic[i], numeric[i], 1e-6);
+    SmoothnessCost(theta, previous, &analytic);
+    numeric = NumericGradient(
+        [&](const std::vector<double>& x) { return SmoothnessCost(x, previous); }, theta, 1e-6);
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(analytic[i], numeric[i], 1e-6);
+    // The perception interpolant is piecewise linear: a step far smaller than a bin.
+    PerceptionCost(theta, caches, &analytic);
+    numeric = NumericGradient(
+        [&](const std::vector<double>& x) { return PerceptionCost(x, caches); }, theta, 1e-7);
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(analytic[i], numeric[i], 1e-4 * (1 + std::abs(numeric[i])));
+  }
+}
+
+TEST(YawCostTest, ProblemCombinesNormalisedTerms) {
+  const CameraFrustum camera;
+  const testing::UniformOccupancy unknown(0.2);
+  const FrustumCellTable table(camera, 0.2, 90);
+  const std::vector<Eigen::Vector3d> p = {Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, 1.5, 1)};
+  const std::vector<Eigen::Vector3d> v = {Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(1, 0, 0)};
+  std::vector<PerceptionCache> caches;
+  for (const auto& pi : p) caches.push_back(BuildPerceptionCache(table, unknown, pi));
+  YawCostWeights w;
+  w.overlap = 2.0;
+  w.velocity = 0.3;
+  w.perception = 0.7;
+  w.smoothness = 0.4;
+  const YawCostProblem problem(p, CalcVelocityHeadings(v, 0.1), {0.1, -0.1}, caches, camera,
+                               table.MeanCellsInFrustum(), w);
+  const std::vector<double> theta = {0.5, -0.4};
+  const YawCostTerms t = problem.EvaluateTerms(theta);
+  const double area = 0.5 * 25.0 * std::sin(camera.horizontal_fov);
+  const std::vector<FovTriangle> tri = {
+      MakeFovTriangle(p[0].head<2>(), 0.5, camera.horizontal_fov, camera.max_depth),
+      MakeFovTriangle(p[1].head<2>(), -0.4, camera.horizontal_fov, camera.max_depth)};
+  EXPECT_NEAR(t.overlap, OverlapCost(tri), 1e-12);
+  EXPECT_GT(t.overlap, 0.0);
+  EXPECT_NEAR(t.velocity, 0.25 + 0.16, 1e-12);
+  EXPECT_NEAR(t.smoothness, 0.16 + 0.09, 1e-12);
+  const double expected = 2.0 * t.overlap / area + 0.3 * t.velocity -
+                          0.7 * t.perception / (table.MeanCellsInFrustum() * std::numbers::ln2) +
+                          0.4 * t.smoothness;
+  EXPECT_NEAR(t.total, expected, 1e-12);
+  EXPECT_NEAR(problem.Evaluate(theta), expected, 1e-12);
+  // An all-unknown frustum is worth about one normalised unit per UAV.
+  EXPECT_NEAR(t.perception / (table.MeanCellsInFrustum() * std::numbers::ln2), 2.0, 0.05);
+  EXPECT_THROW(YawCostProblem(p, CalcVelocityHeadings(v, 0.1), {0.1}, caches, camera, 1.0, w),
+               std::invalid_argument);
+  w.smoothness = -1.0;
+  EXPECT_THROW(w.Validate(), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace canopy::planner::active_sensing
