@@ -161,13 +161,20 @@ OpenedDisplay OpenSurfaceless(PFNEGLGETPLATFORMDISPLAYEXTPROC get_platform_displ
 EglContext::EglContext(std::unique_ptr<Handles> handles) : handles_(std::move(handles)) {}
 
 EglContext::~EglContext() {
-  if (handles_ == nullptr) return;
-  // Teardown failures cannot be acted on; the checks keep the calls honest but do not throw.
-  if (handles_->display != EGL_NO_DISPLAY) {
+  if (handles_ == nullptr || handles_->display == EGL_NO_DISPLAY) return;
+  // The display is not terminated: eglGetPlatformDisplayEXT returns the same handle to every
+  // caller in the process, so eglTerminate here would pull it from under other contexts.
+  // Teardown failures cannot be acted on, so their results are not checked.
+  if (eglGetCurrentContext() == handles_->context) {
     eglMakeCurrent(handles_->display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
-    if (handles_->context != EGL_NO_CONTEXT) eglDestroyContext(handles_->display, handles_->context);
-    eglTerminate(handles_->display);
   }
+  if (handles_->context != EGL_NO_CONTEXT) eglDestroyContext(handles_->display, handles_->context);
+}
+
+bool EglContext::TryMakeCurrent() const noexcept {
+  if (eglGetCurrentContext() == handles_->context) return true;
+  return eglMakeCurrent(handles_->display, EGL_NO_SURFACE, EGL_NO_SURFACE, handles_->context) ==
+         EGL_TRUE;
 }
 
 void EglContext::MakeCurrent() const {

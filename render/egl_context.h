@@ -40,6 +40,7 @@ struct EglOptions {
 /// A headless OpenGL 3.3 core context (no window, no surface; draw into framebuffer objects).
 /// GL functions are linked from GLVND's libOpenGL, which dispatches to the vendor library the
 /// EGL display belongs to, so no function loader is needed. Not copyable; one thread at a time.
+/// The EGL display is shared by all contexts of a process and is never terminated.
 class EglContext {
  public:
   struct Result {
@@ -59,6 +60,8 @@ class EglContext {
   /// Makes the context current on the calling thread. Throws canopy::InternalError when EGL
   /// refuses (context lost).
   void MakeCurrent() const;
+  /// As MakeCurrent, but reports failure instead of throwing (for destructors).
+  bool TryMakeCurrent() const noexcept;
 
   /// "device" or "surfaceless".
   const std::string& platform() const { return platform_; }

@@ -155,8 +155,10 @@ struct Renderer::Gl {
   VertexBatch ground, lines, fov_ground, frusta;
   std::vector<LineStrip> line_strips;
   GLuint msaa_fbo = 0, msaa_colour = 0, msaa_depth = 0, resolve_fbo = 0, resolve_colour = 0;
+  bool context_current = true;  // False when the context could not be made current at teardown.
 
   ~Gl() {
+    if (!context_current) return;  // The objects die with the context.
     // The context is current (Renderer's destructor makes it so); deleting 0 is a no-op.
     for (GLuint p : {mesh_program, ground_program, flat_program, line_program}) {
       glDeleteProgram(p);
@@ -253,7 +255,7 @@ Renderer::Renderer(const world_gen::WorldDescription& world, const RenderOptions
   gl.frusta = MakeVertexBatch();
 
   // The static world, uploaded once.
-  const WorldInstances instances = BuildWorldInstances(world_);
+  const WorldInstances instances = BuildWorldInstances(world_, options_.style);
   Upload(&gl.world_cylinders, instances.cylinders, GL_STATIC_DRAW);
   Upload(&gl.world_boxes, instances.boxes, GL_STATIC_DRAW);
   const Eigen::Vector2d lo = world_.bounds_min - Eigen::Vector2d::Constant(options_.ground_margin);
@@ -310,7 +312,7 @@ Renderer::Renderer(const world_gen::WorldDescription& world, const RenderOptions
 }
 
 Renderer::~Renderer() {
-  if (context_ != nullptr) context_->MakeCurrent();
+  if (gl_ != nullptr) gl_->context_current = context_ != nullptr && context_->TryMakeCurrent();
   gl_.reset();
 }
 

@@ -21,6 +21,10 @@ void SceneStyle::Validate() const {
   if (!(gmm_sigma > 0.0)) fail("gmm_sigma", gmm_sigma);
   if (!(fov_alpha >= 0.0 && fov_alpha <= 1.0)) fail("fov_alpha", fov_alpha);
   if (!std::isfinite(ground_offset)) fail("ground_offset", ground_offset);
+  for (int i = 0; i < 3; ++i) {
+    if (!(tree_colour[i] >= 0.0 && tree_colour[i] <= 1.0)) fail("tree_colour", tree_colour[i]);
+    if (!(wall_colour[i] >= 0.0 && wall_colour[i] <= 1.0)) fail("wall_colour", wall_colour[i]);
+  }
 }
 
 MeshInstance MakeInstance(const Eigen::Isometry3d& X_WO, const Eigen::Vector3d& scale,
@@ -137,20 +141,22 @@ void AddFov(const FovTriangle& fov, double ground_z, const SceneStyle& style, Fr
 
 }  // namespace
 
-WorldInstances BuildWorldInstances(const world_gen::WorldDescription& world) {
+WorldInstances BuildWorldInstances(const world_gen::WorldDescription& world,
+                                   const SceneStyle& style) {
+  style.Validate();
   WorldInstances out;
   for (const world_gen::Cylinder& c : world.cylinders) {
     // Bark shade varies with the id so neighbouring trunks stay distinguishable.
-    const double shade = 0.85 + 0.15 * std::sin(1.7 * c.id);
+    const double shade = 0.9 + 0.1 * std::sin(1.7 * c.id);
     out.cylinders.push_back(MakeInstance(
         Translation(Eigen::Vector3d(c.center_W.x(), c.center_W.y(), world.ground_z)),
         Eigen::Vector3d(c.radius, c.radius, c.height),
-        Eigen::Vector4d(0.45 * shade, 0.32 * shade, 0.2 * shade, 1.0)));
+        WithAlpha(shade * style.tree_colour, 1.0)));
   }
   for (const world_gen::Box& b : world.boxes) {
     Eigen::Isometry3d X_WO = Translation(b.center_W);
     X_WO.linear() = Eigen::AngleAxisd(b.yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    out.boxes.push_back(MakeInstance(X_WO, b.half_extents, Eigen::Vector4d(0.62, 0.6, 0.57, 1.0)));
+    out.boxes.push_back(MakeInstance(X_WO, b.half_extents, WithAlpha(style.wall_colour, 1.0)));
   }
   return out;
 }
@@ -187,7 +193,7 @@ FrameGeometry BuildFrameGeometry(const SceneFrame& frame, double ground_z,
                                      Eigen::Vector4d(0.1, 0.85, 0.3, 1.0)));
     Eigen::Vector3d foot = *frame.goal_W;
     foot.z() = ground_z;
-    AddStrip(&g, {foot, *frame.goal_W}, Eigen::Vector4d(0.1, 0.6, 0.2, 1.0));
+    AddStrip(&g, {foot, *frame.goal_W}, Eigen::Vector4d(0.3, 0.3, 0.3, 1.0));
   }
   return g;
 }

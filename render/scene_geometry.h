@@ -32,6 +32,9 @@ struct SceneStyle {
   double gmm_sigma = 2.0;          ///< Ellipsoids drawn at this many standard deviations, > 0.
   double fov_alpha = 0.22;         ///< Opacity of FOV frusta and ground triangles, [0, 1].
   double ground_offset = 0.02;     ///< FOV ground triangles float this high above ground, m.
+  /// Trunk colour, RGB [0, 1]; each trunk's shade varies slightly with its id.
+  Eigen::Vector3d tree_colour = Eigen::Vector3d(0.45, 0.32, 0.20);
+  Eigen::Vector3d wall_colour = Eigen::Vector3d(0.62, 0.60, 0.57);  ///< RGB [0, 1].
   /// Throws std::invalid_argument naming the bad field.
   void Validate() const;
 };
@@ -66,7 +69,8 @@ MeshInstance MakeInstance(const Eigen::Isometry3d& X_WO, const Eigen::Vector3d& 
                           const Eigen::Vector4d& colour);
 
 /// Trunk and wall instances of `world`.
-WorldInstances BuildWorldInstances(const world_gen::WorldDescription& world);
+WorldInstances BuildWorldInstances(const world_gen::WorldDescription& world,
+                                   const SceneStyle& style);
 
 /// Everything dynamic in `frame`. Rotor blade angles are rotor_speeds * frame.t.
 FrameGeometry BuildFrameGeometry(const SceneFrame& frame, double ground_z,
