@@ -34,6 +34,94 @@ vehicle: {preset: crazyflie2x}
 mission: {mode: reference, num_uavs: 1, time_limit_s: 15,
           reference: {type: figure_eight, radius: 0.5, peak_speed: 1.0}}
 )"},
+      {"forest_diamond",
+       "the main job: 4 UAVs in a diamond cross the default forest (GMM + STGO + DPSO yaw)",
+       R"(name: forest_diamond
+world: {generator: forest}
+formation: {shape: diamond}
+mission: {mode: formation, time_limit_s: 60}
+active_sensing: {policy: dpso}
+)"},
+      {"forest_diamond_velocity_yaw", "forest_diamond with the velocity-direction yaw baseline",
+       R"(name: forest_diamond_velocity_yaw
+world: {generator: forest}
+formation: {shape: diamond}
+mission: {mode: formation, time_limit_s: 60}
+active_sensing: {policy: velocity}
+)"},
+      {"forest_diamond_gmm_only", "Table I ablation 'GMM': every UAV flies its own result",
+       R"(name: forest_diamond_gmm_only
+world: {generator: forest}
+formation: {shape: diamond}
+mission: {mode: formation, time_limit_s: 60}
+planner: {consensus: own}
+active_sensing: {policy: dpso}
+)"},
+      {"forest_diamond_stgo_only", "Table I ablation 'STGO': no map sharing",
+       R"(name: forest_diamond_stgo_only
+world: {generator: forest}
+formation: {shape: diamond}
+mission: {mode: formation, time_limit_s: 60}
+mapping: {share: none}
+active_sensing: {policy: dpso}
+)"},
+      {"forest_diamond_raw", "bandwidth baseline: raw downsampled clouds shared instead of GMMs",
+       R"(name: forest_diamond_raw
+world: {generator: forest}
+formation: {shape: diamond}
+mission: {mode: formation, time_limit_s: 60}
+mapping: {share: raw}
+active_sensing: {policy: dpso}
+)"},
+      {"forest_line", "Table II: 4 UAVs in a line cross the default forest",
+       R"(name: forest_line
+world: {generator: forest}
+formation: {shape: line}
+mission: {mode: formation, time_limit_s: 60}
+active_sensing: {policy: dpso}
+)"},
+      {"forest_rectangle", "Table II: 6 UAVs in a 2 x 3 rectangle cross the default forest",
+       R"(name: forest_rectangle
+world: {generator: forest}
+formation: {shape: rectangle}
+mission: {mode: formation, time_limit_s: 60}
+active_sensing: {policy: dpso}
+)"},
+      {"forest_triangle", "Table II: 6 UAVs in a 1-2-3 triangle cross the default forest",
+       R"(name: forest_triangle
+world: {generator: forest}
+formation: {shape: triangle}
+mission: {mode: formation, time_limit_s: 60}
+active_sensing: {policy: dpso}
+)"},
+      {"corner_dpso", "sharp corner with poles hidden behind it, DPSO active sensing",
+       R"(name: corner_dpso
+world: {generator: sharp_corner}
+formation: {shape: diamond}
+mission: {mode: formation, time_limit_s: 45}
+active_sensing: {policy: dpso}
+)"},
+      {"corner_velocity_yaw", "sharp corner with poles hidden behind it, velocity-direction yaw",
+       R"(name: corner_velocity_yaw
+world: {generator: sharp_corner}
+formation: {shape: diamond}
+mission: {mode: formation, time_limit_s: 45}
+active_sensing: {policy: velocity}
+)"},
+      {"line_overlap_dpso", "line formation in the forest: FOV overlap with DPSO yaw",
+       R"(name: line_overlap_dpso
+world: {generator: forest}
+formation: {shape: line}
+mission: {mode: formation, time_limit_s: 60}
+active_sensing: {policy: dpso}
+)"},
+      {"line_overlap_velocity_yaw", "line formation in the forest: FOV overlap with velocity yaw",
+       R"(name: line_overlap_velocity_yaw
+world: {generator: forest}
+formation: {shape: line}
+mission: {mode: formation, time_limit_s: 60}
+active_sensing: {policy: velocity}
+)"},
   };
   return kBuiltins;
 }

@@ -172,6 +172,162 @@ void VisitFields(V& v, OutputsSpec& o) {
   v.Field("dump_map", o.dump_map);
 }
 
+// Enum <-> name helpers for the onboard switches.
+const char* ShareName(planner::mapping::ShareMode m) {
+  switch (m) {
+    case planner::mapping::ShareMode::kGmm: return "gmm";
+    case planner::mapping::ShareMode::kRawCloud: return "raw";
+    case planner::mapping::ShareMode::kNone: return "none";
+  }
+  return "gmm";
+}
+
+template <class V>
+void VisitFields(V& v, planner::mapping::EmParams& p) {
+  v.Field("points_per_component", p.points_per_component, Range{1, 1e6});
+  v.Field("max_components", p.max_components, Range{1, 1024});
+  v.Field("max_iterations", p.max_iterations, Range{1, 10000});
+  v.Field("relative_tolerance", p.relative_tolerance, kNonNegative);
+  v.Field("covariance_ridge", p.covariance_ridge, kPositive);
+}
+
+template <class V>
+void VisitFields(V& v, planner::mapping::OccupancyGridParams& p) {
+  v.Field("resolution", p.resolution, Range{0.01, 2.0});
+  Eigen::Vector3d size_m = p.size_cells.cast<double>() * p.resolution;
+  v.Field("size_m", size_m, Range{0.2, 1000.0});
+  if constexpr (V::kReading) {
+    p.size_cells = (size_m / p.resolution).array().round().cast<int>().matrix();
+  }
+  v.Field("p_hit", p.p_hit, kUnit);
+  v.Field("p_miss", p.p_miss, kUnit);
+  v.Field("p_min", p.p_min, kUnit);
+  v.Field("p_max", p.p_max, kUnit);
+  v.Field("p_occupied", p.p_occupied, kUnit);
+  v.Field("max_range", p.max_range, kPositive);
+}
+
+template <class V>
+void VisitFields(V& v, planner::formation::FormationCostWeights& w) {
+  v.Field("formation", w.formation, kNonNegative);
+  v.Field("baseline", w.baseline, kNonNegative);
+  v.Field("smoothness", w.smoothness, kNonNegative);
+  v.Field("feasibility", w.feasibility, kNonNegative);
+  v.Field("obstacle", w.obstacle, kNonNegative);
+  v.Field("reciprocal", w.reciprocal, kNonNegative);
+  v.Field("end_point", w.end_point, kNonNegative);
+}
+
+template <class V>
+void VisitFields(V& v, planner::formation::FrontEndParams& p) {
+  v.Field("resolution", p.resolution, Range{0.02, 2.0});
+  v.Field("shrink_scale", p.shrink_scale, Range{0.01, 1.0});
+  v.Field("safety_margin", p.safety_margin, kNonNegative);
+  v.Field("max_expansions", p.max_expansions, Range{1, 1e8});
+  v.Field("max_path_length", p.max_path_length, kPositive);
+}
+
+template <class V>
+void VisitFields(V& v, planner::active_sensing::YawCostWeights& w) {
+  v.Field("overlap", w.overlap, kNonNegative);
+  v.Field("velocity", w.velocity, kNonNegative);
+  v.Field("perception", w.perception, kNonNegative);
+  v.Field("smoothness", w.smoothness, kNonNegative);
+}
+
+// "mapping": sharing switches and the map parameters.
+template <class V>
+void VisitMapping(V& v, MappingSpec& spec, planner::mapping::MapBuilderParams& p) {
+  std::string share = ShareName(p.share_mode);
+  v.Choice("share", share, {"gmm", "raw", "none"});
+  if constexpr (V::kReading) {
+    p.share_mode = share == "raw"    ? planner::mapping::ShareMode::kRawCloud
+                   : share == "none" ? planner::mapping::ShareMode::kNone
+                                     : planner::mapping::ShareMode::kGmm;
+  }
+  v.Field("share_rate_hz", spec.share_rate_hz, Range{0.01, 1000});
+  v.Field("voxel_size", p.voxel_size, Range{0.005, 2.0});
+  v.Section("em", p.em);
+  v.Section("grid", p.grid);
+  v.Field("esdf_max_distance", p.esdf.max_distance, kPositive);
+}
+
+struct MappingSection {
+  MappingSpec* spec;
+  planner::mapping::MapBuilderParams* params;
+  void Validate() const { params->Validate(); }
+};
+template <class V>
+void VisitFields(V& v, MappingSection& m) {
+  VisitMapping(v, *m.spec, *m.params);
+}
+
+// "planner": schedule, consensus switch and the solve's parameters.
+struct PlannerSection {
+  PlanningSpec* spec;
+  planner::AutopilotParams* autopilot;
+  void Validate() const {
+    spec->Validate();
+    autopilot->planner.Validate();
+    if (!(spec->consensus_wait_s < autopilot->lead_time)) {
+      throw std::invalid_argument("consensus_wait_s: must be < lead_time (" +
+                                  std::to_string(autopilot->lead_time) + ")");
+    }
+  }
+};
+template <class V>
+void VisitFields(V& v, PlannerSection& s) {
+  PlanningSpec& sp = *s.spec;
+  planner::AutopilotParams& a = *s.autopilot;
+  planner::formation::FormationPlannerParams& p = a.planner;
+  v.Field("rate_hz", sp.rate_hz, Range{0.05, 100});
+  v.Field("first_tick_s", sp.first_tick_s, kNonNegative);
+  v.Field("state_wait_s", sp.state_wait_s, kNonNegative);
+  v.Field("consensus_wait_s", sp.consensus_wait_s, kPositive);
+  v.Choice("consensus", sp.consensus, {"stgo", "own"});
+  v.Field("lead_time", a.lead_time, kPositive);
+  v.Field("goal_reached_distance", a.goal_reached_distance, kPositive);
+  v.Field("brake_deceleration", a.brake_deceleration, kPositive);
+  v.Field("brake_clearance", a.brake_clearance, kNonNegative);
+  v.Field("dt", p.dt, Range{0.02, 5.0});
+  v.Field("max_velocity", p.max_velocity, kPositive);
+  v.Field("max_acceleration", p.max_acceleration, kPositive);
+  v.Field("cruise_speed", p.cruise_speed, kPositive);
+  v.Field("safety_distance", p.safety_distance, kPositive);
+  v.Field("reciprocal_distance", p.reciprocal_distance, kPositive);
+  v.Field("perturbation_stddev", p.perturbation_stddev, kNonNegative);
+  v.Field("max_retries", p.max_retries, Range{0, 100});
+  v.Field("max_evaluations", p.lbfgs.max_evaluations, Range{1, 1e7});
+  v.Section("weights", p.weights);
+  v.Section("front_end", p.front_end);
+}
+
+// "active_sensing": yaw policy and DPSO.
+struct ActiveSensingSection {
+  planner::AutopilotParams* autopilot;
+  void Validate() const { autopilot->yaw.Validate(); }
+};
+template <class V>
+void VisitFields(V& v, ActiveSensingSection& s) {
+  planner::AutopilotParams& a = *s.autopilot;
+  std::string policy = a.yaw_policy == planner::YawPolicy::kDpso ? "dpso" : "velocity";
+  v.Choice("policy", policy, {"dpso", "velocity"});
+  if constexpr (V::kReading) {
+    a.yaw_policy = policy == "dpso" ? planner::YawPolicy::kDpso : planner::YawPolicy::kVelocity;
+  }
+  planner::active_sensing::DpsoParams& d = a.yaw.dpso;
+  v.Field("particles", d.num_particles, Range{1, 10000});
+  v.Field("iterations", d.num_iterations, Range{1, 10000});
+  v.Field("broadcast_every", d.broadcast_every, Range{1, 10000});
+  v.Field("inertia", d.inertia, Range{0.0, 0.999});
+  v.Field("cognitive", d.cognitive, kNonNegative);
+  v.Field("social", d.social, kNonNegative);
+  v.Section("weights", a.yaw.weights);
+  v.Field("yaw_points", a.yaw_plan_points, Range{1, 100});
+  v.Field("yaw_spacing", a.yaw_plan_spacing, kPositive);
+  v.Field("max_yaw_rate", a.max_yaw_rate, kPositive);
+}
+
 template <class V>
 void VisitFields(V& v, Scenario& s) {
   v.Field("name", s.name);
@@ -184,8 +340,32 @@ void VisitFields(V& v, Scenario& s) {
   v.Section("mission", s.mission);
   v.Section("camera", s.camera);
   v.Section("network", s.network);
+  MappingSection mapping{&s.mapping, &s.autopilot.map};
+  v.Section("mapping", mapping);
+  PlannerSection planner_section{&s.planning, &s.autopilot};
+  v.Section("planner", planner_section);
+  ActiveSensingSection active{&s.autopilot};
+  v.Section("active_sensing", active);
   v.Section("rates", s.rates);
   v.Section("outputs", s.outputs);
+}
+
+void PlanningSpec::Validate() const {
+  if (!(consensus_wait_s > state_wait_s)) {
+    throw std::invalid_argument("consensus_wait_s: must exceed state_wait_s");
+  }
+  if (!(rate_hz > 0.0) || consensus_wait_s >= 1.0 / rate_hz) {
+    throw std::invalid_argument("consensus_wait_s: must be shorter than the tick period");
+  }
+}
+
+planner::AutopilotParams DefaultAutopilotParams() {
+  planner::AutopilotParams p;
+  // Deterministic: the evaluation cap binds, never the wall-clock cap (which would make a
+  // trial depend on the machine's speed).
+  p.planner.lbfgs.max_time_s = 10.0;
+  p.yaw_policy = planner::YawPolicy::kVelocity;
+  return p;
 }
 
 void ReferenceSpec::Validate() const {

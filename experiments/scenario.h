@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "planner/autopilot.h"
 #include "vehicles/depth_camera.h"
 #include "vehicles/network.h"
 #include "vehicles/quadrotor_model.h"
@@ -78,6 +79,28 @@ struct OutputsSpec {
   bool dump_map = false;       ///< Map dump (occupancy points + ESDF slice PNG) at the end.
 };
 
+/// Onboard defaults as Canopy flies them: deterministic optimiser caps (evaluation count, not
+/// wall time) and a map window that holds the formation's horizon.
+planner::AutopilotParams DefaultAutopilotParams();
+
+/// Formation planning schedule and switches (the parameters of the solve live in
+/// AutopilotParams).
+struct PlanningSpec {
+  double rate_hz = 2.0;             ///< Synchronous planning ticks per second, Hz, > 0.
+  double first_tick_s = 0.2;        ///< Time of the first tick (after the first frames), s.
+  double state_wait_s = 0.02;       ///< After a tick: start states exchanged, then solve, s.
+  double consensus_wait_s = 0.06;   ///< After a tick: the candidates' deadline (adopt), s;
+                                    ///< > state_wait_s and < lead_time.
+  std::string consensus = "stgo";   ///< stgo (adopt the lowest cost) | own ("GMM only").
+  void Validate() const;
+};
+
+/// Map sharing switches (the mapping parameters live in AutopilotParams::map).
+struct MappingSpec {
+  double share_rate_hz = 5.0;   ///< Frames fitted, inserted and shared per second per UAV, Hz;
+                                ///< the camera rate caps it.
+};
+
 /// A complete, validated scenario. Same scenario and seed => bit-identical logs.
 struct Scenario {
   std::string name = "unnamed";
@@ -90,6 +113,9 @@ struct Scenario {
   MissionSpec mission;
   vehicles::DepthCameraParams camera;
   vehicles::NetworkParams network;
+  planner::AutopilotParams autopilot = DefaultAutopilotParams();  ///< Onboard stack.
+  PlanningSpec planning;
+  MappingSpec mapping;
   RatesSpec rates;
   OutputsSpec outputs;
   std::string source_file = "<builtin>";  ///< Where it was read from (not written out).

@@ -8,6 +8,11 @@
 #include "experiments/metrics.h"
 #include "experiments/scenario.h"
 #include "physics/world.h"
+#include "planner/active_sensing/perception.h"
+#include "planner/autopilot.h"
+#include "planner/formation/formation.h"
+#include "planner/formation/formation_distortion.h"
+#include "vehicles/depth_camera.h"
 #include "vehicles/network.h"
 #include "vehicles/quadrotor.h"
 #include "vehicles/se3_controller.h"
@@ -24,6 +29,8 @@ struct UavSnapshot {
   vehicles::FlatOutput reference;
   bool crashed = false;
   bool arrived = false;
+  double yaw = 0.0;                      ///< Heading of the body x axis, rad.
+  std::vector<Eigen::Vector3d> planned;  ///< Remaining planned path (formation missions), W.
 };
 
 /// One trial: the multi-rate loop wiring physics, vehicles, sensing, network and planning.
@@ -59,6 +66,12 @@ class Simulation {
   const std::string& events_csv() const { return events_csv_; }
   /// Executed path of each UAV at the record rate (for figures).
   const std::vector<std::vector<Eigen::Vector3d>>& trails() const { return trails_; }
+  /// The reference formation (formation missions; empty name otherwise).
+  const planner::formation::Formation& formation() const { return formation_; }
+  /// UAV i's onboard stack (formation missions only; null otherwise).
+  const planner::Autopilot* autopilot(int i) const;
+  /// FOV overlap rate of the UAVs' current cameras projected on the ground plane, [0, 1].
+  double CurrentFovOverlapRate() const;
 
  private:
   struct Uav;
@@ -67,6 +80,11 @@ class Simulation {
   void Record();
   void LogEvent(const std::string& type, int agent, int other, const std::string& detail);
   void Crash(int uav, const std::string& reason, int other);
+  void PerceptionStep();
+  void DeliverMessages();
+  void PlanningStep();
+  void PlanYaws(std::uint32_t tick);
+  bool formation_mode() const { return scenario_.mission.mode == "formation"; }
 
   Scenario scenario_;
   world_gen::GeneratedWorld world_;
@@ -75,6 +93,20 @@ class Simulation {
   vehicles::Se3ControllerParams controller_;
   std::vector<std::unique_ptr<Uav>> uavs_;
   std::unique_ptr<vehicles::Network> network_;
+  planner::formation::Formation formation_;
+  std::unique_ptr<vehicles::DepthCamera> camera_;
+  std::unique_ptr<planner::active_sensing::FrustumCellTable> frustum_table_;
+  int camera_every_ = 1;
+  int tick_every_ = 1;
+  std::int64_t first_tick_step_ = 0;
+  int state_offset_ = 0;
+  int adopt_offset_ = 0;
+  std::uint32_t tick_ = 0;
+  std::int64_t dpso_messages_ = 0;
+  double arrived_since_ = -1.0;
+  planner::formation::FormationDistortionStats e_dist_;
+  double overlap_sum_ = 0.0;
+  std::int64_t overlap_samples_ = 0;
   std::int64_t step_ = 0;
   int control_every_ = 1;
   int record_every_ = 1;
@@ -94,6 +126,7 @@ class Simulation {
 /// Start positions of the UAVs of a scenario (formation slots around the start, or a line for
 /// reference missions), W.
 std::vector<Eigen::Vector3d> StartPositions(const Scenario& scenario,
-                                            const Eigen::Vector3d& start_W);
+                                            const Eigen::Vector3d& start_W,
+                                            const Eigen::Vector3d& goal_W);
 
 }  // namespace canopy::experiments

@@ -9,6 +9,7 @@
 
 #include "common/angles.h"
 #include "common/check.h"
+#include "planner/flight_band_field.h"
 
 namespace canopy::planner {
 namespace {
@@ -65,6 +66,11 @@ void AutopilotParams::Validate() const {
   if (yaw_plan_points < 1) {
     throw std::invalid_argument("AutopilotParams: yaw_plan_points = " +
                                 std::to_string(yaw_plan_points) + " must be >= 1");
+  }
+  positive("band_below", band_below);
+  positive("band_above", band_above);
+  if (!(recenter_distance >= 0.0)) {
+    throw std::invalid_argument("AutopilotParams: recenter_distance must be >= 0");
   }
   if (!(brake_clearance >= 0.0)) {
     throw std::invalid_argument("AutopilotParams: brake_clearance must be >= 0");
@@ -132,7 +138,8 @@ Autopilot::Autopilot(int id, const formation::Formation& formation, const Eigen:
   CANOPY_REQUIRE(id >= 0 && id < formation_.num_agents(), "id = " << id << " out of range");
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
   for (const auto& s : start_positions_W) centre += s;
-  map_.Recenter(centre / static_cast<double>(start_positions_W.size()));
+  map_centre_W_ = centre / static_cast<double>(start_positions_W.size());
+  map_.Recenter(map_centre_W_);
 }
 
 std::vector<std::uint8_t> Autopilot::OnDepthFrame(double t, const Eigen::Vector3d& origin_W,
@@ -274,10 +281,16 @@ std::vector<std::uint8_t> Autopilot::PlanTick(std::uint32_t tick) {
   if ((centre - goal_W_).norm() < params_.goal_reached_distance) goal_reached_ = true;
   if (goal_reached_) return {};
   const double t0 = NowMs();
-  map_.Recenter(centre);
+  if ((centre - map_centre_W_).head<2>().norm() > params_.recenter_distance) {
+    // The window moves in xy only; its height stays at the start's.
+    map_centre_W_.head<2>() = centre.head<2>();
+    map_.Recenter(map_centre_W_);
+  }
   map_.UpdateEsdf();
   last_esdf_ms_ = NowMs() - t0;
-  request.map = &map_.esdf();
+  const FlightBandField band(&map_.esdf(), map_centre_W_.z() - params_.band_below,
+                             map_centre_W_.z() + params_.band_above);
+  request.map = &band;
   Rng rng = Rng::ForStream(seed_, (static_cast<std::uint64_t>(tick) << 16) ^
                                       (0x504c414eULL + static_cast<std::uint64_t>(id_)));
   const double t1 = NowMs();

@@ -45,6 +45,12 @@ struct AutopilotParams {
                                   ///< an obstacle of the own map, m, >= 0.
   double goal_reached_distance = 0.5;  ///< Formation centre within this of the goal: no more
                                        ///< planning, m, > 0.
+  double band_below = 1.0;        ///< Virtual floor of the planner's distance field this far
+                                  ///< below the start height (see FlightBandField), m, > 0.
+  double band_above = 1.5;        ///< Virtual ceiling this far above the start height, m, > 0.
+  double recenter_distance = 2.0; ///< The map window follows the formation centre once it is
+                                  ///< this far from the window centre (xy), m, >= 0; a move
+                                  ///< recomputes the whole ESDF, so not every tick.
   void Validate() const;
 };
 
@@ -165,6 +171,7 @@ class Autopilot {
   std::map<int, StartState> tick_states_;
   std::vector<formation::FormationCandidate> candidates_;
   bool goal_reached_ = false;
+  Eigen::Vector3d map_centre_W_ = Eigen::Vector3d::Zero();
   bool braking_ = false;
   double brake_t0_ = 0.0;
   TrackingReference brake_from_;

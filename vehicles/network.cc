@@ -73,6 +73,12 @@ void Network::Broadcast(int sender, Channel channel, double t, std::vector<std::
   }
 }
 
+void Network::AddExternalTraffic(int sender, Channel channel, std::int64_t bytes) {
+  CANOPY_REQUIRE(sender >= 0 && sender < num_nodes_, "sender = " << sender << " out of range");
+  CANOPY_REQUIRE(bytes >= 0, "bytes = " << bytes << " must be >= 0");
+  stats_[static_cast<size_t>(sender)][static_cast<int>(channel)].bytes_sent += bytes;
+}
+
 std::vector<Delivery> Network::Deliver(double t) {
   std::vector<Delivery> out;
   while (!queue_.empty() && queue_.top().t_delivered <= t) {

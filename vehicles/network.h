@@ -58,6 +58,10 @@ class Network {
   void Broadcast(int sender, Channel channel, double t, std::vector<std::uint8_t> bytes,
                  const std::vector<Eigen::Vector3d>& positions_W = {});
 
+  /// Counts traffic exchanged outside Broadcast (e.g. DPSO rounds simulated inside a planning
+  /// tick): `bytes` more sent by `sender` on `channel`.
+  void AddExternalTraffic(int sender, Channel channel, std::int64_t bytes);
+
   /// Removes and returns every packet due at or before `t`, ordered by delivery time, then by
   /// send order.
   std::vector<Delivery> Deliver(double t);

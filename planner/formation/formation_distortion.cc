@@ -41,10 +41,26 @@ SimilarityTransform AlignSimilarity(const std::vector<Eigen::Vector3d>& referenc
     out.residual = var_ref;
     return out;
   }
+  // GCC 12 reports a false maybe-uninitialized inside Eigen's fixed-size JacobiSVD.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::Vector3d singular_values = svd.singularValues();
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
   Eigen::Vector3d sign = Eigen::Vector3d::Ones();
-  if (svd.matrixU().determinant() * svd.matrixV().determinant() < 0.0) sign.z() = -1.0;
-  const double trace_ds = svd.singularValues().dot(sign);
+  // 3x3 determinants as triple products (Eigen's determinant() needs the LU module, whose
+  // inclusion trips a GCC 12 false maybe-uninitialized warning inside JacobiSVD).
+  const auto det3 = [](const Eigen::Matrix3d& m) {
+    return m(0, 0) * (m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1)) -
+           m(0, 1) * (m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0)) +
+           m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
+  };
+  if (det3(svd.matrixU()) * det3(svd.matrixV()) < 0.0) sign.z() = -1.0;
+  const double trace_ds = singular_values.dot(sign);
   out.rotation = svd.matrixU() * sign.asDiagonal() * svd.matrixV().transpose();
   out.scale = trace_ds / var_cur;
   out.translation = mu_ref - out.scale * out.rotation * mu_cur;
