@@ -3,6 +3,7 @@
 canopy_add_library(render
   SOURCES
     camera.cc
+    demo_scene.cc
     egl_context.cc
     flight_video.cc
     gl_util.cc

@@ -80,13 +80,14 @@ const char* const kMeshVertexShader = R"(#version 330 core
 layout(location = 0) in vec3 a_position;
 layout(location = 1) in vec3 a_normal;
 layout(location = 2) in mat4 i_model;
-layout(location = 6) in vec4 i_colour;
+layout(location = 6) in mat3 i_normal_matrix;
+layout(location = 9) in vec4 i_colour;
 uniform mat4 u_view_projection;
 out vec3 v_normal;
 out vec4 v_colour;
 void main() {
   vec4 p = i_model * vec4(a_position, 1.0);
-  v_normal = transpose(inverse(mat3(i_model))) * a_normal;
+  v_normal = i_normal_matrix * a_normal;
   v_colour = i_colour;
   gl_Position = u_view_projection * p;
 }
@@ -101,8 +102,8 @@ void main() {
   vec3 n = normalize(v_normal);
   if (!gl_FrontFacing) n = -n;
   float diffuse = max(dot(n, u_light_direction), 0.0);
-  float ambient = 0.42 + 0.12 * n.z;
-  frag_colour = vec4(v_colour.rgb * (ambient + 0.62 * diffuse), v_colour.a);
+  float ambient = 0.55 + 0.1 * n.z;
+  frag_colour = vec4(v_colour.rgb * (ambient + 0.5 * diffuse), v_colour.a);
 }
 )";
 

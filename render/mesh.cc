@@ -8,33 +8,56 @@
 namespace canopy::render {
 namespace {
 
-void AddTriangle(Mesh* mesh, const Eigen::Vector3f& a, const Eigen::Vector3f& b,
-                 const Eigen::Vector3f& c, const Eigen::Vector3f& na, const Eigen::Vector3f& nb,
-                 const Eigen::Vector3f& nc) {
-  mesh->positions.insert(mesh->positions.end(), {a, b, c});
-  mesh->normals.insert(mesh->normals.end(), {na, nb, nc});
+std::uint32_t AddVertex(Mesh* mesh, const Eigen::Vector3f& p, const Eigen::Vector3f& n) {
+  mesh->positions.push_back(p);
+  mesh->normals.push_back(n);
+  return static_cast<std::uint32_t>(mesh->positions.size() - 1);
+}
+
+void AddTriangle(Mesh* mesh, std::uint32_t a, std::uint32_t b, std::uint32_t c) {
+  mesh->indices.insert(mesh->indices.end(), {a, b, c});
+}
+
+Eigen::Vector3f Ring(int i, int segments) {
+  const double a = 2.0 * std::numbers::pi * i / segments;
+  return Eigen::Vector3f(static_cast<float>(std::cos(a)), static_cast<float>(std::sin(a)), 0.0f);
 }
 
 }  // namespace
 
-Mesh MakeCylinderMesh(int segments) {
+Mesh MakeCylinderMesh(int segments, bool bottom_cap) {
   CANOPY_REQUIRE(segments >= 3, "segments = " << segments << " must be >= 3");
   Mesh mesh;
   const Eigen::Vector3f up(0, 0, 1);
   const Eigen::Vector3f down(0, 0, -1);
+  // Side: a bottom and a top ring with radial normals.
+  const std::uint32_t side = static_cast<std::uint32_t>(mesh.positions.size());
   for (int i = 0; i < segments; ++i) {
-    const double a0 = 2.0 * std::numbers::pi * i / segments;
-    const double a1 = 2.0 * std::numbers::pi * (i + 1) / segments;
-    const Eigen::Vector3f n0(static_cast<float>(std::cos(a0)), static_cast<float>(std::sin(a0)), 0);
-    const Eigen::Vector3f n1(static_cast<float>(std::cos(a1)), static_cast<float>(std::sin(a1)), 0);
-    const Eigen::Vector3f b0 = n0;
-    const Eigen::Vector3f b1 = n1;
-    const Eigen::Vector3f t0 = n0 + up;
-    const Eigen::Vector3f t1 = n1 + up;
-    AddTriangle(&mesh, b0, b1, t1, n0, n1, n1);
-    AddTriangle(&mesh, b0, t1, t0, n0, n1, n0);
-    AddTriangle(&mesh, up, t0, t1, up, up, up);
-    AddTriangle(&mesh, Eigen::Vector3f::Zero(), b1, b0, down, down, down);
+    const Eigen::Vector3f n = Ring(i, segments);
+    AddVertex(&mesh, n, n);
+    AddVertex(&mesh, n + up, n);
+  }
+  for (int i = 0; i < segments; ++i) {
+    const std::uint32_t b0 = side + 2 * i;
+    const std::uint32_t t0 = b0 + 1;
+    const std::uint32_t b1 = side + 2 * ((i + 1) % segments);
+    const std::uint32_t t1 = b1 + 1;
+    AddTriangle(&mesh, b0, b1, t1);
+    AddTriangle(&mesh, b0, t1, t0);
+  }
+  // Caps: a fan around the centre with axial normals.
+  const std::uint32_t top_centre = AddVertex(&mesh, up, up);
+  for (int i = 0; i < segments; ++i) AddVertex(&mesh, Ring(i, segments) + up, up);
+  for (int i = 0; i < segments; ++i) {
+    AddTriangle(&mesh, top_centre, top_centre + 1 + i, top_centre + 1 + (i + 1) % segments);
+  }
+  if (bottom_cap) {
+    const std::uint32_t bottom_centre = AddVertex(&mesh, Eigen::Vector3f::Zero(), down);
+    for (int i = 0; i < segments; ++i) AddVertex(&mesh, Ring(i, segments), down);
+    for (int i = 0; i < segments; ++i) {
+      AddTriangle(&mesh, bottom_centre, bottom_centre + 1 + (i + 1) % segments,
+                  bottom_centre + 1 + i);
+    }
   }
   return mesh;
 }
@@ -48,13 +71,13 @@ Mesh MakeBoxMesh() {
       // Two tangents u, v with u x v = n.
       Eigen::Vector3f u = Eigen::Vector3f::Zero();
       u[(axis + 1) % 3] = 1.0f;
-      Eigen::Vector3f v = n.cross(u);
-      const Eigen::Vector3f c00 = n - u - v;
-      const Eigen::Vector3f c10 = n + u - v;
-      const Eigen::Vector3f c11 = n + u + v;
-      const Eigen::Vector3f c01 = n - u + v;
-      AddTriangle(&mesh, c00, c10, c11, n, n, n);
-      AddTriangle(&mesh, c00, c11, c01, n, n, n);
+      const Eigen::Vector3f v = n.cross(u);
+      const std::uint32_t c00 = AddVertex(&mesh, n - u - v, n);
+      const std::uint32_t c10 = AddVertex(&mesh, n + u - v, n);
+      const std::uint32_t c11 = AddVertex(&mesh, n + u + v, n);
+      const std::uint32_t c01 = AddVertex(&mesh, n - u + v, n);
+      AddTriangle(&mesh, c00, c10, c11);
+      AddTriangle(&mesh, c00, c11, c01);
     }
   }
   return mesh;
@@ -64,21 +87,23 @@ Mesh MakeSphereMesh(int stacks, int slices) {
   CANOPY_REQUIRE(stacks >= 2 && slices >= 3,
                  "stacks = " << stacks << ", slices = " << slices << " must be >= 2, >= 3");
   Mesh mesh;
-  auto point = [&](int i, int j) {
+  // (stacks + 1) x (slices + 1) grid; the seam column is duplicated, the poles are degenerate
+  // rows whose zero-area triangles are skipped.
+  for (int i = 0; i <= stacks; ++i) {
     const double theta = std::numbers::pi * i / stacks;  // From +z.
-    const double phi = 2.0 * std::numbers::pi * j / slices;
-    return Eigen::Vector3f(static_cast<float>(std::sin(theta) * std::cos(phi)),
-                           static_cast<float>(std::sin(theta) * std::sin(phi)),
-                           static_cast<float>(std::cos(theta)));
-  };
+    for (int j = 0; j <= slices; ++j) {
+      const double phi = 2.0 * std::numbers::pi * j / slices;
+      const Eigen::Vector3f p(static_cast<float>(std::sin(theta) * std::cos(phi)),
+                              static_cast<float>(std::sin(theta) * std::sin(phi)),
+                              static_cast<float>(std::cos(theta)));
+      AddVertex(&mesh, p, p);
+    }
+  }
+  auto index = [slices](int i, int j) { return static_cast<std::uint32_t>(i * (slices + 1) + j); };
   for (int i = 0; i < stacks; ++i) {
     for (int j = 0; j < slices; ++j) {
-      const Eigen::Vector3f a = point(i, j);
-      const Eigen::Vector3f b = point(i + 1, j);
-      const Eigen::Vector3f c = point(i + 1, j + 1);
-      const Eigen::Vector3f d = point(i, j + 1);
-      if (i > 0) AddTriangle(&mesh, a, b, d, a, b, d);
-      if (i < stacks - 1) AddTriangle(&mesh, d, b, c, d, b, c);
+      if (i > 0) AddTriangle(&mesh, index(i, j), index(i + 1, j), index(i, j + 1));
+      if (i < stacks - 1) AddTriangle(&mesh, index(i, j + 1), index(i + 1, j), index(i + 1, j + 1));
     }
   }
   return mesh;

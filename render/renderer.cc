@@ -43,12 +43,20 @@ void RenderOptions::Validate() const {
 
 namespace {
 
-// A mesh drawn with per-instance model matrix and colour (attributes 2-5 and 6).
+// An indexed mesh drawn with per-instance model matrix (attributes 2-5), normal matrix (6-8)
+// and colour (9).
 struct InstancedBatch {
   GLuint vao = 0;
   GLuint instance_vbo = 0;
-  GLsizei num_vertices = 0;
+  GLsizei num_indices = 0;
   GLsizei num_instances = 0;
+};
+
+// Vertex and index buffers of a mesh.
+struct MeshBuffers {
+  GLuint vbo = 0;
+  GLuint ebo = 0;
+  GLsizei num_indices = 0;
 };
 
 // Coloured vertices (position at 0, colour at 1) for lines and flat triangles.
@@ -58,24 +66,27 @@ struct VertexBatch {
   GLsizei num_vertices = 0;
 };
 
-InstancedBatch MakeInstancedBatch(GLuint mesh_vbo, GLsizei num_vertices) {
+InstancedBatch MakeInstancedBatch(const MeshBuffers& mesh) {
   InstancedBatch batch;
-  batch.num_vertices = num_vertices;
+  batch.num_indices = mesh.num_indices;
   glGenVertexArrays(1, &batch.vao);
   glGenBuffers(1, &batch.instance_vbo);
   glBindVertexArray(batch.vao);
-  glBindBuffer(GL_ARRAY_BUFFER, mesh_vbo);
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, mesh.ebo);
+  glBindBuffer(GL_ARRAY_BUFFER, mesh.vbo);
   glEnableVertexAttribArray(0);
   glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
   glEnableVertexAttribArray(1);
   glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float),
                         reinterpret_cast<void*>(3 * sizeof(float)));
   glBindBuffer(GL_ARRAY_BUFFER, batch.instance_vbo);
-  for (int i = 0; i < 5; ++i) {
-    const GLuint location = 2 + i;
+  // (location, components, offset in floats): 4 model columns, 3 normal columns, colour.
+  const int layout[8][3] = {{2, 4, 0},  {3, 4, 4},  {4, 4, 8},  {5, 4, 12},
+                            {6, 3, 16}, {7, 3, 19}, {8, 3, 22}, {9, 4, 25}};
+  for (const auto& [location, components, offset] : layout) {
     glEnableVertexAttribArray(location);
-    glVertexAttribPointer(location, 4, GL_FLOAT, GL_FALSE, sizeof(MeshInstance),
-                          reinterpret_cast<void*>(4 * i * sizeof(float)));
+    glVertexAttribPointer(location, components, GL_FLOAT, GL_FALSE, sizeof(MeshInstance),
+                          reinterpret_cast<void*>(offset * sizeof(float)));
     glVertexAttribDivisor(location, 1);
   }
   glBindVertexArray(0);
@@ -115,26 +126,42 @@ void Upload(VertexBatch* batch, const std::vector<ColouredVertex>& vertices) {
   CheckGl("Upload vertices");
 }
 
-GLuint UploadMesh(const Mesh& mesh) {
+MeshBuffers UploadMesh(const Mesh& mesh) {
   std::vector<float> data;
   data.reserve(mesh.positions.size() * 6);
   for (size_t i = 0; i < mesh.positions.size(); ++i) {
     data.insert(data.end(), mesh.positions[i].data(), mesh.positions[i].data() + 3);
     data.insert(data.end(), mesh.normals[i].data(), mesh.normals[i].data() + 3);
   }
-  GLuint vbo = 0;
-  glGenBuffers(1, &vbo);
-  glBindBuffer(GL_ARRAY_BUFFER, vbo);
+  MeshBuffers buffers;
+  glGenBuffers(1, &buffers.vbo);
+  glBindBuffer(GL_ARRAY_BUFFER, buffers.vbo);
   glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data.size() * sizeof(float)), data.data(),
                GL_STATIC_DRAW);
+  glGenBuffers(1, &buffers.ebo);
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, buffers.ebo);
+  glBufferData(GL_ELEMENT_ARRAY_BUFFER,
+               static_cast<GLsizeiptr>(mesh.indices.size() * sizeof(std::uint32_t)),
+               mesh.indices.data(), GL_STATIC_DRAW);
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, 0);
+  buffers.num_indices = static_cast<GLsizei>(mesh.indices.size());
   CheckGl("UploadMesh");
-  return vbo;
+  return buffers;
 }
 
 void DrawInstanced(const InstancedBatch& batch) {
   if (batch.num_instances == 0) return;
   glBindVertexArray(batch.vao);
-  glDrawArraysInstanced(GL_TRIANGLES, 0, batch.num_vertices, batch.num_instances);
+  glDrawElementsInstanced(GL_TRIANGLES, batch.num_indices, GL_UNSIGNED_INT, nullptr,
+                          batch.num_instances);
+}
+
+// Squared xy distance from `eye_W` to the instance's origin; orthographic views sort by height.
+float SortKey(const MeshInstance& instance, const Eigen::Vector3d& eye_W, bool orthographic) {
+  if (orthographic) return -instance.model[14] - instance.model[10];  // Higher tops first.
+  const float dx = instance.model[12] - static_cast<float>(eye_W.x());
+  const float dy = instance.model[13] - static_cast<float>(eye_W.y());
+  return dx * dx + dy * dy;
 }
 
 void SetMatrix(GLint location, const Eigen::Matrix4d& m) {
@@ -150,10 +177,14 @@ struct Renderer::Gl {
   GLint ground_view_projection = -1, ground_colour = -1, grid_colour = -1, grid_spacing = -1;
   GLint flat_view_projection = -1, flat_use_override = -1, flat_override_colour = -1;
   GLint line_view_projection = -1, line_viewport = -1, line_width = -1;
-  GLuint cylinder_vbo = 0, box_vbo = 0, sphere_vbo = 0;
+  MeshBuffers trunk, cylinder, box, sphere;
   InstancedBatch world_cylinders, world_boxes, uav_boxes, goal_spheres, rotor_discs, ellipsoids;
   VertexBatch ground, lines, fov_ground, frusta;
   std::vector<LineStrip> line_strips;
+  // Trunks as uploaded, kept to re-order them front to back per view: a software rasteriser
+  // rejects hidden fragments early only when the nearer ones were drawn first.
+  std::vector<MeshInstance> trunks;
+  std::vector<MeshInstance> trunks_sorted;
   GLuint msaa_fbo = 0, msaa_colour = 0, msaa_depth = 0, resolve_fbo = 0, resolve_colour = 0;
   bool context_current = true;  // False when the context could not be made current at teardown.
 
@@ -163,7 +194,8 @@ struct Renderer::Gl {
     for (GLuint p : {mesh_program, ground_program, flat_program, line_program}) {
       glDeleteProgram(p);
     }
-    const GLuint buffers[] = {cylinder_vbo, box_vbo, sphere_vbo, world_cylinders.instance_vbo,
+    const GLuint buffers[] = {trunk.vbo, trunk.ebo, cylinder.vbo, cylinder.ebo, box.vbo, box.ebo,
+                              sphere.vbo, sphere.ebo, world_cylinders.instance_vbo,
                               world_boxes.instance_vbo, uav_boxes.instance_vbo,
                               goal_spheres.instance_vbo, rotor_discs.instance_vbo,
                               ellipsoids.instance_vbo, ground.vbo, lines.vbo, fov_ground.vbo,
@@ -179,6 +211,21 @@ struct Renderer::Gl {
     glDeleteRenderbuffers(3, renderbuffers);
   }
 };
+
+// Re-uploads the trunks nearest first (stable, so equal keys keep the world's order).
+void Renderer::SortFrontToBack(const Eigen::Vector3d& eye_W, bool orthographic, Gl* gl) {
+  if (gl->trunks.empty()) return;
+  gl->trunks_sorted = gl->trunks;
+  std::stable_sort(gl->trunks_sorted.begin(), gl->trunks_sorted.end(),
+                   [&](const MeshInstance& a, const MeshInstance& b) {
+                     return SortKey(a, eye_W, orthographic) < SortKey(b, eye_W, orthographic);
+                   });
+  glBindBuffer(GL_ARRAY_BUFFER, gl->world_cylinders.instance_vbo);
+  glBufferSubData(GL_ARRAY_BUFFER, 0,
+                  static_cast<GLsizeiptr>(gl->trunks_sorted.size() * sizeof(MeshInstance)),
+                  gl->trunks_sorted.data());
+  CheckGl("sort trunks");
+}
 
 Renderer::CreateResult Renderer::Create(const world_gen::WorldDescription& world,
                                         const RenderOptions& options) {
@@ -236,19 +283,17 @@ Renderer::Renderer(const world_gen::WorldDescription& world, const RenderOptions
   glUseProgram(0);
   CheckGl("uniforms");
 
-  const Mesh cylinder = MakeCylinderMesh(20);
-  const Mesh box = MakeBoxMesh();
-  const Mesh sphere = MakeSphereMesh(10, 16);
-  gl.cylinder_vbo = UploadMesh(cylinder);
-  gl.box_vbo = UploadMesh(box);
-  gl.sphere_vbo = UploadMesh(sphere);
-  const auto n = [](const Mesh& m) { return static_cast<GLsizei>(m.positions.size()); };
-  gl.world_cylinders = MakeInstancedBatch(gl.cylinder_vbo, n(cylinder));
-  gl.world_boxes = MakeInstancedBatch(gl.box_vbo, n(box));
-  gl.uav_boxes = MakeInstancedBatch(gl.box_vbo, n(box));
-  gl.goal_spheres = MakeInstancedBatch(gl.sphere_vbo, n(sphere));
-  gl.rotor_discs = MakeInstancedBatch(gl.cylinder_vbo, n(cylinder));
-  gl.ellipsoids = MakeInstancedBatch(gl.sphere_vbo, n(sphere));
+  // Trunks stand on the ground: no bottom cap. Vertex count matters more than pixels on llvmpipe.
+  gl.trunk = UploadMesh(MakeCylinderMesh(16, /*bottom_cap=*/false));
+  gl.cylinder = UploadMesh(MakeCylinderMesh(16));
+  gl.box = UploadMesh(MakeBoxMesh());
+  gl.sphere = UploadMesh(MakeSphereMesh(10, 16));
+  gl.world_cylinders = MakeInstancedBatch(gl.trunk);
+  gl.world_boxes = MakeInstancedBatch(gl.box);
+  gl.uav_boxes = MakeInstancedBatch(gl.box);
+  gl.goal_spheres = MakeInstancedBatch(gl.sphere);
+  gl.rotor_discs = MakeInstancedBatch(gl.cylinder);
+  gl.ellipsoids = MakeInstancedBatch(gl.sphere);
   gl.ground = MakeVertexBatch();
   gl.lines = MakeVertexBatch();
   gl.fov_ground = MakeVertexBatch();
@@ -256,7 +301,8 @@ Renderer::Renderer(const world_gen::WorldDescription& world, const RenderOptions
 
   // The static world, uploaded once.
   const WorldInstances instances = BuildWorldInstances(world_, options_.style);
-  Upload(&gl.world_cylinders, instances.cylinders, GL_STATIC_DRAW);
+  gl.trunks = instances.cylinders;
+  Upload(&gl.world_cylinders, instances.cylinders, GL_DYNAMIC_DRAW);
   Upload(&gl.world_boxes, instances.boxes, GL_STATIC_DRAW);
   const Eigen::Vector2d lo = world_.bounds_min - Eigen::Vector2d::Constant(options_.ground_margin);
   const Eigen::Vector2d hi = world_.bounds_max + Eigen::Vector2d::Constant(options_.ground_margin);
@@ -365,10 +411,15 @@ void Renderer::DrawView(const FrameGeometry& geometry, const ViewCamera& camera,
   SetMatrix(gl.mesh_view_projection, view_projection);
   const Eigen::Vector3f light = Eigen::Vector3f(0.35f, 0.25f, 0.9f).normalized();
   glUniform3f(gl.mesh_light, light.x(), light.y(), light.z());
+  // Meshes are closed with outward counter-clockwise faces: cull the back faces.
+  glEnable(GL_CULL_FACE);
+  glCullFace(GL_BACK);
+  SortFrontToBack(camera.eye_W, camera.orthographic, &gl);
   DrawInstanced(gl.world_cylinders);
   DrawInstanced(gl.world_boxes);
   DrawInstanced(gl.uav_boxes);
   DrawInstanced(gl.goal_spheres);
+  glDisable(GL_CULL_FACE);
   CheckGl("draw meshes");
 
   // Lines: planned trajectories, trails, frustum edges.
@@ -418,8 +469,10 @@ void Renderer::DrawView(const FrameGeometry& geometry, const ViewCamera& camera,
     CheckGl("draw frusta");
   }
   glUseProgram(gl.mesh_program);
+  glEnable(GL_CULL_FACE);
   DrawInstanced(gl.rotor_discs);
   DrawInstanced(gl.ellipsoids);
+  glDisable(GL_CULL_FACE);
   CheckGl("draw translucent meshes");
   glDepthMask(GL_TRUE);
   glDisable(GL_BLEND);

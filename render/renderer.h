@@ -24,7 +24,7 @@ struct RenderOptions {
   Eigen::Vector3d background = Eigen::Vector3d(0.80, 0.87, 0.95);     ///< Sky, RGB [0, 1].
   Eigen::Vector3d ground_colour = Eigen::Vector3d(0.62, 0.70, 0.55);  ///< RGB [0, 1].
   Eigen::Vector3d grid_colour = Eigen::Vector3d(0.40, 0.47, 0.36);    ///< RGB [0, 1].
-  Eigen::Vector3d overlap_colour = Eigen::Vector3d(1.0, 0.85, 0.0);   ///< >= 2 FOVs, RGB [0, 1].
+  Eigen::Vector3d overlap_colour = Eigen::Vector3d(1.0, 0.95, 0.1);   ///< >= 2 FOVs, RGB [0, 1].
   double overlap_alpha = 0.6;   ///< Opacity of the overlap highlight, [0, 1].
   double grid_spacing = 1.0;    ///< Ground grid line spacing, m, > 0 (every 5th line is darker).
   double ground_margin = 40.0;  ///< Ground extends this far beyond the world bounds, m, >= 0.
@@ -70,6 +70,7 @@ class Renderer {
   Renderer(const world_gen::WorldDescription& world, const RenderOptions& options,
            std::unique_ptr<EglContext> context);
   void DrawView(const FrameGeometry& geometry, const ViewCamera& camera, int x0, int width);
+  static void SortFrontToBack(const Eigen::Vector3d& eye_W, bool orthographic, Gl* gl);
 
   world_gen::WorldDescription world_;
   RenderOptions options_;

@@ -26,8 +26,8 @@ FovTriangle MakeFovTriangle(int agent, const Eigen::Vector3d& apex_W, double yaw
 
 Eigen::Vector3d UavColour(int index) {
   static constexpr double kPalette[][3] = {
-      {0.90, 0.16, 0.16}, {0.12, 0.47, 0.95}, {0.15, 0.75, 0.25}, {0.98, 0.65, 0.05},
-      {0.62, 0.25, 0.85}, {0.05, 0.80, 0.80}, {0.95, 0.35, 0.70}, {0.55, 0.40, 0.20}};
+      {0.90, 0.16, 0.16}, {0.12, 0.47, 0.95}, {0.15, 0.75, 0.25}, {0.62, 0.25, 0.85},
+      {0.98, 0.55, 0.05}, {0.05, 0.80, 0.80}, {0.95, 0.35, 0.70}, {0.55, 0.40, 0.20}};
   constexpr int kNum = static_cast<int>(sizeof(kPalette) / sizeof(kPalette[0]));
   const int i = ((index % kNum) + kNum) % kNum;
   return Eigen::Vector3d(kPalette[i][0], kPalette[i][1], kPalette[i][2]);

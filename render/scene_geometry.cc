@@ -29,12 +29,17 @@ void SceneStyle::Validate() const {
 
 MeshInstance MakeInstance(const Eigen::Isometry3d& X_WO, const Eigen::Vector3d& scale,
                           const Eigen::Vector4d& colour) {
+  CANOPY_REQUIRE((scale.array() > 0.0).all(), "scale = " << scale.transpose() << " must be > 0");
   Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
   m.topLeftCorner<3, 3>() = X_WO.linear() * scale.asDiagonal();
   m.topRightCorner<3, 1>() = X_WO.translation();
   MeshInstance instance;
   for (int c = 0; c < 4; ++c) {
     for (int r = 0; r < 4; ++r) instance.model[4 * c + r] = static_cast<float>(m(r, c));
+  }
+  const Eigen::Matrix3d normal = m.topLeftCorner<3, 3>().inverse().transpose();
+  for (int c = 0; c < 3; ++c) {
+    for (int r = 0; r < 3; ++r) instance.normal_matrix[3 * c + r] = static_cast<float>(normal(r, c));
   }
   for (int i = 0; i < 4; ++i) instance.colour[i] = static_cast<float>(colour[i]);
   return instance;

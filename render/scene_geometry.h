@@ -12,10 +12,13 @@
 
 namespace canopy::render {
 
-/// One instanced mesh draw: column-major model matrix (object -> W) and RGBA colour.
+/// One instanced mesh draw: column-major model matrix (object -> W), the normal matrix (inverse
+/// transpose of its linear part, precomputed so the vertex shader does not invert per vertex)
+/// and RGBA colour.
 struct MeshInstance {
-  float model[16];   ///< Column-major 4x4.
-  float colour[4];   ///< RGBA in [0, 1].
+  float model[16];          ///< Column-major 4x4.
+  float normal_matrix[9];   ///< Column-major 3x3.
+  float colour[4];          ///< RGBA in [0, 1].
 };
 
 /// A vertex of a coloured line or triangle, W.
@@ -26,7 +29,7 @@ struct ColouredVertex {
 
 /// Appearance of the dynamic scene.
 struct SceneStyle {
-  double uav_scale = 1.5;          ///< Airframe drawn this many times its real size, > 0.
+  double uav_scale = 2.0;          ///< Airframe drawn this many times its real size, > 0.
   double arm_length = 0.2;         ///< Centre to rotor axis, m (before uav_scale), > 0.
   double rotor_radius = 0.1;       ///< m (before uav_scale), > 0.
   double gmm_sigma = 2.0;          ///< Ellipsoids drawn at this many standard deviations, > 0.

@@ -25,9 +25,9 @@ ViewKind ParseViewKind(const std::string& name);
 struct ViewSpec {
   ViewKind kind = ViewKind::kChase;  ///< Camera placement.
   double horizontal_fov = 1.2;       ///< Perspective views: horizontal field of view, rad, (0, pi).
-  double chase_distance = 9.0;       ///< Chase: distance behind the centroid (xy), m, > 0.
-  double chase_height = 4.5;         ///< Chase: height above the centroid, m.
-  double chase_look_ahead = 4.0;     ///< Chase: look at this far ahead of the centroid, m, >= 0.
+  double chase_distance = 6.0;       ///< Chase: distance behind the centroid (xy), m, > 0.
+  double chase_height = 6.5;         ///< Chase: height above the centroid, m.
+  double chase_look_ahead = 3.0;     ///< Chase: look at this far ahead of the centroid, m, >= 0.
   /// Top-down: follow the formation centroid with a square of this half width (m); <= 0 frames
   /// the world's bounds instead.
   double top_half_width = 0.0;
