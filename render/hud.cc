@@ -25,7 +25,7 @@ void DrawHud(const HudInfo& hud, Image* image, double font_scale) {
                  "image of " << image->width << " x " << image->height << " is empty or inconsistent");
   // Draw in place on the RGB bytes (colours below are given as RGB).
   cv::Mat mat(image->height, image->width, CV_8UC3, image->rgb.data());
-  const double scale = font_scale > 0.0 ? font_scale : std::max(0.4, image->height / 1000.0);
+  const double scale = font_scale > 0.0 ? font_scale : std::max(0.45, image->height / 900.0);
   std::vector<std::string> lines;
   lines.push_back(Format("t = %.2f s", hud.sim_time));
   if (hud.speed) lines.push_back(Format("speed = %.2f m/s", *hud.speed));

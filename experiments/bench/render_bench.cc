@@ -5,7 +5,6 @@
 
 #include <benchmark/benchmark.h>
 
-#include <cstdlib>
 #include <filesystem>
 #include <string>
 
@@ -24,7 +23,6 @@ void RenderFrames(benchmark::State& state, int width, int height, bool hud_and_v
   FlightVideoOptions options;
   options.render.width = width;
   options.render.height = height;
-  if (const char* s = std::getenv("CANOPY_BENCH_SAMPLES")) options.render.samples = std::atoi(s);
   const std::string path =
       (std::filesystem::temp_directory_path() /
        ("canopy_render_bench_" + std::to_string(width) + "x" + std::to_string(height) + ".mp4"))
