@@ -39,6 +39,7 @@ void RenderOptions::Validate() const {
   if (!(grid_spacing > 0.0)) fail("grid_spacing", grid_spacing);
   if (!(ground_margin >= 0.0)) fail("ground_margin", ground_margin);
   if (!(line_width_px > 0.0 && line_width_px <= 32.0)) fail("line_width_px", line_width_px);
+  if (trunk_segments < 6 || trunk_segments > 64) fail("trunk_segments", trunk_segments);
 }
 
 namespace {
@@ -185,6 +186,7 @@ struct Renderer::Gl {
   // rejects hidden fragments early only when the nearer ones were drawn first.
   std::vector<MeshInstance> trunks;
   std::vector<MeshInstance> trunks_sorted;
+  std::vector<std::uint8_t> readback;  // RGBA rows, bottom-up.
   GLuint msaa_fbo = 0, msaa_colour = 0, msaa_depth = 0, resolve_fbo = 0, resolve_colour = 0;
   bool context_current = true;  // False when the context could not be made current at teardown.
 
@@ -284,7 +286,7 @@ Renderer::Renderer(const world_gen::WorldDescription& world, const RenderOptions
   CheckGl("uniforms");
 
   // Trunks stand on the ground: no bottom cap. Vertex count matters more than pixels on llvmpipe.
-  gl.trunk = UploadMesh(MakeCylinderMesh(16, /*bottom_cap=*/false));
+  gl.trunk = UploadMesh(MakeCylinderMesh(options_.trunk_segments, /*bottom_cap=*/false));
   gl.cylinder = UploadMesh(MakeCylinderMesh(16));
   gl.box = UploadMesh(MakeBoxMesh());
   gl.sphere = UploadMesh(MakeSphereMesh(10, 16));
@@ -392,7 +394,23 @@ void Renderer::DrawView(const FrameGeometry& geometry, const ViewCamera& camera,
   glDisable(GL_BLEND);
   glDisable(GL_STENCIL_TEST);
 
-  // Opaque: ground, world, UAVs, goal.
+  glUseProgram(gl.mesh_program);
+  SetMatrix(gl.mesh_view_projection, view_projection);
+  const Eigen::Vector3f light = Eigen::Vector3f(0.35f, 0.25f, 0.9f).normalized();
+  glUniform3f(gl.mesh_light, light.x(), light.y(), light.z());
+  // Opaque meshes (world, UAVs, goal), nearest trunks first. They are closed with outward
+  // counter-clockwise faces: cull the back faces.
+  glEnable(GL_CULL_FACE);
+  glCullFace(GL_BACK);
+  SortFrontToBack(camera.eye_W, camera.orthographic, &gl);
+  DrawInstanced(gl.world_cylinders);
+  DrawInstanced(gl.world_boxes);
+  DrawInstanced(gl.uav_boxes);
+  DrawInstanced(gl.goal_spheres);
+  glDisable(GL_CULL_FACE);
+  CheckGl("draw meshes");
+
+  // The ground after the meshes: its fragments behind trunks then fail the early depth test.
   if (gl.ground.num_vertices > 0) {
     glUseProgram(gl.ground_program);
     SetMatrix(gl.ground_view_projection, view_projection);
@@ -407,20 +425,6 @@ void Renderer::DrawView(const FrameGeometry& geometry, const ViewCamera& camera,
     glDrawArrays(GL_TRIANGLES, 0, gl.ground.num_vertices);
     CheckGl("draw ground");
   }
-  glUseProgram(gl.mesh_program);
-  SetMatrix(gl.mesh_view_projection, view_projection);
-  const Eigen::Vector3f light = Eigen::Vector3f(0.35f, 0.25f, 0.9f).normalized();
-  glUniform3f(gl.mesh_light, light.x(), light.y(), light.z());
-  // Meshes are closed with outward counter-clockwise faces: cull the back faces.
-  glEnable(GL_CULL_FACE);
-  glCullFace(GL_BACK);
-  SortFrontToBack(camera.eye_W, camera.orthographic, &gl);
-  DrawInstanced(gl.world_cylinders);
-  DrawInstanced(gl.world_boxes);
-  DrawInstanced(gl.uav_boxes);
-  DrawInstanced(gl.goal_spheres);
-  glDisable(GL_CULL_FACE);
-  CheckGl("draw meshes");
 
   // Lines: planned trajectories, trails, frustum edges.
   if (!gl.line_strips.empty()) {
@@ -513,17 +517,23 @@ Image Renderer::RenderSideBySide(const SceneFrame& frame, const std::vector<View
                     GL_COLOR_BUFFER_BIT, GL_NEAREST);
   CheckGl("resolve");
   glBindFramebuffer(GL_READ_FRAMEBUFFER, gl.resolve_fbo);
-  glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  Image flipped = Image::Blank(options_.width, options_.height);
-  glReadPixels(0, 0, options_.width, options_.height, GL_RGB, GL_UNSIGNED_BYTE,
-               flipped.rgb.data());
+  glPixelStorei(GL_PACK_ALIGNMENT, 4);
+  // RGBA is the framebuffer's own layout (a plain copy in software drivers); RGB is packed here.
+  std::vector<std::uint8_t>& rgba = gl.readback;
+  rgba.resize(static_cast<size_t>(options_.width) * options_.height * 4);
+  glReadPixels(0, 0, options_.width, options_.height, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
   CheckGl("glReadPixels");
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
   Image image = Image::Blank(options_.width, options_.height);
-  const size_t row = static_cast<size_t>(options_.width) * 3;
   for (int y = 0; y < options_.height; ++y) {
-    std::memcpy(image.rgb.data() + row * y, flipped.rgb.data() + row * (options_.height - 1 - y),
-                row);
+    const std::uint8_t* src = rgba.data() + static_cast<size_t>(options_.height - 1 - y) *
+                                                options_.width * 4;
+    std::uint8_t* dst = image.rgb.data() + static_cast<size_t>(y) * options_.width * 3;
+    for (int x = 0; x < options_.width; ++x) {
+      dst[3 * x] = src[4 * x];
+      dst[3 * x + 1] = src[4 * x + 1];
+      dst[3 * x + 2] = src[4 * x + 2];
+    }
   }
   return image;
 }

@@ -30,6 +30,9 @@ struct RenderOptions {
   double ground_margin = 40.0;  ///< Ground extends this far beyond the world bounds, m, >= 0.
   double line_width_px = 2.0;   ///< Width of trajectory lines, px, (0, 32].
   bool draw_ground = true;      ///< Draw the ground plane.
+  /// Sides of a trunk, [6, 64]. Thin sliver triangles are what costs most on llvmpipe: 12 looks
+  /// round with smooth normals and renders about a quarter faster than 16.
+  int trunk_segments = 12;
   /// Throws std::invalid_argument naming the bad field.
   void Validate() const;
 };

@@ -80,7 +80,9 @@ TEST(EglContextTest, MissingDeviceIsAStatus) {
   options.platform = EglPlatform::kDevice;
   options.device_index = 15;  // No machine here has 16 EGL devices.
   const EglContext::Result result = EglContext::Create(options);
-  EXPECT_EQ(result.status, RenderStatus::kNoEgl);
+  // kDisabled when the suite runs under CANOPY_DISABLE_EGL=1.
+  EXPECT_TRUE(result.status == RenderStatus::kNoEgl || result.status == RenderStatus::kDisabled)
+      << ToString(result.status);
   EXPECT_EQ(result.context, nullptr);
   EXPECT_FALSE(result.message.empty());
 }
