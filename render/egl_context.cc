@@ -87,25 +87,28 @@ bool Initialise(EGLDisplay display, std::string* why) {
 
 struct OpenedDisplay {
   EGLDisplay display = EGL_NO_DISPLAY;
-  std::string platform;
+  std::string name;  // "device N" or "surfaceless".
 };
 
-OpenedDisplay OpenDevice(PFNEGLGETPLATFORMDISPLAYEXTPROC get_platform_display,
-                         const char* client_extensions, int device_index, std::string* why) {
+// Every enumerated device (or only `device_index`) whose display initialises.
+std::vector<OpenedDisplay> OpenDevices(PFNEGLGETPLATFORMDISPLAYEXTPROC get_platform_display,
+                                       const char* client_extensions, int device_index,
+                                       std::string* why) {
+  std::vector<OpenedDisplay> opened;
   if (!HasExtension(client_extensions, "EGL_EXT_device_enumeration") &&
       !HasExtension(client_extensions, "EGL_EXT_device_base")) {
     *why += "device platform: no EGL_EXT_device_enumeration; ";
-    return {};
+    return opened;
   }
   if (!HasExtension(client_extensions, "EGL_EXT_platform_device")) {
     *why += "device platform: no EGL_EXT_platform_device; ";
-    return {};
+    return opened;
   }
   auto query_devices =
       reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
   if (query_devices == nullptr) {
     *why += "device platform: eglQueryDevicesEXT missing; ";
-    return {};
+    return opened;
   }
   constexpr EGLint kMaxDevices = 16;
   EGLDeviceEXT devices[kMaxDevices];
@@ -113,7 +116,7 @@ OpenedDisplay OpenDevice(PFNEGLGETPLATFORMDISPLAYEXTPROC get_platform_display,
   if (query_devices(kMaxDevices, devices, &num_devices) != EGL_TRUE || num_devices <= 0) {
     *why += "device platform: " + Failure("eglQueryDevicesEXT") + " (" +
             std::to_string(num_devices) + " devices); ";
-    return {};
+    return opened;
   }
   for (EGLint i = 0; i < num_devices; ++i) {
     if (device_index >= 0 && i != device_index) continue;
@@ -127,13 +130,13 @@ OpenedDisplay OpenDevice(PFNEGLGETPLATFORMDISPLAYEXTPROC get_platform_display,
       *why += "device " + std::to_string(i) + ": " + init_why + "; ";
       continue;
     }
-    return {display, "device"};
+    opened.push_back({display, "device " + std::to_string(i)});
   }
   if (device_index >= num_devices) {
     *why += "device platform: device_index " + std::to_string(device_index) + " >= " +
             std::to_string(num_devices) + " devices; ";
   }
-  return {};
+  return opened;
 }
 
 OpenedDisplay OpenSurfaceless(PFNEGLGETPLATFORMDISPLAYEXTPROC get_platform_display,
@@ -154,6 +157,48 @@ OpenedDisplay OpenSurfaceless(PFNEGLGETPLATFORMDISPLAYEXTPROC get_platform_displ
     return {};
   }
   return {display, "surfaceless"};
+}
+
+// Creates a 3.3 core context on an initialised display and makes it current with no surface.
+// Returns "" on success (and fills `context`, `description`), else what failed.
+std::string CreateContext(EGLDisplay display, EGLContext* context, std::string* description) {
+  if (eglBindAPI(EGL_OPENGL_API) != EGL_TRUE) return Failure("eglBindAPI(EGL_OPENGL_API)");
+  const char* display_extensions = eglQueryString(display, EGL_EXTENSIONS);
+  if (display_extensions == nullptr) return Failure("eglQueryString(EGL_EXTENSIONS)");
+  if (!HasExtension(display_extensions, "EGL_KHR_surfaceless_context")) {
+    return "display lacks EGL_KHR_surfaceless_context";
+  }
+  // Any config that renders desktop GL; nothing is ever drawn to its (absent) surface.
+  const EGLint config_attributes[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE};
+  EGLConfig config = nullptr;
+  EGLint num_configs = 0;
+  if (eglChooseConfig(display, config_attributes, &config, 1, &num_configs) != EGL_TRUE) {
+    return Failure("eglChooseConfig");
+  }
+  if (num_configs < 1) {
+    if (!HasExtension(display_extensions, "EGL_KHR_no_config_context")) {
+      return "no EGL config renders OpenGL";
+    }
+    config = EGL_NO_CONFIG_KHR;
+  }
+  const EGLint context_attributes[] = {EGL_CONTEXT_MAJOR_VERSION, 3,
+                                       EGL_CONTEXT_MINOR_VERSION, 3,
+                                       EGL_CONTEXT_OPENGL_PROFILE_MASK,
+                                       EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+                                       EGL_NONE};
+  *context = eglCreateContext(display, config, EGL_NO_CONTEXT, context_attributes);
+  if (*context == EGL_NO_CONTEXT) return Failure("eglCreateContext(OpenGL 3.3 core)");
+  if (eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, *context) != EGL_TRUE) {
+    return Failure("eglMakeCurrent");
+  }
+  const auto* vendor = reinterpret_cast<const char*>(glGetString(GL_VENDOR));
+  const auto* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+  const auto* version = reinterpret_cast<const char*>(glGetString(GL_VERSION));
+  if (vendor == nullptr || renderer == nullptr || version == nullptr) {
+    return "glGetString returned null (GL error " + std::to_string(glGetError()) + ")";
+  }
+  *description = std::string(vendor) + " / " + renderer + " / " + version;
+  return "";
 }
 
 }  // namespace
@@ -213,75 +258,41 @@ EglContext::Result EglContext::Create(const EglOptions& options) {
   }
 
   std::string why;
-  OpenedDisplay opened;
+  std::vector<OpenedDisplay> candidates;
   if (options.platform != EglPlatform::kSurfaceless) {
-    opened = OpenDevice(get_platform_display, client_extensions, options.device_index, &why);
+    candidates = OpenDevices(get_platform_display, client_extensions, options.device_index, &why);
   }
-  if (opened.display == EGL_NO_DISPLAY && options.platform != EglPlatform::kDevice) {
-    opened = OpenSurfaceless(get_platform_display, client_extensions, &why);
+  if (options.platform != EglPlatform::kDevice) {
+    const OpenedDisplay surfaceless =
+        OpenSurfaceless(get_platform_display, client_extensions, &why);
+    if (surfaceless.display != EGL_NO_DISPLAY) candidates.push_back(surfaceless);
   }
-  if (opened.display == EGL_NO_DISPLAY) {
+  if (candidates.empty()) {
     result.status = RenderStatus::kNoEgl;
     result.message = "no EGL display: " + why;
     return result;
   }
-  auto handles = std::make_unique<Handles>();
-  handles->display = opened.display;
-  // From here on the destructor of `context` tears down what was made.
-  std::unique_ptr<EglContext> context(new EglContext(std::move(handles)));
-  context->platform_ = opened.platform;
-  EGLDisplay display = opened.display;
-  auto fail = [&](RenderStatus status, const std::string& message) {
-    result.status = status;
-    result.message = opened.platform + " platform: " + message;
-    return std::move(result);
-  };
-
-  if (eglBindAPI(EGL_OPENGL_API) != EGL_TRUE) {
-    return fail(RenderStatus::kNoContext, Failure("eglBindAPI(EGL_OPENGL_API)"));
-  }
-  const char* display_extensions = eglQueryString(display, EGL_EXTENSIONS);
-  if (display_extensions == nullptr) return fail(RenderStatus::kNoContext, Failure("eglQueryString"));
-  if (!HasExtension(display_extensions, "EGL_KHR_surfaceless_context")) {
-    return fail(RenderStatus::kNoContext, "display lacks EGL_KHR_surfaceless_context");
-  }
-  // Any config that can render desktop GL; we never draw to its (absent) surface.
-  const EGLint config_attributes[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE};
-  EGLConfig config = nullptr;
-  EGLint num_configs = 0;
-  if (eglChooseConfig(display, config_attributes, &config, 1, &num_configs) != EGL_TRUE) {
-    return fail(RenderStatus::kNoContext, Failure("eglChooseConfig"));
-  }
-  if (num_configs < 1) {
-    if (!HasExtension(display_extensions, "EGL_KHR_no_config_context")) {
-      return fail(RenderStatus::kNoContext, "no EGL config renders OpenGL");
+  // The first display on which a 3.3 core context can be made current wins.
+  for (const OpenedDisplay& candidate : candidates) {
+    auto handles = std::make_unique<Handles>();
+    handles->display = candidate.display;
+    std::string description;
+    std::string failure = CreateContext(candidate.display, &handles->context, &description);
+    // From here the destructor of `context` releases what was made.
+    std::unique_ptr<EglContext> context(new EglContext(std::move(handles)));
+    if (!failure.empty()) {
+      why += candidate.name + ": " + failure + "; ";
+      continue;
     }
-    config = EGL_NO_CONFIG_KHR;
+    context->platform_ = candidate.name.rfind("device", 0) == 0 ? "device" : "surfaceless";
+    context->description_ = description;
+    result.status = RenderStatus::kOk;
+    result.message = candidate.name + ": " + description;
+    result.context = std::move(context);
+    return result;
   }
-  const EGLint context_attributes[] = {EGL_CONTEXT_MAJOR_VERSION, 3,
-                                       EGL_CONTEXT_MINOR_VERSION, 3,
-                                       EGL_CONTEXT_OPENGL_PROFILE_MASK,
-                                       EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
-                                       EGL_NONE};
-  context->handles_->context = eglCreateContext(display, config, EGL_NO_CONTEXT, context_attributes);
-  if (context->handles_->context == EGL_NO_CONTEXT) {
-    return fail(RenderStatus::kNoContext, Failure("eglCreateContext(OpenGL 3.3 core)"));
-  }
-  if (eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, context->handles_->context) !=
-      EGL_TRUE) {
-    return fail(RenderStatus::kNoContext, Failure("eglMakeCurrent"));
-  }
-  const auto* vendor = reinterpret_cast<const char*>(glGetString(GL_VENDOR));
-  const auto* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
-  const auto* version = reinterpret_cast<const char*>(glGetString(GL_VERSION));
-  if (vendor == nullptr || renderer == nullptr || version == nullptr) {
-    return fail(RenderStatus::kNoContext,
-                "glGetString returned null (GL error 0x" + std::to_string(glGetError()) + ")");
-  }
-  context->description_ = std::string(vendor) + " / " + renderer + " / " + version;
-  result.status = RenderStatus::kOk;
-  result.message = opened.platform + " platform: " + context->description_;
-  result.context = std::move(context);
+  result.status = RenderStatus::kNoContext;
+  result.message = "no OpenGL 3.3 core context: " + why;
   return result;
 }
 
