@@ -10,6 +10,7 @@ canopy_add_library(render
     hud.cc
     image.cc
     mesh.cc
+    render_options.cc
     renderer.cc
     scene_frame.cc
     scene_geometry.cc

@@ -32,19 +32,20 @@ VideoWriter::VideoWriter(const std::string& path, int width, int height,
   for (const std::string& c : codecs) {
     const int fourcc = cv::VideoWriter::fourcc(c[0], c[1], c[2], c[3]);
     bool ok = false;
+    std::string error;
     try {
       ok = impl_->writer.open(path, cv::CAP_FFMPEG, fourcc, options.fps, cv::Size(width, height),
                               true);
     } catch (const cv::Exception& e) {
-      tried += c + " (" + e.what() + ") ";
+      error = std::string(" (") + e.what() + ")";
     }
     if (ok && impl_->writer.isOpened()) {
       codec_ = c;
       return;
     }
-    tried += c + " ";
+    tried += " " + c + error;
   }
-  throw std::runtime_error("VideoWriter: cannot open '" + path + "' with codecs " + tried);
+  throw std::runtime_error("VideoWriter: cannot open '" + path + "' with codecs" + tried);
 }
 
 VideoWriter::~VideoWriter() { Close(); }

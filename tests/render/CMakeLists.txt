@@ -7,6 +7,7 @@ canopy_add_test(render_test
     hud_test.cc
     image_test.cc
     mesh_test.cc
+    render_options_test.cc
     renderer_test.cc
     scene_geometry_test.cc
     topdown_figure_test.cc
