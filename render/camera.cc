@@ -82,8 +82,8 @@ Eigen::Matrix4d ViewMatrix(const Eigen::Isometry3d& X_WC) {
 Eigen::Matrix4d PerspectiveProjection(const PinholeIntrinsics& intrinsics, double near,
                                       double far) {
   intrinsics.Validate();
-  CANOPY_REQUIRE(near > 0.0 && far > near, "near = " << near << ", far = " << far
-                                                    << " must satisfy 0 < near < far");
+  CANOPY_REQUIRE(near > 0.0 && far > near,
+                 "near = " << near << ", far = " << far << " must satisfy 0 < near < far");
   const double w = intrinsics.width;
   const double h = intrinsics.height;
   // A point in G has z_G = -z_C, x_G = x_C, y_G = -y_C; the clip w is z_C = -z_G.
@@ -102,9 +102,9 @@ Eigen::Matrix4d PerspectiveProjection(const PinholeIntrinsics& intrinsics, doubl
 
 Eigen::Matrix4d OrthographicProjection(double half_width, double half_height, double near,
                                        double far) {
-  CANOPY_REQUIRE(half_width > 0.0 && half_height > 0.0,
-                 "half_width = " << half_width << ", half_height = " << half_height
-                                 << " must be positive");
+  CANOPY_REQUIRE(
+      half_width > 0.0 && half_height > 0.0,
+      "half_width = " << half_width << ", half_height = " << half_height << " must be positive");
   CANOPY_REQUIRE(far > near, "near = " << near << ", far = " << far << " must satisfy near < far");
   Eigen::Matrix4d p = Eigen::Matrix4d::Identity();
   p(0, 0) = 1.0 / half_width;

@@ -50,8 +50,7 @@ Eigen::Matrix4d ViewMatrix(const Eigen::Isometry3d& X_WC);
 /// OpenGL projection matrix (G -> clip) that reproduces the pinhole model: a point with pixel
 /// coordinates (u, v) lands at NDC x = 2 u / width - 1, y = 1 - 2 v / height. Depth maps
 /// [near, far] (m, 0 < near < far) to NDC [-1, 1].
-Eigen::Matrix4d PerspectiveProjection(const PinholeIntrinsics& intrinsics, double near,
-                                      double far);
+Eigen::Matrix4d PerspectiveProjection(const PinholeIntrinsics& intrinsics, double near, double far);
 
 /// OpenGL orthographic projection of the box [-half_width, half_width] x
 /// [-half_height, half_height] x [near, far] in front of the camera (m).

@@ -29,7 +29,8 @@ Eigen::Vector3d DemoPosition(const world_gen::GeneratedWorld& g, const DemoFligh
                              double t) {
   const Eigen::Vector3d along = g.goal_W - g.start_W;
   const double length = along.norm();
-  const Eigen::Vector3d x = length > 0.0 ? Eigen::Vector3d(along / length) : Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d x =
+      length > 0.0 ? Eigen::Vector3d(along / length) : Eigen::Vector3d::UnitX();
   const Eigen::Vector3d y = Eigen::Vector3d::UnitZ().cross(x).normalized();
   const double s = std::min(p.speed * t, length);
   const double lateral = (i - 0.5 * (p.num_uavs - 1)) * p.spacing + 1.2 * std::sin(0.35 * s);
@@ -53,8 +54,8 @@ SceneFrame MakeDemoFrame(const world_gen::GeneratedWorld& generated, const DemoF
     speed_sum += v.norm();
     const double heading = v.head<2>().norm() > 1e-6 ? std::atan2(v.y(), v.x()) : 0.0;
     // Active yaw: sweeping around the heading, outer UAVs looking outward.
-    const double yaw = heading + 0.5 * std::sin(0.8 * t + 1.3 * i) +
-                       0.3 * (i - 0.5 * (params.num_uavs - 1));
+    const double yaw =
+        heading + 0.5 * std::sin(0.8 * t + 1.3 * i) + 0.3 * (i - 0.5 * (params.num_uavs - 1));
     UavPose uav;
     uav.p_W = p;
     // Tilt toward the lateral acceleration a little, as a real quadrotor would.
@@ -74,8 +75,8 @@ SceneFrame MakeDemoFrame(const world_gen::GeneratedWorld& generated, const DemoF
       planned.push_back(DemoPosition(generated, params, i, tau));
     }
     frame.planned.push_back(planned);
-    frame.fovs.push_back(MakeFovTriangle(i, p, yaw, params.horizontal_fov, params.fov_range,
-                                         params.vertical_fov));
+    frame.fovs.push_back(
+        MakeFovTriangle(i, p, yaw, params.horizontal_fov, params.fov_range, params.vertical_fov));
   }
   frame.hud.sim_time = t;
   frame.hud.speed = speed_sum / params.num_uavs;

@@ -17,19 +17,24 @@ namespace canopy::render {
 
 const char* ToString(RenderStatus status) {
   switch (status) {
-    case RenderStatus::kOk: return "ok";
-    case RenderStatus::kDisabled: return "disabled";
-    case RenderStatus::kNoEgl: return "no_egl";
-    case RenderStatus::kNoContext: return "no_context";
-    case RenderStatus::kGlError: return "gl_error";
+    case RenderStatus::kOk:
+      return "ok";
+    case RenderStatus::kDisabled:
+      return "disabled";
+    case RenderStatus::kNoEgl:
+      return "no_egl";
+    case RenderStatus::kNoContext:
+      return "no_context";
+    case RenderStatus::kGlError:
+      return "gl_error";
   }
   return "unknown";
 }
 
 void EglOptions::Validate() const {
   if (device_index < -1) {
-    throw std::invalid_argument("EglOptions::Validate: device_index = " +
-                                std::to_string(device_index) + " must be >= -1");
+    throw std::invalid_argument(
+        "EglOptions::Validate: device_index = " + std::to_string(device_index) + " must be >= -1");
   }
 }
 
@@ -42,17 +47,28 @@ namespace {
 
 std::string EglErrorString(EGLint error) {
   switch (error) {
-    case EGL_SUCCESS: return "EGL_SUCCESS";
-    case EGL_NOT_INITIALIZED: return "EGL_NOT_INITIALIZED";
-    case EGL_BAD_ACCESS: return "EGL_BAD_ACCESS";
-    case EGL_BAD_ALLOC: return "EGL_BAD_ALLOC";
-    case EGL_BAD_ATTRIBUTE: return "EGL_BAD_ATTRIBUTE";
-    case EGL_BAD_CONFIG: return "EGL_BAD_CONFIG";
-    case EGL_BAD_CONTEXT: return "EGL_BAD_CONTEXT";
-    case EGL_BAD_DISPLAY: return "EGL_BAD_DISPLAY";
-    case EGL_BAD_MATCH: return "EGL_BAD_MATCH";
-    case EGL_BAD_PARAMETER: return "EGL_BAD_PARAMETER";
-    case EGL_BAD_SURFACE: return "EGL_BAD_SURFACE";
+    case EGL_SUCCESS:
+      return "EGL_SUCCESS";
+    case EGL_NOT_INITIALIZED:
+      return "EGL_NOT_INITIALIZED";
+    case EGL_BAD_ACCESS:
+      return "EGL_BAD_ACCESS";
+    case EGL_BAD_ALLOC:
+      return "EGL_BAD_ALLOC";
+    case EGL_BAD_ATTRIBUTE:
+      return "EGL_BAD_ATTRIBUTE";
+    case EGL_BAD_CONFIG:
+      return "EGL_BAD_CONFIG";
+    case EGL_BAD_CONTEXT:
+      return "EGL_BAD_CONTEXT";
+    case EGL_BAD_DISPLAY:
+      return "EGL_BAD_DISPLAY";
+    case EGL_BAD_MATCH:
+      return "EGL_BAD_MATCH";
+    case EGL_BAD_PARAMETER:
+      return "EGL_BAD_PARAMETER";
+    case EGL_BAD_SURFACE:
+      return "EGL_BAD_SURFACE";
     default: {
       std::ostringstream s;
       s << "EGL error 0x" << std::hex << error;
@@ -61,7 +77,9 @@ std::string EglErrorString(EGLint error) {
   }
 }
 
-std::string Failure(const char* call) { return std::string(call) + " failed: " + EglErrorString(eglGetError()); }
+std::string Failure(const char* call) {
+  return std::string(call) + " failed: " + EglErrorString(eglGetError());
+}
 
 bool HasExtension(const char* list, const char* name) {
   if (list == nullptr) return false;
@@ -133,8 +151,8 @@ std::vector<OpenedDisplay> OpenDevices(PFNEGLGETPLATFORMDISPLAYEXTPROC get_platf
     opened.push_back({display, "device " + std::to_string(i)});
   }
   if (device_index >= num_devices) {
-    *why += "device platform: device_index " + std::to_string(device_index) + " >= " +
-            std::to_string(num_devices) + " devices; ";
+    *why += "device platform: device_index " + std::to_string(device_index) +
+            " >= " + std::to_string(num_devices) + " devices; ";
   }
   return opened;
 }
@@ -181,8 +199,10 @@ std::string CreateContext(EGLDisplay display, EGLContext* context, std::string* 
     }
     config = EGL_NO_CONFIG_KHR;
   }
-  const EGLint context_attributes[] = {EGL_CONTEXT_MAJOR_VERSION, 3,
-                                       EGL_CONTEXT_MINOR_VERSION, 3,
+  const EGLint context_attributes[] = {EGL_CONTEXT_MAJOR_VERSION,
+                                       3,
+                                       EGL_CONTEXT_MINOR_VERSION,
+                                       3,
                                        EGL_CONTEXT_OPENGL_PROFILE_MASK,
                                        EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
                                        EGL_NONE};
@@ -233,8 +253,8 @@ EglContext::Result EglContext::Create(const EglOptions& options) {
   options.Validate();
   Result result;
   const char* env = std::getenv("CANOPY_DISABLE_EGL");
-  if (options.force_unavailable || (env != nullptr && std::strcmp(env, "") != 0 &&
-                                    std::strcmp(env, "0") != 0)) {
+  if (options.force_unavailable ||
+      (env != nullptr && std::strcmp(env, "") != 0 && std::strcmp(env, "0") != 0)) {
     result.status = RenderStatus::kDisabled;
     result.message = options.force_unavailable
                          ? "EGL disabled by EglOptions::force_unavailable"

@@ -8,11 +8,11 @@ namespace canopy::render {
 /// Outcome of setting up rendering. Anything but kOk means "no rendering here"; the rest of
 /// Canopy keeps working.
 enum class RenderStatus {
-  kOk,          ///< Ready.
-  kDisabled,    ///< Forced off (EglOptions::force_unavailable or CANOPY_DISABLE_EGL=1).
-  kNoEgl,       ///< No usable EGL display (no platform extension, no device, init failed).
-  kNoContext,   ///< EGL works but no OpenGL 3.3 core context could be created or made current.
-  kGlError,     ///< A GL object (shader, framebuffer) could not be built.
+  kOk,         ///< Ready.
+  kDisabled,   ///< Forced off (EglOptions::force_unavailable or CANOPY_DISABLE_EGL=1).
+  kNoEgl,      ///< No usable EGL display (no platform extension, no device, init failed).
+  kNoContext,  ///< EGL works but no OpenGL 3.3 core context could be created or made current.
+  kGlError,    ///< A GL object (shader, framebuffer) could not be built.
 };
 
 /// Name of a status ("ok", "disabled", "no_egl", "no_context", "gl_error").
@@ -29,7 +29,7 @@ enum class EglPlatform {
 /// Options of the headless EGL context.
 struct EglOptions {
   EglPlatform platform = EglPlatform::kAuto;  ///< Platform choice, see EglPlatform.
-  int device_index = -1;   ///< Device platform: which enumerated device, -1 = first that works.
+  int device_index = -1;  ///< Device platform: which enumerated device, -1 = first that works.
   /// Pretend EGL is missing (tests, machines where the driver misbehaves). The environment
   /// variable CANOPY_DISABLE_EGL=1 has the same effect.
   bool force_unavailable = false;

@@ -16,10 +16,10 @@ namespace canopy::render {
 
 /// Options of a rendered flight video (what `canopy run --video` and `canopy render` use).
 struct FlightVideoOptions {
-  RenderOptions render;                              ///< Frame size, MSAA, EGL, style.
-  std::vector<ViewSpec> views = {ViewSpec{}};        ///< Side by side, left to right; >= 1.
-  VideoWriterOptions video;                          ///< fps, codec preference.
-  bool hud = true;                                   ///< Draw SceneFrame::hud on each frame.
+  RenderOptions render;                        ///< Frame size, MSAA, EGL, style.
+  std::vector<ViewSpec> views = {ViewSpec{}};  ///< Side by side, left to right; >= 1.
+  VideoWriterOptions video;                    ///< fps, codec preference.
+  bool hud = true;                             ///< Draw SceneFrame::hud on each frame.
   /// Throws std::invalid_argument naming the bad field.
   void Validate() const;
 };

@@ -20,9 +20,10 @@ std::string Format(const char* format, double value) {
 
 void DrawHud(const HudInfo& hud, Image* image, double font_scale) {
   CANOPY_REQUIRE(image != nullptr, "image is null");
-  CANOPY_REQUIRE(image->width > 0 && image->height > 0 &&
-                     image->rgb.size() == static_cast<size_t>(image->width) * image->height * 3,
-                 "image of " << image->width << " x " << image->height << " is empty or inconsistent");
+  CANOPY_REQUIRE(
+      image->width > 0 && image->height > 0 &&
+          image->rgb.size() == static_cast<size_t>(image->width) * image->height * 3,
+      "image of " << image->width << " x " << image->height << " is empty or inconsistent");
   // Draw in place on the RGB bytes (colours below are given as RGB).
   cv::Mat mat(image->height, image->width, CV_8UC3, image->rgb.data());
   const double scale = font_scale > 0.0 ? font_scale : std::max(0.45, image->height / 900.0);
@@ -39,12 +40,13 @@ void DrawHud(const HudInfo& hud, Image* image, double font_scale) {
   const int line_height = line_size.height + baseline + 6;
   int panel_width = 0;
   for (const std::string& line : lines) {
-    panel_width = std::max(panel_width, cv::getTextSize(line, font, scale, thickness, &baseline).width);
+    panel_width =
+        std::max(panel_width, cv::getTextSize(line, font, scale, thickness, &baseline).width);
   }
   const int pad = 8;
-  const cv::Rect panel(pad, pad, std::min(panel_width + 2 * pad, image->width - pad),
-                       std::min(line_height * static_cast<int>(lines.size()) + pad,
-                                image->height - pad));
+  const cv::Rect panel(
+      pad, pad, std::min(panel_width + 2 * pad, image->width - pad),
+      std::min(line_height * static_cast<int>(lines.size()) + pad, image->height - pad));
   if (panel.width > 0 && panel.height > 0) {
     cv::Mat roi = mat(panel);
     cv::Mat dark(roi.size(), roi.type(), cv::Scalar(20, 20, 20));

@@ -33,8 +33,8 @@ std::uint8_t* Image::At(int x, int y) {
 cv::Mat ToBgrMat(const Image& image) {
   CANOPY_REQUIRE(image.width > 0 && image.height > 0 &&
                      image.rgb.size() == static_cast<size_t>(image.width) * image.height * 3,
-                 "image of " << image.width << " x " << image.height << " with "
-                             << image.rgb.size() << " bytes is empty or inconsistent");
+                 "image of " << image.width << " x " << image.height << " with " << image.rgb.size()
+                             << " bytes is empty or inconsistent");
   cv::Mat rgb(image.height, image.width, CV_8UC3, const_cast<std::uint8_t*>(image.rgb.data()));
   cv::Mat bgr;
   cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
@@ -71,8 +71,8 @@ Image ConcatenateHorizontally(const std::vector<Image>& images) {
   CANOPY_REQUIRE(!images.empty(), "images is empty");
   int width = 0;
   for (const Image& im : images) {
-    CANOPY_REQUIRE(im.height == images[0].height, "heights differ: " << im.height << " vs "
-                                                                    << images[0].height);
+    CANOPY_REQUIRE(im.height == images[0].height,
+                   "heights differ: " << im.height << " vs " << images[0].height);
     width += im.width;
   }
   Image out = Image::Blank(width, images[0].height);

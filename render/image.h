@@ -8,9 +8,9 @@ namespace canopy::render {
 
 /// An 8-bit RGB image, rows from the top, pixels packed as r, g, b.
 struct Image {
-  int width = 0;                 ///< px, >= 0.
-  int height = 0;                ///< px, >= 0.
-  std::vector<std::uint8_t> rgb; ///< width * height * 3 bytes.
+  int width = 0;                  ///< px, >= 0.
+  int height = 0;                 ///< px, >= 0.
+  std::vector<std::uint8_t> rgb;  ///< width * height * 3 bytes.
 
   /// Black image of the given size.
   static Image Blank(int width, int height);

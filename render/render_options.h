@@ -9,11 +9,11 @@ namespace canopy::render {
 
 /// Options of the offscreen renderer.
 struct RenderOptions {
-  int width = 1280;      ///< Output image width, px, [16, 8192].
-  int height = 720;      ///< Output image height, px, [16, 8192].
-  int samples = 4;       ///< MSAA samples per pixel, [1, 16] (1 = no multisampling).
-  EglOptions egl;        ///< Which EGL platform, or force "unavailable".
-  SceneStyle style;      ///< Airframe size, FOV opacity, ellipsoid sigma.
+  int width = 1280;  ///< Output image width, px, [16, 8192].
+  int height = 720;  ///< Output image height, px, [16, 8192].
+  int samples = 4;   ///< MSAA samples per pixel, [1, 16] (1 = no multisampling).
+  EglOptions egl;    ///< Which EGL platform, or force "unavailable".
+  SceneStyle style;  ///< Airframe size, FOV opacity, ellipsoid sigma.
   Eigen::Vector3d background = Eigen::Vector3d(0.80, 0.87, 0.95);     ///< Sky, RGB [0, 1].
   Eigen::Vector3d ground_colour = Eigen::Vector3d(0.62, 0.70, 0.55);  ///< RGB [0, 1].
   Eigen::Vector3d grid_colour = Eigen::Vector3d(0.40, 0.47, 0.36);    ///< RGB [0, 1].

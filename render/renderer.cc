@@ -170,16 +170,28 @@ struct Renderer::Gl {
     for (GLuint p : {mesh_program, ground_program, flat_program, line_program}) {
       glDeleteProgram(p);
     }
-    const GLuint buffers[] = {trunk.vbo, trunk.ebo, cylinder.vbo, cylinder.ebo, box.vbo, box.ebo,
-                              sphere.vbo, sphere.ebo, world_cylinders.instance_vbo,
-                              world_boxes.instance_vbo, uav_boxes.instance_vbo,
-                              goal_spheres.instance_vbo, rotor_discs.instance_vbo,
-                              ellipsoids.instance_vbo, ground.vbo, lines.vbo, fov_ground.vbo,
+    const GLuint buffers[] = {trunk.vbo,
+                              trunk.ebo,
+                              cylinder.vbo,
+                              cylinder.ebo,
+                              box.vbo,
+                              box.ebo,
+                              sphere.vbo,
+                              sphere.ebo,
+                              world_cylinders.instance_vbo,
+                              world_boxes.instance_vbo,
+                              uav_boxes.instance_vbo,
+                              goal_spheres.instance_vbo,
+                              rotor_discs.instance_vbo,
+                              ellipsoids.instance_vbo,
+                              ground.vbo,
+                              lines.vbo,
+                              fov_ground.vbo,
                               frusta.vbo};
     glDeleteBuffers(static_cast<GLsizei>(std::size(buffers)), buffers);
     const GLuint arrays[] = {world_cylinders.vao, world_boxes.vao, uav_boxes.vao, goal_spheres.vao,
-                             rotor_discs.vao, ellipsoids.vao, ground.vao, lines.vao,
-                             fov_ground.vao, frusta.vao};
+                             rotor_discs.vao,     ellipsoids.vao,  ground.vao,    lines.vao,
+                             fov_ground.vao,      frusta.vao};
     glDeleteVertexArrays(static_cast<GLsizei>(std::size(arrays)), arrays);
     const GLuint framebuffers[] = {msaa_fbo, resolve_fbo};
     glDeleteFramebuffers(2, framebuffers);
@@ -283,12 +295,15 @@ Renderer::Renderer(const world_gen::WorldDescription& world, const RenderOptions
   const Eigen::Vector2d lo = world_.bounds_min - Eigen::Vector2d::Constant(options_.ground_margin);
   const Eigen::Vector2d hi = world_.bounds_max + Eigen::Vector2d::Constant(options_.ground_margin);
   std::vector<ColouredVertex> ground;
-  for (const auto& [x, y] : std::vector<std::pair<double, double>>{
-           {lo.x(), lo.y()}, {hi.x(), lo.y()}, {hi.x(), hi.y()},
-           {lo.x(), lo.y()}, {hi.x(), hi.y()}, {lo.x(), hi.y()}}) {
-    ground.push_back(ColouredVertex{{static_cast<float>(x), static_cast<float>(y),
-                                     static_cast<float>(world_.ground_z)},
-                                    {0, 0, 0, 1}});
+  for (const auto& [x, y] : std::vector<std::pair<double, double>>{{lo.x(), lo.y()},
+                                                                   {hi.x(), lo.y()},
+                                                                   {hi.x(), hi.y()},
+                                                                   {lo.x(), lo.y()},
+                                                                   {hi.x(), hi.y()},
+                                                                   {lo.x(), hi.y()}}) {
+    ground.push_back(ColouredVertex{
+        {static_cast<float>(x), static_cast<float>(y), static_cast<float>(world_.ground_z)},
+        {0, 0, 0, 1}});
   }
   Upload(&gl.ground, ground);
   if (!options_.draw_ground) gl.ground.num_vertices = 0;
@@ -407,7 +422,8 @@ void Renderer::DrawView(const FrameGeometry& geometry, const ViewCamera& camera,
     glUniform2f(gl.line_viewport, static_cast<float>(width), static_cast<float>(height));
     glUniform1f(gl.line_width, static_cast<float>(options_.line_width_px));
     glBindVertexArray(gl.lines.vao);
-    for (const LineStrip& strip : gl.line_strips) glDrawArrays(GL_LINE_STRIP, strip.first, strip.count);
+    for (const LineStrip& strip : gl.line_strips)
+      glDrawArrays(GL_LINE_STRIP, strip.first, strip.count);
     CheckGl("draw lines");
   }
 
@@ -500,8 +516,8 @@ Image Renderer::RenderSideBySide(const SceneFrame& frame, const std::vector<View
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
   Image image = Image::Blank(options_.width, options_.height);
   for (int y = 0; y < options_.height; ++y) {
-    const std::uint8_t* src = rgba.data() + static_cast<size_t>(options_.height - 1 - y) *
-                                                options_.width * 4;
+    const std::uint8_t* src =
+        rgba.data() + static_cast<size_t>(options_.height - 1 - y) * options_.width * 4;
     std::uint8_t* dst = image.rgb.data() + static_cast<size_t>(y) * options_.width * 3;
     for (int x = 0; x < options_.width; ++x) {
       dst[3 * x] = src[4 * x];

@@ -39,7 +39,8 @@ MeshInstance MakeInstance(const Eigen::Isometry3d& X_WO, const Eigen::Vector3d& 
   }
   const Eigen::Matrix3d normal = m.topLeftCorner<3, 3>().inverse().transpose();
   for (int c = 0; c < 3; ++c) {
-    for (int r = 0; r < 3; ++r) instance.normal_matrix[3 * c + r] = static_cast<float>(normal(r, c));
+    for (int r = 0; r < 3; ++r)
+      instance.normal_matrix[3 * c + r] = static_cast<float>(normal(r, c));
   }
   for (int i = 0; i < 4; ++i) instance.colour[i] = static_cast<float>(colour[i]);
   return instance;
@@ -83,8 +84,8 @@ void AddQuadrotor(const UavPose& uav, double t, const SceneStyle& style, FrameGe
   X_WB.linear() = uav.q_WB.normalized().toRotationMatrix();
   X_WB.translation() = uav.p_W;
   // Body, with a lighter nose marker along +x_B so heading is visible.
-  g->boxes.push_back(MakeInstance(X_WB, Eigen::Vector3d(0.07, 0.05, 0.025) * s,
-                                  WithAlpha(colour, 1.0)));
+  g->boxes.push_back(
+      MakeInstance(X_WB, Eigen::Vector3d(0.07, 0.05, 0.025) * s, WithAlpha(colour, 1.0)));
   g->boxes.push_back(MakeInstance(X_WB * Translation(Eigen::Vector3d(0.08 * s, 0, 0)),
                                   Eigen::Vector3d(0.02, 0.02, 0.02) * s,
                                   Eigen::Vector4d(0.95, 0.95, 0.95, 1.0)));
@@ -155,8 +156,7 @@ WorldInstances BuildWorldInstances(const world_gen::WorldDescription& world,
     const double shade = 0.9 + 0.1 * std::sin(1.7 * c.id);
     out.cylinders.push_back(MakeInstance(
         Translation(Eigen::Vector3d(c.center_W.x(), c.center_W.y(), world.ground_z)),
-        Eigen::Vector3d(c.radius, c.radius, c.height),
-        WithAlpha(shade * style.tree_colour, 1.0)));
+        Eigen::Vector3d(c.radius, c.radius, c.height), WithAlpha(shade * style.tree_colour, 1.0)));
   }
   for (const world_gen::Box& b : world.boxes) {
     Eigen::Isometry3d X_WO = Translation(b.center_W);
@@ -189,8 +189,7 @@ FrameGeometry BuildFrameGeometry(const SceneFrame& frame, double ground_z,
     Eigen::Matrix3d axes = solver.eigenvectors();
     if (axes.determinant() < 0.0) axes.col(2) *= -1.0;
     X_WE.linear() = axes;
-    const Eigen::Vector3d radii =
-        style.gmm_sigma * solver.eigenvalues().cwiseMax(1e-8).cwiseSqrt();
+    const Eigen::Vector3d radii = style.gmm_sigma * solver.eigenvalues().cwiseMax(1e-8).cwiseSqrt();
     g.ellipsoids.push_back(MakeInstance(X_WE, radii, WithAlpha(UavColour(e.agent), 0.25)));
   }
   if (frame.goal_W) {

@@ -16,9 +16,9 @@ namespace canopy::render {
 /// transpose of its linear part, precomputed so the vertex shader does not invert per vertex)
 /// and RGBA colour.
 struct MeshInstance {
-  float model[16];          ///< Column-major 4x4.
-  float normal_matrix[9];   ///< Column-major 3x3.
-  float colour[4];          ///< RGBA in [0, 1].
+  float model[16];         ///< Column-major 4x4.
+  float normal_matrix[9];  ///< Column-major 3x3.
+  float colour[4];         ///< RGBA in [0, 1].
 };
 
 /// A vertex of a coloured line or triangle, W.
@@ -29,12 +29,12 @@ struct ColouredVertex {
 
 /// Appearance of the dynamic scene.
 struct SceneStyle {
-  double uav_scale = 2.0;          ///< Airframe drawn this many times its real size, > 0.
-  double arm_length = 0.2;         ///< Centre to rotor axis, m (before uav_scale), > 0.
-  double rotor_radius = 0.1;       ///< m (before uav_scale), > 0.
-  double gmm_sigma = 2.0;          ///< Ellipsoids drawn at this many standard deviations, > 0.
-  double fov_alpha = 0.22;         ///< Opacity of FOV frusta and ground triangles, [0, 1].
-  double ground_offset = 0.02;     ///< FOV ground triangles float this high above ground, m.
+  double uav_scale = 2.0;       ///< Airframe drawn this many times its real size, > 0.
+  double arm_length = 0.2;      ///< Centre to rotor axis, m (before uav_scale), > 0.
+  double rotor_radius = 0.1;    ///< m (before uav_scale), > 0.
+  double gmm_sigma = 2.0;       ///< Ellipsoids drawn at this many standard deviations, > 0.
+  double fov_alpha = 0.22;      ///< Opacity of FOV frusta and ground triangles, [0, 1].
+  double ground_offset = 0.02;  ///< FOV ground triangles float this high above ground, m.
   /// Trunk colour, RGB [0, 1]; each trunk's shade varies slightly with its id.
   Eigen::Vector3d tree_colour = Eigen::Vector3d(0.45, 0.32, 0.20);
   Eigen::Vector3d wall_colour = Eigen::Vector3d(0.62, 0.60, 0.57);  ///< RGB [0, 1].
@@ -56,14 +56,14 @@ struct LineStrip {
 
 /// Dynamic geometry of one frame.
 struct FrameGeometry {
-  std::vector<MeshInstance> boxes;                ///< Opaque: UAV bodies, arms, blades.
-  std::vector<MeshInstance> spheres;              ///< Opaque: goal marker.
-  std::vector<MeshInstance> rotor_discs;          ///< Translucent unit cylinders.
-  std::vector<MeshInstance> ellipsoids;           ///< Translucent unit spheres.
-  std::vector<ColouredVertex> line_vertices;      ///< Planned paths, trails, frustum edges.
+  std::vector<MeshInstance> boxes;            ///< Opaque: UAV bodies, arms, blades.
+  std::vector<MeshInstance> spheres;          ///< Opaque: goal marker.
+  std::vector<MeshInstance> rotor_discs;      ///< Translucent unit cylinders.
+  std::vector<MeshInstance> ellipsoids;       ///< Translucent unit spheres.
+  std::vector<ColouredVertex> line_vertices;  ///< Planned paths, trails, frustum edges.
   std::vector<LineStrip> line_strips;
-  std::vector<ColouredVertex> fov_ground;         ///< Triangles on the ground, 3 per FOV.
-  std::vector<ColouredVertex> frusta;             ///< Translucent frustum faces (triangles).
+  std::vector<ColouredVertex> fov_ground;  ///< Triangles on the ground, 3 per FOV.
+  std::vector<ColouredVertex> frusta;      ///< Translucent frustum faces (triangles).
 };
 
 /// Instance of the unit cylinder (radius 1, z in [0, 1]) or cube ([-1, 1]^3) at model X_WO
@@ -76,7 +76,6 @@ WorldInstances BuildWorldInstances(const world_gen::WorldDescription& world,
                                    const SceneStyle& style);
 
 /// Everything dynamic in `frame`. Rotor blade angles are rotor_speeds * frame.t.
-FrameGeometry BuildFrameGeometry(const SceneFrame& frame, double ground_z,
-                                 const SceneStyle& style);
+FrameGeometry BuildFrameGeometry(const SceneFrame& frame, double ground_z, const SceneStyle& style);
 
 }  // namespace canopy::render

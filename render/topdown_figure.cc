@@ -57,7 +57,9 @@ cv::Point ToPoint(const Eigen::Vector2d& pixel) {
                    static_cast<int>(std::lround((pixel.y() - 0.5) * kOne)));
 }
 
-cv::Scalar Rgb(const Eigen::Vector3d& c) { return cv::Scalar(255 * c.x(), 255 * c.y(), 255 * c.z()); }
+cv::Scalar Rgb(const Eigen::Vector3d& c) {
+  return cv::Scalar(255 * c.x(), 255 * c.y(), 255 * c.z());
+}
 
 }  // namespace
 
@@ -66,8 +68,9 @@ Image DrawTopDownFigure(const world_gen::WorldDescription& world, const FlightFi
   options.Validate();
   const Eigen::Vector2i size = FigureSize(world, options);
   // Drawn directly in RGB order.
-  cv::Mat mat(size.y(), size.x(), CV_8UC3,
-              cv::Scalar(kFigureBackgroundRgb[0], kFigureBackgroundRgb[1], kFigureBackgroundRgb[2]));
+  cv::Mat mat(
+      size.y(), size.x(), CV_8UC3,
+      cv::Scalar(kFigureBackgroundRgb[0], kFigureBackgroundRgb[1], kFigureBackgroundRgb[2]));
   auto pixel = [&](const Eigen::Vector3d& p) { return FigurePixel(world, options, p); };
   auto pixel2 = [&](double x, double y) { return pixel(Eigen::Vector3d(x, y, 0.0)); };
 
@@ -76,8 +79,8 @@ Image DrawTopDownFigure(const world_gen::WorldDescription& world, const FlightFi
   const cv::Scalar grid(225, 225, 225);
   const cv::Scalar label(120, 120, 120);
   for (double x = std::ceil(world.bounds_min.x() / g) * g; x <= world.bounds_max.x(); x += g) {
-    cv::line(mat, ToPoint(pixel2(x, world.bounds_min.y())), ToPoint(pixel2(x, world.bounds_max.y())),
-             grid, 1, cv::LINE_AA, kShift);
+    cv::line(mat, ToPoint(pixel2(x, world.bounds_min.y())),
+             ToPoint(pixel2(x, world.bounds_max.y())), grid, 1, cv::LINE_AA, kShift);
     char text[32];
     std::snprintf(text, sizeof(text), "%g", x);
     const Eigen::Vector2d p = pixel2(x, world.bounds_min.y());
@@ -85,8 +88,8 @@ Image DrawTopDownFigure(const world_gen::WorldDescription& world, const FlightFi
                 cv::FONT_HERSHEY_SIMPLEX, 0.4, label, 1, cv::LINE_AA);
   }
   for (double y = std::ceil(world.bounds_min.y() / g) * g; y <= world.bounds_max.y(); y += g) {
-    cv::line(mat, ToPoint(pixel2(world.bounds_min.x(), y)), ToPoint(pixel2(world.bounds_max.x(), y)),
-             grid, 1, cv::LINE_AA, kShift);
+    cv::line(mat, ToPoint(pixel2(world.bounds_min.x(), y)),
+             ToPoint(pixel2(world.bounds_max.x(), y)), grid, 1, cv::LINE_AA, kShift);
     char text[32];
     std::snprintf(text, sizeof(text), "%g", y);
     const Eigen::Vector2d p = pixel2(world.bounds_min.x(), y);
@@ -127,8 +130,9 @@ Image DrawTopDownFigure(const world_gen::WorldDescription& world, const FlightFi
     const Eigen::Rotation2Dd rot(b.yaw);
     std::vector<cv::Point> corners;
     for (const auto& [sx, sy] : {std::pair{-1, -1}, {1, -1}, {1, 1}, {-1, 1}}) {
-      const Eigen::Vector2d c = b.center_W.head<2>() +
-                                rot * Eigen::Vector2d(sx * b.half_extents.x(), sy * b.half_extents.y());
+      const Eigen::Vector2d c =
+          b.center_W.head<2>() +
+          rot * Eigen::Vector2d(sx * b.half_extents.x(), sy * b.half_extents.y());
       corners.push_back(ToPoint(pixel2(c.x(), c.y())));
     }
     cv::fillConvexPoly(mat, corners, obstacle, cv::LINE_AA, kShift);
@@ -141,8 +145,8 @@ Image DrawTopDownFigure(const world_gen::WorldDescription& world, const FlightFi
     std::vector<cv::Point> points;
     for (const Eigen::Vector3d& p : data.trajectories[i]) points.push_back(ToPoint(pixel(p)));
     if (points.size() >= 2) {
-      cv::polylines(mat, std::vector<std::vector<cv::Point>>{points}, false,
-                    Rgb(UavColour(colour)), options.line_thickness_px, cv::LINE_AA, kShift);
+      cv::polylines(mat, std::vector<std::vector<cv::Point>>{points}, false, Rgb(UavColour(colour)),
+                    options.line_thickness_px, cv::LINE_AA, kShift);
     }
   }
   const int marker = static_cast<int>(std::lround(4 * kOne));

@@ -9,8 +9,8 @@ namespace canopy::render {
 
 /// Options of an .mp4 video.
 struct VideoWriterOptions {
-  double fps = 30.0;         ///< Frames per second of the file, (0, 240].
-  bool prefer_h264 = true;   ///< Try H.264 ('avc1') first, then MPEG-4 part 2 ('mp4v').
+  double fps = 30.0;        ///< Frames per second of the file, (0, 240].
+  bool prefer_h264 = true;  ///< Try H.264 ('avc1') first, then MPEG-4 part 2 ('mp4v').
   /// Throws std::invalid_argument naming the bad field.
   void Validate() const;
 };

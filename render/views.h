@@ -32,8 +32,8 @@ struct ViewSpec {
   /// the world's bounds instead.
   double top_half_width = 0.0;
   Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();  ///< Fixed: camera pose (C = OpenCV).
-  double near = 0.1;                 ///< Near clip distance, m, > 0.
-  double far = 200.0;                ///< Far clip distance, m, > near.
+  double near = 0.1;                                       ///< Near clip distance, m, > 0.
+  double far = 200.0;                                      ///< Far clip distance, m, > near.
   /// Throws std::invalid_argument naming the bad field.
   void Validate() const;
 };
@@ -54,8 +54,7 @@ Eigen::Vector3d FormationCentroid(const world_gen::WorldDescription& world,
 /// Unit heading (xy, W) of the formation: toward the centroid of the planned polylines' ends
 /// when they are more than 0.5 m ahead, else toward the goal, else the UAVs' mean body x axis,
 /// else +x.
-Eigen::Vector3d FormationHeading(const world_gen::WorldDescription& world,
-                                 const SceneFrame& frame);
+Eigen::Vector3d FormationHeading(const world_gen::WorldDescription& world, const SceneFrame& frame);
 
 /// The camera of `view` for `frame` on a `width` x `height` viewport (px).
 ViewCamera ComputeViewCamera(const ViewSpec& view, const world_gen::WorldDescription& world,

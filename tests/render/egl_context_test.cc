@@ -54,8 +54,7 @@ TEST(EglContextTest, CreatesACoreContextOrSaysWhyNot) {
     if (result.status != RenderStatus::kOk) {
       EXPECT_EQ(result.context, nullptr);
       EXPECT_FALSE(result.message.empty());
-      GTEST_SKIP() << "EGL unavailable here: " << ToString(result.status) << ": "
-                   << result.message;
+      GTEST_SKIP() << "EGL unavailable here: " << ToString(result.status) << ": " << result.message;
     }
     ASSERT_NE(result.context, nullptr);
     EXPECT_TRUE(result.context->platform() == "device" ||

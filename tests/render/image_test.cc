@@ -1,12 +1,11 @@
 #include "render/image.h"
 
 #include <gtest/gtest.h>
-
-#include "common/check.h"
-
 #include <unistd.h>
 
 #include <filesystem>
+
+#include "common/check.h"
 
 namespace canopy::render {
 namespace {

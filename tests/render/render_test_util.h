@@ -12,13 +12,12 @@
 namespace canopy::render::testing {
 
 /// Creates a renderer or skips the test with the status message when EGL cannot be set up.
-#define CANOPY_RENDERER_OR_SKIP(var, world, options)                                     \
-  auto var##_result = ::canopy::render::Renderer::Create(world, options);                \
-  if (var##_result.status != ::canopy::render::RenderStatus::kOk) {                     \
-    GTEST_SKIP() << "rendering unavailable: "                                           \
-                 << ::canopy::render::ToString(var##_result.status) << ": "             \
-                 << var##_result.message;                                              \
-  }                                                                                     \
+#define CANOPY_RENDERER_OR_SKIP(var, world, options)                                             \
+  auto var##_result = ::canopy::render::Renderer::Create(world, options);                        \
+  if (var##_result.status != ::canopy::render::RenderStatus::kOk) {                              \
+    GTEST_SKIP() << "rendering unavailable: " << ::canopy::render::ToString(var##_result.status) \
+                 << ": " << var##_result.message;                                                \
+  }                                                                                              \
   std::unique_ptr<::canopy::render::Renderer> var = std::move(var##_result.renderer)
 
 /// Pixel as an Eigen vector of 0-255 values.

@@ -137,8 +137,8 @@ SceneFrame FlightFrame(const world_gen::GeneratedWorld& generated) {
     uav.colour_index = i;
     frame.uavs.push_back(uav);
     frame.trails.push_back({generated.start_W + Eigen::Vector3d(0, 1.5 * (i - 1.5), 0), uav.p_W});
-    frame.planned.push_back({uav.p_W, uav.p_W + Eigen::Vector3d(4, 0.5, 0),
-                             uav.p_W + Eigen::Vector3d(8, 0, 0)});
+    frame.planned.push_back(
+        {uav.p_W, uav.p_W + Eigen::Vector3d(4, 0.5, 0), uav.p_W + Eigen::Vector3d(8, 0, 0)});
     frame.fovs.push_back(MakeFovTriangle(i, uav.p_W, 0.3 * (i - 1.5), 1.4, 6.0, 1.0));
   }
   Ellipsoid e;

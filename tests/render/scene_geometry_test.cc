@@ -30,9 +30,9 @@ TEST(SceneGeometryTest, InstanceMapsTheUnitMeshAndItsNormals) {
   const MeshInstance instance =
       MakeInstance(X, Eigen::Vector3d(2, 0.5, 4), Eigen::Vector4d(0.1, 0.2, 0.3, 0.4));
   const Eigen::Matrix4d m = ModelOf(instance);
-  EXPECT_TRUE((m * Eigen::Vector4d(1, 0, 0, 1))
-                  .isApprox(Eigen::Vector4d(1 + 2 * std::cos(0.7), 2 + 2 * std::sin(0.7), 3, 1),
-                            1e-6));
+  EXPECT_TRUE(
+      (m * Eigen::Vector4d(1, 0, 0, 1))
+          .isApprox(Eigen::Vector4d(1 + 2 * std::cos(0.7), 2 + 2 * std::sin(0.7), 3, 1), 1e-6));
   // The normal matrix keeps normals perpendicular to transformed tangents.
   const Eigen::Vector3d tangent(1, 1, 0);
   const Eigen::Vector3d normal(1, -1, 0);

@@ -1,7 +1,6 @@
 #include "render/video_writer.h"
 
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include <filesystem>
