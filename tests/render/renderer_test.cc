@@ -211,6 +211,44 @@ TEST(RendererTest, SideBySideSplitsTheImage) {
   EXPECT_EQ(mismatches, 0);
 }
 
+TEST(RendererTest, UavsInPaletteColourCrashedGreyAndTrajectoriesAsLines) {
+  RenderOptions options = SmallOptions();
+  options.width = 200;
+  options.height = 200;
+  options.line_width_px = 3.0;
+  options.style.uav_scale = 6.0;  // Bodies of about 0.8 x 0.6 m: several pixels at 5 px/m.
+  CANOPY_RENDERER_OR_SKIP(renderer, world_gen::WorldDescription{}, options);
+  SceneFrame frame;
+  UavPose live;
+  live.p_W = Eigen::Vector3d(-10, 10, 1);
+  live.colour_index = 1;
+  UavPose crashed = live;
+  crashed.p_W = Eigen::Vector3d(10, 10, 1);
+  crashed.crashed = true;
+  frame.uavs = {live, crashed};
+  frame.trails = {{{-15, -10, 1}, {15, -10, 1}}};
+  ViewSpec view;
+  view.kind = ViewKind::kTopDown;
+  const Image image = renderer->Render(frame, view);
+  auto at = [&](double x_W, double y_W) {
+    return Pixel(image, static_cast<int>((x_W + 20) * 5), static_cast<int>((20 - y_W) * 5));
+  };
+  // Top faces are lit by ambient + diffuse: the palette colour scaled, hue kept.
+  const Eigen::Vector3i body = at(-10.1, 10);
+  const Eigen::Vector3d blue = UavColour(1);
+  EXPECT_GT(body.z(), body.x() + 60) << body.transpose();
+  EXPECT_NEAR(static_cast<double>(body.z()) / body.y(), blue.z() / blue.y(), 0.15);
+  const Eigen::Vector3i grey = at(9.9, 10);
+  EXPECT_LE((grey - Eigen::Vector3i::Constant(grey.x())).cwiseAbs().maxCoeff(), 2)
+      << grey.transpose();
+  EXPECT_LT(grey.x(), 90);
+  // The trail of UAV 0 (dark tint of blue) along y = -10, plain ground 2 m beside it.
+  const Eigen::Vector3i trail = at(0.1, -10);
+  const Eigen::Vector3i trail_colour = ToBytes(0.55 * UavColour(1));
+  EXPECT_LE((trail - trail_colour).cwiseAbs().maxCoeff(), 3) << trail.transpose();
+  EXPECT_GT((at(0.1, -8) - trail_colour).cwiseAbs().maxCoeff(), 60);
+}
+
 TEST(RendererTest, ForcedUnavailableIsAStatusNotACrash) {
   RenderOptions options = SmallOptions();
   options.egl.force_unavailable = true;
