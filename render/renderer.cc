@@ -200,19 +200,42 @@ struct Renderer::Gl {
   }
 };
 
-// Re-uploads the trunks nearest first (stable, so equal keys keep the world's order).
-void Renderer::SortFrontToBack(const Eigen::Vector3d& eye_W, bool orthographic, Gl* gl) {
-  if (gl->trunks.empty()) return;
-  gl->trunks_sorted = gl->trunks;
+// Re-uploads the trunks inside the view frustum, nearest first (stable, so equal keys keep the
+// world's order). Culling saves vertex work; the order lets hidden fragments fail early.
+void Renderer::PrepareTrunks(const ViewCamera& camera, Gl* gl) {
+  gl->trunks_sorted.clear();
+  const Eigen::Matrix4d view_projection = camera.projection * camera.view;
+  // Frustum planes (Gribb-Hartmann): a point p is inside when (row3 +- row_i) . p >= 0.
+  Eigen::Matrix<double, 6, 4> planes;
+  for (int i = 0; i < 3; ++i) {
+    planes.row(2 * i) = view_projection.row(3) + view_projection.row(i);
+    planes.row(2 * i + 1) = view_projection.row(3) - view_projection.row(i);
+  }
+  for (const MeshInstance& trunk : gl->trunks) {
+    // Bounding sphere of the scaled unit cylinder (radius |column 0|, height |column 2|).
+    const Eigen::Vector3d radial(trunk.model[0], trunk.model[1], trunk.model[2]);
+    const Eigen::Vector3d axis(trunk.model[8], trunk.model[9], trunk.model[10]);
+    const Eigen::Vector3d base(trunk.model[12], trunk.model[13], trunk.model[14]);
+    const Eigen::Vector4d centre = (base + 0.5 * axis).homogeneous();
+    const double radius = std::hypot(radial.norm(), 0.5 * axis.norm());
+    bool inside = true;
+    for (int k = 0; k < 6 && inside; ++k) {
+      inside = planes.row(k).dot(centre) >= -radius * planes.row(k).head<3>().norm();
+    }
+    if (inside) gl->trunks_sorted.push_back(trunk);
+  }
   std::stable_sort(gl->trunks_sorted.begin(), gl->trunks_sorted.end(),
                    [&](const MeshInstance& a, const MeshInstance& b) {
-                     return SortKey(a, eye_W, orthographic) < SortKey(b, eye_W, orthographic);
+                     return SortKey(a, camera.eye_W, camera.orthographic) <
+                            SortKey(b, camera.eye_W, camera.orthographic);
                    });
+  gl->world_cylinders.num_instances = static_cast<GLsizei>(gl->trunks_sorted.size());
+  if (gl->trunks_sorted.empty()) return;
   glBindBuffer(GL_ARRAY_BUFFER, gl->world_cylinders.instance_vbo);
   glBufferSubData(GL_ARRAY_BUFFER, 0,
                   static_cast<GLsizeiptr>(gl->trunks_sorted.size() * sizeof(MeshInstance)),
                   gl->trunks_sorted.data());
-  CheckGl("sort trunks");
+  CheckGl("prepare trunks");
 }
 
 Renderer::CreateResult Renderer::Create(const world_gen::WorldDescription& world,
@@ -391,7 +414,7 @@ void Renderer::DrawView(const FrameGeometry& geometry, const ViewCamera& camera,
   // counter-clockwise faces: cull the back faces.
   glEnable(GL_CULL_FACE);
   glCullFace(GL_BACK);
-  SortFrontToBack(camera.eye_W, camera.orthographic, &gl);
+  PrepareTrunks(camera, &gl);
   DrawInstanced(gl.world_cylinders);
   DrawInstanced(gl.world_boxes);
   DrawInstanced(gl.uav_boxes);

@@ -51,7 +51,7 @@ class Renderer {
   Renderer(const world_gen::WorldDescription& world, const RenderOptions& options,
            std::unique_ptr<EglContext> context);
   void DrawView(const FrameGeometry& geometry, const ViewCamera& camera, int x0, int width);
-  static void SortFrontToBack(const Eigen::Vector3d& eye_W, bool orthographic, Gl* gl);
+  static void PrepareTrunks(const ViewCamera& camera, Gl* gl);
 
   world_gen::WorldDescription world_;
   RenderOptions options_;
