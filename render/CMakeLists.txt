@@ -3,12 +3,14 @@
 canopy_add_library(render
   SOURCES
     camera.cc
+    demo_scene.cc
     egl_context.cc
     flight_video.cc
     gl_util.cc
     hud.cc
     image.cc
     mesh.cc
+    render_options.cc
     renderer.cc
     scene_frame.cc
     scene_geometry.cc

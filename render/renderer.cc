@@ -16,39 +16,22 @@ namespace canopy::render {
 
 using internal::CheckGl;
 
-void RenderOptions::Validate() const {
-  auto fail = [](const std::string& field, double value) {
-    throw std::invalid_argument("RenderOptions::Validate: " + field + " = " +
-                                std::to_string(value) + " is out of range");
-  };
-  if (width < 16 || width > 8192) fail("width", width);
-  if (height < 16 || height > 8192) fail("height", height);
-  if (samples < 1 || samples > 16) fail("samples", samples);
-  egl.Validate();
-  style.Validate();
-  auto check_colour = [&](const std::string& field, const Eigen::Vector3d& c) {
-    for (int i = 0; i < 3; ++i) {
-      if (!(c[i] >= 0.0 && c[i] <= 1.0)) fail(field + "[" + std::to_string(i) + "]", c[i]);
-    }
-  };
-  check_colour("background", background);
-  check_colour("ground_colour", ground_colour);
-  check_colour("grid_colour", grid_colour);
-  check_colour("overlap_colour", overlap_colour);
-  if (!(overlap_alpha >= 0.0 && overlap_alpha <= 1.0)) fail("overlap_alpha", overlap_alpha);
-  if (!(grid_spacing > 0.0)) fail("grid_spacing", grid_spacing);
-  if (!(ground_margin >= 0.0)) fail("ground_margin", ground_margin);
-  if (!(line_width_px > 0.0 && line_width_px <= 32.0)) fail("line_width_px", line_width_px);
-}
-
 namespace {
 
-// A mesh drawn with per-instance model matrix and colour (attributes 2-5 and 6).
+// An indexed mesh drawn with per-instance model matrix (attributes 2-5), normal matrix (6-8)
+// and colour (9).
 struct InstancedBatch {
   GLuint vao = 0;
   GLuint instance_vbo = 0;
-  GLsizei num_vertices = 0;
+  GLsizei num_indices = 0;
   GLsizei num_instances = 0;
+};
+
+// Vertex and index buffers of a mesh.
+struct MeshBuffers {
+  GLuint vbo = 0;
+  GLuint ebo = 0;
+  GLsizei num_indices = 0;
 };
 
 // Coloured vertices (position at 0, colour at 1) for lines and flat triangles.
@@ -58,24 +41,27 @@ struct VertexBatch {
   GLsizei num_vertices = 0;
 };
 
-InstancedBatch MakeInstancedBatch(GLuint mesh_vbo, GLsizei num_vertices) {
+InstancedBatch MakeInstancedBatch(const MeshBuffers& mesh) {
   InstancedBatch batch;
-  batch.num_vertices = num_vertices;
+  batch.num_indices = mesh.num_indices;
   glGenVertexArrays(1, &batch.vao);
   glGenBuffers(1, &batch.instance_vbo);
   glBindVertexArray(batch.vao);
-  glBindBuffer(GL_ARRAY_BUFFER, mesh_vbo);
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, mesh.ebo);
+  glBindBuffer(GL_ARRAY_BUFFER, mesh.vbo);
   glEnableVertexAttribArray(0);
   glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
   glEnableVertexAttribArray(1);
   glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float),
                         reinterpret_cast<void*>(3 * sizeof(float)));
   glBindBuffer(GL_ARRAY_BUFFER, batch.instance_vbo);
-  for (int i = 0; i < 5; ++i) {
-    const GLuint location = 2 + i;
+  // (location, components, offset in floats): 4 model columns, 3 normal columns, colour.
+  const int layout[8][3] = {{2, 4, 0},  {3, 4, 4},  {4, 4, 8},  {5, 4, 12},
+                            {6, 3, 16}, {7, 3, 19}, {8, 3, 22}, {9, 4, 25}};
+  for (const auto& [location, components, offset] : layout) {
     glEnableVertexAttribArray(location);
-    glVertexAttribPointer(location, 4, GL_FLOAT, GL_FALSE, sizeof(MeshInstance),
-                          reinterpret_cast<void*>(4 * i * sizeof(float)));
+    glVertexAttribPointer(location, components, GL_FLOAT, GL_FALSE, sizeof(MeshInstance),
+                          reinterpret_cast<void*>(offset * sizeof(float)));
     glVertexAttribDivisor(location, 1);
   }
   glBindVertexArray(0);
@@ -115,26 +101,42 @@ void Upload(VertexBatch* batch, const std::vector<ColouredVertex>& vertices) {
   CheckGl("Upload vertices");
 }
 
-GLuint UploadMesh(const Mesh& mesh) {
+MeshBuffers UploadMesh(const Mesh& mesh) {
   std::vector<float> data;
   data.reserve(mesh.positions.size() * 6);
   for (size_t i = 0; i < mesh.positions.size(); ++i) {
     data.insert(data.end(), mesh.positions[i].data(), mesh.positions[i].data() + 3);
     data.insert(data.end(), mesh.normals[i].data(), mesh.normals[i].data() + 3);
   }
-  GLuint vbo = 0;
-  glGenBuffers(1, &vbo);
-  glBindBuffer(GL_ARRAY_BUFFER, vbo);
+  MeshBuffers buffers;
+  glGenBuffers(1, &buffers.vbo);
+  glBindBuffer(GL_ARRAY_BUFFER, buffers.vbo);
   glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data.size() * sizeof(float)), data.data(),
                GL_STATIC_DRAW);
+  glGenBuffers(1, &buffers.ebo);
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, buffers.ebo);
+  glBufferData(GL_ELEMENT_ARRAY_BUFFER,
+               static_cast<GLsizeiptr>(mesh.indices.size() * sizeof(std::uint32_t)),
+               mesh.indices.data(), GL_STATIC_DRAW);
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, 0);
+  buffers.num_indices = static_cast<GLsizei>(mesh.indices.size());
   CheckGl("UploadMesh");
-  return vbo;
+  return buffers;
 }
 
 void DrawInstanced(const InstancedBatch& batch) {
   if (batch.num_instances == 0) return;
   glBindVertexArray(batch.vao);
-  glDrawArraysInstanced(GL_TRIANGLES, 0, batch.num_vertices, batch.num_instances);
+  glDrawElementsInstanced(GL_TRIANGLES, batch.num_indices, GL_UNSIGNED_INT, nullptr,
+                          batch.num_instances);
+}
+
+// Squared xy distance from `eye_W` to the instance's origin; orthographic views sort by height.
+float SortKey(const MeshInstance& instance, const Eigen::Vector3d& eye_W, bool orthographic) {
+  if (orthographic) return -instance.model[14] - instance.model[10];  // Higher tops first.
+  const float dx = instance.model[12] - static_cast<float>(eye_W.x());
+  const float dy = instance.model[13] - static_cast<float>(eye_W.y());
+  return dx * dx + dy * dy;
 }
 
 void SetMatrix(GLint location, const Eigen::Matrix4d& m) {
@@ -150,10 +152,15 @@ struct Renderer::Gl {
   GLint ground_view_projection = -1, ground_colour = -1, grid_colour = -1, grid_spacing = -1;
   GLint flat_view_projection = -1, flat_use_override = -1, flat_override_colour = -1;
   GLint line_view_projection = -1, line_viewport = -1, line_width = -1;
-  GLuint cylinder_vbo = 0, box_vbo = 0, sphere_vbo = 0;
+  MeshBuffers trunk, cylinder, box, sphere;
   InstancedBatch world_cylinders, world_boxes, uav_boxes, goal_spheres, rotor_discs, ellipsoids;
   VertexBatch ground, lines, fov_ground, frusta;
   std::vector<LineStrip> line_strips;
+  // Trunks as uploaded, kept to re-order them front to back per view: a software rasteriser
+  // rejects hidden fragments early only when the nearer ones were drawn first.
+  std::vector<MeshInstance> trunks;
+  std::vector<MeshInstance> trunks_sorted;
+  std::vector<std::uint8_t> readback;  // RGBA rows, bottom-up.
   GLuint msaa_fbo = 0, msaa_colour = 0, msaa_depth = 0, resolve_fbo = 0, resolve_colour = 0;
   bool context_current = true;  // False when the context could not be made current at teardown.
 
@@ -163,15 +170,28 @@ struct Renderer::Gl {
     for (GLuint p : {mesh_program, ground_program, flat_program, line_program}) {
       glDeleteProgram(p);
     }
-    const GLuint buffers[] = {cylinder_vbo, box_vbo, sphere_vbo, world_cylinders.instance_vbo,
-                              world_boxes.instance_vbo, uav_boxes.instance_vbo,
-                              goal_spheres.instance_vbo, rotor_discs.instance_vbo,
-                              ellipsoids.instance_vbo, ground.vbo, lines.vbo, fov_ground.vbo,
+    const GLuint buffers[] = {trunk.vbo,
+                              trunk.ebo,
+                              cylinder.vbo,
+                              cylinder.ebo,
+                              box.vbo,
+                              box.ebo,
+                              sphere.vbo,
+                              sphere.ebo,
+                              world_cylinders.instance_vbo,
+                              world_boxes.instance_vbo,
+                              uav_boxes.instance_vbo,
+                              goal_spheres.instance_vbo,
+                              rotor_discs.instance_vbo,
+                              ellipsoids.instance_vbo,
+                              ground.vbo,
+                              lines.vbo,
+                              fov_ground.vbo,
                               frusta.vbo};
     glDeleteBuffers(static_cast<GLsizei>(std::size(buffers)), buffers);
     const GLuint arrays[] = {world_cylinders.vao, world_boxes.vao, uav_boxes.vao, goal_spheres.vao,
-                             rotor_discs.vao, ellipsoids.vao, ground.vao, lines.vao,
-                             fov_ground.vao, frusta.vao};
+                             rotor_discs.vao,     ellipsoids.vao,  ground.vao,    lines.vao,
+                             fov_ground.vao,      frusta.vao};
     glDeleteVertexArrays(static_cast<GLsizei>(std::size(arrays)), arrays);
     const GLuint framebuffers[] = {msaa_fbo, resolve_fbo};
     glDeleteFramebuffers(2, framebuffers);
@@ -179,6 +199,44 @@ struct Renderer::Gl {
     glDeleteRenderbuffers(3, renderbuffers);
   }
 };
+
+// Re-uploads the trunks inside the view frustum, nearest first (stable, so equal keys keep the
+// world's order). Culling saves vertex work; the order lets hidden fragments fail early.
+void Renderer::PrepareTrunks(const ViewCamera& camera, Gl* gl) {
+  gl->trunks_sorted.clear();
+  const Eigen::Matrix4d view_projection = camera.projection * camera.view;
+  // Frustum planes (Gribb-Hartmann): a point p is inside when (row3 +- row_i) . p >= 0.
+  Eigen::Matrix<double, 6, 4> planes;
+  for (int i = 0; i < 3; ++i) {
+    planes.row(2 * i) = view_projection.row(3) + view_projection.row(i);
+    planes.row(2 * i + 1) = view_projection.row(3) - view_projection.row(i);
+  }
+  for (const MeshInstance& trunk : gl->trunks) {
+    // Bounding sphere of the scaled unit cylinder (radius |column 0|, height |column 2|).
+    const Eigen::Vector3d radial(trunk.model[0], trunk.model[1], trunk.model[2]);
+    const Eigen::Vector3d axis(trunk.model[8], trunk.model[9], trunk.model[10]);
+    const Eigen::Vector3d base(trunk.model[12], trunk.model[13], trunk.model[14]);
+    const Eigen::Vector4d centre = (base + 0.5 * axis).homogeneous();
+    const double radius = std::hypot(radial.norm(), 0.5 * axis.norm());
+    bool inside = true;
+    for (int k = 0; k < 6 && inside; ++k) {
+      inside = planes.row(k).dot(centre) >= -radius * planes.row(k).head<3>().norm();
+    }
+    if (inside) gl->trunks_sorted.push_back(trunk);
+  }
+  std::stable_sort(gl->trunks_sorted.begin(), gl->trunks_sorted.end(),
+                   [&](const MeshInstance& a, const MeshInstance& b) {
+                     return SortKey(a, camera.eye_W, camera.orthographic) <
+                            SortKey(b, camera.eye_W, camera.orthographic);
+                   });
+  gl->world_cylinders.num_instances = static_cast<GLsizei>(gl->trunks_sorted.size());
+  if (gl->trunks_sorted.empty()) return;
+  glBindBuffer(GL_ARRAY_BUFFER, gl->world_cylinders.instance_vbo);
+  glBufferSubData(GL_ARRAY_BUFFER, 0,
+                  static_cast<GLsizeiptr>(gl->trunks_sorted.size() * sizeof(MeshInstance)),
+                  gl->trunks_sorted.data());
+  CheckGl("prepare trunks");
+}
 
 Renderer::CreateResult Renderer::Create(const world_gen::WorldDescription& world,
                                         const RenderOptions& options) {
@@ -236,19 +294,17 @@ Renderer::Renderer(const world_gen::WorldDescription& world, const RenderOptions
   glUseProgram(0);
   CheckGl("uniforms");
 
-  const Mesh cylinder = MakeCylinderMesh(20);
-  const Mesh box = MakeBoxMesh();
-  const Mesh sphere = MakeSphereMesh(10, 16);
-  gl.cylinder_vbo = UploadMesh(cylinder);
-  gl.box_vbo = UploadMesh(box);
-  gl.sphere_vbo = UploadMesh(sphere);
-  const auto n = [](const Mesh& m) { return static_cast<GLsizei>(m.positions.size()); };
-  gl.world_cylinders = MakeInstancedBatch(gl.cylinder_vbo, n(cylinder));
-  gl.world_boxes = MakeInstancedBatch(gl.box_vbo, n(box));
-  gl.uav_boxes = MakeInstancedBatch(gl.box_vbo, n(box));
-  gl.goal_spheres = MakeInstancedBatch(gl.sphere_vbo, n(sphere));
-  gl.rotor_discs = MakeInstancedBatch(gl.cylinder_vbo, n(cylinder));
-  gl.ellipsoids = MakeInstancedBatch(gl.sphere_vbo, n(sphere));
+  // Trunks stand on the ground: no bottom cap. Vertex count matters more than pixels on llvmpipe.
+  gl.trunk = UploadMesh(MakeCylinderMesh(options_.trunk_segments, /*bottom_cap=*/false));
+  gl.cylinder = UploadMesh(MakeCylinderMesh(16));
+  gl.box = UploadMesh(MakeBoxMesh());
+  gl.sphere = UploadMesh(MakeSphereMesh(10, 16));
+  gl.world_cylinders = MakeInstancedBatch(gl.trunk);
+  gl.world_boxes = MakeInstancedBatch(gl.box);
+  gl.uav_boxes = MakeInstancedBatch(gl.box);
+  gl.goal_spheres = MakeInstancedBatch(gl.sphere);
+  gl.rotor_discs = MakeInstancedBatch(gl.cylinder);
+  gl.ellipsoids = MakeInstancedBatch(gl.sphere);
   gl.ground = MakeVertexBatch();
   gl.lines = MakeVertexBatch();
   gl.fov_ground = MakeVertexBatch();
@@ -256,17 +312,21 @@ Renderer::Renderer(const world_gen::WorldDescription& world, const RenderOptions
 
   // The static world, uploaded once.
   const WorldInstances instances = BuildWorldInstances(world_, options_.style);
-  Upload(&gl.world_cylinders, instances.cylinders, GL_STATIC_DRAW);
+  gl.trunks = instances.cylinders;
+  Upload(&gl.world_cylinders, instances.cylinders, GL_DYNAMIC_DRAW);
   Upload(&gl.world_boxes, instances.boxes, GL_STATIC_DRAW);
   const Eigen::Vector2d lo = world_.bounds_min - Eigen::Vector2d::Constant(options_.ground_margin);
   const Eigen::Vector2d hi = world_.bounds_max + Eigen::Vector2d::Constant(options_.ground_margin);
   std::vector<ColouredVertex> ground;
-  for (const auto& [x, y] : std::vector<std::pair<double, double>>{
-           {lo.x(), lo.y()}, {hi.x(), lo.y()}, {hi.x(), hi.y()},
-           {lo.x(), lo.y()}, {hi.x(), hi.y()}, {lo.x(), hi.y()}}) {
-    ground.push_back(ColouredVertex{{static_cast<float>(x), static_cast<float>(y),
-                                     static_cast<float>(world_.ground_z)},
-                                    {0, 0, 0, 1}});
+  for (const auto& [x, y] : std::vector<std::pair<double, double>>{{lo.x(), lo.y()},
+                                                                   {hi.x(), lo.y()},
+                                                                   {hi.x(), hi.y()},
+                                                                   {lo.x(), lo.y()},
+                                                                   {hi.x(), hi.y()},
+                                                                   {lo.x(), hi.y()}}) {
+    ground.push_back(ColouredVertex{
+        {static_cast<float>(x), static_cast<float>(y), static_cast<float>(world_.ground_z)},
+        {0, 0, 0, 1}});
   }
   Upload(&gl.ground, ground);
   if (!options_.draw_ground) gl.ground.num_vertices = 0;
@@ -346,7 +406,23 @@ void Renderer::DrawView(const FrameGeometry& geometry, const ViewCamera& camera,
   glDisable(GL_BLEND);
   glDisable(GL_STENCIL_TEST);
 
-  // Opaque: ground, world, UAVs, goal.
+  glUseProgram(gl.mesh_program);
+  SetMatrix(gl.mesh_view_projection, view_projection);
+  const Eigen::Vector3f light = Eigen::Vector3f(0.35f, 0.25f, 0.9f).normalized();
+  glUniform3f(gl.mesh_light, light.x(), light.y(), light.z());
+  // Opaque meshes (world, UAVs, goal), nearest trunks first. They are closed with outward
+  // counter-clockwise faces: cull the back faces.
+  glEnable(GL_CULL_FACE);
+  glCullFace(GL_BACK);
+  PrepareTrunks(camera, &gl);
+  DrawInstanced(gl.world_cylinders);
+  DrawInstanced(gl.world_boxes);
+  DrawInstanced(gl.uav_boxes);
+  DrawInstanced(gl.goal_spheres);
+  glDisable(GL_CULL_FACE);
+  CheckGl("draw meshes");
+
+  // The ground after the meshes: its fragments behind trunks then fail the early depth test.
   if (gl.ground.num_vertices > 0) {
     glUseProgram(gl.ground_program);
     SetMatrix(gl.ground_view_projection, view_projection);
@@ -361,15 +437,6 @@ void Renderer::DrawView(const FrameGeometry& geometry, const ViewCamera& camera,
     glDrawArrays(GL_TRIANGLES, 0, gl.ground.num_vertices);
     CheckGl("draw ground");
   }
-  glUseProgram(gl.mesh_program);
-  SetMatrix(gl.mesh_view_projection, view_projection);
-  const Eigen::Vector3f light = Eigen::Vector3f(0.35f, 0.25f, 0.9f).normalized();
-  glUniform3f(gl.mesh_light, light.x(), light.y(), light.z());
-  DrawInstanced(gl.world_cylinders);
-  DrawInstanced(gl.world_boxes);
-  DrawInstanced(gl.uav_boxes);
-  DrawInstanced(gl.goal_spheres);
-  CheckGl("draw meshes");
 
   // Lines: planned trajectories, trails, frustum edges.
   if (!gl.line_strips.empty()) {
@@ -378,7 +445,8 @@ void Renderer::DrawView(const FrameGeometry& geometry, const ViewCamera& camera,
     glUniform2f(gl.line_viewport, static_cast<float>(width), static_cast<float>(height));
     glUniform1f(gl.line_width, static_cast<float>(options_.line_width_px));
     glBindVertexArray(gl.lines.vao);
-    for (const LineStrip& strip : gl.line_strips) glDrawArrays(GL_LINE_STRIP, strip.first, strip.count);
+    for (const LineStrip& strip : gl.line_strips)
+      glDrawArrays(GL_LINE_STRIP, strip.first, strip.count);
     CheckGl("draw lines");
   }
 
@@ -418,8 +486,10 @@ void Renderer::DrawView(const FrameGeometry& geometry, const ViewCamera& camera,
     CheckGl("draw frusta");
   }
   glUseProgram(gl.mesh_program);
+  glEnable(GL_CULL_FACE);
   DrawInstanced(gl.rotor_discs);
   DrawInstanced(gl.ellipsoids);
+  glDisable(GL_CULL_FACE);
   CheckGl("draw translucent meshes");
   glDepthMask(GL_TRUE);
   glDisable(GL_BLEND);
@@ -460,17 +530,23 @@ Image Renderer::RenderSideBySide(const SceneFrame& frame, const std::vector<View
                     GL_COLOR_BUFFER_BIT, GL_NEAREST);
   CheckGl("resolve");
   glBindFramebuffer(GL_READ_FRAMEBUFFER, gl.resolve_fbo);
-  glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  Image flipped = Image::Blank(options_.width, options_.height);
-  glReadPixels(0, 0, options_.width, options_.height, GL_RGB, GL_UNSIGNED_BYTE,
-               flipped.rgb.data());
+  glPixelStorei(GL_PACK_ALIGNMENT, 4);
+  // RGBA is the framebuffer's own layout (a plain copy in software drivers); RGB is packed here.
+  std::vector<std::uint8_t>& rgba = gl.readback;
+  rgba.resize(static_cast<size_t>(options_.width) * options_.height * 4);
+  glReadPixels(0, 0, options_.width, options_.height, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
   CheckGl("glReadPixels");
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
   Image image = Image::Blank(options_.width, options_.height);
-  const size_t row = static_cast<size_t>(options_.width) * 3;
   for (int y = 0; y < options_.height; ++y) {
-    std::memcpy(image.rgb.data() + row * y, flipped.rgb.data() + row * (options_.height - 1 - y),
-                row);
+    const std::uint8_t* src =
+        rgba.data() + static_cast<size_t>(options_.height - 1 - y) * options_.width * 4;
+    std::uint8_t* dst = image.rgb.data() + static_cast<size_t>(y) * options_.width * 3;
+    for (int x = 0; x < options_.width; ++x) {
+      dst[3 * x] = src[4 * x];
+      dst[3 * x + 1] = src[4 * x + 1];
+      dst[3 * x + 2] = src[4 * x + 2];
+    }
   }
   return image;
 }
