@@ -9,7 +9,8 @@ canopy_add_library(experiments
     run_directory.cc
     trial.cc
     batch.cc
-  DEPS canopy::vehicles canopy::physics canopy::world_gen canopy::planner canopy::common
+    flight_render.cc
+  DEPS canopy::render canopy::vehicles canopy::physics canopy::world_gen canopy::planner canopy::common
        yaml-cpp nlohmann_json::nlohmann_json fmt::fmt)
 
 add_executable(canopy main.cc)

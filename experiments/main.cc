@@ -14,6 +14,7 @@
 
 #include "experiments/batch.h"
 #include "experiments/config_io.h"
+#include "experiments/flight_render.h"
 #include "experiments/scenario.h"
 #include "experiments/trial.h"
 
@@ -67,6 +68,25 @@ int CmdBatch(canopy::experiments::BatchOptions options) {
   return missing ? kExitFailed : kExitOk;
 }
 
+int CmdRender(const std::string& run_dir, const std::string& view, std::string out) {
+  if (!std::filesystem::is_directory(run_dir)) {
+    std::cerr << "canopy render: " << run_dir << ": not a run directory\n";
+    return kExitBadInput;
+  }
+  if (view != "chase" && view != "top" && view != "fixed" && view != "side_by_side") {
+    std::cerr << "canopy render: --view: '" << view << "' is not one of chase, top, fixed, side_by_side\n";
+    return kExitBadInput;
+  }
+  if (out.empty()) out = (std::filesystem::path(run_dir) / ("render_" + view + ".mp4")).string();
+  const std::string error = canopy::experiments::RenderRunDirectory(run_dir, view, out);
+  if (!error.empty()) {
+    std::cerr << "canopy render: " << error << "\n";
+    return kExitFailed;
+  }
+  std::cerr << "canopy: wrote " << out << "\n";
+  return kExitOk;
+}
+
 int CmdReport(const std::string& dir) {
   if (!std::filesystem::is_directory(dir)) {
     std::cerr << "canopy report: " << dir << ": not a directory\n";
@@ -116,6 +136,12 @@ int main(int argc, char** argv) {
   batch->add_option("--sshloginfile", batch_options.sshloginfile, "parallel engine: hosts file");
   batch->add_option("--partition", batch_options.slurm_partition, "slurm engine: partition");
 
+  std::string render_dir, render_view = "chase", render_out;
+  auto* render = app.add_subcommand("render", "Render a run directory's logs into a video or PNG");
+  render->add_option("run_dir", render_dir, "Run directory")->required();
+  render->add_option("--view", render_view, "chase | top | fixed | side_by_side");
+  render->add_option("--out", render_out, "Output .mp4 (or .png: the last frame)");
+
   std::string report_dir;
   auto* report = app.add_subcommand("report", "Tables and plots for a batch or a set of batches");
   report->add_option("dir", report_dir, "Batch directory, or a directory of batches")->required();
@@ -136,6 +162,7 @@ int main(int argc, char** argv) {
       return CmdBatch(batch_options);
     }
     if (app.got_subcommand("report")) return CmdReport(report_dir);
+    if (app.got_subcommand("render")) return CmdRender(render_dir, render_view, render_out);
   } catch (const ScenarioError& e) {
     std::cerr << e.what() << "\n";
     return kExitBadInput;
