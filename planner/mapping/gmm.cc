@@ -65,33 +65,102 @@ double LogDensityWith(const std::vector<Factor>& factors, const Eigen::Vector3d&
   return max_term + std::log(sum);
 }
 
-/// E-step, Eq. (2): responsibilities (K x N, in place in `log_r`) and the mean log-likelihood.
-double EStep(const Points3& x, const std::vector<Factor>& factors, RowMatrix* r,
-             Eigen::ArrayXd* row_max, Eigen::ArrayXd* row_sum) {
+/// Responsibility-weighted sums of one component: the sufficient statistics of the M-step.
+struct Stats {
+  double mass = 0.0;
+  Eigen::Vector3d first = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d second = Eigen::Matrix3d::Zero();  ///< Upper triangle filled.
+};
+
+/// Terms exp(t - max) below exp(kCut) ~ 4e-18 are dropped: far under double precision of the
+/// per-point sum, and most point-component pairs of a surface cloud fall there.
+constexpr double kCut = -40.0;
+
+/// E-step, Eq. (2), fused with the M-step's sums: responsibilities of every point by
+/// log-sum-exp over components, accumulated into `stats`. Returns the mean log-likelihood.
+/// `log_terms` (K x N, row-major) is scratch.
+double EStep(const Points3& x, const std::vector<Factor>& factors, RowMatrix* log_terms,
+             std::vector<Stats>* stats) {
   const Eigen::Index n = x.cols();
-  const Eigen::Index num_k = static_cast<Eigen::Index>(factors.size());
-  for (Eigen::Index k = 0; k < num_k; ++k) {
+  const int num_k = static_cast<int>(factors.size());
+  const double* x0 = x.row(0).data();
+  const double* x1 = x.row(1).data();
+  const double* x2 = x.row(2).data();
+  // log w_k N(x_i | mu_k, Sigma_k) for all pairs: contiguous rows, vectorised by the compiler.
+  for (int k = 0; k < num_k; ++k) {
     const Factor& f = factors[k];
-    const auto dx = x.row(0).array() - f.mean.x();
-    const auto dy = x.row(1).array() - f.mean.y();
-    const auto dz = x.row(2).array() - f.mean.z();
-    const Eigen::Matrix3d& a = f.l_inv;
-    r->row(k).array() = f.log_scale - 0.5 * ((a(0, 0) * dx).square() +
-                                             (a(1, 0) * dx + a(1, 1) * dy).square() +
-                                             (a(2, 0) * dx + a(2, 1) * dy + a(2, 2) * dz).square());
+    const double m0 = f.mean.x(), m1 = f.mean.y(), m2 = f.mean.z();
+    const double a00 = f.l_inv(0, 0), a10 = f.l_inv(1, 0), a11 = f.l_inv(1, 1);
+    const double a20 = f.l_inv(2, 0), a21 = f.l_inv(2, 1), a22 = f.l_inv(2, 2);
+    const double c = f.log_scale;
+    double* out = log_terms->row(k).data();
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double dx = x0[i] - m0;
+      const double dy = x1[i] - m1;
+      const double dz = x2[i] - m2;
+      const double y0 = a00 * dx;
+      const double y1 = a10 * dx + a11 * dy;
+      const double y2 = a20 * dx + a21 * dy + a22 * dz;
+      out[i] = c - 0.5 * (y0 * y0 + y1 * y1 + y2 * y2);
+    }
   }
-  // Log-sum-exp over components for every point (rows are contiguous: vectorised row ops).
-  *row_max = r->row(0).array().transpose();
-  for (Eigen::Index k = 1; k < num_k; ++k) *row_max = row_max->max(r->row(k).array().transpose());
-  row_sum->setZero(n);
-  for (Eigen::Index k = 0; k < num_k; ++k) {
-    r->row(k).array() = (r->row(k).array() - row_max->transpose()).exp();
-    *row_sum += r->row(k).array().transpose();
+  for (Stats& st : *stats) st = Stats();
+  const double* terms = log_terms->data();
+  double ll_sum = 0.0;
+  // log of the per-point sums, taken once per 32 points (each sum lies in [1, K]).
+  double sum_product = 1.0;
+  int in_product = 0;
+  double resp[64];
+  int active[64];
+  std::vector<double> big_resp;
+  std::vector<int> big_active;
+  double* r = resp;
+  int* act = active;
+  if (num_k > 64) {
+    big_resp.resize(num_k);
+    big_active.resize(num_k);
+    r = big_resp.data();
+    act = big_active.data();
   }
-  const double mean_ll = (*row_max + row_sum->log()).mean();
-  const Eigen::ArrayXd inv_sum = row_sum->inverse();
-  for (Eigen::Index k = 0; k < num_k; ++k) r->row(k).array() *= inv_sum.transpose();
-  return mean_ll;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    double max_term = -std::numeric_limits<double>::infinity();
+    for (int k = 0; k < num_k; ++k) max_term = std::max(max_term, terms[k * n + i]);
+    int num_active = 0;
+    double sum = 0.0;
+    for (int k = 0; k < num_k; ++k) {
+      const double d = terms[k * n + i] - max_term;
+      if (d > kCut) {
+        const double e = std::exp(d);
+        r[num_active] = e;
+        act[num_active++] = k;
+        sum += e;
+      }
+    }
+    ll_sum += max_term;
+    sum_product *= sum;
+    if (++in_product == 32 || sum_product > 1e200) {
+      ll_sum += std::log(sum_product);
+      sum_product = 1.0;
+      in_product = 0;
+    }
+    const double inv = 1.0 / sum;
+    const double px = x0[i], py = x1[i], pz = x2[i];
+    for (int j = 0; j < num_active; ++j) {
+      const double w = r[j] * inv;
+      Stats& st = (*stats)[act[j]];
+      st.mass += w;
+      const double wx = w * px, wy = w * py, wz = w * pz;
+      st.first += Eigen::Vector3d(wx, wy, wz);
+      st.second(0, 0) += wx * px;
+      st.second(0, 1) += wx * py;
+      st.second(0, 2) += wx * pz;
+      st.second(1, 1) += wy * py;
+      st.second(1, 2) += wy * pz;
+      st.second(2, 2) += wz * pz;
+    }
+  }
+  ll_sum += std::log(sum_product);
+  return ll_sum / static_cast<double>(n);
 }
 
 }  // namespace
@@ -108,6 +177,7 @@ void EmParams::Validate() const {
     fail("relative_tolerance", relative_tolerance);
   if (!(covariance_ridge > 0.0) || !std::isfinite(covariance_ridge))
     fail("covariance_ridge", covariance_ridge);
+  if (kmeans_iterations < 0) fail("kmeans_iterations", kmeans_iterations);
   if (!(min_component_mass > 0.0) || !std::isfinite(min_component_mass))
     fail("min_component_mass", min_component_mass);
 }
@@ -179,37 +249,45 @@ EmResult FitGmm(std::span<const Eigen::Vector3d> points, const EmParams& params,
     d2 = d2.min((x.colwise() - x.col(pick)).colwise().squaredNorm().transpose().array());
   }
 
-  // Hard assignment to the nearest centre gives the initial weights, means and covariances.
+  // A few Lloyd (k-means) iterations from the seeds, then the clusters' weights, means and
+  // covariances (+ ridge) start EM: far cheaper than EM iterations and EM then needs fewer.
   const Eigen::Vector3d global_var =
       (x.array().square().rowwise().sum() / static_cast<double>(n)).matrix();
   std::vector<Gaussian3> comp(num_k);
   {
-    std::vector<int> label(n, 0);
-    Eigen::ArrayXd best = Eigen::ArrayXd::Constant(n, std::numeric_limits<double>::infinity());
-    for (int k = 0; k < num_k; ++k) {
-      const Eigen::ArrayXd dk =
-          (x.colwise() - x.col(centres[k])).colwise().squaredNorm().transpose().array();
+    Eigen::Matrix3Xd centre(3, num_k);
+    for (int k = 0; k < num_k; ++k) centre.col(k) = x.col(centres[k]);
+    Eigen::ArrayXi label = Eigen::ArrayXi::Zero(n);
+    Eigen::ArrayXd best(n);
+    Eigen::ArrayXd dk(n);
+    std::vector<double> count(num_k, 0.0);
+    for (int lloyd = 0; lloyd <= params.kmeans_iterations; ++lloyd) {
+      best.setConstant(std::numeric_limits<double>::infinity());
+      for (int k = 0; k < num_k; ++k) {
+        dk = (x.row(0).array() - centre(0, k)).square().transpose() +
+             (x.row(1).array() - centre(1, k)).square().transpose() +
+             (x.row(2).array() - centre(2, k)).square().transpose();
+        label = (dk < best).select(k, label);
+        best = best.min(dk);
+      }
+      std::vector<Eigen::Vector3d> sum(num_k, Eigen::Vector3d::Zero());
+      std::fill(count.begin(), count.end(), 0.0);
       for (Eigen::Index i = 0; i < n; ++i) {
-        if (dk[i] < best[i]) {
-          best[i] = dk[i];
-          label[i] = k;
-        }
+        count[label[i]] += 1.0;
+        sum[label[i]] += x.col(i);
+      }
+      for (int k = 0; k < num_k; ++k) {
+        if (count[k] > 0.0) centre.col(k) = sum[k] / count[k];
       }
     }
-    std::vector<double> count(num_k, 0.0);
-    std::vector<Eigen::Vector3d> sum(num_k, Eigen::Vector3d::Zero());
     std::vector<Eigen::Matrix3d> scatter(num_k, Eigen::Matrix3d::Zero());
     for (Eigen::Index i = 0; i < n; ++i) {
-      count[label[i]] += 1.0;
-      sum[label[i]] += x.col(i);
-    }
-    for (int k = 0; k < num_k; ++k) comp[k].mean = sum[k] / std::max(count[k], 1.0);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const Eigen::Vector3d d = x.col(i) - comp[label[i]].mean;
+      const Eigen::Vector3d d = x.col(i) - centre.col(label[i]);
       scatter[label[i]] += d * d.transpose();
     }
     const double small_var = global_var.mean() / std::pow(static_cast<double>(num_k), 2.0 / 3.0);
     for (int k = 0; k < num_k; ++k) {
+      comp[k].mean = centre.col(k);
       comp[k].weight = count[k] / static_cast<double>(n);
       if (count[k] >= 4.0) {
         comp[k].covariance = scatter[k] / count[k];
@@ -233,42 +311,30 @@ EmResult FitGmm(std::span<const Eigen::Vector3d> points, const EmParams& params,
   };
   refactor(comp);
 
-  RowMatrix r(num_k, n);
-  Eigen::ArrayXd row_max(n);
-  Eigen::ArrayXd row_sum(n);
+  RowMatrix log_terms(num_k, n);
+  std::vector<Stats> stats(num_k);
   EmResult result;
-  result.mean_log_likelihood.push_back(EStep(x, factors, &r, &row_max, &row_sum));
+  result.mean_log_likelihood.push_back(EStep(x, factors, &log_terms, &stats));
   const double n_d = static_cast<double>(n);
   for (int iter = 1; iter <= params.max_iterations; ++iter) {
-    // M-step, Eq. (3): weights, means and covariances from the responsibilities.
+    // M-step, Eq. (3): weights, means and covariances from the responsibility sums.
     const std::vector<Gaussian3> previous = comp;
     for (int k = 0; k < num_k; ++k) {
-      const auto rk = r.row(k).array();
-      const double mass = rk.sum();
-      comp[k].weight = mass / n_d;
-      if (mass < params.min_component_mass) continue;
-      const auto x0 = x.row(0).array();
-      const auto x1 = x.row(1).array();
-      const auto x2 = x.row(2).array();
-      const Eigen::Array<double, 1, Eigen::Dynamic> r0 = rk * x0;
-      const Eigen::Array<double, 1, Eigen::Dynamic> r1 = rk * x1;
-      const Eigen::Vector3d mean(r0.sum() / mass, r1.sum() / mass, (rk * x2).sum() / mass);
-      Eigen::Matrix3d s;
-      s(0, 0) = (r0 * x0).sum();
-      s(0, 1) = (r0 * x1).sum();
-      s(0, 2) = (r0 * x2).sum();
-      s(1, 1) = (r1 * x1).sum();
-      s(1, 2) = (r1 * x2).sum();
-      s(2, 2) = (rk * x2 * x2).sum();
-      s(1, 0) = s(0, 1);
-      s(2, 0) = s(0, 2);
-      s(2, 1) = s(1, 2);
+      const Stats& st = stats[k];
+      comp[k].weight = st.mass / n_d;
+      if (st.mass < params.min_component_mass) continue;
+      const Eigen::Vector3d mean = st.first / st.mass;
+      Eigen::Matrix3d cov = st.second / st.mass;
+      cov(1, 0) = cov(0, 1);
+      cov(2, 0) = cov(0, 2);
+      cov(2, 1) = cov(1, 2);
+      cov -= mean * mean.transpose();
+      cov.diagonal().array() += params.covariance_ridge;
       comp[k].mean = mean;
-      comp[k].covariance = s / mass - mean * mean.transpose();
-      comp[k].covariance.diagonal().array() += params.covariance_ridge;
+      comp[k].covariance = cov;
     }
     refactor(previous);
-    const double ll = EStep(x, factors, &r, &row_max, &row_sum);
+    const double ll = EStep(x, factors, &log_terms, &stats);
     const double prev_ll = result.mean_log_likelihood.back();
     result.mean_log_likelihood.push_back(ll);
     result.iterations = iter;

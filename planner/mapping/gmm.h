@@ -15,8 +15,9 @@ namespace canopy::planner::mapping {
 /// (see map_builder_test) while a fit takes a few ms.
 struct EmParams {
   int points_per_component = 50;      ///< K = ceil(N / this), >= 1.
-  int max_components = 16;            ///< K_max, >= 1.
-  int max_iterations = 30;            ///< EM iteration cap, >= 1.
+  int max_components = 12;            ///< K_max, >= 1.
+  int kmeans_iterations = 0;          ///< Lloyd iterations after k-means++ seeding, >= 0.
+  int max_iterations = 20;            ///< EM iteration cap, >= 1.
   double relative_tolerance = 1e-3;   ///< Stop when |dL| <= tol * |L| (L = mean log-lik.), >= 0.
   double covariance_ridge = 1e-4;     ///< Added to each covariance's diagonal, m^2, > 0.
   double min_component_mass = 1e-6;   ///< Components with less responsibility mass (points)
@@ -55,8 +56,8 @@ struct EmResult {
 int NumComponents(int num_points, const EmParams& params);
 
 /// Fits a full-covariance GMM to `points` by EM, Eqs. (2)-(3), Peng et al. Initialisation: the
-/// centres are chosen by k-means++ with draws from `rng`, then each point goes to its nearest
-/// centre and each cluster's weight, mean and covariance (+ ridge) start the iteration.
+/// centres are chosen by k-means++ with draws from `rng` and refined by kmeans_iterations Lloyd
+/// steps; each cluster's weight, mean and covariance (+ ridge) start the iteration.
 /// Throws std::invalid_argument on empty points, non-finite points, bad params or null rng.
 EmResult FitGmm(std::span<const Eigen::Vector3d> points, const EmParams& params,
                 canopy::Rng* rng);

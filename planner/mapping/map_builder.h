@@ -25,7 +25,7 @@ enum class ShareMode {
 struct MapBuilderParams {
   std::uint32_t sender_id = 0;         ///< This UAV's id, written into its messages.
   ShareMode share_mode = ShareMode::kGmm;  ///< See ShareMode.
-  double voxel_size = 0.1;             ///< Downsampling voxel edge before the fit, m, > 0.
+  double voxel_size = 0.05;            ///< Downsampling voxel edge before the fit, m, > 0.
   EmParams em;                         ///< GMM fit.
   OccupancyGridParams grid;            ///< Occupancy grid window and sensor model.
   EsdfParams esdf;                     ///< Distance field.

@@ -1,0 +1,214 @@
+#include "planner/mapping/map_builder.h"
+
+#include <gtest/gtest.h>
+
+#include <set>
+#include <tuple>
+
+#include "planner/mapping/resample.h"
+#include "tests/planner/mapping/forest_frames.h"
+
+namespace canopy::planner::mapping {
+namespace {
+
+using Key = std::tuple<int, int, int>;
+
+// Fraction of `from`'s cells that have a cell of `to` within `radius_cells` (centre distance).
+double CoveredFraction(const std::vector<Eigen::Vector3i>& from,
+                       const std::vector<Eigen::Vector3i>& to, int radius_cells) {
+  std::set<Key> target;
+  for (const auto& c : to) target.insert({c.x(), c.y(), c.z()});
+  int covered = 0;
+  for (const auto& c : from) {
+    bool found = false;
+    for (int dz = -radius_cells; dz <= radius_cells && !found; ++dz)
+      for (int dy = -radius_cells; dy <= radius_cells && !found; ++dy)
+        for (int dx = -radius_cells; dx <= radius_cells && !found; ++dx)
+          if (dx * dx + dy * dy + dz * dz <= radius_cells * radius_cells)
+            found = target.count({c.x() + dx, c.y() + dy, c.z() + dz}) > 0;
+    covered += found ? 1 : 0;
+  }
+  return from.empty() ? 0.0 : static_cast<double>(covered) / static_cast<double>(from.size());
+}
+
+class ForestFlightTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { flight_ = new testing::ForestFlight(testing::MakeForestFlight(1, 26)); }
+  static void TearDownTestSuite() {
+    delete flight_;
+    flight_ = nullptr;
+  }
+  static testing::ForestFlight* flight_;
+};
+testing::ForestFlight* ForestFlightTest::flight_ = nullptr;
+
+TEST_F(ForestFlightTest, MapRebuiltFromGmmsMatchesTheRawCloudMap) {
+  MapBuilderParams gmm_params;
+  MapBuilderParams raw_params;
+  raw_params.share_mode = ShareMode::kRawCloud;
+  MapBuilder gmm_map(gmm_params, flight_->center_W);
+  MapBuilder raw_map(raw_params, flight_->center_W);
+  Rng rng(2024);
+  std::size_t gmm_bytes = 0;
+  std::size_t raw_bytes = 0;
+  std::int64_t points = 0;
+  for (const testing::CameraFrame& frame : flight_->frames) {
+    ASSERT_GT(frame.points_W.size(), 100u);
+    gmm_bytes += gmm_map.OnOwnFrame(0.0, frame.origin_W, frame.points_W, &rng).size();
+    raw_bytes += raw_map.OnOwnFrame(0.0, frame.origin_W, frame.points_W, nullptr).size();
+    points += gmm_map.stats().last_num_points;
+  }
+  const std::vector<Eigen::Vector3i> raw_cells = raw_map.grid().OccupiedCells();
+  const std::vector<Eigen::Vector3i> gmm_cells = gmm_map.grid().OccupiedCells();
+  ASSERT_GT(raw_cells.size(), 500u);
+  const double recall = CoveredFraction(raw_cells, gmm_cells, 2);
+  const double precision = CoveredFraction(gmm_cells, raw_cells, 2);
+  const double frames = static_cast<double>(flight_->frames.size());
+  RecordProperty("raw_occupied_cells", static_cast<int>(raw_cells.size()));
+  RecordProperty("gmm_occupied_cells", static_cast<int>(gmm_cells.size()));
+  RecordProperty("mean_points_per_frame", static_cast<int>(points / flight_->frames.size()));
+  RecordProperty("mean_gmm_bytes", static_cast<int>(gmm_bytes / frames));
+  RecordProperty("mean_raw_bytes", static_cast<int>(raw_bytes / frames));
+  std::cout << "raw cells " << raw_cells.size() << " gmm cells " << gmm_cells.size()
+            << " recall " << recall << " precision " << precision << " points/frame "
+            << points / frames << " gmm bytes/frame " << gmm_bytes / frames
+            << " raw bytes/frame " << raw_bytes / frames << "\n";
+  EXPECT_GE(recall, 0.95);
+  EXPECT_GE(precision, 0.90);
+  // Bandwidth: the raw baseline is at least 40x the GMM messages for the same frames.
+  EXPECT_GE(static_cast<double>(raw_bytes) / static_cast<double>(gmm_bytes), 40.0);
+}
+
+TEST_F(ForestFlightTest, BuildersThatReceivedTheSameMessagesHoldIdenticalGrids) {
+  // Two senders fly the same path, offset in time; a third UAV only listens.
+  MapBuilderParams p0;
+  p0.sender_id = 0;
+  MapBuilderParams p1;
+  p1.sender_id = 1;
+  MapBuilder uav0(p0, flight_->center_W);
+  MapBuilder uav1(p1, flight_->center_W);
+  MapBuilderParams p2;
+  p2.sender_id = 2;
+  MapBuilder uav2(p2, flight_->center_W);
+  Rng rng0(10);
+  Rng rng1(11);
+  const std::size_t n = flight_->frames.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto& f0 = flight_->frames[i];
+    const auto& f1 = flight_->frames[n - 1 - i];
+    const std::vector<std::uint8_t> m0 = uav0.OnOwnFrame(0.1 * i, f0.origin_W, f0.points_W, &rng0);
+    const std::vector<std::uint8_t> m1 = uav1.OnOwnFrame(0.1 * i, f1.origin_W, f1.points_W, &rng1);
+    ASSERT_FALSE(m0.empty());
+    // Every UAV gets both messages in the same order (own one first for uav0).
+    EXPECT_TRUE(uav0.OnMessage(m1));
+    EXPECT_TRUE(uav1.OnMessage(m0));
+    EXPECT_TRUE(uav2.OnMessage(m0));
+    EXPECT_TRUE(uav2.OnMessage(m1));
+  }
+  EXPECT_EQ(uav2.stats().messages_inserted, static_cast<std::int64_t>(2 * n));
+  // uav0 and uav2 applied (m0, m1) in the same order every frame: bit-identical.
+  ASSERT_EQ(uav0.grid().log_odds_storage().size(), uav2.grid().log_odds_storage().size());
+  EXPECT_TRUE(std::equal(uav0.grid().log_odds_storage().begin(),
+                         uav0.grid().log_odds_storage().end(),
+                         uav2.grid().log_odds_storage().begin()));
+  EXPECT_TRUE(std::equal(uav0.grid().known_storage().begin(), uav0.grid().known_storage().end(),
+                         uav2.grid().known_storage().begin()));
+  EXPECT_FALSE(uav0.grid().OccupiedCells().empty());
+  uav0.UpdateEsdf();
+  uav2.UpdateEsdf();
+  const Eigen::Vector3d probe = flight_->frames[5].origin_W + Eigen::Vector3d(1.3, 0.2, 0.1);
+  EXPECT_EQ(uav0.esdf().Distance(probe), uav2.esdf().Distance(probe));
+}
+
+TEST_F(ForestFlightTest, EsdfFollowsTheMapIncrementally) {
+  MapBuilder builder(MapBuilderParams{}, flight_->center_W);
+  Rng rng(1);
+  for (std::size_t i = 0; i < 8; ++i) {
+    const auto& f = flight_->frames[i];
+    builder.OnOwnFrame(0.0, f.origin_W, f.points_W, &rng);
+    builder.UpdateEsdf();
+  }
+  const Esdf full(builder.params().esdf, builder.grid());
+  const Eigen::Vector3i n = builder.grid().size_cells();
+  for (int z = 0; z < n.z(); z += 3)
+    for (int y = 0; y < n.y(); ++y)
+      for (int x = 0; x < n.x(); ++x) {
+        const Eigen::Vector3i c = builder.grid().window_origin() + Eigen::Vector3i(x, y, z);
+        ASSERT_EQ(builder.esdf().CellDistance(c), full.CellDistance(c));
+      }
+  // Near a trunk the field is small and its gradient points away from it.
+  const auto cells = builder.grid().OccupiedCells();
+  ASSERT_FALSE(cells.empty());
+  EXPECT_LT(builder.esdf().Distance(builder.grid().CellCenter(cells[cells.size() / 2])), 0.0);
+}
+
+TEST(MapBuilderTest, ModesReturnTheirMessages) {
+  const auto flight = testing::MakeForestFlight(3, 1);
+  const auto& f = flight.frames[0];
+  Rng rng(1);
+  MapBuilderParams p;
+  p.share_mode = ShareMode::kRawCloud;
+  MapBuilder raw(p, flight.center_W);
+  const std::vector<std::uint8_t> raw_bytes = raw.OnOwnFrame(0.0, f.origin_W, f.points_W, &rng);
+  EXPECT_EQ(raw_bytes.size(), kMessageHeaderBytes + 12u * raw.stats().last_num_points);
+  p.share_mode = ShareMode::kNone;
+  MapBuilder none(p, flight.center_W);
+  EXPECT_TRUE(none.OnOwnFrame(0.0, f.origin_W, f.points_W, &rng).empty());
+  // kNone and kRawCloud insert the same downsampled cloud.
+  EXPECT_TRUE(std::equal(none.grid().log_odds_storage().begin(), none.grid().log_odds_storage().end(),
+                         raw.grid().log_odds_storage().begin()));
+  p.share_mode = ShareMode::kGmm;
+  MapBuilder gmm(p, flight.center_W);
+  const std::vector<std::uint8_t> gmm_bytes = gmm.OnOwnFrame(0.0, f.origin_W, f.points_W, &rng);
+  EXPECT_EQ(gmm_bytes.size(), kMessageHeaderBytes + 40u * gmm.stats().last_num_components);
+  EXPECT_EQ(gmm.next_sequence(), 1u);
+  // A receiver of the raw message holds the sender's grid.
+  MapBuilder receiver(p, flight.center_W);
+  EXPECT_TRUE(receiver.OnMessage(raw_bytes));
+  EXPECT_TRUE(std::equal(receiver.grid().log_odds_storage().begin(),
+                         receiver.grid().log_odds_storage().end(),
+                         raw.grid().log_odds_storage().begin()));
+  // Empty frames send nothing.
+  EXPECT_TRUE(gmm.OnOwnFrame(0.0, f.origin_W, std::vector<Eigen::Vector3d>{}, &rng).empty());
+  EXPECT_THROW(gmm.OnOwnFrame(0.0, f.origin_W, f.points_W, nullptr), std::invalid_argument);
+}
+
+TEST(MapBuilderTest, MalformedMessagesAreCountedAndIgnored) {
+  MapBuilder builder(MapBuilderParams{});
+  const OccupancyGrid before = builder.grid();
+  MapMessage m;
+  m.point_count = 100;
+  GmmComponentF c;
+  c.weight = 1.0f;
+  c.mean = Eigen::Vector3f(1, 1, 1);
+  c.covariance = {0.01f, 0, 0, 0.01f, 0, 0.01f};
+  m.components = {c};
+  std::vector<std::uint8_t> bytes = SerializeMapMessage(m);
+  Rng rng(8);
+  int rejected = 0;
+  for (int i = 0; i < 200; ++i) {
+    std::vector<std::uint8_t> bad = bytes;
+    bad[rng.UniformIndex(bad.size())] ^= 0x5A;
+    rejected += builder.OnMessage(bad) ? 0 : 1;
+    builder.OnMessage(std::span(bytes.data(), rng.UniformIndex(bytes.size())));
+  }
+  EXPECT_EQ(rejected, 200);
+  EXPECT_EQ(builder.stats().messages_rejected, 400);
+  EXPECT_EQ(builder.stats().messages_inserted, 0);
+  EXPECT_TRUE(std::equal(before.log_odds_storage().begin(), before.log_odds_storage().end(),
+                         builder.grid().log_odds_storage().begin()));
+  EXPECT_TRUE(builder.OnMessage(bytes));
+  EXPECT_EQ(builder.stats().messages_inserted, 1);
+}
+
+TEST(MapBuilderTest, RejectsBadParams) {
+  MapBuilderParams p;
+  p.voxel_size = 0.0;
+  EXPECT_THROW(MapBuilder{p}, std::invalid_argument);
+  p = MapBuilderParams{};
+  p.em.points_per_component = 0;
+  EXPECT_THROW(p.Validate(), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace canopy::planner::mapping

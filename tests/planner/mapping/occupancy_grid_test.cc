@@ -1,0 +1,205 @@
+#include "planner/mapping/occupancy_grid.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+
+#include "common/random.h"
+
+namespace canopy::planner::mapping {
+namespace {
+
+double Logit(double p) { return std::log(p / (1.0 - p)); }
+
+OccupancyGridParams SmallGrid() {
+  OccupancyGridParams p;
+  p.size_cells = Eigen::Vector3i(40, 30, 20);
+  return p;
+}
+
+// Centre of global cell (x, y, z) at 0.1 m resolution.
+Eigen::Vector3d C(int x, int y, int z) { return (Eigen::Vector3d(x, y, z).array() + 0.5) * 0.1; }
+
+TEST(OccupancyGridTest, DefaultsArePaperValues) {
+  const OccupancyGridParams p;
+  EXPECT_EQ(p.resolution, 0.1);
+  EXPECT_EQ(p.p_hit, 0.65);
+  EXPECT_EQ(p.p_miss, 0.35);
+  EXPECT_EQ(p.p_min, 0.12);
+  EXPECT_EQ(p.p_max, 0.97);
+  EXPECT_EQ(p.p_occupied, 0.80);
+  const OccupancyGrid grid(p);
+  EXPECT_NEAR(grid.WindowMax().x() - grid.WindowMin().x(), 20.0, 1e-12);
+  EXPECT_NEAR(grid.WindowMax().z() - grid.WindowMin().z(), 4.0, 1e-12);
+}
+
+TEST(OccupancyGridTest, LogOddsUpdatesAlongARay) {
+  OccupancyGrid grid(SmallGrid());
+  const Eigen::Vector3d origin = C(0, 0, 0);
+  const std::vector<Eigen::Vector3d> point = {C(10, 0, 0)};
+  // Unknown space: probability 0.5, log-odds 0, not known.
+  EXPECT_EQ(grid.OccupancyProbability(C(5, 0, 0)), 0.5);
+  EXPECT_FALSE(grid.IsKnown(C(5, 0, 0)));
+  grid.InsertRays(origin, point);
+  const double hit = Logit(0.65);
+  const double miss = Logit(0.35);
+  for (int x = 0; x < 10; ++x) {
+    EXPECT_NEAR(grid.LogOdds(C(x, 0, 0)), miss, 1e-6) << x;
+    EXPECT_TRUE(grid.IsKnown(C(x, 0, 0)));
+  }
+  EXPECT_NEAR(grid.LogOdds(C(10, 0, 0)), hit, 1e-6);
+  EXPECT_NEAR(grid.OccupancyProbability(C(10, 0, 0)), 0.65, 1e-6);
+  EXPECT_FALSE(grid.IsKnown(C(11, 0, 0)));
+  EXPECT_FALSE(grid.IsOccupied(C(10, 0, 0)));  // 0.65 < 0.80
+  grid.InsertRays(origin, point);
+  EXPECT_NEAR(grid.LogOdds(C(10, 0, 0)), 2 * hit, 1e-6);  // p = 0.775, still free
+  EXPECT_FALSE(grid.IsOccupied(C(10, 0, 0)));
+  grid.InsertRays(origin, point);
+  EXPECT_NEAR(grid.LogOdds(C(10, 0, 0)), 3 * hit, 1e-6);  // p = 0.865 > 0.80
+  EXPECT_TRUE(grid.IsOccupied(C(10, 0, 0)));
+  // Clamping.
+  for (int i = 0; i < 20; ++i) grid.InsertRays(origin, point);
+  EXPECT_NEAR(grid.LogOdds(C(10, 0, 0)), Logit(0.97), 1e-6);
+  EXPECT_NEAR(grid.LogOdds(C(5, 0, 0)), Logit(0.12), 1e-6);
+  EXPECT_NEAR(grid.OccupancyProbability(C(5, 0, 0)), 0.12, 1e-6);
+}
+
+TEST(OccupancyGridTest, EachCellOnceAndHitsWinWithinOneInsert) {
+  OccupancyGrid grid(SmallGrid());
+  const Eigen::Vector3d origin = C(0, 5, 5);
+  // Three rays through the same cells; one ends at (5, 5, 5), another passes through it.
+  const std::vector<Eigen::Vector3d> points = {C(5, 5, 5), C(12, 5, 5), C(12, 5, 5)};
+  grid.InsertRays(origin, points);
+  EXPECT_NEAR(grid.LogOdds(C(5, 5, 5)), Logit(0.65), 1e-6);   // hit wins over two misses
+  EXPECT_NEAR(grid.LogOdds(C(3, 5, 5)), Logit(0.35), 1e-6);   // one miss, not three
+  EXPECT_NEAR(grid.LogOdds(C(12, 5, 5)), Logit(0.65), 1e-6);  // one hit, not two
+}
+
+TEST(OccupancyGridTest, LongRaysAreCutAtMaxRangeAndOnlyMiss) {
+  OccupancyGridParams params = SmallGrid();
+  params.max_range = 1.0;
+  OccupancyGrid grid(params);
+  grid.InsertRays(C(0, 0, 0), std::vector<Eigen::Vector3d>{C(30, 0, 0)});
+  EXPECT_NEAR(grid.LogOdds(C(9, 0, 0)), Logit(0.35), 1e-6);
+  EXPECT_NEAR(grid.LogOdds(C(10, 0, 0)), Logit(0.35), 1e-6);  // x = 1.05: the cut end, a miss
+  EXPECT_FALSE(grid.IsKnown(C(11, 0, 0)));
+  EXPECT_EQ(grid.LogOdds(C(30, 0, 0)), 0.0);
+}
+
+TEST(OccupancyGridTest, RaysAreClippedToTheWindow) {
+  OccupancyGrid grid(SmallGrid());  // x cells [-20, 20), y [-15, 15), z [-10, 10)
+  EXPECT_EQ(grid.window_origin(), Eigen::Vector3i(-20, -15, -10));
+  // From inside to a point outside: misses up to the border, no hit.
+  grid.InsertRays(C(15, 0, 0), std::vector<Eigen::Vector3d>{C(25, 0, 0)});
+  EXPECT_NEAR(grid.LogOdds(C(19, 0, 0)), Logit(0.35), 1e-6);
+  EXPECT_FALSE(grid.InMap(C(20, 0, 0)));
+  // From outside to a point inside: misses from the border on, hit at the end.
+  grid.InsertRays(C(-25, 1, 0), std::vector<Eigen::Vector3d>{C(-15, 1, 0)});
+  EXPECT_NEAR(grid.LogOdds(C(-20, 1, 0)), Logit(0.35), 1e-6);
+  EXPECT_NEAR(grid.LogOdds(C(-15, 1, 0)), Logit(0.65), 1e-6);
+  // Entirely outside: nothing.
+  grid.InsertRays(C(-25, 100, 0), std::vector<Eigen::Vector3d>{C(-15, 100, 0)});
+  int known = 0;
+  for (auto k : grid.known_storage()) known += k;
+  EXPECT_EQ(known, 5 + 6);  // cells 15..19, and -20..-15
+}
+
+TEST(OccupancyGridTest, RecenterKeepsWhatStaysInsideAndResetsWhatLeaves) {
+  OccupancyGrid grid(SmallGrid());
+  Rng rng(3);
+  // Occupy random cells (three zero-length hits each).
+  std::vector<Eigen::Vector3i> cells;
+  for (int i = 0; i < 300; ++i) {
+    const Eigen::Vector3i c(-20 + static_cast<int>(rng.UniformIndex(40)),
+                            -15 + static_cast<int>(rng.UniformIndex(30)),
+                            -10 + static_cast<int>(rng.UniformIndex(20)));
+    cells.push_back(c);
+    for (int k = 0; k < 3; ++k) {
+      grid.InsertRays(grid.CellCenter(c), std::vector<Eigen::Vector3d>{grid.CellCenter(c)});
+    }
+  }
+  // Snapshot of the whole old window.
+  const Eigen::Vector3i old_origin = grid.window_origin();
+  std::vector<double> before;
+  for (int z = 0; z < 20; ++z)
+    for (int y = 0; y < 30; ++y)
+      for (int x = 0; x < 40; ++x) before.push_back(grid.CellLogOdds(old_origin + Eigen::Vector3i(x, y, z)));
+  const std::uint64_t version = grid.window_version();
+  for (const Eigen::Vector3d& shift :
+       {Eigen::Vector3d(0.73, -0.41, 0.22), Eigen::Vector3d(-1.5, 0.9, -0.6),
+        Eigen::Vector3d(2.0, 2.0, 0.0)}) {
+    const Eigen::Vector3d centre = Eigen::Vector3d(0.05, 0.05, 0.05) + shift;
+    OccupancyGrid moved = grid;
+    moved.Recenter(centre);
+    EXPECT_GT(moved.window_version(), version);
+    EXPECT_EQ(moved.window_origin(), moved.CellIndex(centre) - Eigen::Vector3i(20, 15, 10));
+    int kept = 0;
+    for (int z = 0; z < 20; ++z) {
+      for (int y = 0; y < 30; ++y) {
+        for (int x = 0; x < 40; ++x) {
+          const Eigen::Vector3i g = moved.window_origin() + Eigen::Vector3i(x, y, z);
+          const Eigen::Vector3i old_off = g - old_origin;
+          const bool was_inside = (old_off.array() >= 0).all() &&
+                                  (old_off.array() < Eigen::Array3i(40, 30, 20)).all();
+          const double expected =
+              was_inside ? before[old_off.x() + 40 * (old_off.y() + 30 * old_off.z())] : 0.0;
+          ASSERT_EQ(moved.CellLogOdds(g), expected) << g.transpose();
+          if (!was_inside) {
+            ASSERT_FALSE(moved.CellKnown(g));
+          }
+          if (was_inside && expected != 0.0) ++kept;
+        }
+      }
+    }
+    EXPECT_GT(kept, 0);
+    // Moving back does not restore what left.
+    moved.Recenter(Eigen::Vector3d(0.05, 0.05, 0.05));
+    EXPECT_EQ(moved.window_origin(), old_origin);
+  }
+  // A move by more than the window clears everything.
+  OccupancyGrid far = grid;
+  far.Recenter(Eigen::Vector3d(100.0, 0.0, 0.0));
+  EXPECT_TRUE(far.OccupiedCells().empty());
+  // Cells inserted after moving land in the right place.
+  far.InsertRays(Eigen::Vector3d(100.05, 0.05, 0.05),
+                 std::vector<Eigen::Vector3d>{Eigen::Vector3d(100.55, 0.05, 0.05)});
+  EXPECT_NEAR(far.LogOdds(Eigen::Vector3d(100.55, 0.05, 0.05)), Logit(0.65), 1e-6);
+  EXPECT_NEAR(far.LogOdds(Eigen::Vector3d(100.25, 0.05, 0.05)), Logit(0.35), 1e-6);
+}
+
+TEST(OccupancyGridTest, TracksTheRegionWhoseOccupancyFlipped) {
+  OccupancyGrid grid(SmallGrid());
+  EXPECT_TRUE(grid.changed_region().empty());
+  const std::vector<Eigen::Vector3d> p = {C(8, 2, 1)};
+  grid.InsertRays(C(0, 0, 0), p);
+  grid.InsertRays(C(0, 0, 0), p);
+  EXPECT_TRUE(grid.changed_region().empty());  // misses on unknown (free) cells flip nothing
+  grid.InsertRays(C(0, 0, 0), p);
+  ASSERT_FALSE(grid.changed_region().empty());
+  EXPECT_EQ(grid.changed_region().min, Eigen::Vector3i(8, 2, 1));
+  EXPECT_EQ(grid.changed_region().max, Eigen::Vector3i(8, 2, 1));
+  const CellBox taken = grid.TakeChangedRegion();
+  EXPECT_FALSE(taken.empty());
+  EXPECT_TRUE(grid.changed_region().empty());
+  EXPECT_EQ(grid.OccupiedCells(), std::vector<Eigen::Vector3i>{Eigen::Vector3i(8, 2, 1)});
+}
+
+TEST(OccupancyGridTest, RejectsBadParams) {
+  OccupancyGridParams p;
+  p.resolution = 0.0;
+  EXPECT_THROW(p.Validate(), std::invalid_argument);
+  p = OccupancyGridParams{};
+  p.p_hit = 0.4;
+  EXPECT_THROW(OccupancyGrid{p}, std::invalid_argument);
+  p = OccupancyGridParams{};
+  p.size_cells = Eigen::Vector3i(1, 10, 10);
+  EXPECT_THROW(p.Validate(), std::invalid_argument);
+  p = OccupancyGridParams{};
+  p.p_occupied = 0.99;
+  EXPECT_THROW(p.Validate(), std::invalid_argument);
+  EXPECT_NO_THROW(OccupancyGridParams{}.Validate());
+}
+
+}  // namespace
+}  // namespace canopy::planner::mapping

@@ -1,0 +1,80 @@
+#include "planner/mapping/resample.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace canopy::planner::mapping {
+namespace {
+
+MapMessage TwoComponentMessage() {
+  MapMessage m;
+  m.sender = 2;
+  m.sequence = 41;
+  m.point_count = 20001;
+  GmmComponentF a;
+  a.weight = 0.25f;
+  a.mean = Eigen::Vector3f(1.0f, 2.0f, 0.5f);
+  a.covariance = {0.04f, 0.01f, 0.0f, 0.02f, 0.0f, 0.01f};
+  GmmComponentF b;
+  b.weight = 0.75f;
+  b.mean = Eigen::Vector3f(-3.0f, 0.0f, 1.5f);
+  b.covariance = {0.01f, 0.0f, 0.0f, 0.09f, 0.005f, 0.0025f};
+  m.components = {a, b};
+  return m;
+}
+
+TEST(ResampleTest, DeterministicFromSenderAndSequence) {
+  const MapMessage m = TwoComponentMessage();
+  const std::vector<Eigen::Vector3d> a = ResampleMessage(m);
+  const std::vector<Eigen::Vector3d> b = ResampleMessage(ParseMapMessage(SerializeMapMessage(m)));
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a[i], b[i]) << i;  // bit-identical
+  }
+  MapMessage other = m;
+  other.sequence += 1;
+  const std::vector<Eigen::Vector3d> c = ResampleMessage(other);
+  ASSERT_EQ(c.size(), a.size());
+  EXPECT_NE(c[0], a[0]);
+  other = m;
+  other.sender += 1;
+  EXPECT_NE(ResampleMessage(other)[0], a[0]);
+}
+
+TEST(ResampleTest, CountsAndMomentsFollowTheComponents) {
+  const MapMessage m = TwoComponentMessage();
+  const std::vector<Eigen::Vector3d> s = ResampleMessage(m);
+  const std::size_t n0 = static_cast<std::size_t>(std::llround(0.25 * 20001));
+  const std::size_t n1 = static_cast<std::size_t>(std::llround(0.75 * 20001));
+  ASSERT_EQ(s.size(), n0 + n1);
+  const Gmm gmm = ToGmm(m);
+  std::size_t begin = 0;
+  for (std::size_t k = 0; k < 2; ++k) {
+    const std::size_t count = k == 0 ? n0 : n1;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (std::size_t i = begin; i < begin + count; ++i) mean += s[i];
+    mean /= static_cast<double>(count);
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (std::size_t i = begin; i < begin + count; ++i) {
+      cov += (s[i] - mean) * (s[i] - mean).transpose();
+    }
+    cov /= static_cast<double>(count - 1);
+    // Standard errors: sqrt(0.09 / 5000) ~ 4e-3 for the mean, ~2e-3 for the covariance.
+    EXPECT_LT((mean - gmm.components[k].mean).norm(), 0.015) << k;
+    EXPECT_LT((cov - gmm.components[k].covariance).cwiseAbs().maxCoeff(), 0.008) << k;
+    begin += count;
+  }
+}
+
+TEST(ResampleTest, ZeroComponentsOrPointsGiveNothing) {
+  MapMessage m = TwoComponentMessage();
+  m.point_count = 0;
+  EXPECT_TRUE(ResampleMessage(m).empty());
+  m.components.clear();
+  m.point_count = 10;
+  EXPECT_TRUE(ResampleMessage(m).empty());
+}
+
+}  // namespace
+}  // namespace canopy::planner::mapping
