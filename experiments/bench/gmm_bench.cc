@@ -109,8 +109,12 @@ void BM_GmmFit_OpenCvEm(benchmark::State& state) {
   const auto& frames = Frames();
   const EmParams params;
   cv::setNumThreads(1);
-  double ll = 0.0;
-  for (const auto& f : frames) ll += SafeMeanLogLikelihood(FitOpenCv(f, params), f);
+  // Fitting all frames once is slow (~0.5 s each): do it once per process, not per repetition.
+  static const double ll = [&] {
+    double sum = 0.0;
+    for (const auto& f : frames) sum += SafeMeanLogLikelihood(FitOpenCv(f, params), f);
+    return sum;
+  }();
   std::size_t i = 0;
   double total_ms = 0.0;
   for (auto _ : state) {

@@ -98,7 +98,7 @@ void BM_EsdfUpdate(benchmark::State& state) {
   state.counters["ms"] = total_ms / static_cast<double>(state.iterations());
   state.counters["cells"] = cells / static_cast<double>(state.iterations());
 }
-BENCHMARK(BM_EsdfUpdate)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EsdfUpdate)->Unit(benchmark::kMillisecond)->Iterations(40);
 
 // Whole window (after a Recenter).
 void BM_EsdfUpdate_FullWindow(benchmark::State& state) {
