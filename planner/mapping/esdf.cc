@@ -46,15 +46,6 @@ void Esdf::TakeGeometry(const OccupancyGrid& grid) {
   z_.resize(longest + 1);
 }
 
-int Esdf::StorageIndex(const Eigen::Vector3i& cell) const {
-  int s[3];
-  for (int i = 0; i < 3; ++i) {
-    s[i] = cell[i] - origin_[i] + base_[i];
-    if (s[i] >= size_[i]) s[i] -= size_[i];
-  }
-  return s[0] + size_[0] * (s[1] + size_[1] * s[2]);
-}
-
 void Esdf::UpdateAll(const OccupancyGrid& grid) {
   TakeGeometry(grid);
   CellBox all;
@@ -161,15 +152,18 @@ void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const Cell
   }
   const std::ptrdiff_t sy = m.x();
   const std::ptrdiff_t sz = static_cast<std::ptrdiff_t>(m.x()) * m.y();
+  // Only the written cells need the final pass, and only their x range the y pass.
+  const Eigen::Vector3i w0 = write.min - compute.min;
+  const Eigen::Vector3i w1 = write.max - compute.min;
   for (double* field : {positive_.data(), negative_.data()}) {
     for (int z = 0; z < m.z(); ++z) {
       for (int y = 0; y < m.y(); ++y) Transform1d(field + z * sz + y * sy, m.x(), 1);
     }
     for (int z = 0; z < m.z(); ++z) {
-      for (int x = 0; x < m.x(); ++x) Transform1d(field + z * sz + x, m.y(), sy);
+      for (int x = w0.x(); x <= w1.x(); ++x) Transform1d(field + z * sz + x, m.y(), sy);
     }
-    for (int y = 0; y < m.y(); ++y) {
-      for (int x = 0; x < m.x(); ++x) Transform1d(field + y * sy + x, m.z(), sz);
+    for (int y = w0.y(); y <= w1.y(); ++y) {
+      for (int x = w0.x(); x <= w1.x(); ++x) Transform1d(field + y * sy + x, m.z(), sz);
     }
   }
   const double dmax = params_.max_distance;

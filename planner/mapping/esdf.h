@@ -54,7 +54,14 @@ class Esdf : public DistanceField {
 
  private:
   void TakeGeometry(const OccupancyGrid& grid);
-  int StorageIndex(const Eigen::Vector3i& cell) const;
+  int StorageIndex(const Eigen::Vector3i& cell) const {
+    int s[3];
+    for (int i = 0; i < 3; ++i) {
+      s[i] = cell[i] - origin_[i] + base_[i];
+      if (s[i] >= size_[i]) s[i] -= size_[i];
+    }
+    return s[0] + size_[0] * (s[1] + size_[1] * s[2]);
+  }
   /// Transforms over `compute` (global cells, inside the window) and writes `write` (a subset).
   void Compute(const OccupancyGrid& grid, const CellBox& compute, const CellBox& write);
   /// 1-D lower envelope of parabolas on f (n values, stride), in place.

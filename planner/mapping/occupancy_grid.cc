@@ -248,11 +248,14 @@ void OccupancyGrid::InsertRays(const Eigen::Vector3d& origin_W,
     const Eigen::Vector3i end_cell = CellIndex(end);
     TraverseCells(start, end, res, [&](const Eigen::Vector3i& cell) {
       // The clipped segment stays in the window up to rounding; guard anyway.
+      int s[3];
       for (int i = 0; i < 3; ++i) {
         const int off = cell[i] - origin_[i];
-        if (off < 0 || off >= n[i]) return;
+        if (static_cast<unsigned>(off) >= static_cast<unsigned>(n[i])) return;
+        s[i] = off + base_[i];
+        if (s[i] >= n[i]) s[i] -= n[i];
       }
-      const int idx = StorageIndex(cell);
+      const int idx = s[0] + n[0] * (s[1] + n[1] * s[2]);
       const bool is_hit = hit && cell == end_cell;
       std::uint8_t& flag = update_flag_[idx];
       if (flag == 0) touched_.push_back(idx);
