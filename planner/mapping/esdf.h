@@ -13,8 +13,9 @@ namespace canopy::planner::mapping {
 struct EsdfParams {
   /// Distances are exact up to this value and capped at +-max_distance beyond it, m, > 0.
   /// It bounds an incremental update: only cells within max_distance of a changed cell are
-  /// recomputed (from obstacles within 2 max_distance). 2 m is past every clearance the
-  /// formation planner asks for (its obstacle cost vanishes beyond ~1 m).
+  /// recomputed (from obstacles within 2 max_distance). 2 m is well above the obstacle
+  /// clearance a trajectory optimiser asks of it (ego-planner-swarm's dist0 is 0.5 m) and
+  /// keeps one frame's update at about 2 ms (mapping_bench).
   double max_distance = 2.0;
   void Validate() const;  ///< Throws std::invalid_argument naming the bad field.
 };
