@@ -9,14 +9,17 @@
 namespace canopy::planner::mapping {
 
 /// Settings of the EM fit of a Gaussian mixture to one frame's point cloud (PAPER.md sec. 1).
-/// Defaults: with 0.1 m voxels a 160 x 120, 5 m camera frame in the forest holds about
-/// 1,000-3,000 points, so K = ceil(N / 50) saturates at K_max = 16 for most frames; 16
-/// full-covariance components (688-byte message) rebuild the frame's occupancy faithfully
-/// (see map_builder_test) while a fit takes a few ms.
+/// Defaults, measured on the forest frames of the tests (160 x 120, 60 deg, 5 m camera,
+/// MapBuilderParams::voxel_size 0.05 m, about 2,100 points per frame): K = ceil(N / 50)
+/// saturates at K_max = 12 for typical frames, so a GMM message is 48 + 12 x 40 = 528 bytes
+/// against 25 kB for the raw downsampled cloud (48x); the occupancy map rebuilt from the GMMs
+/// keeps > 99 % of the raw map's occupied cells within 0.2 m (map_builder_test). 20 EM
+/// iterations from k-means++ seeds take about 2 ms of CPU per frame (gmm_bench).
 struct EmParams {
   int points_per_component = 50;      ///< K = ceil(N / this), >= 1.
-  int max_components = 16;            ///< K_max, >= 1.
-  int max_iterations = 30;            ///< EM iteration cap, >= 1.
+  int max_components = 12;            ///< K_max, >= 1.
+  int kmeans_iterations = 0;          ///< Lloyd iterations after k-means++ seeding, >= 0.
+  int max_iterations = 20;            ///< EM iteration cap, >= 1.
   double relative_tolerance = 1e-3;   ///< Stop when |dL| <= tol * |L| (L = mean log-lik.), >= 0.
   double covariance_ridge = 1e-4;     ///< Added to each covariance's diagonal, m^2, > 0.
   double min_component_mass = 1e-6;   ///< Components with less responsibility mass (points)
@@ -55,8 +58,8 @@ struct EmResult {
 int NumComponents(int num_points, const EmParams& params);
 
 /// Fits a full-covariance GMM to `points` by EM, Eqs. (2)-(3), Peng et al. Initialisation: the
-/// centres are chosen by k-means++ with draws from `rng`, then each point goes to its nearest
-/// centre and each cluster's weight, mean and covariance (+ ridge) start the iteration.
+/// centres are chosen by k-means++ with draws from `rng` and refined by kmeans_iterations Lloyd
+/// steps; each cluster's weight, mean and covariance (+ ridge) start the iteration.
 /// Throws std::invalid_argument on empty points, non-finite points, bad params or null rng.
 EmResult FitGmm(std::span<const Eigen::Vector3d> points, const EmParams& params,
                 canopy::Rng* rng);
