@@ -89,7 +89,7 @@ FrustumCellTable::FrustumCellTable(const CameraFrustum& camera, double resolutio
         Cell cell;
         cell.i = static_cast<std::int16_t>(i);
         cell.j = static_cast<std::int16_t>(j);
-        cell.l = static_cast<std::int16_t>(l);
+        cell.l_begin = static_cast<std::int16_t>(l);
         bool in_run = false;
         int previous_g = -1;
         for (int k = -half_candidates; k <= half_candidates; ++k) {
@@ -114,6 +114,21 @@ FrustumCellTable::FrustumCellTable(const CameraFrustum& camera, double resolutio
         for (int r = 0; r < cell.num_runs; ++r) {
           ++per_bin_diff[cell.begin[r]];
           --per_bin_diff[cell.end[r]];
+        }
+        ++num_offsets_;
+        // Stack onto the offset below when it is inside at the same bins.
+        if (!cells_.empty()) {
+          Cell& below = cells_.back();
+          bool same = below.i == cell.i && below.j == cell.j &&
+                      below.l_begin + below.l_count == l && below.num_runs == cell.num_runs &&
+                      below.l_count < 65535;
+          for (int r = 0; same && r < cell.num_runs; ++r) {
+            same = below.begin[r] == cell.begin[r] && below.end[r] == cell.end[r];
+          }
+          if (same) {
+            ++below.l_count;
+            continue;
+          }
         }
         cells_.push_back(cell);
       }
@@ -167,16 +182,22 @@ PerceptionCache BuildPerceptionCache(const FrustumCellTable& table, const Occupa
   double last_p = std::numeric_limits<double>::quiet_NaN();
   double last_h = 0.0;
   for (const FrustumCellTable::Cell& cell : table.cells()) {
-    const Eigen::Vector3d p_W = p_C_W + res * Eigen::Vector3d(cell.i, cell.j, cell.l);
-    const double p = map.OccupancyProbability(p_W);
-    if (p != last_p) {
-      last_p = p;
-      last_h = CellEntropy(p);
+    // The same query points as DirectPerceptionValue: p_C + (i res, j res, l res).
+    Eigen::Vector3d p_W(p_C_W.x() + cell.i * res, p_C_W.y() + cell.j * res, 0.0);
+    double stack_entropy = 0.0;
+    for (int l = cell.l_begin; l < cell.l_begin + cell.l_count; ++l) {
+      p_W.z() = p_C_W.z() + l * res;
+      const double p = map.OccupancyProbability(p_W);
+      if (p != last_p) {
+        last_p = p;
+        last_h = CellEntropy(p);
+      }
+      stack_entropy += last_h;
     }
-    if (last_h == 0.0) continue;
+    if (stack_entropy == 0.0) continue;
     for (int r = 0; r < cell.num_runs; ++r) {
-      diff[cell.begin[r]] += last_h;
-      diff[cell.end[r]] -= last_h;
+      diff[cell.begin[r]] += stack_entropy;
+      diff[cell.end[r]] -= stack_entropy;
     }
   }
   std::vector<double> values(static_cast<std::size_t>(num_bins));
@@ -210,7 +231,8 @@ double DirectPerceptionValue(const OccupancyQuery& map, const CameraFrustum& cam
         const double dz = l * res;
         if (!InFrustum(dx, dy, dz, c, s, camera.max_depth, tan_h, tan_v)) continue;
         ++count;
-        total += CellEntropy(map.OccupancyProbability(p_C_W + Eigen::Vector3d(dx, dy, dz)));
+        const Eigen::Vector3d p_W(p_C_W.x() + dx, p_C_W.y() + dy, p_C_W.z() + dz);
+        total += CellEntropy(map.OccupancyProbability(p_W));
       }
     }
   }

@@ -54,10 +54,13 @@ class FrustumCellTable {
   /// Throws std::invalid_argument on a bad camera, resolution (> 0 m) or num_yaw_bins (>= 8).
   FrustumCellTable(const CameraFrustum& camera, double resolution, int num_yaw_bins = 360);
 
-  /// One lattice offset and the runs of yaw bins [begin, end) where it is inside.
+  /// A vertical stack of lattice offsets (i, j, l_begin .. l_begin + l_count - 1) that are inside
+  /// at the same yaw bins: the runs of bins [begin, end).
   struct Cell {
-    std::int16_t i = 0, j = 0, l = 0;  ///< Offset in lattice steps (x, y, z).
-    std::uint16_t num_runs = 0;        ///< 1 to kMaxRuns.
+    std::int16_t i = 0, j = 0;     ///< Horizontal offset in lattice steps (x, y).
+    std::int16_t l_begin = 0;      ///< Lowest vertical offset in lattice steps.
+    std::uint16_t l_count = 1;     ///< Number of stacked offsets, >= 1.
+    std::uint16_t num_runs = 0;    ///< 1 to kMaxRuns.
     std::uint16_t begin[3] = {0, 0, 0};
     std::uint16_t end[3] = {0, 0, 0};
   };
@@ -70,7 +73,10 @@ class FrustumCellTable {
   double BinYaw(int g) const;
   /// Yaw spacing of the bins, rad.
   double bin_width() const { return bin_width_; }
+  /// The stacks of offsets, columns in (i, j) order, l ascending.
   const std::vector<Cell>& cells() const { return cells_; }
+  /// Number of lattice offsets inside at some yaw (sum of l_count): map reads per cache.
+  std::int64_t num_offsets() const { return num_offsets_; }
   /// Number of lattice cells inside the frustum at bin g (the same for every camera position).
   int CellsInFrustum(int g) const { return cells_per_bin_[static_cast<std::size_t>(g)]; }
   /// Mean over bins of CellsInFrustum: the normaliser of the perception term.
@@ -84,6 +90,7 @@ class FrustumCellTable {
   std::vector<Cell> cells_;
   std::vector<int> cells_per_bin_;
   double mean_cells_per_bin_ = 0.0;
+  std::int64_t num_offsets_ = 0;
 };
 
 /// A UAV's perception value (Sec. IV, Peng et al.: PerceptionValue(theta) = entropy of the cells

@@ -30,16 +30,16 @@ class UniformOccupancy final : public OccupancyQuery {
 class DenseOccupancy final : public OccupancyQuery {
  public:
   DenseOccupancy(const Eigen::Vector3d& min_W, const Eigen::Vector3d& max_W, double resolution)
-      : min_W_(min_W), resolution_(resolution) {
+      : min_W_(min_W), resolution_(resolution), inv_resolution_(1.0 / resolution) {
     for (int a = 0; a < 3; ++a) {
       size_[a] = std::max(1, static_cast<int>(std::ceil((max_W[a] - min_W[a]) / resolution)));
     }
     p_.assign(static_cast<std::size_t>(size_[0]) * size_[1] * size_[2], 0.5f);
   }
   double OccupancyProbability(const Eigen::Vector3d& p_W) const override {
-    const int x = static_cast<int>(std::floor((p_W.x() - min_W_.x()) / resolution_));
-    const int y = static_cast<int>(std::floor((p_W.y() - min_W_.y()) / resolution_));
-    const int z = static_cast<int>(std::floor((p_W.z() - min_W_.z()) / resolution_));
+    const int x = static_cast<int>(std::floor((p_W.x() - min_W_.x()) * inv_resolution_));
+    const int y = static_cast<int>(std::floor((p_W.y() - min_W_.y()) * inv_resolution_));
+    const int z = static_cast<int>(std::floor((p_W.z() - min_W_.z()) * inv_resolution_));
     if (x < 0 || y < 0 || z < 0 || x >= size_[0] || y >= size_[1] || z >= size_[2]) return 0.5;
     return p_[Index(x, y, z)];
   }
@@ -64,6 +64,7 @@ class DenseOccupancy final : public OccupancyQuery {
   }
   Eigen::Vector3d min_W_;
   double resolution_;
+  double inv_resolution_;
   int size_[3] = {1, 1, 1};
   std::vector<float> p_;
 };

@@ -1,0 +1,190 @@
+// DPSO yaw planning (Sec. IV, Alg. 1, Peng et al.) on a realistic map: a 0.1 m dense occupancy
+// array over a world_gen forest, trunks seen behind the formation's front at p = 0.97, seen free
+// space 0.12, the rest unknown (0.5). The paper reports about 35 ms for one UAV's DPSO.
+
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <memory>
+#include <vector>
+
+#include "common/random.h"
+#include "planner/active_sensing/dpso.h"
+#include "planner/active_sensing/perception.h"
+#include "planner/active_sensing/yaw_cost.h"
+#include "planner/active_sensing/yaw_plan.h"
+#include "tests/planner/active_sensing/test_maps.h"
+#include "world_gen/generators.h"
+
+namespace canopy::planner::active_sensing {
+namespace {
+
+constexpr double kResolution = 0.1;
+
+struct Scene {
+  world_gen::GeneratedWorld world;
+  std::unique_ptr<testing::DenseOccupancy> map;
+  std::unique_ptr<FrustumCellTable> table;
+};
+
+// The paper's forest; the formation flies +x through its middle at 1.8 m/s. Built once.
+const Scene& GetScene() {
+  static const Scene scene = [] {
+    Scene s;
+    s.world = world_gen::GenerateForest(world_gen::ForestParams{}, 1);
+    s.map = std::make_unique<testing::DenseOccupancy>(testing::ForestMap(
+        s.world.world, Eigen::Vector3d(-12.0, -10.0, 0.0), Eigen::Vector3d(12.0, 10.0, 4.0),
+        kResolution, /*seen_x=*/1.0));
+    s.table = std::make_unique<FrustumCellTable>(CameraFrustum{}, kResolution, 360);
+    return s;
+  }();
+  return scene;
+}
+
+// A diamond-ish formation of n UAVs around (x, 0, 1) (trees may stand close; the map does not
+// care), m times 0.5 s apart.
+YawPlanRequest Request(int n, int m, const OccupancyQuery* map) {
+  YawPlanRequest r;
+  r.map = map;
+  r.current_yaw.assign(static_cast<std::size_t>(n), 0.0);
+  for (int k = 0; k < m; ++k) {
+    const double t = 0.5 * k;
+    r.times.push_back(t);
+    std::vector<Eigen::Vector3d> p;
+    std::vector<Eigen::Vector3d> v;
+    for (int i = 0; i < n; ++i) {
+      p.emplace_back(-1.0 + 1.8 * t + 0.7 * (i % 2), -2.25 + 1.5 * i, 1.0);
+      v.emplace_back(1.8, 0.2 * (i - 1.5), 0.0);
+    }
+    r.p_W.push_back(p);
+    r.v_W.push_back(v);
+  }
+  return r;
+}
+
+double Ms(std::chrono::steady_clock::duration d) {
+  return std::chrono::duration<double, std::milli>(d).count();
+}
+
+// Note: benchmark::DoNotOptimize(double&) corrupts the value with GCC 12 at -O3 ("+m,r" on an
+// xmm value), so results are kept alive through counters instead.
+
+// One UAV's 40 x 20 optimisation over all n UAVs' yaws at one t_k, including building the n
+// perception caches (the frustum table depends only on the camera and is built once).
+void BM_Dpso(benchmark::State& state, bool use_boost) {
+  const Scene& scene = GetScene();
+  const int n = static_cast<int>(state.range(0));
+  const YawPlanRequest request = Request(n, 1, scene.map.get());
+  YawPlannerConfig config;
+  config.use_boost_overlap = use_boost;
+  Rng rng(1);
+  double total_ms = 0.0;
+  double cost = 0.0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const YawCostProblem problem =
+        MakeYawCostProblem(request, 0, request.current_yaw, config, *scene.table);
+    DpsoAgent agent(0, config.dpso);
+    agent.Initialise(problem, rng);
+    for (int it = 0; it < config.dpso.num_iterations; ++it) agent.Iterate();
+    cost = agent.GroupBest().cost;
+    total_ms += Ms(std::chrono::steady_clock::now() - t0);
+  }
+  state.counters["ms"] = total_ms / static_cast<double>(state.iterations());
+  state.counters["cost"] = cost;
+}
+void BM_Dpso_Clip(benchmark::State& state) { BM_Dpso(state, false); }
+void BM_Dpso_Boost(benchmark::State& state) { BM_Dpso(state, true); }
+
+// The perception caches alone (n UAVs at one t_k).
+void BM_Dpso_PerceptionCache(benchmark::State& state) {
+  const Scene& scene = GetScene();
+  const int n = static_cast<int>(state.range(0));
+  const YawPlanRequest request = Request(n, 1, scene.map.get());
+  double total_ms = 0.0;
+  double value = 0.0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    for (const Eigen::Vector3d& p : request.p_W[0]) {
+      value += BuildPerceptionCache(*scene.table, *scene.map, p).BinValue(0);
+    }
+    total_ms += Ms(std::chrono::steady_clock::now() - t0);
+  }
+  state.counters["ms"] = total_ms / static_cast<double>(state.iterations());
+  state.counters["cells_per_uav"] = static_cast<double>(scene.table->num_offsets());
+  state.counters["stacks_per_uav"] = static_cast<double>(scene.table->cells().size());
+  state.counters["value"] = value / static_cast<double>(state.iterations());
+}
+
+// The one-off frustum table (per camera and map resolution).
+void BM_Dpso_FrustumTable(benchmark::State& state) {
+  double total_ms = 0.0;
+  double stacks = 0.0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const FrustumCellTable table(CameraFrustum{}, kResolution, 360);
+    stacks = static_cast<double>(table.cells().size());
+    total_ms += Ms(std::chrono::steady_clock::now() - t0);
+  }
+  state.counters["ms"] = total_ms / static_cast<double>(state.iterations());
+  state.counters["stacks"] = stacks;
+}
+
+// One UAV's whole yaw plan over m = 5 times (caches and 40 x 20 DPSO per t_k, sequential in k).
+void BM_YawPlan(benchmark::State& state) {
+  const Scene& scene = GetScene();
+  const int n = static_cast<int>(state.range(0));
+  const YawPlanRequest request = Request(n, 5, scene.map.get());
+  const YawPlannerConfig config;
+  Rng rng(2);
+  double total_ms = 0.0;
+  double cost = 0.0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const YawPlan plan = PlanYawsDpso(request, config, *scene.table, /*num_agents=*/1, 1, rng,
+                                      [](int, int, int) { return true; });
+    cost = plan.cost;
+    total_ms += Ms(std::chrono::steady_clock::now() - t0);
+  }
+  state.counters["ms"] = total_ms / static_cast<double>(state.iterations());
+  state.counters["cost"] = cost;
+}
+
+// The whole swarm's round at one t_k simulated on one core: n agents, full exchange, consensus.
+void BM_Dpso_Round(benchmark::State& state) {
+  const Scene& scene = GetScene();
+  const int n = static_cast<int>(state.range(0));
+  const YawPlanRequest request = Request(n, 1, scene.map.get());
+  const YawPlannerConfig config;
+  Rng rng(3);
+  double total_ms = 0.0;
+  double bytes = 0.0;
+  double cost = 0.0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const YawCostProblem problem =
+        MakeYawCostProblem(request, 0, request.current_yaw, config, *scene.table);
+    const std::vector<const DpsoObjective*> problems(static_cast<std::size_t>(n), &problem);
+    const DpsoRoundResult r =
+        RunDpsoRound(problems, config.dpso, 1, 0, rng, [](int, int, int) { return true; });
+    bytes = static_cast<double>(r.bytes_sent) / n;
+    cost = r.final_best.front().cost;
+    total_ms += Ms(std::chrono::steady_clock::now() - t0);
+  }
+  state.counters["ms"] = total_ms / static_cast<double>(state.iterations());
+  state.counters["bytes_per_uav"] = bytes;
+  state.counters["cost"] = cost;
+}
+
+}  // namespace
+
+// BM_Dpso/4 is the figure (clipped overlap); BM_Dpso_Boost/4 computes f_ol with
+// boost::geometry::intersection as the paper does.
+BENCHMARK(BM_Dpso_Clip)->Name("BM_Dpso")->Arg(4)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Dpso_Boost)->Arg(4)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Dpso_PerceptionCache)->Arg(4)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Dpso_FrustumTable)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Dpso_Round)->Arg(4)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_YawPlan)->Arg(4)->Unit(benchmark::kMillisecond);
+
+}  // namespace canopy::planner::active_sensing
