@@ -74,6 +74,52 @@ double PolygonArea(const SmallPolygon& polygon) {
   return 0.5 * twice;
 }
 
+// Rate of change of area(a intersect b) when `a` turns about `apex` at 1 rad/s: the integral of
+// perp(x - apex) . n_out over the part of each edge of `a` that lies inside `b` (both CCW).
+double YawRateOfOverlap(const std::array<Eigen::Vector2d, 3>& a, const Eigen::Vector2d& apex,
+                        const std::array<Eigen::Vector2d, 3>& b) {
+  double rate = 0.0;
+  for (int e = 0; e < 3; ++e) {
+    const Eigen::Vector2d& p = a[static_cast<std::size_t>(e)];
+    const Eigen::Vector2d& q = a[static_cast<std::size_t>((e + 1) % 3)];
+    const Eigen::Vector2d d = q - p;
+    const double length = d.norm();
+    if (length <= 0.0) continue;
+    // Clip the segment p + s d, s in [0, 1], to b's three half-planes (left of each CCW edge).
+    double s0 = 0.0;
+    double s1 = 1.0;
+    for (int f = 0; f < 3 && s0 < s1; ++f) {
+      const Eigen::Vector2d& u = b[static_cast<std::size_t>(f)];
+      const Eigen::Vector2d edge = b[static_cast<std::size_t>((f + 1) % 3)] - u;
+      const double at_p = Cross(edge, p - u);
+      const double slope = Cross(edge, d);
+      if (slope == 0.0) {
+        if (at_p < 0.0) s1 = s0;  // Parallel and outside.
+        continue;
+      }
+      const double s = -at_p / slope;
+      if (slope > 0.0) {
+        s0 = std::max(s0, s);
+      } else {
+        s1 = std::min(s1, s);
+      }
+    }
+    if (s1 <= s0) continue;
+    // Outward normal of a CCW edge: (d_y, -d_x) / |d|. Normal speed is linear along the edge.
+    const Eigen::Vector2d n(d.y() / length, -d.x() / length);
+    const Eigen::Vector2d mid = p + 0.5 * (s0 + s1) * d;
+    const Eigen::Vector2d r = mid - apex;
+    rate += (s1 - s0) * length * (-r.y() * n.x() + r.x() * n.y());
+  }
+  return rate;
+}
+
+std::array<Eigen::Vector2d, 3> CounterClockwise(const FovTriangle& t) {
+  std::array<Eigen::Vector2d, 3> v = {t.apex_W, t.right_W, t.left_W};
+  if (Cross(v[1] - v[0], v[2] - v[0]) < 0.0) std::swap(v[1], v[2]);
+  return v;
+}
+
 }  // namespace
 
 FovTriangle MakeFovTriangle(const Eigen::Vector2d& p_W, double yaw, double horizontal_fov,
@@ -120,6 +166,19 @@ double IntersectionArea(const FovTriangle& a, const FovTriangle& b) {
   ClipByEdge(p1, clip[1], clip[2], &p0);
   ClipByEdge(p0, clip[2], clip[0], &p1);
   return std::max(0.0, PolygonArea(p1));
+}
+
+double IntersectionAreaAndYawGradient(const FovTriangle& a, const FovTriangle& b, double* d_yaw_a,
+                                      double* d_yaw_b) {
+  const double area = IntersectionArea(a, b);
+  const bool touching = area > 0.0;
+  if (d_yaw_a != nullptr || d_yaw_b != nullptr) {
+    const std::array<Eigen::Vector2d, 3> va = CounterClockwise(a);
+    const std::array<Eigen::Vector2d, 3> vb = CounterClockwise(b);
+    if (d_yaw_a != nullptr) *d_yaw_a = touching ? YawRateOfOverlap(va, a.apex_W, vb) : 0.0;
+    if (d_yaw_b != nullptr) *d_yaw_b = touching ? YawRateOfOverlap(vb, b.apex_W, va) : 0.0;
+  }
+  return area;
 }
 
 double IntersectionAreaBoost(const FovTriangle& a, const FovTriangle& b) {

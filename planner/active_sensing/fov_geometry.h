@@ -28,6 +28,14 @@ double TriangleArea(const FovTriangle& triangle);
 /// IntersectionAreaBoost, about 30 times faster; tests check that both agree.
 double IntersectionArea(const FovTriangle& a, const FovTriangle& b);
 
+/// IntersectionArea with its analytic derivatives with respect to rotating `a` (`d_yaw_a`) and
+/// `b` (`d_yaw_b`) about their apexes, m^2/rad (either may be null). By Reynolds' transport: the
+/// rate is the integral, over the part of a's boundary inside b, of the boundary's normal speed
+/// (perp(x - apex) . n) - exact on each straight piece from its midpoint. Defined where no edges
+/// of a and b overlap collinearly.
+double IntersectionAreaAndYawGradient(const FovTriangle& a, const FovTriangle& b, double* d_yaw_a,
+                                      double* d_yaw_b);
+
 /// Area of the intersection of two FOV triangles, m^2, by boost::geometry::intersection of the
 /// two polygons, as the paper computes it. The reference for IntersectionArea.
 double IntersectionAreaBoost(const FovTriangle& a, const FovTriangle& b);

@@ -44,6 +44,23 @@ double OverlapCost(std::span<const FovTriangle> triangles, bool use_boost) {
   return 2.0 * unordered;  // Eq. (4): sum over i != j, each pair twice.
 }
 
+double OverlapCostAndGradient(std::span<const FovTriangle> triangles,
+                              std::vector<double>* gradient) {
+  CANOPY_REQUIRE(gradient != nullptr, "gradient must not be null");
+  gradient->assign(triangles.size(), 0.0);
+  double unordered = 0.0;
+  for (std::size_t i = 0; i < triangles.size(); ++i) {
+    for (std::size_t j = i + 1; j < triangles.size(); ++j) {
+      double d_i = 0.0;
+      double d_j = 0.0;
+      unordered += IntersectionAreaAndYawGradient(triangles[i], triangles[j], &d_i, &d_j);
+      (*gradient)[i] += 2.0 * d_i;
+      (*gradient)[j] += 2.0 * d_j;
+    }
+  }
+  return 2.0 * unordered;
+}
+
 VelocityHeadings CalcVelocityHeadings(std::span<const Eigen::Vector3d> v_W, double min_speed) {
   CANOPY_REQUIRE(std::isfinite(min_speed) && min_speed >= 0.0,
                  "min_speed must be >= 0 m/s, got " << min_speed);
@@ -149,6 +166,35 @@ YawCostTerms YawCostProblem::EvaluateTerms(std::span<const double> theta) const 
                 weights_.perception * perception_scale_ * terms.perception +
                 weights_.smoothness * terms.smoothness;
   return terms;
+}
+
+double YawCostProblem::EvaluateWithGradient(std::span<const double> theta,
+                                            std::vector<double>* gradient) const {
+  CANOPY_REQUIRE(theta.size() == p_C_W_.size(),
+                 "theta size " << theta.size() << " != " << p_C_W_.size());
+  CANOPY_REQUIRE(gradient != nullptr, "gradient must not be null");
+  std::vector<FovTriangle> triangles;
+  triangles.reserve(theta.size());
+  for (std::size_t i = 0; i < theta.size(); ++i) {
+    triangles.push_back(
+        MakeFovTriangle(p_C_W_[i].head<2>(), theta[i], camera_.horizontal_fov, camera_.max_depth));
+  }
+  std::vector<double> g_ol;
+  std::vector<double> g_v;
+  std::vector<double> g_pv;
+  std::vector<double> g_s;
+  const double f_ol = OverlapCostAndGradient(triangles, &g_ol);
+  const double f_v = VelocityCost(theta, headings_, &g_v);
+  const double f_pv = PerceptionCost(theta, caches_, &g_pv);
+  const double f_s = SmoothnessCost(theta, previous_yaw_, &g_s);
+  const double l1 = weights_.overlap * overlap_scale_;
+  const double l3 = weights_.perception * perception_scale_;
+  gradient->assign(theta.size(), 0.0);
+  for (std::size_t i = 0; i < theta.size(); ++i) {
+    (*gradient)[i] = l1 * g_ol[i] + weights_.velocity * g_v[i] - l3 * g_pv[i] +
+                     weights_.smoothness * g_s[i];
+  }
+  return l1 * f_ol + weights_.velocity * f_v - l3 * f_pv + weights_.smoothness * f_s;
 }
 
 double YawCostProblem::Evaluate(std::span<const double> theta) const {

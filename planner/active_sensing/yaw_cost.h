@@ -30,6 +30,11 @@ struct YawCostWeights {
 /// count every unordered pair twice. `use_boost` selects IntersectionAreaBoost (the paper's way).
 double OverlapCost(std::span<const FovTriangle> triangles, bool use_boost = false);
 
+/// OverlapCost (clipping) with its analytic gradient with respect to each triangle's yaw (rotation
+/// about its apex), m^2/rad; `gradient` is resized to triangles.size().
+double OverlapCostAndGradient(std::span<const FovTriangle> triangles,
+                              std::vector<double>* gradient);
+
 /// Velocity heading of each UAV, rad: atan2(v_y, v_x), and whether it is used: the horizontal
 /// speed is at least `min_speed` (m/s). Inputs v_W in m/s, W.
 struct VelocityHeadings {
@@ -78,6 +83,8 @@ class YawCostProblem final : public DpsoObjective {
   int dimension() const override { return static_cast<int>(p_C_W_.size()); }
   double Evaluate(std::span<const double> theta) const override;
   YawCostTerms EvaluateTerms(std::span<const double> theta) const;
+  /// J and its analytic gradient dJ/dTheta (clipped overlap; the perception cache's interpolant).
+  double EvaluateWithGradient(std::span<const double> theta, std::vector<double>* gradient) const;
 
   const std::vector<Eigen::Vector3d>& p_C_W() const { return p_C_W_; }
   const VelocityHeadings& headings() const { return headings_; }

@@ -86,6 +86,43 @@ TEST(FovGeometryTest, ClippingAgreesWithBoostOnRandomTriangles) {
   EXPECT_GT(overlapping, 400);  // The comparison covers many real overlaps.
 }
 
+TEST(FovGeometryTest, OverlapYawGradientMatchesCentralDifferences) {
+  Rng rng(13);
+  int checked = 0;
+  for (int n = 0; n < 500; ++n) {
+    const Eigen::Vector2d pa(rng.Uniform(-2, 2), rng.Uniform(-2, 2));
+    const Eigen::Vector2d pb(rng.Uniform(-2, 2), rng.Uniform(-2, 2));
+    const double ya = rng.Uniform(-kPi, kPi);
+    const double yb = rng.Uniform(-kPi, kPi);
+    const double fov = kPi / 3.0;
+    const auto area = [&](double a, double b) {
+      return IntersectionArea(MakeFovTriangle(pa, a, fov, 5.0), MakeFovTriangle(pb, b, fov, 5.0));
+    };
+    double da = 0.0;
+    double db = 0.0;
+    const double value = IntersectionAreaAndYawGradient(MakeFovTriangle(pa, ya, fov, 5.0),
+                                                        MakeFovTriangle(pb, yb, fov, 5.0), &da, &db);
+    EXPECT_NEAR(value, area(ya, yb), 1e-12);
+    if (value < 1e-3) continue;
+    const double h = 1e-6;
+    const double num_a = (area(ya + h, yb) - area(ya - h, yb)) / (2 * h);
+    const double num_b = (area(ya, yb + h) - area(ya, yb - h)) / (2 * h);
+    EXPECT_NEAR(da, num_a, 1e-5 * (1.0 + std::abs(num_a))) << "case " << n;
+    EXPECT_NEAR(db, num_b, 1e-5 * (1.0 + std::abs(num_b))) << "case " << n;
+    ++checked;
+  }
+  EXPECT_GT(checked, 100);
+  // Hand case: a = (0,0), (1,-1), (1,1) turning about its apex against b = (0,0), (sqrt2,0),
+  // (0,sqrt2). a's boundary inside b: the far edge x = 1, y in [0, sqrt2 - 1], normal speed -y,
+  // giving -(sqrt2 - 1)^2 / 2; and the diagonal from the apex to (sqrt2/2, sqrt2/2), normal speed
+  // sqrt2 t with ds = sqrt2 dt, giving 1/2. Sum: sqrt2 - 1.
+  const FovTriangle a = RightTriangle(Eigen::Vector2d::Zero(), 0.0);
+  const FovTriangle b = RightTriangle(Eigen::Vector2d::Zero(), kPi / 4.0);
+  double da = 0.0;
+  IntersectionAreaAndYawGradient(a, b, &da, nullptr);
+  EXPECT_NEAR(da, std::sqrt(2.0) - 1.0, 1e-12);
+}
+
 TEST(FovGeometryTest, UnionAndOverlapRateOnSimpleCases) {
   const FovTriangle a = RightTriangle(Eigen::Vector2d::Zero(), 0.0);
   const FovTriangle shifted = RightTriangle(Eigen::Vector2d(0.5, 0.0), 0.0);

@@ -37,10 +37,15 @@ class DenseOccupancy final : public OccupancyQuery {
     p_.assign(static_cast<std::size_t>(size_[0]) * size_[1] * size_[2], 0.5f);
   }
   double OccupancyProbability(const Eigen::Vector3d& p_W) const override {
-    const int x = static_cast<int>(std::floor((p_W.x() - min_W_.x()) * inv_resolution_));
-    const int y = static_cast<int>(std::floor((p_W.y() - min_W_.y()) * inv_resolution_));
-    const int z = static_cast<int>(std::floor((p_W.z() - min_W_.z()) * inv_resolution_));
-    if (x < 0 || y < 0 || z < 0 || x >= size_[0] || y >= size_[1] || z >= size_[2]) return 0.5;
+    // Truncation is floor once the negative side is rejected (and avoids a libm floor call).
+    const double u = (p_W.x() - min_W_.x()) * inv_resolution_;
+    const double v = (p_W.y() - min_W_.y()) * inv_resolution_;
+    const double w = (p_W.z() - min_W_.z()) * inv_resolution_;
+    if (!(u >= 0.0 && v >= 0.0 && w >= 0.0)) return 0.5;
+    const int x = static_cast<int>(u);
+    const int y = static_cast<int>(v);
+    const int z = static_cast<int>(w);
+    if (x >= size_[0] || y >= size_[1] || z >= size_[2]) return 0.5;
     return p_[Index(x, y, z)];
   }
   double resolution() const override { return resolution_; }

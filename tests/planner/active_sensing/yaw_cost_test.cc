@@ -104,6 +104,42 @@ TEST(YawCostTest, GradientsMatchCentralDifferences) {
   }
 }
 
+TEST(YawCostTest, OverlapAndTotalGradientsMatchCentralDifferences) {
+  const CameraFrustum camera;
+  const testing::UniformOccupancy unknown(0.2);
+  const FrustumCellTable table(camera, 0.2, 90);
+  const std::vector<Eigen::Vector3d> p = {Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0.3, 1.5, 1),
+                                          Eigen::Vector3d(-0.5, 3.0, 1)};
+  const std::vector<Eigen::Vector3d> v(3, Eigen::Vector3d(1, 0.1, 0));
+  std::vector<PerceptionCache> caches;
+  for (const auto& pi : p) caches.push_back(BuildPerceptionCache(table, unknown, pi));
+  const YawCostProblem problem(p, CalcVelocityHeadings(v, 0.1), {0.1, -0.1, 0.2}, caches, camera,
+                               table.MeanCellsInFrustum(), YawCostWeights{});
+  Rng rng(8);
+  for (int trial = 0; trial < 20; ++trial) {
+    std::vector<double> theta(3);
+    for (double& t : theta) t = rng.Uniform(-1.0, 1.0);
+    const auto tri = [&](const std::vector<double>& x) {
+      std::vector<FovTriangle> t;
+      for (int i = 0; i < 3; ++i) {
+        t.push_back(MakeFovTriangle(p[i].head<2>(), x[i], camera.horizontal_fov, camera.max_depth));
+      }
+      return t;
+    };
+    std::vector<double> analytic;
+    const double f_ol = OverlapCostAndGradient(tri(theta), &analytic);
+    EXPECT_NEAR(f_ol, OverlapCost(tri(theta)), 1e-12);
+    auto numeric = NumericGradient(
+        [&](const std::vector<double>& x) { return OverlapCost(tri(x)); }, theta, 1e-6);
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(analytic[i], numeric[i], 1e-5 * (1 + std::abs(numeric[i])));
+    const double j = problem.EvaluateWithGradient(theta, &analytic);
+    EXPECT_NEAR(j, problem.Evaluate(theta), 1e-12);
+    numeric = NumericGradient(
+        [&](const std::vector<double>& x) { return problem.Evaluate(x); }, theta, 1e-7);
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(analytic[i], numeric[i], 1e-4 * (1 + std::abs(numeric[i])));
+  }
+}
+
 TEST(YawCostTest, ProblemCombinesNormalisedTerms) {
   const CameraFrustum camera;
   const testing::UniformOccupancy unknown(0.2);
