@@ -32,9 +32,9 @@ const Scene& GetScene() {
   static const Scene scene = [] {
     Scene s;
     s.world = world_gen::GenerateForest(world_gen::ForestParams{}, 1);
-    s.map = std::make_unique<testing::DenseOccupancy>(testing::ForestMap(
-        s.world.world, Eigen::Vector3d(-12.0, -10.0, 0.0), Eigen::Vector3d(12.0, 10.0, 4.0),
-        kResolution, /*seen_x=*/1.0));
+    s.map = std::make_unique<testing::DenseOccupancy>(
+        testing::ForestMap(s.world.world, Eigen::Vector3d(-12.0, -10.0, 0.0),
+                           Eigen::Vector3d(12.0, 10.0, 4.0), kResolution, /*seen_x=*/1.0));
     s.table = std::make_unique<FrustumCellTable>(CameraFrustum{}, kResolution, 360);
     return s;
   }();

@@ -19,16 +19,14 @@ void DpsoParams::Validate() const {
   CANOPY_REQUIRE(std::isfinite(cognitive) && cognitive >= 0.0,
                  "cognitive must be >= 0, got " << cognitive);
   CANOPY_REQUIRE(std::isfinite(social) && social >= 0.0, "social must be >= 0, got " << social);
-  CANOPY_REQUIRE(std::isfinite(max_velocity) && max_velocity > 0.0 &&
-                     max_velocity <= std::numbers::pi,
-                 "max_velocity must be in (0, pi] rad, got " << max_velocity);
+  CANOPY_REQUIRE(
+      std::isfinite(max_velocity) && max_velocity > 0.0 && max_velocity <= std::numbers::pi,
+      "max_velocity must be in (0, pi] rad, got " << max_velocity);
   CANOPY_REQUIRE(broadcast_every >= 1, "broadcast_every must be >= 1, got " << broadcast_every);
-  CANOPY_REQUIRE(consensus_rounds >= 0,
-                 "consensus_rounds must be >= 0, got " << consensus_rounds);
-  CANOPY_REQUIRE(yaw_encoding == DpsoYawEncoding::kFloat64 ||
-                     yaw_encoding == DpsoYawEncoding::kFloat32,
-                 "yaw_encoding must be kFloat64 or kFloat32, got "
-                     << static_cast<int>(yaw_encoding));
+  CANOPY_REQUIRE(consensus_rounds >= 0, "consensus_rounds must be >= 0, got " << consensus_rounds);
+  CANOPY_REQUIRE(
+      yaw_encoding == DpsoYawEncoding::kFloat64 || yaw_encoding == DpsoYawEncoding::kFloat32,
+      "yaw_encoding must be kFloat64 or kFloat32, got " << static_cast<int>(yaw_encoding));
 }
 
 bool IsBetter(const DpsoCandidate& a, const DpsoCandidate& b) {
@@ -106,8 +104,7 @@ void DpsoAgent::Iterate() {
 bool DpsoAgent::OfferBest(const DpsoCandidate& received) {
   CANOPY_REQUIRE(problem_ != nullptr, "call Initialise first");
   CANOPY_REQUIRE(static_cast<int>(received.theta.size()) == dimension_,
-                 "received theta size " << received.theta.size() << " != dimension "
-                                        << dimension_);
+                 "received theta size " << received.theta.size() << " != dimension " << dimension_);
   CANOPY_REQUIRE(!std::isnan(received.cost), "received cost is NaN");
   if (!IsBetter(received, group_best_)) return false;
   group_best_ = received;
@@ -115,8 +112,7 @@ bool DpsoAgent::OfferBest(const DpsoCandidate& received) {
 }
 
 bool DpsoAgent::ShouldBroadcast(int iteration) const {
-  return (iteration + 1) % params_.broadcast_every == 0 ||
-         iteration + 1 == params_.num_iterations;
+  return (iteration + 1) % params_.broadcast_every == 0 || iteration + 1 == params_.num_iterations;
 }
 
 namespace {
@@ -136,8 +132,8 @@ void Exchange(std::vector<DpsoAgent>& agents, const std::vector<bool>& broadcast
     if (!broadcasting[a]) continue;
     const DpsoCandidate& best = agents[a].GroupBest();
     if (!std::isfinite(best.cost)) continue;
-    DpsoBestMessage message{static_cast<int>(a), best.origin, plan_id, k_index, best.cost,
-                            best.theta};
+    DpsoBestMessage message{static_cast<int>(a), best.origin, plan_id, k_index,
+                            best.cost,           best.theta};
     outgoing.push_back({static_cast<int>(a), SerializeDpsoBest(message, encoding)});
   }
   for (const Outgoing& out : outgoing) {
@@ -169,8 +165,8 @@ bool AllAgree(const std::vector<DpsoAgent>& agents) {
 }  // namespace
 
 DpsoRoundResult RunDpsoRound(std::span<const DpsoObjective* const> problems,
-                             const DpsoParams& params, std::uint64_t plan_id, int k_index,
-                             Rng& rng, const DpsoDeliveryFn& delivered) {
+                             const DpsoParams& params, std::uint64_t plan_id, int k_index, Rng& rng,
+                             const DpsoDeliveryFn& delivered) {
   params.Validate();
   CANOPY_REQUIRE(!problems.empty(), "problems must hold at least one agent");
   CANOPY_REQUIRE(problems.size() <= 65535, "at most 65535 agents, got " << problems.size());
@@ -178,9 +174,9 @@ DpsoRoundResult RunDpsoRound(std::span<const DpsoObjective* const> problems,
   const int dimension = problems.front() != nullptr ? problems.front()->dimension() : 0;
   for (std::size_t a = 0; a < problems.size(); ++a) {
     CANOPY_REQUIRE(problems[a] != nullptr, "problems[" << a << "] is null");
-    CANOPY_REQUIRE(problems[a]->dimension() == dimension,
-                   "problems[" << a << "] dimension " << problems[a]->dimension()
-                               << " != " << dimension);
+    CANOPY_REQUIRE(problems[a]->dimension() == dimension, "problems[" << a << "] dimension "
+                                                                      << problems[a]->dimension()
+                                                                      << " != " << dimension);
   }
   const std::uint64_t seed = rng.NextU64();
   std::vector<DpsoAgent> agents;
@@ -203,8 +199,8 @@ DpsoRoundResult RunDpsoRound(std::span<const DpsoObjective* const> problems,
   // nothing, as no candidate beats the one everybody holds).
   std::fill(broadcasting.begin(), broadcasting.end(), true);
   for (int r = 0; r < params.consensus_rounds && !AllAgree(agents); ++r) {
-    Exchange(agents, broadcasting, plan_id, k_index, params.num_iterations + r,
-             params.yaw_encoding, delivered, &result);
+    Exchange(agents, broadcasting, plan_id, k_index, params.num_iterations + r, params.yaw_encoding,
+             delivered, &result);
     ++result.consensus_rounds_used;
   }
   for (const DpsoAgent& agent : agents) {

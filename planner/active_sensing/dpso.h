@@ -29,13 +29,13 @@ enum class DpsoYawEncoding : std::uint8_t {
 
 /// Parameters of DPSO (Alg. 1, Peng et al.): inertia-weight PSO on the torus [-pi, pi)^n.
 struct DpsoParams {
-  int num_particles = 40;   ///< Particles per UAV's group, >= 1 (paper: 40).
-  int num_iterations = 20;  ///< Iterations of Alg. 1, >= 1 (paper: 20).
-  double inertia = 0.7;     ///< Inertia weight w in v <- w v + ..., [0, 1).
-  double cognitive = 1.5;   ///< c1, pull to the particle's own best, >= 0.
-  double social = 1.5;      ///< c2, pull to the group best, >= 0.
+  int num_particles = 40;     ///< Particles per UAV's group, >= 1 (paper: 40).
+  int num_iterations = 20;    ///< Iterations of Alg. 1, >= 1 (paper: 20).
+  double inertia = 0.7;       ///< Inertia weight w in v <- w v + ..., [0, 1).
+  double cognitive = 1.5;     ///< c1, pull to the particle's own best, >= 0.
+  double social = 1.5;        ///< c2, pull to the group best, >= 0.
   double max_velocity = 1.0;  ///< Per-angle velocity clamp, rad per iteration, (0, pi].
-  int broadcast_every = 1;  ///< Broadcast the group best every this many iterations, >= 1.
+  int broadcast_every = 1;    ///< Broadcast the group best every this many iterations, >= 1.
   /// Flooding rounds after the last iteration in RunDpsoRound, >= 0: every UAV rebroadcasts the
   /// best it holds, and a received better one replaces it. All UAVs end with the same Theta when
   /// the overall best reaches each of them along delivered links within this many rounds (N - 1
@@ -53,7 +53,8 @@ struct DpsoCandidate {
   int origin = -1;  ///< Id of the UAV whose particle group found it; -1 for none.
 };
 
-/// True when `a` ranks strictly before `b`: a.cost < b.cost, or equal costs and a.origin < b.origin.
+/// True when `a` ranks strictly before `b`: a.cost < b.cost, or equal costs and a.origin <
+/// b.origin.
 bool IsBetter(const DpsoCandidate& a, const DpsoCandidate& b);
 
 /// One UAV's particle group over the whole Theta (all N UAVs' yaws), Alg. 1 of Peng et al., with
@@ -120,11 +121,11 @@ using DpsoDeliveryFn = std::function<bool(int from, int to, int step)>;
 /// Outcome of RunDpsoRound.
 struct DpsoRoundResult {
   std::vector<DpsoCandidate> final_best;  ///< Per agent, what it ends with.
-  bool consensus = false;           ///< All agents hold the same Theta (bit-identical).
-  int consensus_rounds_used = 0;    ///< Flooding rounds run (stops once all agree).
-  std::int64_t messages_sent = 0;   ///< Broadcasts x receivers addressed.
+  bool consensus = false;                 ///< All agents hold the same Theta (bit-identical).
+  int consensus_rounds_used = 0;          ///< Flooding rounds run (stops once all agree).
+  std::int64_t messages_sent = 0;         ///< Broadcasts x receivers addressed.
   std::int64_t messages_delivered = 0;
-  std::int64_t bytes_sent = 0;      ///< Serialized bytes per broadcast x receivers addressed.
+  std::int64_t bytes_sent = 0;       ///< Serialized bytes per broadcast x receivers addressed.
   std::int64_t num_evaluations = 0;  ///< Cost evaluations, all agents.
 };
 
@@ -135,7 +136,7 @@ struct DpsoRoundResult {
 /// (the same object for all in a shared map). Agent a's generator: Rng::ForStream(seed, a), seed
 /// one draw of `rng`. For tests, the benchmark and a simulator that exchanges synchronously.
 DpsoRoundResult RunDpsoRound(std::span<const DpsoObjective* const> problems,
-                             const DpsoParams& params, std::uint64_t plan_id, int k_index,
-                             Rng& rng, const DpsoDeliveryFn& delivered);
+                             const DpsoParams& params, std::uint64_t plan_id, int k_index, Rng& rng,
+                             const DpsoDeliveryFn& delivered);
 
 }  // namespace canopy::planner::active_sensing

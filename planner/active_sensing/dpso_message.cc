@@ -21,8 +21,12 @@ void PutLittle(std::vector<std::uint8_t>* out, T value) {
     out->push_back(static_cast<std::uint8_t>((value >> (8 * b)) & 0xFF));
   }
 }
-void PutF64(std::vector<std::uint8_t>* out, double v) { PutLittle(out, std::bit_cast<std::uint64_t>(v)); }
-void PutF32(std::vector<std::uint8_t>* out, float v) { PutLittle(out, std::bit_cast<std::uint32_t>(v)); }
+void PutF64(std::vector<std::uint8_t>* out, double v) {
+  PutLittle(out, std::bit_cast<std::uint64_t>(v));
+}
+void PutF32(std::vector<std::uint8_t>* out, float v) {
+  PutLittle(out, std::bit_cast<std::uint32_t>(v));
+}
 
 template <typename T>
 T GetLittle(std::span<const std::uint8_t> bytes, std::size_t offset) {
@@ -42,8 +46,10 @@ std::size_t DpsoBestMessageSize(int num_yaws, DpsoYawEncoding encoding) {
 }
 
 std::vector<std::uint8_t> SerializeDpsoBest(const DpsoBestMessage& m, DpsoYawEncoding encoding) {
-  CANOPY_REQUIRE(m.sender >= 0 && m.sender <= 65535, "sender must be in [0, 65535], got " << m.sender);
-  CANOPY_REQUIRE(m.origin >= 0 && m.origin <= 65535, "origin must be in [0, 65535], got " << m.origin);
+  CANOPY_REQUIRE(m.sender >= 0 && m.sender <= 65535,
+                 "sender must be in [0, 65535], got " << m.sender);
+  CANOPY_REQUIRE(m.origin >= 0 && m.origin <= 65535,
+                 "origin must be in [0, 65535], got " << m.origin);
   CANOPY_REQUIRE(m.k_index >= 0 && m.k_index <= 65535,
                  "k_index must be in [0, 65535], got " << m.k_index);
   CANOPY_REQUIRE(!m.theta.empty() && m.theta.size() <= 65535,
@@ -113,9 +119,11 @@ DpsoParseResult ParseDpsoBest(std::span<const std::uint8_t> bytes) {
   for (int i = 0; i < num_yaws; ++i) {
     double y = 0.0;
     if (encoding == DpsoYawEncoding::kFloat32) {
-      y = std::bit_cast<float>(GetLittle<std::uint32_t>(bytes, kHeaderSize + 4 * static_cast<std::size_t>(i)));
+      y = std::bit_cast<float>(
+          GetLittle<std::uint32_t>(bytes, kHeaderSize + 4 * static_cast<std::size_t>(i)));
     } else {
-      y = std::bit_cast<double>(GetLittle<std::uint64_t>(bytes, kHeaderSize + 8 * static_cast<std::size_t>(i)));
+      y = std::bit_cast<double>(
+          GetLittle<std::uint64_t>(bytes, kHeaderSize + 8 * static_cast<std::size_t>(i)));
     }
     if (!std::isfinite(y) || std::abs(y) > std::numbers::pi + 1e-6) {
       result.status = DpsoParseStatus::kBadValue;

@@ -33,12 +33,12 @@ std::size_t DpsoBestMessageSize(int num_yaws, DpsoYawEncoding encoding);
 
 enum class DpsoParseStatus {
   kOk,
-  kTooShort,       ///< Fewer bytes than the header.
+  kTooShort,  ///< Fewer bytes than the header.
   kBadMagic,
   kBadVersion,
   kBadEncoding,
-  kSizeMismatch,   ///< Byte count differs from what the header announces.
-  kBadValue,       ///< N = 0, a non-finite cost or yaw, or a yaw outside [-pi, pi].
+  kSizeMismatch,  ///< Byte count differs from what the header announces.
+  kBadValue,      ///< N = 0, a non-finite cost or yaw, or a yaw outside [-pi, pi].
 };
 
 struct DpsoParseResult {

@@ -124,9 +124,9 @@ std::array<Eigen::Vector2d, 3> CounterClockwise(const FovTriangle& t) {
 
 FovTriangle MakeFovTriangle(const Eigen::Vector2d& p_W, double yaw, double horizontal_fov,
                             double max_depth) {
-  CANOPY_REQUIRE(std::isfinite(horizontal_fov) && horizontal_fov > 0.0 &&
-                     horizontal_fov < std::numbers::pi,
-                 "horizontal_fov must be in (0, pi) rad, got " << horizontal_fov);
+  CANOPY_REQUIRE(
+      std::isfinite(horizontal_fov) && horizontal_fov > 0.0 && horizontal_fov < std::numbers::pi,
+      "horizontal_fov must be in (0, pi) rad, got " << horizontal_fov);
   CANOPY_REQUIRE(std::isfinite(max_depth) && max_depth > 0.0,
                  "max_depth must be > 0 m, got " << max_depth);
   const double half = 0.5 * horizontal_fov;
@@ -145,12 +145,12 @@ double IntersectionArea(const FovTriangle& a, const FovTriangle& b) {
   // Cheap rejection: the triangles lie in the discs about their centroids through the vertices.
   const Eigen::Vector2d ca = (a.apex_W + a.right_W + a.left_W) / 3.0;
   const Eigen::Vector2d cb = (b.apex_W + b.right_W + b.left_W) / 3.0;
-  const double ra = std::sqrt(std::max({(a.apex_W - ca).squaredNorm(),
-                                        (a.right_W - ca).squaredNorm(),
-                                        (a.left_W - ca).squaredNorm()}));
-  const double rb = std::sqrt(std::max({(b.apex_W - cb).squaredNorm(),
-                                        (b.right_W - cb).squaredNorm(),
-                                        (b.left_W - cb).squaredNorm()}));
+  const double ra =
+      std::sqrt(std::max({(a.apex_W - ca).squaredNorm(), (a.right_W - ca).squaredNorm(),
+                          (a.left_W - ca).squaredNorm()}));
+  const double rb =
+      std::sqrt(std::max({(b.apex_W - cb).squaredNorm(), (b.right_W - cb).squaredNorm(),
+                          (b.left_W - cb).squaredNorm()}));
   if ((ca - cb).norm() > ra + rb) return 0.0;
   SmallPolygon p0;
   p0.n = 3;

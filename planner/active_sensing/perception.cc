@@ -31,9 +31,9 @@ double CameraFrustum::VerticalFov() const {
 }
 
 void CameraFrustum::Validate() const {
-  CANOPY_REQUIRE(std::isfinite(horizontal_fov) && horizontal_fov > 0.0 &&
-                     horizontal_fov < std::numbers::pi,
-                 "horizontal_fov must be in (0, pi) rad, got " << horizontal_fov);
+  CANOPY_REQUIRE(
+      std::isfinite(horizontal_fov) && horizontal_fov > 0.0 && horizontal_fov < std::numbers::pi,
+      "horizontal_fov must be in (0, pi) rad, got " << horizontal_fov);
   CANOPY_REQUIRE(std::isfinite(aspect_ratio) && aspect_ratio > 0.0,
                  "aspect_ratio must be > 0, got " << aspect_ratio);
   CANOPY_REQUIRE(std::isfinite(max_depth) && max_depth > 0.0,
@@ -48,8 +48,7 @@ double CellEntropy(double p) {
   return h;
 }
 
-FrustumCellTable::FrustumCellTable(const CameraFrustum& camera, double resolution,
-                                   int num_yaw_bins)
+FrustumCellTable::FrustumCellTable(const CameraFrustum& camera, double resolution, int num_yaw_bins)
     : camera_(camera), resolution_(resolution), num_yaw_bins_(num_yaw_bins) {
   camera.Validate();
   CANOPY_REQUIRE(std::isfinite(resolution) && resolution > 0.0,
@@ -58,9 +57,8 @@ FrustumCellTable::FrustumCellTable(const CameraFrustum& camera, double resolutio
                  "num_yaw_bins must be in [8, 65535], got " << num_yaw_bins);
   const int nh = HorizontalSteps(camera, resolution);
   const int nv = VerticalSteps(camera, resolution);
-  CANOPY_REQUIRE(nh < 32000 && nv < 32000,
-                 "max_depth / resolution too large for the table: " << camera.max_depth << " / "
-                                                                    << resolution);
+  CANOPY_REQUIRE(nh < 32000 && nv < 32000, "max_depth / resolution too large for the table: "
+                                               << camera.max_depth << " / " << resolution);
   bin_width_ = kTwoPi / num_yaw_bins;
   const int num_bins = num_yaw_bins;
   std::vector<double> cos_bin(static_cast<std::size_t>(num_bins));
@@ -82,8 +80,7 @@ FrustumCellTable::FrustumCellTable(const CameraFrustum& camera, double resolutio
       const double dx = i * resolution;
       const double dy = j * resolution;
       const double bearing = std::atan2(dy, dx);
-      const int centre =
-          static_cast<int>(std::floor((bearing + std::numbers::pi) / bin_width_));
+      const int centre = static_cast<int>(std::floor((bearing + std::numbers::pi) / bin_width_));
       for (int l = -nv; l <= nv; ++l) {
         const double dz = l * resolution;
         Cell cell;
@@ -145,9 +142,7 @@ FrustumCellTable::FrustumCellTable(const CameraFrustum& camera, double resolutio
   mean_cells_per_bin_ = sum / num_bins;
 }
 
-double FrustumCellTable::BinYaw(int g) const {
-  return -std::numbers::pi + (g + 0.5) * bin_width_;
-}
+double FrustumCellTable::BinYaw(int g) const { return -std::numbers::pi + (g + 0.5) * bin_width_; }
 
 PerceptionCache::PerceptionCache(std::vector<double> bin_values) : values_(std::move(bin_values)) {
   CANOPY_REQUIRE(values_.size() >= 2, "bin_values needs >= 2 bins, got " << values_.size());

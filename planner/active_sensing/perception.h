@@ -57,10 +57,10 @@ class FrustumCellTable {
   /// A vertical stack of lattice offsets (i, j, l_begin .. l_begin + l_count - 1) that are inside
   /// at the same yaw bins: the runs of bins [begin, end).
   struct Cell {
-    std::int16_t i = 0, j = 0;     ///< Horizontal offset in lattice steps (x, y).
-    std::int16_t l_begin = 0;      ///< Lowest vertical offset in lattice steps.
-    std::uint16_t l_count = 1;     ///< Number of stacked offsets, >= 1.
-    std::uint16_t num_runs = 0;    ///< 1 to kMaxRuns.
+    std::int16_t i = 0, j = 0;   ///< Horizontal offset in lattice steps (x, y).
+    std::int16_t l_begin = 0;    ///< Lowest vertical offset in lattice steps.
+    std::uint16_t l_count = 1;   ///< Number of stacked offsets, >= 1.
+    std::uint16_t num_runs = 0;  ///< 1 to kMaxRuns.
     std::uint16_t begin[3] = {0, 0, 0};
     std::uint16_t end[3] = {0, 0, 0};
   };

@@ -137,8 +137,8 @@ YawCostProblem::YawCostProblem(std::vector<Eigen::Vector3d> p_C_W, VelocityHeadi
   CANOPY_REQUIRE(n >= 1, "p_C_W must hold at least one UAV");
   CANOPY_REQUIRE(headings_.heading.size() == n && headings_.active.size() == n,
                  "headings size " << headings_.heading.size() << " != " << n);
-  CANOPY_REQUIRE(previous_yaw_.size() == n, "previous_yaw size " << previous_yaw_.size()
-                                                                 << " != " << n);
+  CANOPY_REQUIRE(previous_yaw_.size() == n,
+                 "previous_yaw size " << previous_yaw_.size() << " != " << n);
   CANOPY_REQUIRE(caches_.size() == n, "caches size " << caches_.size() << " != " << n);
   for (std::size_t i = 0; i < n; ++i) {
     CANOPY_REQUIRE(p_C_W_[i].allFinite(), "p_C_W[" << i << "] must be finite");
@@ -147,8 +147,8 @@ YawCostProblem::YawCostProblem(std::vector<Eigen::Vector3d> p_C_W, VelocityHeadi
   }
   CANOPY_REQUIRE(std::isfinite(mean_frustum_cells) && mean_frustum_cells > 0.0,
                  "mean_frustum_cells must be > 0, got " << mean_frustum_cells);
-  overlap_scale_ = 1.0 / (0.5 * camera_.max_depth * camera_.max_depth *
-                          std::sin(camera_.horizontal_fov));
+  overlap_scale_ =
+      1.0 / (0.5 * camera_.max_depth * camera_.max_depth * std::sin(camera_.horizontal_fov));
   perception_scale_ = 1.0 / (mean_frustum_cells * std::numbers::ln2);
 }
 
@@ -191,8 +191,8 @@ double YawCostProblem::EvaluateWithGradient(std::span<const double> theta,
   const double l3 = weights_.perception * perception_scale_;
   gradient->assign(theta.size(), 0.0);
   for (std::size_t i = 0; i < theta.size(); ++i) {
-    (*gradient)[i] = l1 * g_ol[i] + weights_.velocity * g_v[i] - l3 * g_pv[i] +
-                     weights_.smoothness * g_s[i];
+    (*gradient)[i] =
+        l1 * g_ol[i] + weights_.velocity * g_v[i] - l3 * g_pv[i] + weights_.smoothness * g_s[i];
   }
   return l1 * f_ol + weights_.velocity * f_v - l3 * f_pv + weights_.smoothness * f_s;
 }

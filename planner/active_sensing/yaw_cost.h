@@ -15,9 +15,9 @@ namespace canopy::planner::active_sensing {
 /// - f_ol / A: A = one FOV triangle's area, so 1 = one full triangle of overlap (ordered pairs:
 ///   two identical triangles give 2);
 /// - f_v, f_s: rad^2 as they are;
-/// - f_pv / (n ln 2): n = FrustumCellTable::MeanCellsInFrustum, so 1 = one frustum of unknown cells.
-/// With these, turning one UAV by 30 deg costs 0.27 rad^2 of f_v, and the same turn typically
-/// changes f_ol / A and f_pv / (n ln 2) by 0.1 to 1.
+/// - f_pv / (n ln 2): n = FrustumCellTable::MeanCellsInFrustum, so 1 = one frustum of unknown
+/// cells. With these, turning one UAV by 30 deg costs 0.27 rad^2 of f_v, and the same turn
+/// typically changes f_ol / A and f_pv / (n ln 2) by 0.1 to 1.
 struct YawCostWeights {
   double overlap = 1.0;     ///< l1, per triangle area of overlap (normalised f_ol), >= 0.
   double velocity = 0.5;    ///< l2, per rad^2 of f_v, >= 0.

@@ -19,13 +19,13 @@ void YawPlanRequest::Validate() const {
   for (std::size_t k = 0; k < m; ++k) {
     CANOPY_REQUIRE(std::isfinite(times[k]), "times[" << k << "] is not finite");
     if (k > 0) {
-      CANOPY_REQUIRE(times[k] > times[k - 1], "times must increase: times[" << k << "] = "
-                                                                          << times[k]);
+      CANOPY_REQUIRE(times[k] > times[k - 1],
+                     "times must increase: times[" << k << "] = " << times[k]);
     }
-    CANOPY_REQUIRE(p_W[k].size() == n, "p_W[" << k << "] has " << p_W[k].size() << " UAVs, "
-                                              << n << " expected");
-    CANOPY_REQUIRE(v_W[k].size() == n, "v_W[" << k << "] has " << v_W[k].size() << " UAVs, "
-                                              << n << " expected");
+    CANOPY_REQUIRE(p_W[k].size() == n,
+                   "p_W[" << k << "] has " << p_W[k].size() << " UAVs, " << n << " expected");
+    CANOPY_REQUIRE(v_W[k].size() == n,
+                   "v_W[" << k << "] has " << v_W[k].size() << " UAVs, " << n << " expected");
     for (std::size_t i = 0; i < n; ++i) {
       CANOPY_REQUIRE(p_W[k][i].allFinite(), "p_W[" << k << "][" << i << "] is not finite");
       CANOPY_REQUIRE(v_W[k][i].allFinite(), "v_W[" << k << "][" << i << "] is not finite");
@@ -49,8 +49,8 @@ YawCostProblem MakeYawCostProblem(const YawPlanRequest& request, int k,
   request.Validate();
   config.Validate();
   CANOPY_REQUIRE(request.map != nullptr, "request.map is null");
-  CANOPY_REQUIRE(k >= 0 && k < request.num_times(), "k = " << k << " outside [0, "
-                                                           << request.num_times() << ")");
+  CANOPY_REQUIRE(k >= 0 && k < request.num_times(),
+                 "k = " << k << " outside [0, " << request.num_times() << ")");
   CANOPY_REQUIRE(static_cast<int>(previous_yaw.size()) == request.num_agents(),
                  "previous_yaw size " << previous_yaw.size() << " != " << request.num_agents());
   const CameraFrustum& c = table.camera();
@@ -71,9 +71,8 @@ YawCostProblem MakeYawCostProblem(const YawPlanRequest& request, int k,
 }
 
 YawPlan PlanYawsDpso(const YawPlanRequest& request, const YawPlannerConfig& config,
-                     const FrustumCellTable& table, int num_agents, std::uint64_t plan_id,
-                     Rng& rng, const DpsoDeliveryFn& delivered,
-                     std::vector<DpsoRoundResult>* rounds) {
+                     const FrustumCellTable& table, int num_agents, std::uint64_t plan_id, Rng& rng,
+                     const DpsoDeliveryFn& delivered, std::vector<DpsoRoundResult>* rounds) {
   CANOPY_REQUIRE(num_agents >= 1, "num_agents must be >= 1, got " << num_agents);
   if (rounds != nullptr) rounds->clear();
   YawPlan plan;

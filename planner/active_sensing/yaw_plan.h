@@ -32,11 +32,12 @@ struct YawPlanRequest {
 
 /// Settings of the DPSO yaw planner.
 struct YawPlannerConfig {
-  DpsoParams dpso;           ///< Particle swarm and exchange settings.
-  YawCostWeights weights;    ///< Eq. (4) weights.
-  double min_speed = 0.1;    ///< Below this horizontal speed f_v ignores a UAV, m/s, >= 0.
-  bool use_boost_overlap = false;  ///< f_ol by Boost.Geometry (the paper's way) instead of clipping.
-  void Validate() const;     ///< Throws std::invalid_argument naming the bad field.
+  DpsoParams dpso;         ///< Particle swarm and exchange settings.
+  YawCostWeights weights;  ///< Eq. (4) weights.
+  double min_speed = 0.1;  ///< Below this horizontal speed f_v ignores a UAV, m/s, >= 0.
+  bool use_boost_overlap =
+      false;              ///< f_ol by Boost.Geometry (the paper's way) instead of clipping.
+  void Validate() const;  ///< Throws std::invalid_argument naming the bad field.
 };
 
 /// Yaw of every UAV at the plan's times.
@@ -58,8 +59,8 @@ YawCostProblem MakeYawCostProblem(const YawPlanRequest& request, int k,
 /// Throws std::invalid_argument on a bad request or config, a missing map or a table whose camera
 /// or resolution differs from the request's and the map's.
 YawPlan PlanYawsDpso(const YawPlanRequest& request, const YawPlannerConfig& config,
-                     const FrustumCellTable& table, int num_agents, std::uint64_t plan_id,
-                     Rng& rng, const DpsoDeliveryFn& delivered,
+                     const FrustumCellTable& table, int num_agents, std::uint64_t plan_id, Rng& rng,
+                     const DpsoDeliveryFn& delivered,
                      std::vector<DpsoRoundResult>* rounds = nullptr);
 
 /// The paper's baseline "velocity-direction-consistency" policy: yaw = velocity heading at each

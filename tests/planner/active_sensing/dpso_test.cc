@@ -39,10 +39,10 @@ class TorusRastrigin final : public DpsoObjective {
 // Deterministic i.i.d. loss per (from, to, step).
 DpsoDeliveryFn Lossy(double loss, std::uint64_t seed) {
   return [loss, seed](int from, int to, int step) {
-    const std::uint64_t key = Rng::SplitMix64(
-        seed ^ Rng::SplitMix64(static_cast<std::uint64_t>(from) * 1000003ULL +
-                               static_cast<std::uint64_t>(to) * 7919ULL +
-                               static_cast<std::uint64_t>(step) * 104729ULL));
+    const std::uint64_t key =
+        Rng::SplitMix64(seed ^ Rng::SplitMix64(static_cast<std::uint64_t>(from) * 1000003ULL +
+                                               static_cast<std::uint64_t>(to) * 7919ULL +
+                                               static_cast<std::uint64_t>(step) * 104729ULL));
     return static_cast<double>(key >> 11) * 0x1.0p-53 >= loss;
   };
 }
@@ -79,8 +79,8 @@ TEST(DpsoTest, FindsTheGlobalMinimumOfAMultimodalTorusFunction) {
   const std::vector<const DpsoObjective*> problems(4, &f);
   for (std::uint64_t seed : {1u, 2u, 3u}) {
     Rng rng(seed);
-    const DpsoRoundResult r = RunDpsoRound(problems, DpsoParams{}, 1, 0, rng,
-                                           [](int, int, int) { return true; });
+    const DpsoRoundResult r =
+        RunDpsoRound(problems, DpsoParams{}, 1, 0, rng, [](int, int, int) { return true; });
     ASSERT_TRUE(r.consensus);
     const DpsoCandidate& best = r.final_best.front();
     EXPECT_LT(best.cost, 0.02) << "seed " << seed;

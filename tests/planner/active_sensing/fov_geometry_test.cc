@@ -43,7 +43,8 @@ TEST(FovGeometryTest, IdenticalTrianglesOverlapByTheirFullArea) {
 
 TEST(FovGeometryTest, DisjointTrianglesOverlapByZero) {
   const FovTriangle a = RightTriangle(Eigen::Vector2d::Zero(), 0.0);
-  const FovTriangle b = RightTriangle(Eigen::Vector2d(0.0, 0.0), kPi);  // Looking back: touches at apex.
+  const FovTriangle b =
+      RightTriangle(Eigen::Vector2d(0.0, 0.0), kPi);  // Looking back: touches at apex.
   const FovTriangle c = RightTriangle(Eigen::Vector2d(10.0, 0.0), 0.0);
   EXPECT_NEAR(IntersectionArea(a, b), 0.0, 1e-12);
   EXPECT_NEAR(IntersectionAreaBoost(a, b), 0.0, 1e-12);
@@ -72,12 +73,12 @@ TEST(FovGeometryTest, ClippingAgreesWithBoostOnRandomTriangles) {
   Rng rng(7);
   int overlapping = 0;
   for (int n = 0; n < 2000; ++n) {
-    const FovTriangle a = MakeFovTriangle(Eigen::Vector2d(rng.Uniform(-3, 3), rng.Uniform(-3, 3)),
-                                          rng.Uniform(-kPi, kPi), rng.Uniform(0.2, 2.5),
-                                          rng.Uniform(0.5, 6.0));
-    const FovTriangle b = MakeFovTriangle(Eigen::Vector2d(rng.Uniform(-3, 3), rng.Uniform(-3, 3)),
-                                          rng.Uniform(-kPi, kPi), rng.Uniform(0.2, 2.5),
-                                          rng.Uniform(0.5, 6.0));
+    const FovTriangle a =
+        MakeFovTriangle(Eigen::Vector2d(rng.Uniform(-3, 3), rng.Uniform(-3, 3)),
+                        rng.Uniform(-kPi, kPi), rng.Uniform(0.2, 2.5), rng.Uniform(0.5, 6.0));
+    const FovTriangle b =
+        MakeFovTriangle(Eigen::Vector2d(rng.Uniform(-3, 3), rng.Uniform(-3, 3)),
+                        rng.Uniform(-kPi, kPi), rng.Uniform(0.2, 2.5), rng.Uniform(0.5, 6.0));
     const double boost = IntersectionAreaBoost(a, b);
     // Tolerance: Boost's integer rescaling (see HandComputedPartialOverlaps).
     EXPECT_NEAR(IntersectionArea(a, b), boost, 1e-5) << "case " << n;
@@ -100,8 +101,8 @@ TEST(FovGeometryTest, OverlapYawGradientMatchesCentralDifferences) {
     };
     double da = 0.0;
     double db = 0.0;
-    const double value = IntersectionAreaAndYawGradient(MakeFovTriangle(pa, ya, fov, 5.0),
-                                                        MakeFovTriangle(pb, yb, fov, 5.0), &da, &db);
+    const double value = IntersectionAreaAndYawGradient(
+        MakeFovTriangle(pa, ya, fov, 5.0), MakeFovTriangle(pb, yb, fov, 5.0), &da, &db);
     EXPECT_NEAR(value, area(ya, yb), 1e-12);
     if (value < 1e-3) continue;
     const double h = 1e-6;

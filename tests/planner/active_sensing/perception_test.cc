@@ -45,9 +45,9 @@ TEST(PerceptionTest, InFrustumMatchesGeometry) {
   EXPECT_TRUE(InFrustum(2.0, 0.0, 0.0, 1.0, 0.0, 5.0, tan_h, tan_v));
   EXPECT_FALSE(InFrustum(-2.0, 0.0, 0.0, 1.0, 0.0, 5.0, tan_h, tan_v));
   EXPECT_FALSE(InFrustum(5.1, 0.0, 0.0, 1.0, 0.0, 5.0, tan_h, tan_v));
-  EXPECT_FALSE(InFrustum(2.0, 1.2, 0.0, 1.0, 0.0, 5.0, tan_h, tan_v));   // 1.2 > 2 tan 30 = 1.155
+  EXPECT_FALSE(InFrustum(2.0, 1.2, 0.0, 1.0, 0.0, 5.0, tan_h, tan_v));  // 1.2 > 2 tan 30 = 1.155
   EXPECT_TRUE(InFrustum(2.0, 1.1, 0.0, 1.0, 0.0, 5.0, tan_h, tan_v));
-  EXPECT_FALSE(InFrustum(2.0, 0.0, 0.9, 1.0, 0.0, 5.0, tan_h, tan_v));   // 0.9 > 0.866
+  EXPECT_FALSE(InFrustum(2.0, 0.0, 0.9, 1.0, 0.0, 5.0, tan_h, tan_v));  // 0.9 > 0.866
   // Yawed by 90 deg: +y is ahead.
   EXPECT_TRUE(InFrustum(0.0, 2.0, 0.0, 0.0, 1.0, 5.0, tan_h, tan_v));
   EXPECT_FALSE(InFrustum(2.0, 0.0, 0.0, 0.0, 1.0, 5.0, tan_h, tan_v));
@@ -63,8 +63,8 @@ TEST(PerceptionTest, AllUnknownFrustumEntropyIsCellsTimesLn2) {
   // The frustum volume 4/3 D^3 tan(h/2) tan(v/2) over the cell volume.
   const double tan_h = std::tan(0.5 * camera.horizontal_fov);
   const double tan_v = std::tan(0.5 * camera.VerticalFov());
-  const double expected_cells = 4.0 / 3.0 * std::pow(camera.max_depth, 3) * tan_h * tan_v /
-                                (res * res * res);
+  const double expected_cells =
+      4.0 / 3.0 * std::pow(camera.max_depth, 3) * tan_h * tan_v / (res * res * res);
   for (int g : {0, 17, 90, 179, 180, 271, 359}) {
     int cells = 0;
     const double direct = DirectPerceptionValue(unknown, camera, p, table.BinYaw(g), &cells);
@@ -86,8 +86,8 @@ TEST(PerceptionTest, CacheEqualsDirectComputationAtBinYaws) {
   forest.goal_W = Eigen::Vector3d(10.0, 0.0, 1.0);
   const world_gen::GeneratedWorld world = world_gen::GenerateForest(forest, 3);
   const double res = 0.1;
-  testing::DenseOccupancy map = testing::ForestMap(
-      world.world, Eigen::Vector3d(-9.0, -9.0, 0.0), Eigen::Vector3d(9.0, 9.0, 3.0), res, 0.5);
+  testing::DenseOccupancy map = testing::ForestMap(world.world, Eigen::Vector3d(-9.0, -9.0, 0.0),
+                                                   Eigen::Vector3d(9.0, 9.0, 3.0), res, 0.5);
   Rng rng(11);
   for (int n = 0; n < 2000; ++n) {
     map.Set(static_cast<int>(rng.UniformIndex(static_cast<std::uint64_t>(map.size(0)))),

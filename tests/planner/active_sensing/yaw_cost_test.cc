@@ -89,8 +89,8 @@ TEST(YawCostTest, GradientsMatchCentralDifferences) {
     for (double& t : theta) t = rng.Uniform(-kPi, kPi);
     std::vector<double> analytic;
     VelocityCost(theta, h, &analytic);
-    auto numeric = NumericGradient(
-        [&](const std::vector<double>& x) { return VelocityCost(x, h); }, theta, 1e-6);
+    auto numeric = NumericGradient([&](const std::vector<double>& x) { return VelocityCost(x, h); },
+                                   theta, 1e-6);
     for (int i = 0; i < 3; ++i) EXPECT_NEAR(analytic[i], numeric[i], 1e-6);
     SmoothnessCost(theta, previous, &analytic);
     numeric = NumericGradient(
@@ -100,7 +100,8 @@ TEST(YawCostTest, GradientsMatchCentralDifferences) {
     PerceptionCost(theta, caches, &analytic);
     numeric = NumericGradient(
         [&](const std::vector<double>& x) { return PerceptionCost(x, caches); }, theta, 1e-7);
-    for (int i = 0; i < 3; ++i) EXPECT_NEAR(analytic[i], numeric[i], 1e-4 * (1 + std::abs(numeric[i])));
+    for (int i = 0; i < 3; ++i)
+      EXPECT_NEAR(analytic[i], numeric[i], 1e-4 * (1 + std::abs(numeric[i])));
   }
 }
 
@@ -131,12 +132,14 @@ TEST(YawCostTest, OverlapAndTotalGradientsMatchCentralDifferences) {
     EXPECT_NEAR(f_ol, OverlapCost(tri(theta)), 1e-12);
     auto numeric = NumericGradient(
         [&](const std::vector<double>& x) { return OverlapCost(tri(x)); }, theta, 1e-6);
-    for (int i = 0; i < 3; ++i) EXPECT_NEAR(analytic[i], numeric[i], 1e-5 * (1 + std::abs(numeric[i])));
+    for (int i = 0; i < 3; ++i)
+      EXPECT_NEAR(analytic[i], numeric[i], 1e-5 * (1 + std::abs(numeric[i])));
     const double j = problem.EvaluateWithGradient(theta, &analytic);
     EXPECT_NEAR(j, problem.Evaluate(theta), 1e-12);
-    numeric = NumericGradient(
-        [&](const std::vector<double>& x) { return problem.Evaluate(x); }, theta, 1e-7);
-    for (int i = 0; i < 3; ++i) EXPECT_NEAR(analytic[i], numeric[i], 1e-4 * (1 + std::abs(numeric[i])));
+    numeric = NumericGradient([&](const std::vector<double>& x) { return problem.Evaluate(x); },
+                              theta, 1e-7);
+    for (int i = 0; i < 3; ++i)
+      EXPECT_NEAR(analytic[i], numeric[i], 1e-4 * (1 + std::abs(numeric[i])));
   }
 }
 

@@ -59,7 +59,7 @@ TEST(YawPlanTest, VelocityYawPlanFollowsHeadingAndHoldsWhenSlow) {
   r.v_W[0][1] = Eigen::Vector3d(0.0, 1.0, 0.0);
   r.v_W[0][3] = Eigen::Vector3d(0.05, 0.0, 0.0);  // Slow: hold the current yaw.
   r.v_W[1][3] = Eigen::Vector3d(-1.0, -1e-9, 0.0);
-  r.v_W[2][3] = Eigen::Vector3d(0.0, 0.0, 2.0);   // Climbing only: hold.
+  r.v_W[2][3] = Eigen::Vector3d(0.0, 0.0, 2.0);  // Climbing only: hold.
   const YawPlan plan = VelocityYawPlan(r, 0.1);
   ASSERT_EQ(plan.yaw.size(), 3u);
   EXPECT_NEAR(plan.yaw[0][0], 0.0, 1e-12);
