@@ -5,6 +5,7 @@
 #include <benchmark/benchmark.h>
 
 #include <chrono>
+#include <ctime>
 #include <memory>
 #include <vector>
 
@@ -66,6 +67,14 @@ double Ms(std::chrono::steady_clock::duration d) {
   return std::chrono::duration<double, std::milli>(d).count();
 }
 
+// This thread's CPU time, ms: what the call costs on a core of its own, whatever the load of a
+// shared machine (the "ms" counters are wall time).
+double ThreadCpuMs() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
+}
+
 // Note: benchmark::DoNotOptimize(double&) corrupts the value with GCC 12 at -O3 ("+m,r" on an
 // xmm value), so results are kept alive through counters instead.
 
@@ -79,9 +88,11 @@ void BM_Dpso(benchmark::State& state, bool use_boost) {
   config.use_boost_overlap = use_boost;
   Rng rng(1);
   double total_ms = 0.0;
+  double cpu_ms = 0.0;
   double cost = 0.0;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = ThreadCpuMs();
     const YawCostProblem problem =
         MakeYawCostProblem(request, 0, request.current_yaw, config, *scene.table);
     DpsoAgent agent(0, config.dpso);
@@ -89,8 +100,10 @@ void BM_Dpso(benchmark::State& state, bool use_boost) {
     for (int it = 0; it < config.dpso.num_iterations; ++it) agent.Iterate();
     cost = agent.GroupBest().cost;
     total_ms += Ms(std::chrono::steady_clock::now() - t0);
+    cpu_ms += ThreadCpuMs() - c0;
   }
   state.counters["ms"] = total_ms / static_cast<double>(state.iterations());
+  state.counters["cpu_ms"] = cpu_ms / static_cast<double>(state.iterations());
   state.counters["cost"] = cost;
 }
 void BM_Dpso_Clip(benchmark::State& state) { BM_Dpso(state, false); }
@@ -102,15 +115,19 @@ void BM_Dpso_PerceptionCache(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const YawPlanRequest request = Request(n, 1, scene.map.get());
   double total_ms = 0.0;
+  double cpu_ms = 0.0;
   double value = 0.0;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = ThreadCpuMs();
     for (const Eigen::Vector3d& p : request.p_W[0]) {
       value += BuildPerceptionCache(*scene.table, *scene.map, p).BinValue(0);
     }
     total_ms += Ms(std::chrono::steady_clock::now() - t0);
+    cpu_ms += ThreadCpuMs() - c0;
   }
   state.counters["ms"] = total_ms / static_cast<double>(state.iterations());
+  state.counters["cpu_ms"] = cpu_ms / static_cast<double>(state.iterations());
   state.counters["cells_per_uav"] = static_cast<double>(scene.table->num_offsets());
   state.counters["stacks_per_uav"] = static_cast<double>(scene.table->cells().size());
   state.counters["value"] = value / static_cast<double>(state.iterations());
@@ -119,14 +136,18 @@ void BM_Dpso_PerceptionCache(benchmark::State& state) {
 // The one-off frustum table (per camera and map resolution).
 void BM_Dpso_FrustumTable(benchmark::State& state) {
   double total_ms = 0.0;
+  double cpu_ms = 0.0;
   double stacks = 0.0;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = ThreadCpuMs();
     const FrustumCellTable table(CameraFrustum{}, kResolution, 360);
     stacks = static_cast<double>(table.cells().size());
     total_ms += Ms(std::chrono::steady_clock::now() - t0);
+    cpu_ms += ThreadCpuMs() - c0;
   }
   state.counters["ms"] = total_ms / static_cast<double>(state.iterations());
+  state.counters["cpu_ms"] = cpu_ms / static_cast<double>(state.iterations());
   state.counters["stacks"] = stacks;
 }
 
@@ -138,15 +159,19 @@ void BM_YawPlan(benchmark::State& state) {
   const YawPlannerConfig config;
   Rng rng(2);
   double total_ms = 0.0;
+  double cpu_ms = 0.0;
   double cost = 0.0;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = ThreadCpuMs();
     const YawPlan plan = PlanYawsDpso(request, config, *scene.table, /*num_agents=*/1, 1, rng,
                                       [](int, int, int) { return true; });
     cost = plan.cost;
     total_ms += Ms(std::chrono::steady_clock::now() - t0);
+    cpu_ms += ThreadCpuMs() - c0;
   }
   state.counters["ms"] = total_ms / static_cast<double>(state.iterations());
+  state.counters["cpu_ms"] = cpu_ms / static_cast<double>(state.iterations());
   state.counters["cost"] = cost;
 }
 
@@ -158,10 +183,12 @@ void BM_Dpso_Round(benchmark::State& state) {
   const YawPlannerConfig config;
   Rng rng(3);
   double total_ms = 0.0;
+  double cpu_ms = 0.0;
   double bytes = 0.0;
   double cost = 0.0;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = ThreadCpuMs();
     const YawCostProblem problem =
         MakeYawCostProblem(request, 0, request.current_yaw, config, *scene.table);
     const std::vector<const DpsoObjective*> problems(static_cast<std::size_t>(n), &problem);
@@ -170,8 +197,10 @@ void BM_Dpso_Round(benchmark::State& state) {
     bytes = static_cast<double>(r.bytes_sent) / n;
     cost = r.final_best.front().cost;
     total_ms += Ms(std::chrono::steady_clock::now() - t0);
+    cpu_ms += ThreadCpuMs() - c0;
   }
   state.counters["ms"] = total_ms / static_cast<double>(state.iterations());
+  state.counters["cpu_ms"] = cpu_ms / static_cast<double>(state.iterations());
   state.counters["bytes_per_uav"] = bytes;
   state.counters["cost"] = cost;
 }

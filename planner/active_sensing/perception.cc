@@ -24,6 +24,31 @@ int VerticalSteps(const CameraFrustum& camera, double resolution) {
          1;
 }
 
+// Remembers the entropy of the last few distinct probabilities: a map holds few distinct values
+// (unknown, clamped free, clamped occupied), so most cells skip the two logarithms.
+class EntropyMemo {
+ public:
+  double operator()(double p) {
+    if (p == p_[next_]) return h_[next_];  // Most cells repeat the previous one's value.
+    for (int k = 0; k < kSize; ++k) {
+      if (p_[k] == p) {
+        next_ = k;
+        return h_[k];
+      }
+    }
+    next_ = (next_ + 1) % kSize;
+    p_[next_] = p;
+    h_[next_] = CellEntropy(p);
+    return h_[next_];
+  }
+
+ private:
+  static constexpr int kSize = 4;
+  double p_[kSize] = {-1.0, -1.0, -1.0, -1.0};  // No probability equals -1.
+  double h_[kSize] = {0.0, 0.0, 0.0, 0.0};
+  int next_ = 0;
+};
+
 }  // namespace
 
 double CameraFrustum::VerticalFov() const {
@@ -173,21 +198,14 @@ PerceptionCache BuildPerceptionCache(const FrustumCellTable& table, const Occupa
                  "map resolution " << map.resolution() << " m differs from the table's " << res);
   const int num_bins = table.num_yaw_bins();
   std::vector<double> diff(static_cast<std::size_t>(num_bins) + 1, 0.0);
-  // Consecutive cells are vertical neighbours and mostly share a probability: memoise.
-  double last_p = std::numeric_limits<double>::quiet_NaN();
-  double last_h = 0.0;
+  EntropyMemo entropy;
   for (const FrustumCellTable::Cell& cell : table.cells()) {
     // The same query points as DirectPerceptionValue: p_C + (i res, j res, l res).
     Eigen::Vector3d p_W(p_C_W.x() + cell.i * res, p_C_W.y() + cell.j * res, 0.0);
     double stack_entropy = 0.0;
     for (int l = cell.l_begin; l < cell.l_begin + cell.l_count; ++l) {
       p_W.z() = p_C_W.z() + l * res;
-      const double p = map.OccupancyProbability(p_W);
-      if (p != last_p) {
-        last_p = p;
-        last_h = CellEntropy(p);
-      }
-      stack_entropy += last_h;
+      stack_entropy += entropy(map.OccupancyProbability(p_W));
     }
     if (stack_entropy == 0.0) continue;
     for (int r = 0; r < cell.num_runs; ++r) {
