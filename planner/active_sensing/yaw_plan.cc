@@ -71,20 +71,40 @@ YawCostProblem MakeYawCostProblem(const YawPlanRequest& request, int k,
 }
 
 YawPlan PlanYawsDpso(const YawPlanRequest& request, const YawPlannerConfig& config,
-                     const FrustumCellTable& table, int num_agents, std::uint64_t plan_id, Rng& rng,
-                     const DpsoDeliveryFn& delivered, std::vector<DpsoRoundResult>* rounds) {
-  CANOPY_REQUIRE(num_agents >= 1, "num_agents must be >= 1, got " << num_agents);
+                     const FrustumCellTable& table,
+                     std::span<const OccupancyQuery* const> agent_maps, std::uint64_t plan_id,
+                     Rng& rng, const DpsoDeliveryFn& delivered,
+                     std::vector<DpsoRoundResult>* rounds) {
+  CANOPY_REQUIRE(!agent_maps.empty(), "agent_maps must hold at least one agent");
+  for (std::size_t a = 0; a < agent_maps.size(); ++a) {
+    CANOPY_REQUIRE(agent_maps[a] != nullptr, "agent_maps[" << a << "] is null");
+  }
+  // One problem per distinct map, in order of first use.
+  std::vector<const OccupancyQuery*> distinct;
+  std::vector<std::size_t> problem_of_agent(agent_maps.size());
+  for (std::size_t a = 0; a < agent_maps.size(); ++a) {
+    const auto it = std::find(distinct.begin(), distinct.end(), agent_maps[a]);
+    problem_of_agent[a] = static_cast<std::size_t>(it - distinct.begin());
+    if (it == distinct.end()) distinct.push_back(agent_maps[a]);
+  }
   if (rounds != nullptr) rounds->clear();
   YawPlan plan;
   plan.times = request.times;
   std::vector<double> previous = request.current_yaw;
   for (double& y : previous) y = WrapAngle(y);
   for (int k = 0; k < request.num_times(); ++k) {
-    const YawCostProblem problem = MakeYawCostProblem(request, k, previous, config, table);
-    const std::vector<const DpsoObjective*> problems(static_cast<std::size_t>(num_agents),
-                                                     &problem);
-    DpsoRoundResult round = RunDpsoRound(problems, config.dpso, plan_id, k, rng, delivered);
-    // Agent 0's view; with consensus every agent holds the same.
+    std::vector<YawCostProblem> problems;
+    problems.reserve(distinct.size());
+    for (const OccupancyQuery* map : distinct) {
+      YawPlanRequest view = request;  // Shares everything but the map.
+      view.map = map;
+      problems.push_back(MakeYawCostProblem(view, k, previous, config, table));
+    }
+    std::vector<const DpsoObjective*> objectives;
+    for (std::size_t a = 0; a < agent_maps.size(); ++a) {
+      objectives.push_back(&problems[problem_of_agent[a]]);
+    }
+    DpsoRoundResult round = RunDpsoRound(objectives, config.dpso, plan_id, k, rng, delivered);
     const DpsoCandidate& chosen = round.final_best.front();
     std::vector<double> theta = chosen.theta;
     for (double& y : theta) y = WrapAngle(y);
@@ -94,6 +114,15 @@ YawPlan PlanYawsDpso(const YawPlanRequest& request, const YawPlannerConfig& conf
     if (rounds != nullptr) rounds->push_back(std::move(round));
   }
   return plan;
+}
+
+YawPlan PlanYawsDpso(const YawPlanRequest& request, const YawPlannerConfig& config,
+                     const FrustumCellTable& table, int num_agents, std::uint64_t plan_id, Rng& rng,
+                     const DpsoDeliveryFn& delivered, std::vector<DpsoRoundResult>* rounds) {
+  CANOPY_REQUIRE(num_agents >= 1, "num_agents must be >= 1, got " << num_agents);
+  CANOPY_REQUIRE(request.map != nullptr, "request.map is null");
+  const std::vector<const OccupancyQuery*> maps(static_cast<std::size_t>(num_agents), request.map);
+  return PlanYawsDpso(request, config, table, maps, plan_id, rng, delivered, rounds);
 }
 
 YawPlan VelocityYawPlan(const YawPlanRequest& request, double min_speed) {

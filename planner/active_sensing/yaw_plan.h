@@ -54,10 +54,19 @@ YawCostProblem MakeYawCostProblem(const YawPlanRequest& request, int k,
                                   const YawPlannerConfig& config, const FrustumCellTable& table);
 
 /// Plans Theta_0..Theta_{m-1} sequentially (Theta_{k-1} from the previous k, Theta_{-1} = the
-/// current yaws), each by RunDpsoRound over `num_agents` agents sharing one map, with messages
-/// delivered per `delivered` and plan id `plan_id`. `rounds` (optional) gets each k's outcome.
-/// Throws std::invalid_argument on a bad request or config, a missing map or a table whose camera
-/// or resolution differs from the request's and the map's.
+/// current yaws), each by RunDpsoRound with messages delivered per `delivered` and plan id
+/// `plan_id`. Agent a builds its problem from `agent_maps[a]` (each UAV its own map; agents that
+/// share a map object share one problem, built once); request.map is not used. The plan is
+/// agent 0's final Theta_k (all agents' when the round reaches consensus). `rounds` (optional)
+/// gets each k's outcome. Throws std::invalid_argument on a bad request or config, a null map or
+/// a table whose camera differs from the request's or whose resolution differs from a map's.
+YawPlan PlanYawsDpso(const YawPlanRequest& request, const YawPlannerConfig& config,
+                     const FrustumCellTable& table,
+                     std::span<const OccupancyQuery* const> agent_maps, std::uint64_t plan_id,
+                     Rng& rng, const DpsoDeliveryFn& delivered,
+                     std::vector<DpsoRoundResult>* rounds = nullptr);
+
+/// As above with `num_agents` agents all on request.map.
 YawPlan PlanYawsDpso(const YawPlanRequest& request, const YawPlannerConfig& config,
                      const FrustumCellTable& table, int num_agents, std::uint64_t plan_id, Rng& rng,
                      const DpsoDeliveryFn& delivered,

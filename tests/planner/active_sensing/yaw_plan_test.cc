@@ -117,6 +117,30 @@ TEST(YawPlanTest, SameSeedGivesTheSameYawPlan) {
   EXPECT_EQ(pa.times, r.times);
 }
 
+TEST(YawPlanTest, PerAgentMapsMatchASharedMapWhenEqualAndAgreeWhenNot) {
+  const testing::UniformOccupancy map_a(0.2);
+  const testing::UniformOccupancy map_b(0.2);  // Equal content, another object.
+  const testing::UniformOccupancy half_known(0.2, 0.3);
+  const YawPlanRequest r = LineFormation(&map_a, 2);
+  const FrustumCellTable table(r.camera, 0.2, 180);
+  const YawPlannerConfig config;
+  Rng a(9);
+  Rng b(9);
+  const YawPlan shared = PlanYawsDpso(r, config, table, 4, 1, a, kAlways);
+  const std::vector<const OccupancyQuery*> maps = {&map_a, &map_b, &map_a, &map_b};
+  const YawPlan per_agent = PlanYawsDpso(r, config, table, maps, 1, b, kAlways);
+  EXPECT_EQ(shared.yaw, per_agent.yaw);
+  EXPECT_EQ(shared.cost, per_agent.cost);
+  // Different maps: different costs for the same Theta, still one agreed Theta.
+  const std::vector<const OccupancyQuery*> mixed = {&map_a, &half_known, &map_a, &half_known};
+  Rng c(9);
+  std::vector<DpsoRoundResult> rounds;
+  PlanYawsDpso(r, config, table, mixed, 1, c, kAlways, &rounds);
+  for (const DpsoRoundResult& round : rounds) EXPECT_TRUE(round.consensus);
+  const std::vector<const OccupancyQuery*> with_null = {&map_a, nullptr};
+  EXPECT_THROW(PlanYawsDpso(r, config, table, with_null, 1, c, kAlways), std::invalid_argument);
+}
+
 TEST(YawPlanTest, LineFormationOverlapIsWellBelowTheVelocityBaseline) {
   const testing::UniformOccupancy map(0.2);
   const YawPlanRequest r = LineFormation(&map, 4);
