@@ -1,5 +1,6 @@
 #include "planner/active_sensing/yaw_cost.h"
 
+#include <array>
 #include <cmath>
 #include <numbers>
 
@@ -9,14 +10,23 @@
 namespace canopy::planner::active_sensing {
 namespace {
 
-// Ordered-pair overlap of triangles built on the stack for small N.
+// Ordered-pair overlap of the triangles at theta; on the stack for up to kStackUavs UAVs (the
+// cost is evaluated 800 times per DPSO run).
+constexpr std::size_t kStackUavs = 32;
 double OverlapOfYaws(std::span<const Eigen::Vector3d> p_W, std::span<const double> theta,
                      const CameraFrustum& camera, bool use_boost) {
-  std::vector<FovTriangle> triangles;
-  triangles.reserve(p_W.size());
+  std::array<FovTriangle, kStackUavs> on_stack;
+  std::vector<FovTriangle> on_heap;
+  std::span<FovTriangle> triangles;
+  if (p_W.size() <= kStackUavs) {
+    triangles = std::span<FovTriangle>(on_stack.data(), p_W.size());
+  } else {
+    on_heap.resize(p_W.size());
+    triangles = on_heap;
+  }
   for (std::size_t i = 0; i < p_W.size(); ++i) {
-    triangles.push_back(
-        MakeFovTriangle(p_W[i].head<2>(), theta[i], camera.horizontal_fov, camera.max_depth));
+    triangles[i] =
+        MakeFovTriangle(p_W[i].head<2>(), theta[i], camera.horizontal_fov, camera.max_depth);
   }
   return OverlapCost(triangles, use_boost);
 }
