@@ -24,6 +24,31 @@ int VerticalSteps(const CameraFrustum& camera, double resolution) {
          1;
 }
 
+// Remembers the entropy of the last few distinct probabilities: a map holds few distinct values
+// (unknown, clamped free, clamped occupied), so most cells skip the two logarithms.
+class EntropyMemo {
+ public:
+  double operator()(double p) {
+    if (p == p_[next_]) return h_[next_];  // Most cells repeat the previous one's value.
+    for (int k = 0; k < kSize; ++k) {
+      if (p_[k] == p) {
+        next_ = k;
+        return h_[k];
+      }
+    }
+    next_ = (next_ + 1) % kSize;
+    p_[next_] = p;
+    h_[next_] = CellEntropy(p);
+    return h_[next_];
+  }
+
+ private:
+  static constexpr int kSize = 4;
+  double p_[kSize] = {-1.0, -1.0, -1.0, -1.0};  // No probability equals -1.
+  double h_[kSize] = {0.0, 0.0, 0.0, 0.0};
+  int next_ = 0;
+};
+
 }  // namespace
 
 double CameraFrustum::VerticalFov() const {
@@ -31,9 +56,9 @@ double CameraFrustum::VerticalFov() const {
 }
 
 void CameraFrustum::Validate() const {
-  CANOPY_REQUIRE(std::isfinite(horizontal_fov) && horizontal_fov > 0.0 &&
-                     horizontal_fov < std::numbers::pi,
-                 "horizontal_fov must be in (0, pi) rad, got " << horizontal_fov);
+  CANOPY_REQUIRE(
+      std::isfinite(horizontal_fov) && horizontal_fov > 0.0 && horizontal_fov < std::numbers::pi,
+      "horizontal_fov must be in (0, pi) rad, got " << horizontal_fov);
   CANOPY_REQUIRE(std::isfinite(aspect_ratio) && aspect_ratio > 0.0,
                  "aspect_ratio must be > 0, got " << aspect_ratio);
   CANOPY_REQUIRE(std::isfinite(max_depth) && max_depth > 0.0,
@@ -48,8 +73,7 @@ double CellEntropy(double p) {
   return h;
 }
 
-FrustumCellTable::FrustumCellTable(const CameraFrustum& camera, double resolution,
-                                   int num_yaw_bins)
+FrustumCellTable::FrustumCellTable(const CameraFrustum& camera, double resolution, int num_yaw_bins)
     : camera_(camera), resolution_(resolution), num_yaw_bins_(num_yaw_bins) {
   camera.Validate();
   CANOPY_REQUIRE(std::isfinite(resolution) && resolution > 0.0,
@@ -58,9 +82,8 @@ FrustumCellTable::FrustumCellTable(const CameraFrustum& camera, double resolutio
                  "num_yaw_bins must be in [8, 65535], got " << num_yaw_bins);
   const int nh = HorizontalSteps(camera, resolution);
   const int nv = VerticalSteps(camera, resolution);
-  CANOPY_REQUIRE(nh < 32000 && nv < 32000,
-                 "max_depth / resolution too large for the table: " << camera.max_depth << " / "
-                                                                    << resolution);
+  CANOPY_REQUIRE(nh < 32000 && nv < 32000, "max_depth / resolution too large for the table: "
+                                               << camera.max_depth << " / " << resolution);
   bin_width_ = kTwoPi / num_yaw_bins;
   const int num_bins = num_yaw_bins;
   std::vector<double> cos_bin(static_cast<std::size_t>(num_bins));
@@ -82,14 +105,13 @@ FrustumCellTable::FrustumCellTable(const CameraFrustum& camera, double resolutio
       const double dx = i * resolution;
       const double dy = j * resolution;
       const double bearing = std::atan2(dy, dx);
-      const int centre =
-          static_cast<int>(std::floor((bearing + std::numbers::pi) / bin_width_));
+      const int centre = static_cast<int>(std::floor((bearing + std::numbers::pi) / bin_width_));
       for (int l = -nv; l <= nv; ++l) {
         const double dz = l * resolution;
         Cell cell;
         cell.i = static_cast<std::int16_t>(i);
         cell.j = static_cast<std::int16_t>(j);
-        cell.l = static_cast<std::int16_t>(l);
+        cell.l_begin = static_cast<std::int16_t>(l);
         bool in_run = false;
         int previous_g = -1;
         for (int k = -half_candidates; k <= half_candidates; ++k) {
@@ -115,6 +137,21 @@ FrustumCellTable::FrustumCellTable(const CameraFrustum& camera, double resolutio
           ++per_bin_diff[cell.begin[r]];
           --per_bin_diff[cell.end[r]];
         }
+        ++num_offsets_;
+        // Stack onto the offset below when it is inside at the same bins.
+        if (!cells_.empty()) {
+          Cell& below = cells_.back();
+          bool same = below.i == cell.i && below.j == cell.j &&
+                      below.l_begin + below.l_count == l && below.num_runs == cell.num_runs &&
+                      below.l_count < 65535;
+          for (int r = 0; same && r < cell.num_runs; ++r) {
+            same = below.begin[r] == cell.begin[r] && below.end[r] == cell.end[r];
+          }
+          if (same) {
+            ++below.l_count;
+            continue;
+          }
+        }
         cells_.push_back(cell);
       }
     }
@@ -130,9 +167,7 @@ FrustumCellTable::FrustumCellTable(const CameraFrustum& camera, double resolutio
   mean_cells_per_bin_ = sum / num_bins;
 }
 
-double FrustumCellTable::BinYaw(int g) const {
-  return -std::numbers::pi + (g + 0.5) * bin_width_;
-}
+double FrustumCellTable::BinYaw(int g) const { return -std::numbers::pi + (g + 0.5) * bin_width_; }
 
 PerceptionCache::PerceptionCache(std::vector<double> bin_values) : values_(std::move(bin_values)) {
   CANOPY_REQUIRE(values_.size() >= 2, "bin_values needs >= 2 bins, got " << values_.size());
@@ -163,20 +198,19 @@ PerceptionCache BuildPerceptionCache(const FrustumCellTable& table, const Occupa
                  "map resolution " << map.resolution() << " m differs from the table's " << res);
   const int num_bins = table.num_yaw_bins();
   std::vector<double> diff(static_cast<std::size_t>(num_bins) + 1, 0.0);
-  // Consecutive cells are vertical neighbours and mostly share a probability: memoise.
-  double last_p = std::numeric_limits<double>::quiet_NaN();
-  double last_h = 0.0;
+  EntropyMemo entropy;
   for (const FrustumCellTable::Cell& cell : table.cells()) {
-    const Eigen::Vector3d p_W = p_C_W + res * Eigen::Vector3d(cell.i, cell.j, cell.l);
-    const double p = map.OccupancyProbability(p_W);
-    if (p != last_p) {
-      last_p = p;
-      last_h = CellEntropy(p);
+    // The same query points as DirectPerceptionValue: p_C + (i res, j res, l res).
+    Eigen::Vector3d p_W(p_C_W.x() + cell.i * res, p_C_W.y() + cell.j * res, 0.0);
+    double stack_entropy = 0.0;
+    for (int l = cell.l_begin; l < cell.l_begin + cell.l_count; ++l) {
+      p_W.z() = p_C_W.z() + l * res;
+      stack_entropy += entropy(map.OccupancyProbability(p_W));
     }
-    if (last_h == 0.0) continue;
+    if (stack_entropy == 0.0) continue;
     for (int r = 0; r < cell.num_runs; ++r) {
-      diff[cell.begin[r]] += last_h;
-      diff[cell.end[r]] -= last_h;
+      diff[cell.begin[r]] += stack_entropy;
+      diff[cell.end[r]] -= stack_entropy;
     }
   }
   std::vector<double> values(static_cast<std::size_t>(num_bins));
@@ -210,7 +244,8 @@ double DirectPerceptionValue(const OccupancyQuery& map, const CameraFrustum& cam
         const double dz = l * res;
         if (!InFrustum(dx, dy, dz, c, s, camera.max_depth, tan_h, tan_v)) continue;
         ++count;
-        total += CellEntropy(map.OccupancyProbability(p_C_W + Eigen::Vector3d(dx, dy, dz)));
+        const Eigen::Vector3d p_W(p_C_W.x() + dx, p_C_W.y() + dy, p_C_W.z() + dz);
+        total += CellEntropy(map.OccupancyProbability(p_W));
       }
     }
   }

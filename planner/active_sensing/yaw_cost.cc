@@ -1,5 +1,6 @@
 #include "planner/active_sensing/yaw_cost.h"
 
+#include <array>
 #include <cmath>
 #include <numbers>
 
@@ -9,14 +10,23 @@
 namespace canopy::planner::active_sensing {
 namespace {
 
-// Ordered-pair overlap of triangles built on the stack for small N.
+// Ordered-pair overlap of the triangles at theta; on the stack for up to kStackUavs UAVs (the
+// cost is evaluated 800 times per DPSO run).
+constexpr std::size_t kStackUavs = 32;
 double OverlapOfYaws(std::span<const Eigen::Vector3d> p_W, std::span<const double> theta,
                      const CameraFrustum& camera, bool use_boost) {
-  std::vector<FovTriangle> triangles;
-  triangles.reserve(p_W.size());
+  std::array<FovTriangle, kStackUavs> on_stack;
+  std::vector<FovTriangle> on_heap;
+  std::span<FovTriangle> triangles;
+  if (p_W.size() <= kStackUavs) {
+    triangles = std::span<FovTriangle>(on_stack.data(), p_W.size());
+  } else {
+    on_heap.resize(p_W.size());
+    triangles = on_heap;
+  }
   for (std::size_t i = 0; i < p_W.size(); ++i) {
-    triangles.push_back(
-        MakeFovTriangle(p_W[i].head<2>(), theta[i], camera.horizontal_fov, camera.max_depth));
+    triangles[i] =
+        MakeFovTriangle(p_W[i].head<2>(), theta[i], camera.horizontal_fov, camera.max_depth);
   }
   return OverlapCost(triangles, use_boost);
 }
@@ -42,6 +52,23 @@ double OverlapCost(std::span<const FovTriangle> triangles, bool use_boost) {
     }
   }
   return 2.0 * unordered;  // Eq. (4): sum over i != j, each pair twice.
+}
+
+double OverlapCostAndGradient(std::span<const FovTriangle> triangles,
+                              std::vector<double>* gradient) {
+  CANOPY_REQUIRE(gradient != nullptr, "gradient must not be null");
+  gradient->assign(triangles.size(), 0.0);
+  double unordered = 0.0;
+  for (std::size_t i = 0; i < triangles.size(); ++i) {
+    for (std::size_t j = i + 1; j < triangles.size(); ++j) {
+      double d_i = 0.0;
+      double d_j = 0.0;
+      unordered += IntersectionAreaAndYawGradient(triangles[i], triangles[j], &d_i, &d_j);
+      (*gradient)[i] += 2.0 * d_i;
+      (*gradient)[j] += 2.0 * d_j;
+    }
+  }
+  return 2.0 * unordered;
 }
 
 VelocityHeadings CalcVelocityHeadings(std::span<const Eigen::Vector3d> v_W, double min_speed) {
@@ -120,8 +147,8 @@ YawCostProblem::YawCostProblem(std::vector<Eigen::Vector3d> p_C_W, VelocityHeadi
   CANOPY_REQUIRE(n >= 1, "p_C_W must hold at least one UAV");
   CANOPY_REQUIRE(headings_.heading.size() == n && headings_.active.size() == n,
                  "headings size " << headings_.heading.size() << " != " << n);
-  CANOPY_REQUIRE(previous_yaw_.size() == n, "previous_yaw size " << previous_yaw_.size()
-                                                                 << " != " << n);
+  CANOPY_REQUIRE(previous_yaw_.size() == n,
+                 "previous_yaw size " << previous_yaw_.size() << " != " << n);
   CANOPY_REQUIRE(caches_.size() == n, "caches size " << caches_.size() << " != " << n);
   for (std::size_t i = 0; i < n; ++i) {
     CANOPY_REQUIRE(p_C_W_[i].allFinite(), "p_C_W[" << i << "] must be finite");
@@ -130,8 +157,8 @@ YawCostProblem::YawCostProblem(std::vector<Eigen::Vector3d> p_C_W, VelocityHeadi
   }
   CANOPY_REQUIRE(std::isfinite(mean_frustum_cells) && mean_frustum_cells > 0.0,
                  "mean_frustum_cells must be > 0, got " << mean_frustum_cells);
-  overlap_scale_ = 1.0 / (0.5 * camera_.max_depth * camera_.max_depth *
-                          std::sin(camera_.horizontal_fov));
+  overlap_scale_ =
+      1.0 / (0.5 * camera_.max_depth * camera_.max_depth * std::sin(camera_.horizontal_fov));
   perception_scale_ = 1.0 / (mean_frustum_cells * std::numbers::ln2);
 }
 
@@ -149,6 +176,35 @@ YawCostTerms YawCostProblem::EvaluateTerms(std::span<const double> theta) const 
                 weights_.perception * perception_scale_ * terms.perception +
                 weights_.smoothness * terms.smoothness;
   return terms;
+}
+
+double YawCostProblem::EvaluateWithGradient(std::span<const double> theta,
+                                            std::vector<double>* gradient) const {
+  CANOPY_REQUIRE(theta.size() == p_C_W_.size(),
+                 "theta size " << theta.size() << " != " << p_C_W_.size());
+  CANOPY_REQUIRE(gradient != nullptr, "gradient must not be null");
+  std::vector<FovTriangle> triangles;
+  triangles.reserve(theta.size());
+  for (std::size_t i = 0; i < theta.size(); ++i) {
+    triangles.push_back(
+        MakeFovTriangle(p_C_W_[i].head<2>(), theta[i], camera_.horizontal_fov, camera_.max_depth));
+  }
+  std::vector<double> g_ol;
+  std::vector<double> g_v;
+  std::vector<double> g_pv;
+  std::vector<double> g_s;
+  const double f_ol = OverlapCostAndGradient(triangles, &g_ol);
+  const double f_v = VelocityCost(theta, headings_, &g_v);
+  const double f_pv = PerceptionCost(theta, caches_, &g_pv);
+  const double f_s = SmoothnessCost(theta, previous_yaw_, &g_s);
+  const double l1 = weights_.overlap * overlap_scale_;
+  const double l3 = weights_.perception * perception_scale_;
+  gradient->assign(theta.size(), 0.0);
+  for (std::size_t i = 0; i < theta.size(); ++i) {
+    (*gradient)[i] =
+        l1 * g_ol[i] + weights_.velocity * g_v[i] - l3 * g_pv[i] + weights_.smoothness * g_s[i];
+  }
+  return l1 * f_ol + weights_.velocity * f_v - l3 * f_pv + weights_.smoothness * f_s;
 }
 
 double YawCostProblem::Evaluate(std::span<const double> theta) const {

@@ -15,9 +15,9 @@ namespace canopy::planner::active_sensing {
 /// - f_ol / A: A = one FOV triangle's area, so 1 = one full triangle of overlap (ordered pairs:
 ///   two identical triangles give 2);
 /// - f_v, f_s: rad^2 as they are;
-/// - f_pv / (n ln 2): n = FrustumCellTable::MeanCellsInFrustum, so 1 = one frustum of unknown cells.
-/// With these, turning one UAV by 30 deg costs 0.27 rad^2 of f_v, and the same turn typically
-/// changes f_ol / A and f_pv / (n ln 2) by 0.1 to 1.
+/// - f_pv / (n ln 2): n = FrustumCellTable::MeanCellsInFrustum, so 1 = one frustum of unknown
+/// cells. With these, turning one UAV by 30 deg costs 0.27 rad^2 of f_v, and the same turn
+/// typically changes f_ol / A and f_pv / (n ln 2) by 0.1 to 1.
 struct YawCostWeights {
   double overlap = 1.0;     ///< l1, per triangle area of overlap (normalised f_ol), >= 0.
   double velocity = 0.5;    ///< l2, per rad^2 of f_v, >= 0.
@@ -29,6 +29,11 @@ struct YawCostWeights {
 /// f_ol = sum over ordered pairs i != j of IntersectionArea(T_i, T_j), m^2 (Eq. (4)). Ordered pairs
 /// count every unordered pair twice. `use_boost` selects IntersectionAreaBoost (the paper's way).
 double OverlapCost(std::span<const FovTriangle> triangles, bool use_boost = false);
+
+/// OverlapCost (clipping) with its analytic gradient with respect to each triangle's yaw (rotation
+/// about its apex), m^2/rad; `gradient` is resized to triangles.size().
+double OverlapCostAndGradient(std::span<const FovTriangle> triangles,
+                              std::vector<double>* gradient);
 
 /// Velocity heading of each UAV, rad: atan2(v_y, v_x), and whether it is used: the horizontal
 /// speed is at least `min_speed` (m/s). Inputs v_W in m/s, W.
@@ -78,6 +83,8 @@ class YawCostProblem final : public DpsoObjective {
   int dimension() const override { return static_cast<int>(p_C_W_.size()); }
   double Evaluate(std::span<const double> theta) const override;
   YawCostTerms EvaluateTerms(std::span<const double> theta) const;
+  /// J and its analytic gradient dJ/dTheta (clipped overlap; the perception cache's interpolant).
+  double EvaluateWithGradient(std::span<const double> theta, std::vector<double>* gradient) const;
 
   const std::vector<Eigen::Vector3d>& p_C_W() const { return p_C_W_; }
   const VelocityHeadings& headings() const { return headings_; }

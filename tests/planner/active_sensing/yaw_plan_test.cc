@@ -59,7 +59,7 @@ TEST(YawPlanTest, VelocityYawPlanFollowsHeadingAndHoldsWhenSlow) {
   r.v_W[0][1] = Eigen::Vector3d(0.0, 1.0, 0.0);
   r.v_W[0][3] = Eigen::Vector3d(0.05, 0.0, 0.0);  // Slow: hold the current yaw.
   r.v_W[1][3] = Eigen::Vector3d(-1.0, -1e-9, 0.0);
-  r.v_W[2][3] = Eigen::Vector3d(0.0, 0.0, 2.0);   // Climbing only: hold.
+  r.v_W[2][3] = Eigen::Vector3d(0.0, 0.0, 2.0);  // Climbing only: hold.
   const YawPlan plan = VelocityYawPlan(r, 0.1);
   ASSERT_EQ(plan.yaw.size(), 3u);
   EXPECT_NEAR(plan.yaw[0][0], 0.0, 1e-12);
@@ -115,6 +115,30 @@ TEST(YawPlanTest, SameSeedGivesTheSameYawPlan) {
   EXPECT_NE(pa.yaw, pc.yaw);
   ASSERT_EQ(pa.yaw.size(), 3u);
   EXPECT_EQ(pa.times, r.times);
+}
+
+TEST(YawPlanTest, PerAgentMapsMatchASharedMapWhenEqualAndAgreeWhenNot) {
+  const testing::UniformOccupancy map_a(0.2);
+  const testing::UniformOccupancy map_b(0.2);  // Equal content, another object.
+  const testing::UniformOccupancy half_known(0.2, 0.3);
+  const YawPlanRequest r = LineFormation(&map_a, 2);
+  const FrustumCellTable table(r.camera, 0.2, 180);
+  const YawPlannerConfig config;
+  Rng a(9);
+  Rng b(9);
+  const YawPlan shared = PlanYawsDpso(r, config, table, 4, 1, a, kAlways);
+  const std::vector<const OccupancyQuery*> maps = {&map_a, &map_b, &map_a, &map_b};
+  const YawPlan per_agent = PlanYawsDpso(r, config, table, maps, 1, b, kAlways);
+  EXPECT_EQ(shared.yaw, per_agent.yaw);
+  EXPECT_EQ(shared.cost, per_agent.cost);
+  // Different maps: different costs for the same Theta, still one agreed Theta.
+  const std::vector<const OccupancyQuery*> mixed = {&map_a, &half_known, &map_a, &half_known};
+  Rng c(9);
+  std::vector<DpsoRoundResult> rounds;
+  PlanYawsDpso(r, config, table, mixed, 1, c, kAlways, &rounds);
+  for (const DpsoRoundResult& round : rounds) EXPECT_TRUE(round.consensus);
+  const std::vector<const OccupancyQuery*> with_null = {&map_a, nullptr};
+  EXPECT_THROW(PlanYawsDpso(r, config, table, with_null, 1, c, kAlways), std::invalid_argument);
 }
 
 TEST(YawPlanTest, LineFormationOverlapIsWellBelowTheVelocityBaseline) {
