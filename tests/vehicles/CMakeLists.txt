@@ -1,3 +1,3 @@
 canopy_add_test(vehicles_test
-  SOURCES se3_controller_test.cc
+  SOURCES quadrotor_model_test.cc quadrotor_test.cc se3_controller_test.cc depth_camera_test.cc
   DEPS canopy::vehicles canopy::physics canopy::world_gen canopy::common)
