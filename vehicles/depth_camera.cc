@@ -1,6 +1,9 @@
 #include "vehicles/depth_camera.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <span>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
@@ -68,48 +71,65 @@ DepthCamera::DepthCamera(const DepthCameraParams& params) : params_(params) {
 
 DepthFrame DepthCamera::Capture(const physics::World& world, const physics::BodyState& X_WB,
                                 int own_body, double t, Rng* rng) const {
+  DepthFrame frame;
+  Capture(world, X_WB, own_body, t, rng, &frame);
+  return frame;
+}
+
+void DepthCamera::Capture(const physics::World& world, const physics::BodyState& X_WB,
+                          int own_body, double t, Rng* rng, DepthFrame* out) const {
+  if (out == nullptr) throw std::invalid_argument("DepthCamera::Capture: frame is null");
+  DepthFrame& frame = *out;
   const bool noisy = params_.noise_stddev_per_m2 > 0.0 || params_.dropout_probability > 0.0;
   if (noisy && rng == nullptr) {
     throw std::invalid_argument("DepthCamera::Capture: rng must not be null with noise or dropout");
   }
   const Eigen::Matrix3d R_WB = X_WB.q_WB.normalized().toRotationMatrix();
   const Eigen::Matrix3d R_WC = R_WB * params_.X_BC.linear();
-  DepthFrame frame;
   frame.t = t;
   frame.origin_W = X_WB.p_W + R_WB * params_.X_BC.translation();
   frame.q_WC = Eigen::Quaterniond(R_WC).normalized();
   frame.width = params_.width_px;
   frame.height = params_.height_px;
 
+  // Blocks of pixels with stack buffers: no per-frame heap traffic besides the outputs. Each
+  // block is one culling chunk of World::CastRays.
+  constexpr std::size_t kBlock = 256;
+  std::array<Eigen::Vector3d, kBlock> origins;
+  origins.fill(frame.origin_W);
+  std::array<Eigen::Vector3d, kBlock> dirs_W;
+  std::array<physics::RayHit, kBlock> hits;
   const std::size_t n = dirs_C_.size();
-  std::vector<Eigen::Vector3d> origins(n, frame.origin_W);
-  std::vector<Eigen::Vector3d> dirs_W(n);
-  for (std::size_t i = 0; i < n; ++i) dirs_W[i] = R_WC * dirs_C_[i];
-  std::vector<physics::RayHit> hits(n);
-  world.CastRays(origins, dirs_W, params_.max_range, hits, own_body);
-
   frame.depth.assign(n, 0.0f);
-  frame.points_W.reserve(n);
+  frame.points_W.clear();
   const double min_z = world.ground_z() + params_.ground_clearance;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!std::isfinite(hits[i].distance)) continue;
-    double z = hits[i].distance * dirs_C_[i].z();
-    if (noisy) {
-      if (params_.dropout_probability > 0.0 && rng->Bernoulli(params_.dropout_probability)) continue;
-      if (params_.noise_stddev_per_m2 > 0.0) {
-        z += rng->Normal(0.0, params_.noise_stddev_per_m2 * z * z);
-        if (!(z > 0.0)) continue;
+  for (std::size_t start = 0; start < n; start += kBlock) {
+    const std::size_t m = std::min(kBlock, n - start);
+    for (std::size_t j = 0; j < m; ++j) dirs_W[j] = R_WC * dirs_C_[start + j];
+    world.CastRays(std::span(origins.data(), m), std::span(dirs_W.data(), m), params_.max_range,
+                   std::span(hits.data(), m), own_body);
+    for (std::size_t j = 0; j < m; ++j) {
+      const std::size_t i = start + j;
+      if (!std::isfinite(hits[j].distance)) continue;
+      double z = hits[j].distance * dirs_C_[i].z();
+      if (noisy) {
+        if (params_.dropout_probability > 0.0 && rng->Bernoulli(params_.dropout_probability)) {
+          continue;
+        }
+        if (params_.noise_stddev_per_m2 > 0.0) {
+          z += rng->Normal(0.0, params_.noise_stddev_per_m2 * z * z);
+          if (!(z > 0.0)) continue;
+        }
       }
+      frame.depth[i] = static_cast<float>(z);
+      const Eigen::Vector3d p_W = frame.origin_W + dirs_W[j] * (z / dirs_C_[i].z());
+      if (params_.remove_ground &&
+          (hits[j].hit_id == world_gen::kGroundId || p_W.z() < min_z)) {
+        continue;
+      }
+      frame.points_W.push_back(p_W);
     }
-    frame.depth[i] = static_cast<float>(z);
-    const Eigen::Vector3d p_W = frame.origin_W + dirs_W[i] * (z / dirs_C_[i].z());
-    if (params_.remove_ground &&
-        (hits[i].hit_id == world_gen::kGroundId || p_W.z() < min_z)) {
-      continue;
-    }
-    frame.points_W.push_back(p_W);
   }
-  return frame;
 }
 
 }  // namespace canopy::vehicles

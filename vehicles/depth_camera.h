@@ -58,6 +58,9 @@ class DepthCamera {
   /// order, so the same inputs and generator state give the same frame.
   DepthFrame Capture(const physics::World& world, const physics::BodyState& X_WB, int own_body,
                      double t, Rng* rng) const;
+  /// Same, writing into `frame` (not null) and reusing its buffers' capacity.
+  void Capture(const physics::World& world, const physics::BodyState& X_WB, int own_body,
+               double t, Rng* rng, DepthFrame* frame) const;
 
  private:
   DepthCameraParams params_;
