@@ -72,6 +72,9 @@ struct World::Impl {
     obj->setUserIndex(kind);
     obj->setUserIndex2(index);
     obj->setFriction(0.5);
+    // Inactive: btCollisionWorld::updateAabbs then skips it (its bounds never change); contacts
+    // with active dynamic bodies are still found.
+    obj->setActivationState(ISLAND_SLEEPING);
     world->addCollisionObject(obj.get(), btBroadphaseProxy::StaticFilter,
                               btBroadphaseProxy::AllFilter ^ btBroadphaseProxy::StaticFilter);
     statics.push_back(std::move(obj));
