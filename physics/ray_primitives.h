@@ -18,12 +18,12 @@ inline constexpr double kInf = std::numeric_limits<double>::infinity();
 
 /// A vertical cylinder with flat caps: axis through (cx, cy), z in [z0, z1].
 struct VerticalCylinder {
-  double cx = 0.0;   ///< Axis x, m.
-  double cy = 0.0;   ///< Axis y, m.
-  double r2 = 0.0;   ///< Radius squared, m^2.
-  double z0 = 0.0;   ///< Bottom cap z, m.
-  double z1 = 0.0;   ///< Top cap z, m.
-  int id = 0;        ///< Hit id reported for this primitive.
+  double cx = 0.0;  ///< Axis x, m.
+  double cy = 0.0;  ///< Axis y, m.
+  double r2 = 0.0;  ///< Radius squared, m^2.
+  double z0 = 0.0;  ///< Bottom cap z, m.
+  double z1 = 0.0;  ///< Top cap z, m.
+  int id = 0;       ///< Hit id reported for this primitive.
 };
 
 /// A box rotated about W z: centre, rotation R_WL (local-to-world) and half extents.
@@ -44,8 +44,7 @@ struct BodyCylinder {
 };
 
 /// Ground plane z = ground_z, hit only from above (as world_gen::IntersectRay).
-inline double IntersectGround(double ground_z, const Eigen::Vector3d& o,
-                              const Eigen::Vector3d& d) {
+inline double IntersectGround(double ground_z, const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
   if (d.z() < 0.0 && o.z() >= ground_z) return (ground_z - o.z()) / d.z();
   return kInf;
 }
@@ -90,8 +89,7 @@ inline double Intersect(const VerticalCylinder& c, const Eigen::Vector3d& o,
   return t_enter > t_exit ? kInf : t_enter;
 }
 
-inline double Intersect(const OrientedBox& b, const Eigen::Vector3d& o,
-                        const Eigen::Vector3d& d) {
+inline double Intersect(const OrientedBox& b, const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
   const Eigen::Vector3d ol = b.R_LW * (o - b.c_W);
   const Eigen::Vector3d dl = b.R_LW * d;
   double t_enter = 0.0;
@@ -103,8 +101,7 @@ inline double Intersect(const OrientedBox& b, const Eigen::Vector3d& o,
   return t_enter;
 }
 
-inline double Intersect(const BodyCylinder& c, const Eigen::Vector3d& o,
-                        const Eigen::Vector3d& d) {
+inline double Intersect(const BodyCylinder& c, const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
   const Eigen::Vector3d ol = c.R_BW * (o - c.p_W);
   const Eigen::Vector3d dl = c.R_BW * d;
   double t_enter = 0.0;

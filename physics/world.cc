@@ -10,18 +10,18 @@
 #include <string>
 
 #include "common/check.h"
+#include "physics/internal/world_impl.h"
 #include "physics/ray_primitives.h"
-#include "physics/world_impl.h"
 
 namespace canopy::physics {
 namespace {
 
-using internal::ToBt;
-using internal::ToEigen;
 using internal::kKindBody;
 using internal::kKindBox;
 using internal::kKindCylinder;
 using internal::kKindGround;
+using internal::ToBt;
+using internal::ToEigen;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 // Collision margin of static shapes, m: small, so Bullet's rounded edges stay close to the
@@ -94,8 +94,8 @@ World::World(const world_gen::WorldDescription& world, const WorldConfig& config
     X_W.setIdentity();
     X_W.setOrigin(btVector3(c.center_W.x(), c.center_W.y(), world.ground_z + 0.5 * c.height));
     const int index = static_cast<int>(m.ray_cylinders.size());
-    m.ray_cylinders.push_back({c.center_W.x(), c.center_W.y(), c.radius * c.radius,
-                               world.ground_z, world.ground_z + c.height, c.id});
+    m.ray_cylinders.push_back({c.center_W.x(), c.center_W.y(), c.radius * c.radius, world.ground_z,
+                               world.ground_z + c.height, c.id});
     m.AddStatic(shape, X_W, kKindCylinder, index);
   }
   for (const world_gen::Box& b : world.boxes) {
@@ -118,8 +118,8 @@ int World::AddBody(const RigidBodyParams& params, const BodyState& initial) {
   params.Validate();
   CheckState("World::AddBody", initial);
   Impl& m = *impl_;
-  auto* shape = new btCylinderShapeZ(btVector3(params.collision_radius, params.collision_radius,
-                                               0.5 * params.collision_height));
+  auto* shape = new btCylinderShapeZ(
+      btVector3(params.collision_radius, params.collision_radius, 0.5 * params.collision_height));
   shape->setMargin(std::min(0.01, 0.25 * params.collision_height));
   m.shapes.emplace_back(shape);
   btRigidBody::btRigidBodyConstructionInfo info(params.mass, nullptr, shape,

@@ -12,7 +12,7 @@ namespace canopy::physics {
 
 /// Settings of the dynamics world.
 struct WorldConfig {
-  double time_step = 1e-3;                                     ///< Fixed physics step, s, > 0.
+  double time_step = 1e-3;                                       ///< Fixed physics step, s, > 0.
   Eigen::Vector3d gravity_W = Eigen::Vector3d(0.0, 0.0, -9.81);  ///< Gravity in W, m/s^2.
   /// Throws std::invalid_argument naming the bad field and its value.
   void Validate() const;
@@ -21,35 +21,44 @@ struct WorldConfig {
 /// Mass properties and collision shape of one dynamic rigid body. The collision shape is a short
 /// cylinder about body z (a quadrotor's disc), centred on the centre of mass.
 struct RigidBodyParams {
-  double mass = 1.0;                                   ///< kg, > 0.
-  Eigen::Vector3d inertia_B = Eigen::Vector3d::Ones();  ///< Principal inertia about B axes, kg m^2, > 0.
-  double collision_radius = 0.1;                       ///< Disc radius, m, > 0.
-  double collision_height = 0.05;                      ///< Disc height along body z, m, > 0.
+  double mass = 1.0;  ///< kg, > 0.
+  Eigen::Vector3d inertia_B =
+      Eigen::Vector3d::Ones();     ///< Principal inertia about B axes, kg m^2, > 0.
+  double collision_radius = 0.1;   ///< Disc radius, m, > 0.
+  double collision_height = 0.05;  ///< Disc height along body z, m, > 0.
   /// Throws std::invalid_argument naming the bad field and its value.
   void Validate() const;
 };
 
 /// Kinematic state of a rigid body's centre of mass.
 struct BodyState {
-  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();                 ///< Position, m.
-  Eigen::Vector3d v_W = Eigen::Vector3d::Zero();                 ///< Velocity, m/s.
-  Eigen::Quaterniond q_WB = Eigen::Quaterniond::Identity();      ///< Attitude (B to W).
-  Eigen::Vector3d w_B = Eigen::Vector3d::Zero();                 ///< Angular velocity in B, rad/s.
+  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();             ///< Position, m.
+  Eigen::Vector3d v_W = Eigen::Vector3d::Zero();             ///< Velocity, m/s.
+  Eigen::Quaterniond q_WB = Eigen::Quaterniond::Identity();  ///< Attitude (B to W).
+  Eigen::Vector3d w_B = Eigen::Vector3d::Zero();             ///< Angular velocity in B, rad/s.
 };
+
+/// True when every entry of the state is finite (a NaN state is a crash, not an error).
+inline bool IsFinite(const BodyState& s) {
+  return s.p_W.allFinite() && s.v_W.allFinite() && s.q_WB.coeffs().allFinite() &&
+         s.w_B.allFinite();
+}
 
 /// One touching pair found during a step (one event per pair, summed over its contact points).
 struct ContactEvent {
-  double t = 0.0;           ///< Sim time at the end of the step, s.
-  int body = -1;            ///< Body index (the lower one for a body-body contact).
-  int other_body = -1;      ///< The other body's index, or -1 when it is static.
-  int obstacle_id = world_gen::kNoId;  ///< world_gen obstacle id, world_gen::kGroundId, or -1 for a body.
-  double impulse = 0.0;     ///< Sum of the normal impulses the solver applied, N s, >= 0.
-  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();  ///< Deepest contact point (midpoint of A and B), m.
+  double t = 0.0;       ///< Sim time at the end of the step, s.
+  int body = -1;        ///< Body index (the lower one for a body-body contact).
+  int other_body = -1;  ///< The other body's index, or -1 when it is static.
+  int obstacle_id =
+      world_gen::kNoId;  ///< world_gen obstacle id, world_gen::kGroundId, or -1 for a body.
+  double impulse = 0.0;  ///< Sum of the normal impulses the solver applied, N s, >= 0.
+  Eigen::Vector3d p_W =
+      Eigen::Vector3d::Zero();  ///< Deepest contact point (midpoint of A and B), m.
 };
 
 /// Result of one ray.
 struct RayHit {
-  double distance = 0.0;    ///< Along the unit direction, m; +infinity when nothing within range.
+  double distance = 0.0;  ///< Along the unit direction, m; +infinity when nothing within range.
   int hit_id = world_gen::kNoId;  ///< Obstacle id, world_gen::kGroundId, kNoId or BodyHitId(body).
 };
 

@@ -6,9 +6,9 @@
 #include <limits>
 #include <string>
 
+#include "physics/internal/world_impl.h"
 #include "physics/ray_primitives.h"
 #include "physics/world.h"
-#include "physics/world_impl.h"
 
 namespace canopy::physics {
 namespace {
@@ -28,7 +28,8 @@ constexpr std::size_t kMaxChunkCandidates = 48;
 void CheckRayArgs(const char* who, std::size_t num_origins, std::size_t num_dirs,
                   std::size_t num_hits, double max_range) {
   if (num_origins != num_dirs || num_origins != num_hits) {
-    throw std::invalid_argument(std::string(who) + ": origins_W, directions_W and hits differ in size (" +
+    throw std::invalid_argument(std::string(who) +
+                                ": origins_W, directions_W and hits differ in size (" +
                                 std::to_string(num_origins) + ", " + std::to_string(num_dirs) +
                                 ", " + std::to_string(num_hits) + ")");
   }
@@ -228,7 +229,8 @@ void World::CastRaysBulletRayTest(std::span<const Eigen::Vector3d> origins_W,
     ClosestSkipping cb(from, to, ignore_body);
     impl_->world->rayTest(from, to, cb);
     if (cb.hasHit()) {
-      hits[i] = RayHit{cb.m_closestHitFraction * max_range, impl_->ObstacleId(cb.m_collisionObject)};
+      hits[i] =
+          RayHit{cb.m_closestHitFraction * max_range, impl_->ObstacleId(cb.m_collisionObject)};
     } else {
       hits[i] = RayHit{kInf, world_gen::kNoId};
     }

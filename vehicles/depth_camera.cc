@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <span>
 #include <numbers>
+#include <span>
 #include <sstream>
 #include <stdexcept>
 
@@ -36,7 +36,8 @@ void DepthCameraParams::Validate() const {
   if (!(max_range > 0.0) || !std::isfinite(max_range)) {
     Fail("max_range", "must be finite and > 0", max_range);
   }
-  if (!(rate_hz > 0.0) || !std::isfinite(rate_hz)) Fail("rate_hz", "must be finite and > 0", rate_hz);
+  if (!(rate_hz > 0.0) || !std::isfinite(rate_hz))
+    Fail("rate_hz", "must be finite and > 0", rate_hz);
   if (!(noise_stddev_per_m2 >= 0.0) || !std::isfinite(noise_stddev_per_m2)) {
     Fail("noise_stddev_per_m2", "must be finite and >= 0", noise_stddev_per_m2);
   }
@@ -63,8 +64,8 @@ DepthCamera::DepthCamera(const DepthCameraParams& params) : params_(params) {
   dirs_C_.reserve(static_cast<std::size_t>(params_.width_px) * params_.height_px);
   for (int v = 0; v < params_.height_px; ++v) {
     for (int u = 0; u < params_.width_px; ++u) {
-      dirs_C_.push_back(
-          Eigen::Vector3d((u + 0.5 - cx) / focal_px_, (v + 0.5 - cy) / focal_px_, 1.0).normalized());
+      dirs_C_.push_back(Eigen::Vector3d((u + 0.5 - cx) / focal_px_, (v + 0.5 - cy) / focal_px_, 1.0)
+                            .normalized());
     }
   }
 }
@@ -76,8 +77,8 @@ DepthFrame DepthCamera::Capture(const physics::World& world, const physics::Body
   return frame;
 }
 
-void DepthCamera::Capture(const physics::World& world, const physics::BodyState& X_WB,
-                          int own_body, double t, Rng* rng, DepthFrame* out) const {
+void DepthCamera::Capture(const physics::World& world, const physics::BodyState& X_WB, int own_body,
+                          double t, Rng* rng, DepthFrame* out) const {
   if (out == nullptr) throw std::invalid_argument("DepthCamera::Capture: frame is null");
   DepthFrame& frame = *out;
   const bool noisy = params_.noise_stddev_per_m2 > 0.0 || params_.dropout_probability > 0.0;
@@ -123,8 +124,7 @@ void DepthCamera::Capture(const physics::World& world, const physics::BodyState&
       }
       frame.depth[i] = static_cast<float>(z);
       const Eigen::Vector3d p_W = frame.origin_W + dirs_W[j] * (z / dirs_C_[i].z());
-      if (params_.remove_ground &&
-          (hits[j].hit_id == world_gen::kGroundId || p_W.z() < min_z)) {
+      if (params_.remove_ground && (hits[j].hit_id == world_gen::kGroundId || p_W.z() < min_z)) {
         continue;
       }
       frame.points_W.push_back(p_W);

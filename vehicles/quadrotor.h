@@ -52,8 +52,8 @@ class Quadrotor {
   int body_ = -1;
   RotorState rotors_;
   bool crashed_ = false;
-  double lag_dt_ = -1.0;    // dt of the cached lag factor
-  double lag_gain_ = 0.0;   // 1 - exp(-lag_dt_ / tau)
+  double lag_dt_ = -1.0;   // dt of the cached lag factor
+  double lag_gain_ = 0.0;  // 1 - exp(-lag_dt_ / tau)
 };
 
 }  // namespace canopy::vehicles

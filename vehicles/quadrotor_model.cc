@@ -84,7 +84,8 @@ QuadrotorParams QuadrotorParams::Crazyflie2x() {
   p.min_speed_rpm = 0.0;
   // gym-pybullet-drones: MAX_RPM = sqrt(thrust_to_weight * m g / (4 kf)).
   constexpr double kThrustToWeight = 2.25;
-  p.max_speed_rpm = std::sqrt(kThrustToWeight * p.mass * kGravity / (4.0 * p.thrust_coefficient_rpm));
+  p.max_speed_rpm =
+      std::sqrt(kThrustToWeight * p.mass * kGravity / (4.0 * p.thrust_coefficient_rpm));
   p.motor_time_constant = 0.072;
   p.collision_radius = 0.065;  // arm + 2.3 cm propeller radius
   p.collision_height = 0.03;
@@ -133,8 +134,8 @@ Eigen::Vector4d QuadrotorModel::Mix(double thrust, const Eigen::Vector3d& torque
   const double lo = min_speed_ * min_speed_;
   const double hi = max_speed_ * max_speed_;
   // Squared speeds split by what they produce: collective, roll/pitch, yaw.
-  const Eigen::Vector4d rp = allocation_inverse_.col(1) * torque_B.x() +
-                             allocation_inverse_.col(2) * torque_B.y();
+  const Eigen::Vector4d rp =
+      allocation_inverse_.col(1) * torque_B.x() + allocation_inverse_.col(2) * torque_B.y();
   const Eigen::Vector4d yaw = allocation_inverse_.col(3) * torque_B.z();
   const double collective_wanted = thrust / (4.0 * kf_);
   const Eigen::Vector4d wanted = Eigen::Vector4d::Constant(collective_wanted) + rp + yaw;

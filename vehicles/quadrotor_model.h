@@ -10,16 +10,18 @@ namespace canopy::vehicles {
 struct QuadrotorParams {
   std::string name = "quadrotor";  ///< Preset or airframe name, informative only.
   double mass = 0.98;              ///< kg, > 0.
-  Eigen::Vector3d inertia_B = Eigen::Vector3d(2.64e-3, 2.64e-3, 4.96e-3);  ///< Principal inertia about B axes, kg m^2, > 0.
-  double arm_length = 0.26;        ///< Centre to rotor axis, m, > 0 (rotors on the +-45 deg diagonals).
-  double thrust_coefficient_rpm = 8.98132e-9;   ///< kf: thrust = kf speed^2, N/rpm^2, > 0.
-  double torque_coefficient_rpm = 1.1694e-10;   ///< km: drag torque = km speed^2, N m/rpm^2, > 0.
-  double min_speed_rpm = 1200.0;   ///< Lowest rotor speed, rpm, >= 0.
-  double max_speed_rpm = 35000.0;  ///< Highest rotor speed, rpm, > min_speed_rpm.
-  double motor_time_constant = 1.0 / 30.0;  ///< First-order rotor speed lag, s, > 0.
-  Eigen::Vector3d linear_drag_B = Eigen::Vector3d::Zero();  ///< Linear drag per body axis, N s/m, >= 0.
-  double collision_radius = 0.3;   ///< Collision disc radius (arm + propeller), m, > 0.
-  double collision_height = 0.1;   ///< Collision disc height, m, > 0.
+  Eigen::Vector3d inertia_B =
+      Eigen::Vector3d(2.64e-3, 2.64e-3, 4.96e-3);  ///< Principal inertia about B axes, kg m^2, > 0.
+  double arm_length = 0.26;  ///< Centre to rotor axis, m, > 0 (rotors on the +-45 deg diagonals).
+  double thrust_coefficient_rpm = 8.98132e-9;  ///< kf: thrust = kf speed^2, N/rpm^2, > 0.
+  double torque_coefficient_rpm = 1.1694e-10;  ///< km: drag torque = km speed^2, N m/rpm^2, > 0.
+  double min_speed_rpm = 1200.0;               ///< Lowest rotor speed, rpm, >= 0.
+  double max_speed_rpm = 35000.0;              ///< Highest rotor speed, rpm, > min_speed_rpm.
+  double motor_time_constant = 1.0 / 30.0;     ///< First-order rotor speed lag, s, > 0.
+  Eigen::Vector3d linear_drag_B =
+      Eigen::Vector3d::Zero();    ///< Linear drag per body axis, N s/m, >= 0.
+  double collision_radius = 0.3;  ///< Collision disc radius (arm + propeller), m, > 0.
+  double collision_height = 0.1;  ///< Collision disc height, m, > 0.
 
   /// Throws std::invalid_argument naming the bad field and its value; also when the maximum
   /// speed cannot lift the vehicle.

@@ -15,8 +15,8 @@ void RequirePositive(const char* field, const Eigen::Vector3d& v) {
   for (int k = 0; k < 3; ++k) {
     if (!(v[k] > 0.0) || !std::isfinite(v[k])) {
       std::ostringstream s;
-      s << "Se3ControllerParams::Validate: " << field << "[" << k << "] must be finite and > 0, got "
-        << v[k];
+      s << "Se3ControllerParams::Validate: " << field << "[" << k
+        << "] must be finite and > 0, got " << v[k];
       throw std::invalid_argument(s.str());
     }
   }
@@ -57,8 +57,8 @@ ControlOutput ComputeControl(const QuadrotorModel& model, const Se3ControllerPar
   // Desired force, Lee et al. Eq. (15) with per-axis gains.
   const Eigen::Vector3d e_p = state.p_W - ref.p_W;
   const Eigen::Vector3d e_v = state.v_W - ref.v_W;
-  Eigen::Vector3d f_des = -gains.kp.cwiseProduct(e_p) - gains.kv.cwiseProduct(e_v) +
-                          m * kGravity * e3 + m * ref.a_W;
+  Eigen::Vector3d f_des =
+      -gains.kp.cwiseProduct(e_p) - gains.kv.cwiseProduct(e_v) + m * kGravity * e3 + m * ref.a_W;
   // Never ask for thrust downwards or for a near-zero force (its direction is undefined).
   if (f_des.z() < 0.1 * m * kGravity) f_des.z() = 0.1 * m * kGravity;
   const double horizontal = f_des.head<2>().norm();
@@ -86,8 +86,7 @@ ControlOutput ComputeControl(const QuadrotorModel& model, const Se3ControllerPar
   const Eigen::Vector3d& J = model.inertia_B();
   const Eigen::Vector3d Jw = J.cwiseProduct(state.w_B);
   const Eigen::Vector3d tau = -gains.kR.cwiseProduct(e_R) - gains.kw.cwiseProduct(e_w) +
-                              state.w_B.cross(Jw) -
-                              J.cwiseProduct(state.w_B.cross(w_ref_B));
+                              state.w_B.cross(Jw) - J.cwiseProduct(state.w_B.cross(w_ref_B));
 
   ControlOutput out;
   out.thrust = std::max(0.0, f_des.dot(R.col(2)));

@@ -35,11 +35,12 @@ struct Se3ControllerParams {
 
 /// Controller output.
 struct ControlOutput {
-  double thrust = 0.0;                                   ///< Collective thrust, N.
-  Eigen::Vector3d torque_B = Eigen::Vector3d::Zero();    ///< Body torque, N m.
-  Eigen::Vector4d rotor_speed_cmd = Eigen::Vector4d::Zero();  ///< Mixed rotor speeds, rad/s.
+  double thrust = 0.0;                                               ///< Collective thrust, N.
+  Eigen::Vector3d torque_B = Eigen::Vector3d::Zero();                ///< Body torque, N m.
+  Eigen::Vector4d rotor_speed_cmd = Eigen::Vector4d::Zero();         ///< Mixed rotor speeds, rad/s.
   Eigen::Quaterniond q_WB_desired = Eigen::Quaterniond::Identity();  ///< Desired attitude.
-  Eigen::Vector3d w_B_desired = Eigen::Vector3d::Zero();  ///< Desired body rates (desired frame), rad/s.
+  Eigen::Vector3d w_B_desired =
+      Eigen::Vector3d::Zero();  ///< Desired body rates (desired frame), rad/s.
 };
 
 /// Geometric tracking control on SE(3) (Lee, Leok, McClamroch 2010, Eqs. (15)-(16)), with the

@@ -56,8 +56,8 @@ void BM_Dynamics(benchmark::State& state) {
       if (step % 2 == 0) {
         const double t = world.time();
         for (int i = 0; i < n; ++i) {
-          const vehicles::ControlOutput u =
-              vehicles::ComputeControl(*model, gains, uavs[i].state(), Circle(centres[i], 0.3 * i, t));
+          const vehicles::ControlOutput u = vehicles::ComputeControl(
+              *model, gains, uavs[i].state(), Circle(centres[i], 0.3 * i, t));
           uavs[i].SetRotorCommands(u.rotor_speed_cmd);
         }
       }
@@ -69,12 +69,14 @@ void BM_Dynamics(benchmark::State& state) {
       if (!world.contacts().empty()) state.SkipWithError("unexpected contact");
     }
   }
-  state.counters["rtf"] = benchmark::Counter(
-      static_cast<double>(state.iterations()) * kStepsPerIteration * dt, benchmark::Counter::kIsRate);
+  state.counters["rtf"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * kStepsPerIteration * dt,
+                         benchmark::Counter::kIsRate);
   // Sanity: every vehicle still on its circle.
   double worst = 0.0;
   for (int i = 0; i < n; ++i) {
-    worst = std::max(worst, (uavs[i].state().p_W - Circle(centres[i], 0.3 * i, world.time()).p_W).norm());
+    worst = std::max(worst,
+                     (uavs[i].state().p_W - Circle(centres[i], 0.3 * i, world.time()).p_W).norm());
   }
   state.counters["max_tracking_error_m"] = worst;
 }

@@ -73,8 +73,8 @@ void RunRayCast(benchmark::State& state) {
     rays += static_cast<std::int64_t>(hits.size());
     k = (k + 1) % frames.origins.size();
   }
-  state.counters["rays_per_s"] = benchmark::Counter(static_cast<double>(rays),
-                                                    benchmark::Counter::kIsRate);
+  state.counters["rays_per_s"] =
+      benchmark::Counter(static_cast<double>(rays), benchmark::Counter::kIsRate);
 }
 
 void BM_RayCast_Canopy(benchmark::State& state) { RunRayCast<false>(state); }

@@ -45,8 +45,8 @@ TEST(RayPrimitivesTest, OrientedBoxAndBodyCylinder) {
 }
 
 TEST(RayPrimitivesTest, GroundOnlyFromAbove) {
-  EXPECT_NEAR(IntersectGround(0.5, Eigen::Vector3d(0, 0, 2.5), Eigen::Vector3d(0, 0.6, -0.8)),
-              2.5, 1e-12);
+  EXPECT_NEAR(IntersectGround(0.5, Eigen::Vector3d(0, 0, 2.5), Eigen::Vector3d(0, 0.6, -0.8)), 2.5,
+              1e-12);
   EXPECT_EQ(IntersectGround(0.5, Eigen::Vector3d(0, 0, 2.5), Eigen::Vector3d(0, 0.6, 0.8)), kInf);
   EXPECT_EQ(IntersectGround(0.5, Eigen::Vector3d(0, 0, 0.0), Eigen::Vector3d(0, 0, -1)), kInf);
 }

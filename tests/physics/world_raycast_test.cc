@@ -31,8 +31,7 @@ Rays ForestRays(const world_gen::WorldDescription& w, int n, std::uint64_t seed)
   Rays r;
   for (int i = 0; i < n; ++i) {
     const Eigen::Vector3d o(rng.Uniform(w.bounds_min.x(), w.bounds_max.x()),
-                            rng.Uniform(w.bounds_min.y(), w.bounds_max.y()),
-                            rng.Uniform(0.2, 5.0));
+                            rng.Uniform(w.bounds_min.y(), w.bounds_max.y()), rng.Uniform(0.2, 5.0));
     Eigen::Vector3d d;
     if (i % 2 == 0) {
       const auto& c = w.cylinders[rng.UniformIndex(w.cylinders.size())];

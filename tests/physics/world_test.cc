@@ -205,6 +205,10 @@ TEST(WorldTest, SetBodyStateRoundTrips) {
   EXPECT_NEAR((r.v_W - s.v_W).norm(), 0.0, 1e-12);
   EXPECT_NEAR(r.q_WB.angularDistance(s.q_WB), 0.0, 1e-9);
   EXPECT_NEAR((r.w_B - s.w_B).norm(), 0.0, 1e-12);
+  EXPECT_TRUE(IsFinite(r));
+  BodyState bad = r;
+  bad.w_B.y() = std::nan("");
+  EXPECT_FALSE(IsFinite(bad));
   s.q_WB.coeffs() *= 2.0;
   ExpectThrowsNaming([&] { world.SetBodyState(body, s); }, "q_WB");
 }
@@ -222,7 +226,8 @@ TEST(WorldTest, SameInputsGiveBitIdenticalStates) {
     for (int i = 0; i < 3000; ++i) {
       for (int k = 0; k < 4; ++k) {
         const BodyState s = world.GetBodyState(k);
-        world.ApplyForceAtPoint(k, Eigen::Vector3d(0.01 * k, 0, 9.7), s.p_W + Eigen::Vector3d(0.05, 0, 0));
+        world.ApplyForceAtPoint(k, Eigen::Vector3d(0.01 * k, 0, 9.7),
+                                s.p_W + Eigen::Vector3d(0.05, 0, 0));
       }
       world.Step();
     }
@@ -234,8 +239,8 @@ TEST(WorldTest, SameInputsGiveBitIdenticalStates) {
   for (int k = 0; k < 4; ++k) {
     EXPECT_EQ(0, std::memcmp(a[k].p_W.data(), b[k].p_W.data(), sizeof(double) * 3));
     EXPECT_EQ(0, std::memcmp(a[k].v_W.data(), b[k].v_W.data(), sizeof(double) * 3));
-    EXPECT_EQ(0, std::memcmp(a[k].q_WB.coeffs().data(), b[k].q_WB.coeffs().data(),
-                             sizeof(double) * 4));
+    EXPECT_EQ(
+        0, std::memcmp(a[k].q_WB.coeffs().data(), b[k].q_WB.coeffs().data(), sizeof(double) * 4));
     EXPECT_EQ(0, std::memcmp(a[k].w_B.data(), b[k].w_B.data(), sizeof(double) * 3));
   }
 }

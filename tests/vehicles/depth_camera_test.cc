@@ -91,12 +91,14 @@ TEST(DepthCameraTest, SingleCylinderDepthMatchesTheAnalyticDistanceAtEveryPixel)
 
 TEST(DepthCameraTest, ACylinderHiddenBehindAnotherIsNotSeen) {
   world_gen::WorldDescription w = world_gen::GenerateEmpty({}).world;
-  w.cylinders.push_back(Tree(1, 2.0, 0.0, 0.6));   // in front
-  w.cylinders.push_back(Tree(2, 4.0, 0.0, 0.3));   // behind it, narrower in view
+  w.cylinders.push_back(Tree(1, 2.0, 0.0, 0.6));  // in front
+  w.cylinders.push_back(Tree(2, 4.0, 0.0, 0.3));  // behind it, narrower in view
   const DepthCamera camera(DepthCameraParams{});
-  auto count_near = [&](const world_gen::WorldDescription& world_desc, const world_gen::Cylinder& c) {
+  auto count_near = [&](const world_gen::WorldDescription& world_desc,
+                        const world_gen::Cylinder& c) {
     const physics::World world(world_desc);
-    const DepthFrame f = camera.Capture(world, Pose(Eigen::Vector3d(0, 0, 1), 0.0), -1, 0.0, nullptr);
+    const DepthFrame f =
+        camera.Capture(world, Pose(Eigen::Vector3d(0, 0, 1), 0.0), -1, 0.0, nullptr);
     int n = 0;
     for (const Eigen::Vector3d& p : f.points_W) {
       if (std::abs((p.head<2>() - c.center_W).norm() - c.radius) < 1e-6) ++n;
@@ -127,7 +129,7 @@ TEST(DepthCameraTest, RemovesGroundAndIgnoresItsOwnBody) {
   EXPECT_GT(ground_pixels, 5000);  // the ground is in the depth image
   ASSERT_FALSE(f.points_W.empty());
   for (const Eigen::Vector3d& p_W : f.points_W) {
-    EXPECT_GE(p_W.z(), p.ground_clearance);            // but not in the cloud
+    EXPECT_GE(p_W.z(), p.ground_clearance);  // but not in the cloud
     // Only the other body's rim (radius 0.3 about (2, 0)).
     EXPECT_NEAR((p_W.head<2>() - Eigen::Vector2d(2.0, 0.0)).norm(), 0.3, 1e-6);
   }

@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
-
 #include <cmath>
 #include <functional>
 #include <numbers>
@@ -54,9 +53,9 @@ TEST_P(QuadrotorModelTest, AllocationIsRotorLeverArmsAndDragTorques) {
   }
   const Eigen::Vector4d via_a = model_.allocation() * w.cwiseAbs2();
   EXPECT_NEAR((via_a - direct).norm(), 0.0, 1e-12 * direct.norm());
-  EXPECT_NEAR((model_.allocation() * model_.allocation_inverse() - Eigen::Matrix4d::Identity())
-                  .norm(),
-              0.0, 1e-9);
+  EXPECT_NEAR(
+      (model_.allocation() * model_.allocation_inverse() - Eigen::Matrix4d::Identity()).norm(), 0.0,
+      1e-9);
   // X layout, FLU: rotor 0 front-left, diagonal pairs spin the same way.
   EXPECT_GT(model_.RotorPosition_B(0).x(), 0.0);
   EXPECT_GT(model_.RotorPosition_B(0).y(), 0.0);
@@ -68,8 +67,8 @@ TEST_P(QuadrotorModelTest, AllocationIsRotorLeverArmsAndDragTorques) {
 
 TEST_P(QuadrotorModelTest, MixReproducesFeasibleWrenches) {
   const double T = 1.3 * GetParam().mass * kGravity;
-  const Eigen::Vector3d tau = 0.02 * model_.MaxThrust() * GetParam().arm_length *
-                              Eigen::Vector3d(0.3, -0.2, 0.01);
+  const Eigen::Vector3d tau =
+      0.02 * model_.MaxThrust() * GetParam().arm_length * Eigen::Vector3d(0.3, -0.2, 0.01);
   const Eigen::Vector4d w = model_.Mix(T, tau);
   const Eigen::Vector4d wrench = model_.allocation() * w.cwiseAbs2();
   EXPECT_NEAR(wrench[0], T, 1e-9 * T);
@@ -135,9 +134,8 @@ TEST(QuadrotorParamsTest, RejectsBadFieldsNamingThem) {
   ExpectThrowsNaming([&] { with([](auto& p) { p.inertia_B.z() = 0.0; }).Validate(); },
                      "inertia_B[2]");
   ExpectThrowsNaming([&] { with([](auto& p) { p.arm_length = 0.0; }).Validate(); }, "arm_length");
-  ExpectThrowsNaming(
-      [&] { with([](auto& p) { p.thrust_coefficient_rpm = -1e-9; }).Validate(); },
-      "thrust_coefficient_rpm");
+  ExpectThrowsNaming([&] { with([](auto& p) { p.thrust_coefficient_rpm = -1e-9; }).Validate(); },
+                     "thrust_coefficient_rpm");
   ExpectThrowsNaming([&] { with([](auto& p) { p.min_speed_rpm = -5.0; }).Validate(); },
                      "min_speed_rpm");
   ExpectThrowsNaming([&] { with([](auto& p) { p.max_speed_rpm = 1000.0; }).Validate(); },

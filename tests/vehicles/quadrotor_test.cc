@@ -105,8 +105,7 @@ TEST_P(QuadrotorTest, MotorLagMatchesTheAnalyticExponential) {
   q.SetRotorCommands(Eigen::Vector4d(1e9, -1e9, 0.0, model_->min_speed()));
   EXPECT_EQ(q.rotors().command[0], model_->max_speed());
   EXPECT_EQ(q.rotors().command[1], model_->min_speed());
-  EXPECT_THROW(q.SetRotorCommands(Eigen::Vector4d::Constant(std::nan(""))),
-               std::invalid_argument);
+  EXPECT_THROW(q.SetRotorCommands(Eigen::Vector4d::Constant(std::nan(""))), std::invalid_argument);
   EXPECT_THROW(q.StepMotors(0.0), std::invalid_argument);
 }
 
@@ -117,7 +116,8 @@ TEST_P(QuadrotorTest, LinearDragOpposesBodyVelocity) {
   physics::World world(world_gen::GenerateEmpty({}).world, NoGravity());
   Quadrotor q(model, &world, StartAt({0, 0, 2}, Eigen::Vector3d(1.0, 1.0, 0.0)));
   q.SetRotorSpeeds(Eigen::Vector4d::Constant(model->min_speed()));
-  const Eigen::Vector3d thrust_acc(0, 0, 4.0 * model->kf() * std::pow(model->min_speed(), 2) / p.mass);
+  const Eigen::Vector3d thrust_acc(0, 0,
+                                   4.0 * model->kf() * std::pow(model->min_speed(), 2) / p.mass);
   q.ApplyForces();
   world.Step();
   const Eigen::Vector3d dv = (q.state().v_W - Eigen::Vector3d(1, 1, 0)) / world.time_step();
@@ -148,7 +148,8 @@ TEST_P(QuadrotorTest, FlyingIntoATreeGivesAContactThenTheCrashedVehicleFalls) {
   bool hit = false;
   for (int n = 0; n < 4000 && !hit; ++n) {
     if (n % 2 == 0) {
-      q.SetRotorCommands(ComputeControl(*model_, gains, q.state(), ref(world.time())).rotor_speed_cmd);
+      q.SetRotorCommands(
+          ComputeControl(*model_, gains, q.state(), ref(world.time())).rotor_speed_cmd);
     }
     q.StepMotors(dt);
     q.ApplyForces();

@@ -37,7 +37,8 @@ FlatOutput Hold(const Eigen::Vector3d& p_W, double yaw = 0.0) {
 TEST_P(Se3ControllerTest, HoverHoldsAtTheAnalyticRotorSpeed) {
   const Eigen::Vector3d p0(0, 0, 2);
   Quadrotor q(model_, &world_, StartAt(p0));
-  const auto log = FlyClosedLoop(&world_, &q, gains_, [&](double) { return Hold(p0); }, 3.0);
+  const auto log = FlyClosedLoop(
+      &world_, &q, gains_, [&](double) { return Hold(p0); }, 3.0);
   const double w_hover = std::sqrt(model_->mass() * kGravity / (4.0 * model_->kf()));
   EXPECT_NEAR(model_->HoverSpeed(), w_hover, 1e-12 * w_hover);
   for (std::size_t k = log.t.size() / 2; k < log.t.size(); ++k) {
@@ -50,7 +51,8 @@ TEST_P(Se3ControllerTest, OneMetreStepSettlesWithin2sAndOvershootsLessThan10Perc
   const Eigen::Vector3d p0(0, 0, 2);
   Quadrotor q(model_, &world_, StartAt(p0));
   const Eigen::Vector3d goal = p0 + Eigen::Vector3d::UnitX();
-  const auto log = FlyClosedLoop(&world_, &q, gains_, [&](double) { return Hold(goal); }, 4.0);
+  const auto log = FlyClosedLoop(
+      &world_, &q, gains_, [&](double) { return Hold(goal); }, 4.0);
   double overshoot = 0.0;
   double last_outside = 0.0;  // last time the error exceeded 5 % of the step
   double max_tilt = 0.0;
