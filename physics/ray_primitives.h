@@ -24,6 +24,7 @@ struct VerticalCylinder {
   double z0 = 0.0;  ///< Bottom cap z, m.
   double z1 = 0.0;  ///< Top cap z, m.
   int id = 0;       ///< Hit id reported for this primitive.
+  int order = 0;    ///< Tie-break rank: of two equal distances the lower rank wins.
 };
 
 /// A box rotated about W z: centre, rotation R_WL (local-to-world) and half extents.
@@ -32,6 +33,7 @@ struct OrientedBox {
   Eigen::Vector3d c_W = Eigen::Vector3d::Zero();       ///< Centre, m.
   Eigen::Vector3d half = Eigen::Vector3d::Ones();      ///< Half extents along local axes, m.
   int id = 0;                                          ///< Hit id reported for this primitive.
+  int order = 0;  ///< Tie-break rank: of two equal distances the lower rank wins.
 };
 
 /// A cylinder about the local z axis of a posed body (a rigid body's collision disc).
@@ -41,7 +43,22 @@ struct BodyCylinder {
   double r2 = 0.0;                                     ///< Radius squared, m^2.
   double half_height = 0.0;                            ///< Half height along body z, m.
   int id = 0;                                          ///< Hit id reported for this primitive.
+  int order = 0;  ///< Tie-break rank: of two equal distances the lower rank wins.
 };
+
+/// Tie-break ranks follow world_gen::IntersectRay's order: ground, cylinders, boxes, then bodies.
+inline constexpr int kGroundOrder = -1;
+inline constexpr int kBodyOrderBase = 1 << 28;
+
+/// Keeps the nearer hit; on equal distance the lower rank, so that the result does not depend
+/// on the order in which candidates are visited.
+inline void KeepNearest(double t, int id, int order, double* best, int* best_id, int* best_order) {
+  if (t < *best || (t == *best && t < kInf && order < *best_order)) {
+    *best = t;
+    *best_id = id;
+    *best_order = order;
+  }
+}
 
 /// Ground plane z = ground_z, hit only from above (as world_gen::IntersectRay).
 inline double IntersectGround(double ground_z, const Eigen::Vector3d& o, const Eigen::Vector3d& d) {

@@ -95,7 +95,7 @@ World::World(const world_gen::WorldDescription& world, const WorldConfig& config
     X_W.setOrigin(btVector3(c.center_W.x(), c.center_W.y(), world.ground_z + 0.5 * c.height));
     const int index = static_cast<int>(m.ray_cylinders.size());
     m.ray_cylinders.push_back({c.center_W.x(), c.center_W.y(), c.radius * c.radius, world.ground_z,
-                               world.ground_z + c.height, c.id});
+                               world.ground_z + c.height, c.id, index});
     m.AddStatic(shape, X_W, kKindCylinder, index);
   }
   for (const world_gen::Box& b : world.boxes) {
@@ -107,7 +107,8 @@ World::World(const world_gen::WorldDescription& world, const WorldConfig& config
     X_W.setOrigin(ToBt(b.center_W));
     X_W.setRotation(btQuaternion(btVector3(0, 0, 1), b.yaw));
     const int index = static_cast<int>(m.ray_boxes.size());
-    m.ray_boxes.push_back({R_WL.transpose(), b.center_W, b.half_extents, b.id});
+    m.ray_boxes.push_back({R_WL.transpose(), b.center_W, b.half_extents, b.id,
+                           static_cast<int>(world.cylinders.size()) + index});
     m.AddStatic(shape, X_W, kKindBox, index);
   }
 }

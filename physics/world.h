@@ -40,8 +40,7 @@ struct BodyState {
 
 /// True when every entry of the state is finite (a NaN state is a crash, not an error).
 inline bool IsFinite(const BodyState& s) {
-  return s.p_W.allFinite() && s.v_W.allFinite() && s.q_WB.coeffs().allFinite() &&
-         s.w_B.allFinite();
+  return s.p_W.allFinite() && s.v_W.allFinite() && s.q_WB.coeffs().allFinite() && s.w_B.allFinite();
 }
 
 /// One touching pair found during a step (one event per pair, summed over its contact points).

@@ -55,34 +55,32 @@ struct ExactRayCallback : public btBroadphaseRayCallback {
   int ignore_body = -1;
   double best = kInf;
   int best_id = world_gen::kNoId;
+  int best_order = 0;
 
   bool process(const btBroadphaseProxy* proxy) override {
     const auto* obj = static_cast<const btCollisionObject*>(proxy->m_clientObject);
     const int index = obj->getUserIndex2();
-    double t = kInf;
-    int id = world_gen::kNoId;
     switch (obj->getUserIndex()) {
       case kKindGround:
-        t = ray::IntersectGround(impl->description.ground_z, o, d);
-        id = world_gen::kGroundId;
+        ray::KeepNearest(ray::IntersectGround(impl->description.ground_z, o, d),
+                         world_gen::kGroundId, ray::kGroundOrder, &best, &best_id, &best_order);
         break;
-      case kKindCylinder:
-        t = ray::Intersect(impl->ray_cylinders[index], o, d);
-        id = impl->ray_cylinders[index].id;
+      case kKindCylinder: {
+        const ray::VerticalCylinder& c = impl->ray_cylinders[index];
+        ray::KeepNearest(ray::Intersect(c, o, d), c.id, c.order, &best, &best_id, &best_order);
         break;
-      case kKindBox:
-        t = ray::Intersect(impl->ray_boxes[index], o, d);
-        id = impl->ray_boxes[index].id;
+      }
+      case kKindBox: {
+        const ray::OrientedBox& b = impl->ray_boxes[index];
+        ray::KeepNearest(ray::Intersect(b, o, d), b.id, b.order, &best, &best_id, &best_order);
         break;
-      default:
+      }
+      default: {
         if (index == ignore_body) return true;
-        t = ray::Intersect(impl->BodyPrimitive(index), o, d);
-        id = BodyHitId(index);
+        const ray::BodyCylinder c = impl->BodyPrimitive(index);
+        ray::KeepNearest(ray::Intersect(c, o, d), c.id, c.order, &best, &best_id, &best_order);
         break;
-    }
-    if (t < best) {
-      best = t;
-      best_id = id;
+      }
     }
     return true;
   }
@@ -160,30 +158,22 @@ void World::Impl::CastChunk(std::span<const Eigen::Vector3d> origins,
     const Eigen::Vector3d& d = dirs[i];
     double best = kInf;
     int best_id = world_gen::kNoId;
+    int best_order = 0;
     if (ground) {
       best = ray::IntersectGround(ground_z, o, d);
-      if (best < kInf) best_id = world_gen::kGroundId;
+      if (best < kInf) {
+        best_id = world_gen::kGroundId;
+        best_order = ray::kGroundOrder;
+      }
     }
     for (const ray::VerticalCylinder& c : cylinders) {
-      const double t = ray::Intersect(c, o, d);
-      if (t < best) {
-        best = t;
-        best_id = c.id;
-      }
+      ray::KeepNearest(ray::Intersect(c, o, d), c.id, c.order, &best, &best_id, &best_order);
     }
     for (const ray::OrientedBox& b : boxes) {
-      const double t = ray::Intersect(b, o, d);
-      if (t < best) {
-        best = t;
-        best_id = b.id;
-      }
+      ray::KeepNearest(ray::Intersect(b, o, d), b.id, b.order, &best, &best_id, &best_order);
     }
     for (const ray::BodyCylinder& c : discs) {
-      const double t = ray::Intersect(c, o, d);
-      if (t < best) {
-        best = t;
-        best_id = c.id;
-      }
+      ray::KeepNearest(ray::Intersect(c, o, d), c.id, c.order, &best, &best_id, &best_order);
     }
     hits[i] = best <= max_range ? RayHit{best, best_id} : RayHit{kInf, world_gen::kNoId};
   }

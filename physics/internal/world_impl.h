@@ -101,6 +101,7 @@ struct World::Impl {
     c.r2 = body_params[b].collision_radius * body_params[b].collision_radius;
     c.half_height = 0.5 * body_params[b].collision_height;
     c.id = BodyHitId(b);
+    c.order = ray::kBodyOrderBase + b;
     return c;
   }
 

@@ -64,15 +64,39 @@ Rays CameraRays(const Eigen::Vector3d& o, double yaw) {
   return r;
 }
 
+// Distance from the ray to obstacle `id` alone (the reference on a one-obstacle world).
+double DistanceToObstacle(const world_gen::WorldDescription& w, int id, const Eigen::Vector3d& o,
+                          const Eigen::Vector3d& d, double max_range) {
+  world_gen::WorldDescription only = w;
+  only.cylinders.clear();
+  only.boxes.clear();
+  for (const auto& c : w.cylinders) {
+    if (c.id == id) only.cylinders.push_back(c);
+  }
+  for (const auto& b : w.boxes) {
+    if (b.id == id) only.boxes.push_back(b);
+  }
+  return world_gen::IntersectRay(only, o, d, max_range);
+}
+
 void ExpectAgreesWithReference(const world_gen::WorldDescription& w, const World& world,
                                const Rays& rays, double max_range, int* num_hits) {
   std::vector<RayHit> hits(rays.o.size());
   world.CastRays(rays.o, rays.d, max_range, hits);
   *num_hits = 0;
+  int num_ties = 0;
   for (std::size_t i = 0; i < rays.o.size(); ++i) {
     int id = world_gen::kNoId;
     const double t = world_gen::IntersectRay(w, rays.o[i], rays.d[i], max_range, &id);
-    ASSERT_EQ(hits[i].hit_id, id) << "ray " << i;
+    if (hits[i].hit_id != id && id >= 0 && hits[i].hit_id >= 0) {
+      // Two obstacles entered at the same distance to rounding (overlapping walls with a
+      // common face): either id is right when ours is hit at that distance too.
+      ASSERT_NEAR(DistanceToObstacle(w, hits[i].hit_id, rays.o[i], rays.d[i], max_range), t, 1e-9)
+          << "ray " << i;
+      ++num_ties;
+    } else {
+      ASSERT_EQ(hits[i].hit_id, id) << "ray " << i;
+    }
     if (std::isinf(t)) {
       ASSERT_TRUE(std::isinf(hits[i].distance)) << "ray " << i;
     } else {
@@ -80,6 +104,7 @@ void ExpectAgreesWithReference(const world_gen::WorldDescription& w, const World
       ++*num_hits;
     }
   }
+  EXPECT_LE(num_ties, static_cast<int>(rays.o.size()) / 200);
 }
 
 TEST(CastRaysTest, AgreesWithExactReferenceOnRandomForestRays) {
@@ -103,6 +128,39 @@ TEST(CastRaysTest, AgreesWithExactReferenceOnCameraFrames) {
     int num_hits = 0;
     ExpectAgreesWithReference(w, world, rays, 5.0, &num_hits);
     EXPECT_GT(num_hits, 1000);
+  }
+}
+
+TEST(CastRaysTest, AgreesWithExactReferenceInWorldsWithWalls) {
+  for (const world_gen::WorldDescription& w : {world_gen::GenerateSharpCorner({}, 3).world,
+                                               world_gen::GenerateNarrowCorridor({}, 4).world}) {
+    ASSERT_FALSE(w.boxes.empty());
+    const World world(w);
+    Rng rng(45);
+    Rays rays;
+    for (int i = 0; i < 4000; ++i) {
+      rays.o.emplace_back(rng.Uniform(w.bounds_min.x(), w.bounds_max.x()),
+                          rng.Uniform(w.bounds_min.y(), w.bounds_max.y()), rng.Uniform(0.2, 3.0));
+      if (i % 2 == 0) {
+        const auto& b = w.boxes[rng.UniformIndex(w.boxes.size())];
+        rays.d.push_back((b.center_W +
+                          Eigen::Vector3d(rng.Uniform(-1, 1), rng.Uniform(-1, 1), 0.0) -
+                          rays.o.back())
+                             .normalized());
+      } else {
+        rays.d.push_back(RandomUnit(&rng));
+      }
+    }
+    int num_hits = 0;
+    ExpectAgreesWithReference(w, world, rays, 8.0, &num_hits);
+    EXPECT_GT(num_hits, 1500) << w.name;
+    int box_hits = 0;
+    std::vector<RayHit> hits(rays.o.size());
+    world.CastRays(rays.o, rays.d, 8.0, hits);
+    for (const RayHit& h : hits) {
+      for (const auto& b : w.boxes) box_hits += h.hit_id == b.id;
+    }
+    EXPECT_GT(box_hits, 500) << w.name;
   }
 }
 
