@@ -177,6 +177,38 @@ TEST(DepthCameraTest, NoiseAndDropoutAreSeededAndScaleWithRange) {
   EXPECT_NEAR(static_cast<double>(dropped) / a.depth.size(), 0.1, 0.01);
 }
 
+TEST(DepthCameraTest, MountOffsetAndPitchAreApplied) {
+  const physics::World world(world_gen::GenerateEmpty({}).world);
+  DepthCameraParams p;
+  p.width_px = 2;  // the optical axis falls between the 2 x 2 pixel centres
+  p.height_px = 2;
+  p.max_range = 20.0;
+  p.remove_ground = false;
+  const double pitch = 0.5;  // camera tilted down by 0.5 rad about body y
+  p.X_BC = Eigen::Translation3d(0.1, 0.0, 0.05) *
+           Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) * ForwardLevelCameraMount();
+  const DepthCamera camera(p);
+  const physics::BodyState X = Pose(Eigen::Vector3d(1.0, 2.0, 1.0), M_PI / 2);
+  const DepthFrame f = camera.Capture(world, X, -1, 0.0, nullptr);
+  // Body yawed 90 deg: body x is W y, so the mount offset lands at (1, 2.1, 1.05).
+  EXPECT_NEAR((f.origin_W - Eigen::Vector3d(1.0, 2.1, 1.05)).norm(), 0.0, 1e-12);
+  const Eigen::Vector3d axis_W = f.q_WC * Eigen::Vector3d::UnitZ();
+  EXPECT_NEAR((axis_W - Eigen::Vector3d(0.0, std::cos(pitch), -std::sin(pitch))).norm(), 0.0,
+              1e-12);
+  // Each pixel's ray meets the ground at z-depth h / (sin of its depression) * cos(off-axis).
+  const Eigen::Matrix3d R_WC = f.q_WC.toRotationMatrix();
+  const double fpx = camera.focal_length_px();
+  for (int v = 0; v < 2; ++v) {
+    for (int u = 0; u < 2; ++u) {
+      const Eigen::Vector3d d_C =
+          Eigen::Vector3d((u + 0.5 - 1.0) / fpx, (v + 0.5 - 1.0) / fpx, 1.0).normalized();
+      const Eigen::Vector3d d_W = R_WC * d_C;
+      const double t = 1.05 / -d_W.z();
+      EXPECT_NEAR(f.depth[v * 2 + u], t * d_C.z(), 2e-6);
+    }
+  }
+}
+
 TEST(DepthCameraParamsTest, RejectsBadFieldsNamingThem) {
   auto expect_named = [](const std::function<void(DepthCameraParams&)>& edit,
                          const std::string& name) {
