@@ -6,7 +6,10 @@ foreach(sub mapping formation active_sensing)
     include(${CMAKE_CURRENT_SOURCE_DIR}/${sub}/sources.cmake)
   endif()
 endforeach()
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/autopilot.cc)
+# The Autopilot ties mapping, formation and active sensing together.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/mapping/sources.cmake AND
+   EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/formation/sources.cmake AND
+   EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/active_sensing/sources.cmake)
   list(APPEND CANOPY_PLANNER_SOURCES autopilot.cc)
 endif()
 
@@ -14,7 +17,7 @@ if(CANOPY_PLANNER_SOURCES)
   canopy_add_library(planner
     SOURCES ${CANOPY_PLANNER_SOURCES}
     DEPS canopy::common Eigen3::Eigen Boost::boost
-    PRIVATE_DEPS NLopt::nlopt_cxx)
+    PRIVATE_DEPS NLopt::nlopt)
 else()
   add_library(canopy_planner INTERFACE)
   add_library(canopy::planner ALIAS canopy_planner)

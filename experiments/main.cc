@@ -1,0 +1,150 @@
+// canopy: the command-line front end (DESIGN.md "Contracts").
+// Exit codes: 0 done, 1 the run failed (could not be completed or written), 2 bad input.
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include <cstdio>
+#include <iostream>
+#include <string>
+
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+
+#include "experiments/batch.h"
+#include "experiments/config_io.h"
+#include "experiments/scenario.h"
+#include "experiments/trial.h"
+
+namespace {
+
+using canopy::experiments::ScenarioError;
+
+constexpr int kExitOk = 0;
+constexpr int kExitFailed = 1;
+constexpr int kExitBadInput = 2;
+
+int CmdList() {
+  std::cout << "Built-in scenarios:\n";
+  for (const auto& b : canopy::experiments::BuiltinScenarios()) {
+    std::cout << "  " << b.name << "\n      " << b.description << "\n";
+  }
+  std::cout << "Vehicle presets:\n  default_980g  (0.98 kg, ego-planner-swarm so3 airframe)\n"
+               "  crazyflie2x   (27 g Crazyflie 2.x, gym-pybullet-drones cf2x)\n";
+  return kExitOk;
+}
+
+int CmdValidate(const std::string& scenario_arg) {
+  const auto s = canopy::experiments::LoadScenario(scenario_arg);
+  canopy::experiments::BuildWorld(s);
+  std::cout << scenario_arg << ": ok\n";
+  return kExitOk;
+}
+
+int CmdRun(const std::string& scenario_arg, std::optional<std::uint64_t> seed, std::string out,
+           bool video) {
+  auto s = canopy::experiments::LoadScenario(scenario_arg);
+  if (seed) s.seed = *seed;
+  if (out.empty()) out = "runs/" + s.name + "_seed" + std::to_string(s.seed);
+  canopy::experiments::TrialOptions options;
+  options.out_dir = out;
+  if (video) options.video = true;
+  const auto m = canopy::experiments::RunTrial(s, options);
+  std::cerr << "canopy: " << s.name << " seed " << s.seed << ": "
+            << (m.success ? "success" : "failure") << ", sim " << m.sim_time_s << " s, wall "
+            << m.wall_time_s << " s, rtf " << (m.wall_time_s > 0 ? m.sim_time_s / m.wall_time_s : 0)
+            << "; wrote " << out << "\n";
+  return kExitOk;
+}
+
+int CmdBatch(canopy::experiments::BatchOptions options) {
+  options.canopy_exe = std::filesystem::read_symlink("/proc/self/exe");
+  const int missing = canopy::experiments::RunBatch(options);
+  std::cerr << "canopy: batch written to " << options.out_dir.string() << " (summary.csv)";
+  if (missing) std::cerr << "; " << missing << " trials did not produce a run directory";
+  std::cerr << "\n";
+  return missing ? kExitFailed : kExitOk;
+}
+
+int CmdReport(const std::string& dir) {
+  if (!std::filesystem::is_directory(dir)) {
+    std::cerr << "canopy report: " << dir << ": not a directory\n";
+    return kExitBadInput;
+  }
+  const char* env = std::getenv("CANOPY_REPORT_SCRIPT");
+  const std::string script = env ? env : CANOPY_REPORT_SCRIPT_PATH;
+  // Debian's own python3, which sees Debian's python3-matplotlib.
+  const std::string cmd = "/usr/bin/python3 '" + script + "' '" + dir + "'";
+  const int rc = std::system(cmd.c_str());
+  if (rc == -1 || !WIFEXITED(rc)) return kExitFailed;
+  return WEXITSTATUS(rc);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Canopy: physics-grounded UAV swarm formation flight through dense forests"};
+  app.require_subcommand(1);
+
+  std::string scenario_arg;
+  std::optional<std::uint64_t> seed;
+  std::string out;
+  bool video = false;
+
+  auto* run = app.add_subcommand("run", "Run one trial of a scenario (file or built-in name)");
+  run->add_option("scenario", scenario_arg, "Scenario YAML file or built-in name")->required();
+  run->add_option("--seed", seed, "Override the scenario seed");
+  run->add_option("--out", out, "Run directory (default runs/<name>_seed<N>)");
+  run->add_flag("--video", video, "Render video.mp4 while running");
+
+  auto* validate = app.add_subcommand("validate", "Check a scenario; exit 2 with file:line: key");
+  validate->add_option("scenario", scenario_arg, "Scenario YAML file or built-in name")->required();
+
+  app.add_subcommand("list", "List built-in scenarios and vehicle presets");
+
+  canopy::experiments::BatchOptions batch_options;
+  std::string batch_out;
+  auto* batch = app.add_subcommand("batch", "Run N seeded trials (resumable) and summarise them");
+  batch->add_option("scenario", batch_options.scenario, "Scenario YAML file or built-in name")
+      ->required();
+  batch->add_option("--trials", batch_options.trials, "Number of trials")->required();
+  batch->add_option("--jobs", batch_options.jobs, "Trials at once");
+  batch->add_option("--engine", batch_options.engine, "local | parallel | slurm");
+  batch->add_option("--out", batch_out, "Batch directory")->required();
+  batch->add_option("--first-seed", batch_options.first_seed, "Seed of trial 0 (default: scenario seed)");
+  batch->add_option("--sshloginfile", batch_options.sshloginfile, "parallel engine: hosts file");
+  batch->add_option("--partition", batch_options.slurm_partition, "slurm engine: partition");
+
+  std::string report_dir;
+  auto* report = app.add_subcommand("report", "Tables and plots for a batch or a set of batches");
+  report->add_option("dir", report_dir, "Batch directory, or a directory of batches")->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? kExitOk : kExitBadInput;
+  }
+
+  try {
+    if (app.got_subcommand("list")) return CmdList();
+    if (app.got_subcommand("validate")) return CmdValidate(scenario_arg);
+    if (app.got_subcommand("run")) return CmdRun(scenario_arg, seed, out, video);
+    if (app.got_subcommand("batch")) {
+      batch_options.out_dir = batch_out;
+      return CmdBatch(batch_options);
+    }
+    if (app.got_subcommand("report")) return CmdReport(report_dir);
+  } catch (const ScenarioError& e) {
+    std::cerr << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "canopy: bad input: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "canopy: run failed: " << e.what() << "\n";
+    return kExitFailed;
+  }
+  return kExitBadInput;
+}
