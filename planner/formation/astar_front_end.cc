@@ -134,10 +134,9 @@ void FindCenterPath(const DistanceField& map, const Eigen::Vector3d& start_W,
     result->status = FrontEndStatus::kStartOutsideMap;
     return;
   }
-  if (map.Distance(start_W) <= 0.0) {
-    result->status = FrontEndStatus::kStartInCollision;
-    return;
-  }
+  // A centre inside an obstacle (a trunk between the agents) is still expanded; only its
+  // neighbours must be free.
+  const bool start_blocked = map.Distance(start_W) <= 0.0;
   const bool goal_known = grid.InKnown(goal_xy);
   const Eigen::Vector2i goal_cell = grid.CellOf(goal_xy);
   if (goal_known && !grid.FreeCell(goal_cell.x(), goal_cell.y())) {
@@ -195,7 +194,7 @@ void FindCenterPath(const DistanceField& map, const Eigen::Vector3d& start_W,
     }
   }
   if (end_index < 0) {
-    result->status = FrontEndStatus::kNoPath;
+    result->status = start_blocked ? FrontEndStatus::kStartInCollision : FrontEndStatus::kNoPath;
     return;
   }
   std::vector<Eigen::Vector2d> cells;

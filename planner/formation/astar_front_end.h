@@ -37,7 +37,7 @@ struct FrontEndParams {
 
 enum class FrontEndStatus {
   kOk,                ///< Path to the goal or to the known map's boundary.
-  kStartInCollision,  ///< The formation centre's start has no positive clearance.
+  kStartInCollision,  ///< The centre's start is inside an obstacle and no free cell is reachable.
   kStartOutsideMap,   ///< The start centre lies outside the known map.
   kGoalInCollision,   ///< The goal lies in the known map but is not free.
   kNoPath,            ///< The reachable free space was exhausted.

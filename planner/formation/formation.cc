@@ -80,12 +80,12 @@ Formation Rectangle() {
 }
 
 Formation Triangle() {
-  return FromPoints("triangle", {{1.0, 0.0, 0.0},
+  return FromPoints("triangle", {{1.05, 0.0, 0.0},
                                  {0.0, 0.6, 0.0},
                                  {0.0, -0.6, 0.0},
-                                 {-1.0, 1.2, 0.0},
-                                 {-1.0, 0.0, 0.0},
-                                 {-1.0, -1.2, 0.0}});
+                                 {-1.05, 1.2, 0.0},
+                                 {-1.05, 0.0, 0.0},
+                                 {-1.05, -1.2, 0.0}});
 }
 
 Formation FormationByName(const std::string& name) {

@@ -35,7 +35,8 @@ Formation Line();
 /// 6 agents, 2 rows (x = +-0.6 m) of 3 (y = -1.2, 0, 1.2 m). Agents 0 and 1 are opposite
 /// corners.
 Formation Rectangle();
-/// 6 agents in rows of 1-2-3 (apex forward), rows 1.0 m apart, 1.2 m between row neighbours.
+/// 6 agents in rows of 1-2-3 (apex forward), rows 1.05 m apart, 1.2 m between row neighbours
+/// (1.21 m between rows).
 /// Agents 0 and 1 are the two farthest apart.
 Formation Triangle();
 /// Formation from any list of points (scenario files). The points are centred on their

@@ -1,5 +1,6 @@
 #include "planner/formation/formation_distortion.h"
 
+#include <Eigen/LU>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
@@ -41,11 +42,16 @@ SimilarityTransform AlignSimilarity(const std::vector<Eigen::Vector3d>& referenc
     out.residual = var_ref;
     return out;
   }
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  // Dynamic-size SVD: GCC 12 reports a false maybe-uninitialized inside the fixed-size one.
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(Eigen::MatrixXd(cov),
+                                              Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::Matrix3d u = svd.matrixU();
+  const Eigen::Matrix3d v = svd.matrixV();
+  const Eigen::VectorXd singular = svd.singularValues();
   Eigen::Vector3d sign = Eigen::Vector3d::Ones();
-  if (svd.matrixU().determinant() * svd.matrixV().determinant() < 0.0) sign.z() = -1.0;
-  const double trace_ds = svd.singularValues().dot(sign);
-  out.rotation = svd.matrixU() * sign.asDiagonal() * svd.matrixV().transpose();
+  if (u.determinant() * v.determinant() < 0.0) sign.z() = -1.0;
+  const double trace_ds = singular(0) * sign(0) + singular(1) * sign(1) + singular(2) * sign(2);
+  out.rotation = u * sign.asDiagonal() * v.transpose();
   out.scale = trace_ds / var_cur;
   out.translation = mu_ref - out.scale * out.rotation * mu_cur;
   out.residual = std::max(0.0, var_ref - trace_ds * trace_ds / var_cur);

@@ -53,6 +53,23 @@ void PerturbTurningPoints(const DistanceField& map, double stddev, canopy::Rng* 
   }
 }
 
+constexpr int kMaxTimeScalingRounds = 4;
+// Only gross violations stretch time; moderate ones are left to J_d.
+constexpr double kTimeScalingThreshold = 1.5;
+
+// How far a polynomial exceeds the limits, as a time-scaling factor (>= 1 means too fast):
+// max(v_peak / v_max, sqrt(a_peak / a_max)) over samples.
+double LimitRatio(const MinAccelPolynomial& poly, const FormationPlannerParams& params) {
+  constexpr int kSamples = 60;
+  double ratio = 0.0;
+  for (int k = 0; k <= kSamples; ++k) {
+    const double t = poly.duration() * k / kSamples;
+    ratio = std::max({ratio, poly.Evaluate(t, 1).norm() / params.max_velocity,
+                      std::sqrt(poly.Evaluate(t, 2).norm() / params.max_acceleration)});
+  }
+  return ratio;
+}
+
 std::vector<double> PackFree(const ControlPoints& q) {
   std::vector<double> x;
   for (const Eigen::Matrix3Xd& qi : q) {
@@ -257,11 +274,25 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
         waypoints[i], params.cruise_speed, params.max_acceleration, params.min_segment_duration);
     for (size_t k = 0; k < d.size(); ++k) durations[k] = std::max(durations[k], d[k]);
   }
+  // Stretch the allocation while any agent's polynomial exceeds the limits (the start velocity
+  // may point away from the path).
+  std::vector<MinAccelPolynomial> polys;
+  for (int round = 0; round < kMaxTimeScalingRounds; ++round) {
+    polys.clear();
+    double ratio = 1.0;
+    for (int i = 0; i < num_agents; ++i) {
+      const AgentStartState& s = request.starts[i];
+      polys.push_back(SolveMinAccelPolynomial(waypoints[i], durations, s.v_W, s.a_W));
+      ratio = std::max(ratio, LimitRatio(polys.back(), params));
+    }
+    if (ratio <= kTimeScalingThreshold) break;
+    for (double& d : durations) d *= std::min(ratio, 2.0);
+  }
   ControlPoints q;
   double dt = params.dt;
   for (int i = 0; i < num_agents; ++i) {
     const AgentStartState& s = request.starts[i];
-    const MinAccelPolynomial poly = SolveMinAccelPolynomial(waypoints[i], durations, s.v_W, s.a_W);
+    const MinAccelPolynomial& poly = polys[i];
     const UniformBspline fit = FitUniformBspline(poly, params.dt, s.p_W, s.v_W, s.a_W,
                                                  params.fit_samples_per_interval);
     dt = fit.dt();

@@ -24,12 +24,20 @@ struct CallbackData {
   std::vector<double> best_x;
   double best_cost = std::numeric_limits<double>::infinity();
   int num_evaluations = 0;
+  int max_evaluations = 0;
+  bool hit_cap = false;
   bool non_finite = false;
   nlopt::opt* opt = nullptr;
 };
 
 double Trampoline(const std::vector<double>& x, std::vector<double>& grad, void* data) {
   auto* d = static_cast<CallbackData*>(data);
+  if (d->num_evaluations >= d->max_evaluations) {
+    // L-BFGS may overrun maxeval inside a line search; the cap is enforced here.
+    d->hit_cap = true;
+    d->opt->force_stop();
+    return std::numeric_limits<double>::max();
+  }
   ++d->num_evaluations;
   const double value = (*d->cost)(x, grad.empty() ? nullptr : &grad);
   bool finite = std::isfinite(value);
@@ -80,6 +88,7 @@ OptimizerResult MinimizeLbfgs(const CostCallback& cost, std::vector<double>* x,
   CallbackData data;
   data.cost = &cost;
   data.best_x = *x;
+  data.max_evaluations = options.max_evaluations;
   OptimizerResult result;
   // NLopt's L-BFGS gives up (failure / roundoff) when a line search fails, e.g. at a kink of the
   // obstacle term; restarting from the best point with a fresh memory usually goes on.
@@ -112,6 +121,10 @@ OptimizerResult MinimizeLbfgs(const CostCallback& cost, std::vector<double>* x,
     } catch (const std::runtime_error&) {
       // nlopt::opt throws std::runtime_error for NLOPT_FAILURE.
       result.status = OptimizerStatus::kFailure;
+    }
+    if (data.hit_cap) {
+      result.status = OptimizerStatus::kMaxEvaluations;
+      break;
     }
     if (data.non_finite) {
       result.status = OptimizerStatus::kForcedStop;

@@ -85,6 +85,7 @@ TEST(PlanFormation, FreeSpaceReachesTheGoalInFormation) {
   req.goal_W = {5, 0, 1};
   FormationPlannerParams params;
   params.lbfgs.max_time_s = 10.0;
+  params.front_end.max_path_length = 20.0;
   canopy::Rng rng(7);
   const FormationPlan plan = PlanFormation(req, params, &rng);
   ASSERT_EQ(plan.status, PlanStatus::kOk) << ToString(plan.status);
@@ -173,7 +174,7 @@ TEST_P(ForestCrossing, DiamondStaysClearOfTrees) {
   double min_clearance = 1e9;
   double min_separation = 1e9;
   bool arrived = false;
-  for (int step = 0; step < 40 && !arrived; ++step) {
+  for (int step = 0; step < 60 && !arrived; ++step) {
     Eigen::Vector3d c = Eigen::Vector3d::Zero();
     for (const AgentStartState& s : states) c += s.p_W / 4.0;
     const WorldDistanceField map = WorldDistanceField::Around(g.world, c, 10.0);
@@ -206,7 +207,7 @@ TEST_P(ForestCrossing, DiamondStaysClearOfTrees) {
   EXPECT_GT(min_separation, 0.5);
 }
 
-INSTANTIATE_TEST_SUITE_P(Seeds, ForestCrossing, ::testing::Values(1u, 2u, 3u));
+INSTANTIATE_TEST_SUITE_P(Seeds, ForestCrossing, ::testing::Values(1u, 2u, 3u, 4u));
 
 }  // namespace
 }  // namespace canopy::planner::formation

@@ -1,0 +1,154 @@
+#include "planner/formation/astar_front_end.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+
+#include "tests/planner/formation/world_distance_field.h"
+
+namespace canopy::planner::formation {
+namespace {
+
+// Signed distance to an axis-aligned wall box in xy (infinitely tall), analytic gradient.
+class WallField : public DistanceField {
+ public:
+  WallField(Eigen::Vector2d lo, Eigen::Vector2d hi, Eigen::Vector3d map_min, Eigen::Vector3d map_max)
+      : lo_(lo), hi_(hi), min_(map_min), max_(map_max) {}
+  double Distance(const Eigen::Vector3d& p) const override {
+    Eigen::Vector3d g;
+    return DistanceAndGradient(p, &g);
+  }
+  double DistanceAndGradient(const Eigen::Vector3d& p_W, Eigen::Vector3d* g) const override {
+    const Eigen::Vector2d p = p_W.cwiseMax(min_).cwiseMin(max_).head<2>();
+    const Eigen::Vector2d c = 0.5 * (lo_ + hi_);
+    const Eigen::Vector2d h = 0.5 * (hi_ - lo_);
+    const Eigen::Vector2d d = (p - c).cwiseAbs() - h;
+    g->setZero();
+    if (d.maxCoeff() > 0.0) {
+      const Eigen::Vector2d o = d.cwiseMax(0.0);
+      const double n = o.norm();
+      for (int a = 0; a < 2; ++a) (*g)[a] = o[a] / n * (p[a] >= c[a] ? 1.0 : -1.0);
+      return n;
+    }
+    const int a = d.x() > d.y() ? 0 : 1;
+    (*g)[a] = p[a] >= c[a] ? 1.0 : -1.0;
+    return d[a];
+  }
+  bool InMap(const Eigen::Vector3d& p) const override {
+    return (p.array() >= min_.array()).all() && (p.array() <= max_.array()).all();
+  }
+  Eigen::Vector3d MapMin() const override { return min_; }
+  Eigen::Vector3d MapMax() const override { return max_; }
+
+ private:
+  Eigen::Vector2d lo_, hi_;
+  Eigen::Vector3d min_, max_;
+};
+
+std::vector<Eigen::Vector3d> Starts(const Formation& f, const Eigen::Vector3d& c) {
+  return PlaceFormation(f, c, 0.0, 1.0);
+}
+
+TEST(AstarFrontEnd, FindsAPathAroundAWall) {
+  // Wall across x = 0 from y = -6 to y = 3; the way round is through y > 3.
+  const WallField map({-0.2, -6.0}, {0.2, 3.0}, {-10, -10, 0}, {10, 10, 3});
+  const Formation f = Diamond();
+  FrontEndParams params;
+  params.max_path_length = 100.0;
+  const FrontEndResult r = PlanFrontEnd(map, f, Starts(f, {-5, 0, 1}), {5, 0, 1}, params);
+  ASSERT_EQ(r.status, FrontEndStatus::kOk) << ToString(r.status);
+  EXPECT_TRUE(r.reached_goal);
+  EXPECT_LT((r.turning_points.back() - Eigen::Vector3d(5, 0, 1)).norm(), 1e-9);
+  EXPECT_GE(r.turning_points.size(), 3u);  // it has to turn
+  bool went_round = false;
+  for (const Eigen::Vector3d& p : r.center_path) {
+    EXPECT_GE(map.Distance(p), r.inflation - 1e-9)
+        << p.transpose();
+    went_round = went_round || p.y() > 3.0;
+  }
+  EXPECT_TRUE(went_round);
+  // Consecutive turning points see each other on the inflated map.
+  for (size_t k = 0; k + 1 < r.turning_points.size(); ++k) {
+    for (int s = 0; s <= 50; ++s) {
+      const Eigen::Vector3d p = r.turning_points[k] + (r.turning_points[k + 1] - r.turning_points[k]) * (s / 50.0);
+      EXPECT_GE(map.Distance(p), r.inflation - 1e-6);
+    }
+  }
+  // Every agent path starts at the agent and passes through its slots.
+  ASSERT_EQ(r.agent_paths.size(), 4u);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(r.agent_paths[i].size(), r.turning_points.size());
+    EXPECT_LT((r.agent_paths[i][0] - Starts(f, {-5, 0, 1})[i]).norm(), 1e-12);
+    for (size_t k = 1; k < r.turning_points.size(); ++k) {
+      const auto slots = PlaceFormation(f, r.turning_points[k], r.turning_yaws[k], r.turning_scales[k]);
+      EXPECT_LT((r.agent_paths[i][k] - slots[i]).norm(), 1e-12);
+    }
+  }
+  EXPECT_NEAR(r.turning_scales[1], params.shrink_scale, 1e-12);
+  EXPECT_NEAR(r.turning_scales.back(), 1.0, 1e-12);  // open space at the goal
+}
+
+TEST(AstarFrontEnd, StopsAtTheMapBoundaryTowardsAFarGoal) {
+  const WallField map({2.0, -1.0}, {2.4, 1.0}, {-10, -10, 0}, {10, 10, 3});
+  const Formation f = Line();
+  FrontEndParams params;
+  params.max_path_length = 100.0;
+  const FrontEndResult r = PlanFrontEnd(map, f, Starts(f, {-5, 0, 1}), {40, 3, 1}, params);
+  ASSERT_EQ(r.status, FrontEndStatus::kOk);
+  EXPECT_FALSE(r.reached_goal);
+  const double margin = params.boundary_margin + FormationRadius(f);
+  const Eigen::Vector3d end = r.turning_points.back();
+  // On the +x edge of the known map, towards the goal.
+  EXPECT_NEAR(end.x(), 10.0 - margin, params.resolution);
+  EXPECT_GT(end.y(), -1.0);
+  EXPECT_LT(std::abs(end.y()), 4.0);
+}
+
+TEST(AstarFrontEnd, HorizonCutsThePath) {
+  const WallField map({50, 50}, {51, 51}, {-10, -10, 0}, {10, 10, 3});
+  const Formation f = Diamond();
+  FrontEndParams params;
+  params.max_path_length = 4.0;
+  const FrontEndResult r = PlanFrontEnd(map, f, Starts(f, {-5, 0, 1}), {5, 0, 1}, params);
+  ASSERT_EQ(r.status, FrontEndStatus::kOk);
+  EXPECT_FALSE(r.reached_goal);
+  double length = 0.0;
+  for (size_t k = 1; k < r.center_path.size(); ++k) {
+    length += (r.center_path[k] - r.center_path[k - 1]).norm();
+  }
+  EXPECT_NEAR(length, 4.0, 1e-9);
+  EXPECT_NEAR((r.turning_points.back() - r.turning_points.front()).norm(), 4.0, 0.1);
+}
+
+TEST(AstarFrontEnd, FailureStatuses) {
+  const Formation f = Diamond();
+  FrontEndParams params;
+  // Goal inside the wall.
+  const WallField wall({-1, -1}, {1, 1}, {-10, -10, 0}, {10, 10, 3});
+  EXPECT_EQ(PlanFrontEnd(wall, f, Starts(f, {-5, 0, 1}), {0, 0, 1}, params).status,
+            FrontEndStatus::kGoalInCollision);
+  // Start outside the map.
+  EXPECT_EQ(PlanFrontEnd(wall, f, Starts(f, {-50, 0, 1}), {5, 0, 1}, params).status,
+            FrontEndStatus::kStartOutsideMap);
+  // Goal enclosed: a wall ring around it leaves no path.
+  world_gen::WorldDescription ring;
+  for (int k = 0; k < 24; ++k) {
+    world_gen::Cylinder c;
+    c.id = k;
+    c.center_W = Eigen::Vector2d(5 + 2.0 * std::cos(k * M_PI / 12), 2.0 * std::sin(k * M_PI / 12));
+    c.radius = 0.35;
+    ring.cylinders.push_back(c);
+  }
+  const testing::WorldDistanceField rf(ring, {-10, -10, 0}, {10, 10, 3});
+  EXPECT_EQ(PlanFrontEnd(rf, f, Starts(f, {-5, 0, 1}), {5, 0, 1}, params).status,
+            FrontEndStatus::kNoPath);
+  params.max_expansions = 5;
+  EXPECT_EQ(PlanFrontEnd(wall, f, Starts(f, {-5, 0, 1}), {5, 3, 1}, params).status,
+            FrontEndStatus::kExpansionLimit);
+  params.resolution = 0.0;
+  EXPECT_THROW(params.Validate(), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace canopy::planner::formation
