@@ -80,7 +80,8 @@ void BM_FormationPlan(benchmark::State& state) {
     FormationPlanRequest req{&scene.maps[i], scene.starts[i], scene.goal_W, formation, 0, 0.0};
     const auto t0 = std::chrono::steady_clock::now();
     const FormationPlan plan = PlanFormation(req, params, &rng);
-    total_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    total_ms +=
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     benchmark::DoNotOptimize(plan.cost);
     ok += plan.status == PlanStatus::kOk ? 1 : 0;
     evaluations += plan.num_evaluations;

@@ -22,8 +22,8 @@ void RequireParam(bool ok, const char* field, double value) {
 // The search grid over the known map at a fixed height, with lazily cached clearances.
 class SearchGrid {
  public:
-  SearchGrid(const DistanceField& map, const Eigen::Vector3d& start_W, const Eigen::Vector3d& goal_W,
-             double inflation, const FrontEndParams& params)
+  SearchGrid(const DistanceField& map, const Eigen::Vector3d& start_W,
+             const Eigen::Vector3d& goal_W, double inflation, const FrontEndParams& params)
       : map_(map), start_(start_W), goal_(goal_W), inflation_(inflation), params_(params) {
     min_ = map.MapMin().head<2>().array() + params.boundary_margin;
     const Eigen::Vector2d max = map.MapMax().head<2>().array() - params.boundary_margin;
@@ -39,16 +39,18 @@ class SearchGrid {
     return (p.array() >= min_.array()).all() && (p.array() <= max_.array()).all();
   }
   Eigen::Vector2i CellOf(const Eigen::Vector2d& p) const {
-    return Eigen::Vector2i(std::clamp(static_cast<int>(std::lround((p.x() - min_.x()) / params_.resolution)), 0, nx_ - 1),
-                           std::clamp(static_cast<int>(std::lround((p.y() - min_.y()) / params_.resolution)), 0, ny_ - 1));
+    return Eigen::Vector2i(
+        std::clamp(static_cast<int>(std::lround((p.x() - min_.x()) / params_.resolution)), 0,
+                   nx_ - 1),
+        std::clamp(static_cast<int>(std::lround((p.y() - min_.y()) / params_.resolution)), 0,
+                   ny_ - 1));
   }
   Eigen::Vector2d Center(int ix, int iy) const {
     return min_ + params_.resolution * Eigen::Vector2d(ix, iy);
   }
   Eigen::Vector3d Point3(const Eigen::Vector2d& xy) const {
     const double total = (goal_.head<2>() - start_.head<2>()).norm();
-    const double frac =
-        total > 1e-9 ? std::min(1.0, (xy - start_.head<2>()).norm() / total) : 1.0;
+    const double frac = total > 1e-9 ? std::min(1.0, (xy - start_.head<2>()).norm() / total) : 1.0;
     return Eigen::Vector3d(xy.x(), xy.y(), start_.z() + frac * (goal_.z() - start_.z()));
   }
   // Free at a point: clearance >= inflation, or > 0 within the escape radius of the start.
@@ -61,9 +63,7 @@ class SearchGrid {
     if (std::isnan(c)) c = static_cast<float>(map_.Distance(Point3(Center(ix, iy))));
     return FreeAt(Center(ix, iy), c);
   }
-  bool FreePoint(const Eigen::Vector2d& xy) const {
-    return FreeAt(xy, map_.Distance(Point3(xy)));
-  }
+  bool FreePoint(const Eigen::Vector2d& xy) const { return FreeAt(xy, map_.Distance(Point3(xy))); }
   bool LineOfSight(const Eigen::Vector2d& a, const Eigen::Vector2d& b) const {
     const double len = (b - a).norm();
     const int steps = std::max(1, static_cast<int>(std::ceil(len / (0.5 * params_.resolution))));
@@ -109,12 +109,18 @@ void FrontEndParams::Validate() const {
 
 const char* ToString(FrontEndStatus status) {
   switch (status) {
-    case FrontEndStatus::kOk: return "ok";
-    case FrontEndStatus::kStartInCollision: return "start_in_collision";
-    case FrontEndStatus::kStartOutsideMap: return "start_outside_map";
-    case FrontEndStatus::kGoalInCollision: return "goal_in_collision";
-    case FrontEndStatus::kNoPath: return "no_path";
-    case FrontEndStatus::kExpansionLimit: return "expansion_limit";
+    case FrontEndStatus::kOk:
+      return "ok";
+    case FrontEndStatus::kStartInCollision:
+      return "start_in_collision";
+    case FrontEndStatus::kStartOutsideMap:
+      return "start_outside_map";
+    case FrontEndStatus::kGoalInCollision:
+      return "goal_in_collision";
+    case FrontEndStatus::kNoPath:
+      return "no_path";
+    case FrontEndStatus::kExpansionLimit:
+      return "expansion_limit";
   }
   return "unknown";
 }
@@ -188,8 +194,8 @@ void FindCenterPath(const DistanceField& map, const Eigen::Vector3d& start_W,
       if (gj < g[j]) {
         g[j] = gj;
         parent[j] = node.index;
-        open.push({gj + params.heuristic_weight * (grid.Center(jx, jy) - goal_xy).norm(), order++,
-                   j});
+        open.push(
+            {gj + params.heuristic_weight * (grid.Center(jx, jy) - goal_xy).norm(), order++, j});
       }
     }
   }
@@ -280,8 +286,7 @@ void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
     if (k + 1 < num_tp) {
       const double out = heading(tp[k], tp[k + 1], in);
       const Eigen::Vector2d bisector(std::cos(in) + std::cos(out), std::sin(in) + std::sin(out));
-      result.turning_yaws[k] =
-          bisector.norm() > 1e-9 ? std::atan2(bisector.y(), bisector.x()) : in;
+      result.turning_yaws[k] = bisector.norm() > 1e-9 ? std::atan2(bisector.y(), bisector.x()) : in;
     } else {
       result.turning_yaws[k] = in;
     }

@@ -20,19 +20,19 @@ namespace canopy::planner::formation {
 /// boundary point reached first in the goal's direction). The path is then cut at
 /// max_path_length (the receding horizon; reached_goal is false when cut).
 struct FrontEndParams {
-  double resolution = 0.2;          ///< Grid cell edge, m, > 0.
-  double shrink_scale = 0.4;        ///< Formation scale at interior turning points, (0, 1].
-  double safety_margin = 0.35;      ///< Added to the shrunk formation radius, m, >= 0.
-  double boundary_margin = 0.4;     ///< Known map = map box shrunk by this in xy, m, >= 0;
-                                    ///< PlanFrontEnd adds FormationRadius so slots stay inside.
-  double start_escape_radius = 1.5; ///< Near the start, cells only need positive distance, m.
-  double heuristic_weight = 1.2;    ///< A* heuristic weight (1 = optimal), >= 1.
-  int max_expansions = 60000;       ///< Node cap; exceeding it returns kExpansionLimit, > 0.
-  double max_path_length = 8.0;     ///< Planning horizon: the centre path is cut after this
-                                    ///< length (receding horizon), m, > 0.
-  double end_slot_clearance = 0.5;  ///< The end formation is full size when every slot clears
-                                    ///< obstacles by this much, else shrink_scale, m, >= 0.
-  void Validate() const;            ///< Throws std::invalid_argument naming the bad field.
+  double resolution = 0.2;           ///< Grid cell edge, m, > 0.
+  double shrink_scale = 0.4;         ///< Formation scale at interior turning points, (0, 1].
+  double safety_margin = 0.35;       ///< Added to the shrunk formation radius, m, >= 0.
+  double boundary_margin = 0.4;      ///< Known map = map box shrunk by this in xy, m, >= 0;
+                                     ///< PlanFrontEnd adds FormationRadius so slots stay inside.
+  double start_escape_radius = 1.5;  ///< Near the start, cells only need positive distance, m.
+  double heuristic_weight = 1.2;     ///< A* heuristic weight (1 = optimal), >= 1.
+  int max_expansions = 60000;        ///< Node cap; exceeding it returns kExpansionLimit, > 0.
+  double max_path_length = 8.0;      ///< Planning horizon: the centre path is cut after this
+                                     ///< length (receding horizon), m, > 0.
+  double end_slot_clearance = 0.5;   ///< The end formation is full size when every slot clears
+                                     ///< obstacles by this much, else shrink_scale, m, >= 0.
+  void Validate() const;             ///< Throws std::invalid_argument naming the bad field.
 };
 
 enum class FrontEndStatus {
@@ -50,9 +50,9 @@ const char* ToString(FrontEndStatus status);
 /// Output of the front end. Points in W, m.
 struct FrontEndResult {
   FrontEndStatus status = FrontEndStatus::kNoPath;
-  bool reached_goal = false;   ///< True when the path ends at the goal, false at the boundary.
-  int num_expansions = 0;      ///< A* nodes expanded.
-  double inflation = 0.0;      ///< Clearance used for the centre path, m.
+  bool reached_goal = false;  ///< True when the path ends at the goal, false at the boundary.
+  int num_expansions = 0;     ///< A* nodes expanded.
+  double inflation = 0.0;     ///< Clearance used for the centre path, m.
   std::vector<Eigen::Vector3d> center_path;     ///< A* cell centres, start to end.
   std::vector<Eigen::Vector3d> turning_points;  ///< Simplified centre path, first = start.
   std::vector<double> turning_yaws;             ///< Formation heading at each turning point, rad.

@@ -62,13 +62,12 @@ Formation FromPoints(const std::string& name, const std::vector<Eigen::Vector3d>
 }
 
 Formation Diamond() {
-  return FromPoints("diamond", {{0.9, 0.0, 0.0}, {-0.9, 0.0, 0.0}, {0.0, 0.9, 0.0},
-                                {0.0, -0.9, 0.0}});
+  return FromPoints("diamond",
+                    {{0.9, 0.0, 0.0}, {-0.9, 0.0, 0.0}, {0.0, 0.9, 0.0}, {0.0, -0.9, 0.0}});
 }
 
 Formation Line() {
-  return FromPoints("line", {{0.0, 1.8, 0.0}, {0.0, 0.6, 0.0}, {0.0, -0.6, 0.0},
-                             {0.0, -1.8, 0.0}});
+  return FromPoints("line", {{0.0, 1.8, 0.0}, {0.0, 0.6, 0.0}, {0.0, -0.6, 0.0}, {0.0, -1.8, 0.0}});
 }
 
 Formation Rectangle() {

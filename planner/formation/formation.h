@@ -16,10 +16,10 @@ namespace canopy::planner::formation {
 /// the built-in formations keep neighbours 1.2-1.3 m apart (at least 0.5 m between prop discs)
 /// while staying small enough to pass the default forest's gaps once shrunk.
 struct Formation {
-  std::string name;                       ///< "diamond", "line", ... informative only.
+  std::string name;                         ///< "diamond", "line", ... informative only.
   std::vector<Eigen::Vector3d> points_ref;  ///< Reference slots, frame F, m; >= 2, centroid 0.
-  int agent0 = 0;                         ///< Index of the first transform-defining agent.
-  int agent1 = 1;                         ///< Index of the second, != agent0, distinct xy.
+  int agent0 = 0;                           ///< Index of the first transform-defining agent.
+  int agent1 = 1;                           ///< Index of the second, != agent0, distinct xy.
 
   int num_agents() const { return static_cast<int>(points_ref.size()); }
   /// Throws std::invalid_argument when there are < 2 points, non-finite values, bad agent
@@ -54,7 +54,8 @@ Formation FormationByName(const std::string& name);
 /// the mean height of agents 0 and 1 plus r_i,z minus their mean reference height, whose
 /// constant part is `offset`).
 struct DesiredPositionMap {
-  Eigen::Matrix<double, 3, 6> coefficients = Eigen::Matrix<double, 3, 6>::Zero();  ///< d q_hat / d [q0; q1].
+  Eigen::Matrix<double, 3, 6> coefficients =
+      Eigen::Matrix<double, 3, 6>::Zero();           ///< d q_hat / d [q0; q1].
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();  ///< Constant part (z only), m.
 };
 

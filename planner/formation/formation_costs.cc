@@ -2,8 +2,8 @@
 
 #include <cmath>
 #include <stdexcept>
-#include <utility>
 #include <string>
+#include <utility>
 
 #include "common/check.h"
 #include "planner/formation/uniform_bspline.h"
@@ -48,8 +48,8 @@ double LimitPenalty(const Eigen::Vector3d& x, double limit, Eigen::Vector3d* dg)
 
 void FormationCostWeights::Validate() const {
   const std::pair<const char*, double> fields[] = {
-      {"formation", formation},   {"baseline", baseline},     {"smoothness", smoothness},
-      {"feasibility", feasibility}, {"obstacle", obstacle},   {"reciprocal", reciprocal},
+      {"formation", formation},     {"baseline", baseline}, {"smoothness", smoothness},
+      {"feasibility", feasibility}, {"obstacle", obstacle}, {"reciprocal", reciprocal},
       {"end_point", end_point}};
   for (const auto& [name, value] : fields) {
     if (!(value >= 0.0) || !std::isfinite(value)) {
@@ -148,8 +148,7 @@ double FeasibilityCost(const ControlPoints& q, double dt, double max_velocity,
       }
     }
     for (int j = 1; j <= n - 3; ++j) {
-      const Eigen::Vector3d a =
-          (q[i].col(j + 2) - 2.0 * q[i].col(j + 1) + q[i].col(j)) * inv_dt2;
+      const Eigen::Vector3d a = (q[i].col(j + 2) - 2.0 * q[i].col(j + 1) + q[i].col(j)) * inv_dt2;
       cost += LimitPenalty(a, max_acceleration, &dg);
       if (gradient != nullptr) {
         (*gradient)[i].col(j + 2) += scale * inv_dt2 * dg;
@@ -250,9 +249,9 @@ double EvaluateFormationCost(const FormationCostProblem& problem,
   b.feasibility = FeasibilityCost(q, problem.dt, problem.max_velocity, problem.max_acceleration,
                                   weights.feasibility, gradient);
   b.obstacle = ObstacleCost(*problem.map, q, problem.safety_distance, weights.obstacle, gradient);
-  b.reciprocal = ReciprocalCost(q, problem.dt, problem.reciprocal_distance,
-                                problem.reciprocal_samples_per_interval, weights.reciprocal,
-                                gradient);
+  b.reciprocal =
+      ReciprocalCost(q, problem.dt, problem.reciprocal_distance,
+                     problem.reciprocal_samples_per_interval, weights.reciprocal, gradient);
   b.end_point = EndPointCost(q, problem.end_points, weights.end_point, gradient);
   b.total = weights.formation * b.formation + weights.baseline * b.baseline +
             weights.smoothness * b.smoothness + weights.feasibility * b.feasibility +

@@ -57,27 +57,27 @@ double EndPointCost(const ControlPoints& q, const std::vector<Eigen::Vector3d>& 
 
 /// Weights lambda of Eq. (6). Each >= 0; units make the weighted terms comparable (cost units).
 struct FormationCostWeights {
-  double formation = 2.0;     ///< lambda_f, on J_f (m^2), >= 0.
-  double baseline = 0.3;      ///< lambda_b, on J_b (m^4), >= 0.
-  double smoothness = 1.0;    ///< lambda_s, on J_s (m^2), >= 0.
-  double feasibility = 1.0;   ///< lambda_d, on J_d, >= 0.
-  double obstacle = 60.0;     ///< lambda_o, on J_o (m^2), >= 0.
-  double reciprocal = 20.0;   ///< lambda_r, on J_r (m^4), >= 0.
-  double end_point = 2.0;     ///< lambda_e, on J_e (m^2), >= 0.
-  void Validate() const;      ///< Throws std::invalid_argument naming the bad field.
+  double formation = 2.0;    ///< lambda_f, on J_f (m^2), >= 0.
+  double baseline = 0.3;     ///< lambda_b, on J_b (m^4), >= 0.
+  double smoothness = 1.0;   ///< lambda_s, on J_s (m^2), >= 0.
+  double feasibility = 1.0;  ///< lambda_d, on J_d, >= 0.
+  double obstacle = 60.0;    ///< lambda_o, on J_o (m^2), >= 0.
+  double reciprocal = 20.0;  ///< lambda_r, on J_r (m^4), >= 0.
+  double end_point = 2.0;    ///< lambda_e, on J_e (m^2), >= 0.
+  void Validate() const;     ///< Throws std::invalid_argument naming the bad field.
 };
 
 /// Immutable data of one back-end problem.
 struct FormationCostProblem {
-  const DistanceField* map = nullptr;      ///< The planning UAV's own map; not owned.
-  Formation formation;                     ///< Reference formation (agent order of q).
-  double dt = 0.3;                         ///< Knot interval, s.
-  double max_velocity = 2.5;               ///< v_max of g_v, m/s.
-  double max_acceleration = 3.0;           ///< a_max of g_a, m/s^2.
-  double safety_distance = 0.6;            ///< D of Eq. (12), m.
-  double reciprocal_distance = 0.9;        ///< D_r of Eq. (13), m.
-  int reciprocal_samples_per_interval = 2; ///< Samples t_k per knot interval for J_r.
-  std::vector<Eigen::Vector3d> end_points; ///< p_hat_end^i from the front end, W, m.
+  const DistanceField* map = nullptr;       ///< The planning UAV's own map; not owned.
+  Formation formation;                      ///< Reference formation (agent order of q).
+  double dt = 0.3;                          ///< Knot interval, s.
+  double max_velocity = 2.5;                ///< v_max of g_v, m/s.
+  double max_acceleration = 3.0;            ///< a_max of g_a, m/s^2.
+  double safety_distance = 0.6;             ///< D of Eq. (12), m.
+  double reciprocal_distance = 0.9;         ///< D_r of Eq. (13), m.
+  int reciprocal_samples_per_interval = 2;  ///< Samples t_k per knot interval for J_r.
+  std::vector<Eigen::Vector3d> end_points;  ///< p_hat_end^i from the front end, W, m.
 };
 
 /// Every term's unweighted value and the weighted total of Eq. (6).

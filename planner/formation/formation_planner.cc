@@ -20,12 +20,18 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
 
 PlanStatus FromFrontEnd(FrontEndStatus s) {
   switch (s) {
-    case FrontEndStatus::kOk: return PlanStatus::kOk;
-    case FrontEndStatus::kStartInCollision: return PlanStatus::kStartInCollision;
-    case FrontEndStatus::kStartOutsideMap: return PlanStatus::kStartOutsideMap;
-    case FrontEndStatus::kGoalInCollision: return PlanStatus::kGoalInCollision;
-    case FrontEndStatus::kNoPath: return PlanStatus::kNoPath;
-    case FrontEndStatus::kExpansionLimit: return PlanStatus::kExpansionLimit;
+    case FrontEndStatus::kOk:
+      return PlanStatus::kOk;
+    case FrontEndStatus::kStartInCollision:
+      return PlanStatus::kStartInCollision;
+    case FrontEndStatus::kStartOutsideMap:
+      return PlanStatus::kStartOutsideMap;
+    case FrontEndStatus::kGoalInCollision:
+      return PlanStatus::kGoalInCollision;
+    case FrontEndStatus::kNoPath:
+      return PlanStatus::kNoPath;
+    case FrontEndStatus::kExpansionLimit:
+      return PlanStatus::kExpansionLimit;
   }
   return PlanStatus::kNoPath;
 }
@@ -36,14 +42,15 @@ void PerturbTurningPoints(const DistanceField& map, double stddev, canopy::Rng* 
                           FrontEndResult* fe) {
   std::vector<Eigen::Vector3d>& tp = fe->turning_points;
   for (size_t k = 1; k + 1 < tp.size(); ++k) {
-    const Eigen::Vector3d candidate = tp[k] + Eigen::Vector3d(rng->Normal(0.0, stddev),
-                                                               rng->Normal(0.0, stddev), 0.0);
+    const Eigen::Vector3d candidate =
+        tp[k] + Eigen::Vector3d(rng->Normal(0.0, stddev), rng->Normal(0.0, stddev), 0.0);
     bool ok = true;
     for (const Eigen::Vector3d* other : {&tp[k - 1], &tp[k + 1]}) {
       const double len = (candidate - *other).norm();
       const int steps = std::max(1, static_cast<int>(std::ceil(len / 0.1)));
       for (int s = 1; s <= steps && ok; ++s) {
-        const Eigen::Vector3d p = candidate + (*other - candidate) * (static_cast<double>(s) / steps);
+        const Eigen::Vector3d p =
+            candidate + (*other - candidate) * (static_cast<double>(s) / steps);
         const bool near_start = (p - tp.front()).norm() < 1e-9;
         ok = near_start || map.Distance(p) >= fe->inflation;
       }
@@ -96,8 +103,8 @@ void UnpackFree(const std::vector<double>& x, ControlPoints* q) {
 
 void FormationPlannerParams::Validate() const {
   auto fail = [](const char* field, double value) {
-    throw std::invalid_argument(std::string("FormationPlannerParams::Validate: ") + field +
-                                " = " + std::to_string(value));
+    throw std::invalid_argument(std::string("FormationPlannerParams::Validate: ") + field + " = " +
+                                std::to_string(value));
   };
   weights.Validate();
   front_end.Validate();
@@ -125,14 +132,22 @@ void FormationPlannerParams::Validate() const {
 
 const char* ToString(PlanStatus status) {
   switch (status) {
-    case PlanStatus::kOk: return "ok";
-    case PlanStatus::kStartInCollision: return "start_in_collision";
-    case PlanStatus::kStartOutsideMap: return "start_outside_map";
-    case PlanStatus::kGoalInCollision: return "goal_in_collision";
-    case PlanStatus::kNoPath: return "no_path";
-    case PlanStatus::kExpansionLimit: return "expansion_limit";
-    case PlanStatus::kOptimizerFailed: return "optimizer_failed";
-    case PlanStatus::kUnsafe: return "unsafe";
+    case PlanStatus::kOk:
+      return "ok";
+    case PlanStatus::kStartInCollision:
+      return "start_in_collision";
+    case PlanStatus::kStartOutsideMap:
+      return "start_outside_map";
+    case PlanStatus::kGoalInCollision:
+      return "goal_in_collision";
+    case PlanStatus::kNoPath:
+      return "no_path";
+    case PlanStatus::kExpansionLimit:
+      return "expansion_limit";
+    case PlanStatus::kOptimizerFailed:
+      return "optimizer_failed";
+    case PlanStatus::kUnsafe:
+      return "unsafe";
   }
   return "unknown";
 }
@@ -181,7 +196,8 @@ void SampleSafety(const DistanceField& map, const std::vector<UniformBspline>& t
       clearance = std::min(clearance, map.Distance(p[i]));
     }
     for (size_t a = 0; a < p.size(); ++a) {
-      for (size_t b = a + 1; b < p.size(); ++b) separation = std::min(separation, (p[a] - p[b]).norm());
+      for (size_t b = a + 1; b < p.size(); ++b)
+        separation = std::min(separation, (p[a] - p[b]).norm());
     }
   }
   if (min_clearance != nullptr) *min_clearance = clearance;
@@ -293,8 +309,8 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
   for (int i = 0; i < num_agents; ++i) {
     const AgentStartState& s = request.starts[i];
     const MinAccelPolynomial& poly = polys[i];
-    const UniformBspline fit = FitUniformBspline(poly, params.dt, s.p_W, s.v_W, s.a_W,
-                                                 params.fit_samples_per_interval);
+    const UniformBspline fit =
+        FitUniformBspline(poly, params.dt, s.p_W, s.v_W, s.a_W, params.fit_samples_per_interval);
     dt = fit.dt();
     q.push_back(fit.control_points());
   }
@@ -330,10 +346,10 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
     return plan;
   }
   plan.cost = EvaluateFormationCost(problem, params.weights, q, nullptr, &plan.breakdown);
-  plan.status = plan.min_clearance >= params.min_clearance &&
-                        plan.min_separation >= params.min_separation
-                    ? PlanStatus::kOk
-                    : PlanStatus::kUnsafe;
+  plan.status =
+      plan.min_clearance >= params.min_clearance && plan.min_separation >= params.min_separation
+          ? PlanStatus::kOk
+          : PlanStatus::kUnsafe;
   plan.back_end_ms = MsSince(t1);
   return plan;
 }

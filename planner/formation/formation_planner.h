@@ -16,27 +16,27 @@ namespace canopy::planner::formation {
 
 /// Configuration of one formation planning solve (PAPER.md section 3).
 struct FormationPlannerParams {
-  FormationCostWeights weights;      ///< lambda of Eq. (6).
-  FrontEndParams front_end;          ///< A* and formation placement.
-  LbfgsOptions lbfgs;                ///< NLopt caps.
-  double dt = 0.3;                   ///< Nominal knot interval (<=), s, > 0.
-  double max_velocity = 2.5;         ///< v_max of Eq. (10), m/s, > 0.
-  double max_acceleration = 3.0;     ///< a_max of Eq. (10), m/s^2, > 0.
-  double cruise_speed = 1.8;         ///< Speed of the time allocation, m/s, (0, max_velocity].
-  double min_segment_duration = 0.4; ///< Shortest polynomial segment, s, > 0.
-  double safety_distance = 0.7;      ///< D of Eq. (12), m, > 0.
-  double reciprocal_distance = 0.9;  ///< D_r of Eq. (13), m, > 0.
+  FormationCostWeights weights;       ///< lambda of Eq. (6).
+  FrontEndParams front_end;           ///< A* and formation placement.
+  LbfgsOptions lbfgs;                 ///< NLopt caps.
+  double dt = 0.3;                    ///< Nominal knot interval (<=), s, > 0.
+  double max_velocity = 2.5;          ///< v_max of Eq. (10), m/s, > 0.
+  double max_acceleration = 3.0;      ///< a_max of Eq. (10), m/s^2, > 0.
+  double cruise_speed = 1.8;          ///< Speed of the time allocation, m/s, (0, max_velocity].
+  double min_segment_duration = 0.4;  ///< Shortest polynomial segment, s, > 0.
+  double safety_distance = 0.7;       ///< D of Eq. (12), m, > 0.
+  double reciprocal_distance = 0.9;   ///< D_r of Eq. (13), m, > 0.
   int reciprocal_samples_per_interval = 2;  ///< t_k per knot interval of Eq. (13), >= 1.
-  int fit_samples_per_interval = 4;  ///< Polynomial samples per interval in the fit, >= 1.
-  double perturbation_stddev = 0.2;  ///< Std-dev of the seeded xy perturbation of the interior
-                                     ///< turning points (distributed multi-start), m, >= 0.
-  double min_clearance = 0.3;        ///< A result is unsafe when a sampled position of any agent
-                                     ///< is closer than this to an obstacle, m, >= 0.
-  double min_separation = 0.5;       ///< ... or two agents come closer than this, m, >= 0.
+  int fit_samples_per_interval = 4;         ///< Polynomial samples per interval in the fit, >= 1.
+  double perturbation_stddev = 0.2;     ///< Std-dev of the seeded xy perturbation of the interior
+                                        ///< turning points (distributed multi-start), m, >= 0.
+  double min_clearance = 0.3;           ///< A result is unsafe when a sampled position of any agent
+                                        ///< is closer than this to an obstacle, m, >= 0.
+  double min_separation = 0.5;          ///< ... or two agents come closer than this, m, >= 0.
   int safety_samples_per_interval = 4;  ///< Samples per knot interval of the safety check, >= 1.
-  int max_retries = 2;               ///< Re-optimisations with a raised obstacle weight, >= 0.
-  double retry_weight_growth = 4.0;  ///< Factor on lambda_o (and lambda_r) per retry, > 1.
-  void Validate() const;             ///< Throws std::invalid_argument naming the bad field.
+  int max_retries = 2;                  ///< Re-optimisations with a raised obstacle weight, >= 0.
+  double retry_weight_growth = 4.0;     ///< Factor on lambda_o (and lambda_r) per retry, > 1.
+  void Validate() const;                ///< Throws std::invalid_argument naming the bad field.
 };
 
 /// Start state of one agent, W.
@@ -48,23 +48,23 @@ struct AgentStartState {
 
 /// One planning problem as seen by one UAV (planner_id) on its own map.
 struct FormationPlanRequest {
-  const DistanceField* map = nullptr;     ///< The planner's map; not owned, non-null.
-  std::vector<AgentStartState> starts;    ///< One per agent, in the formation's agent order.
+  const DistanceField* map = nullptr;   ///< The planner's map; not owned, non-null.
+  std::vector<AgentStartState> starts;  ///< One per agent, in the formation's agent order.
   Eigen::Vector3d goal_W = Eigen::Vector3d::Zero();  ///< Formation centre goal, W, m.
-  Formation formation;                    ///< Reference formation.
-  std::uint32_t planner_id = 0;           ///< Index of the planning UAV (seeds the perturbation).
-  double t_start = 0.0;                   ///< Time of the start states, s (copied to the plan).
+  Formation formation;                               ///< Reference formation.
+  std::uint32_t planner_id = 0;  ///< Index of the planning UAV (seeds the perturbation).
+  double t_start = 0.0;          ///< Time of the start states, s (copied to the plan).
 };
 
 enum class PlanStatus {
-  kOk,                 ///< Trajectories are safe by the sampled check.
-  kStartInCollision,   ///< Front end: the formation centre start has no clearance.
-  kStartOutsideMap,    ///< Front end: the start centre is outside the known map.
-  kGoalInCollision,    ///< Front end: the goal is in the known map and blocked.
-  kNoPath,             ///< Front end: no path.
-  kExpansionLimit,     ///< Front end: A* node cap.
-  kOptimizerFailed,    ///< The optimiser produced no finite result.
-  kUnsafe,             ///< Still unsafe after max_retries re-optimisations (trajectories kept).
+  kOk,                ///< Trajectories are safe by the sampled check.
+  kStartInCollision,  ///< Front end: the formation centre start has no clearance.
+  kStartOutsideMap,   ///< Front end: the start centre is outside the known map.
+  kGoalInCollision,   ///< Front end: the goal is in the known map and blocked.
+  kNoPath,            ///< Front end: no path.
+  kExpansionLimit,    ///< Front end: A* node cap.
+  kOptimizerFailed,   ///< The optimiser produced no finite result.
+  kUnsafe,            ///< Still unsafe after max_retries re-optimisations (trajectories kept).
 };
 
 /// Name of a status ("ok", "unsafe", ...).
@@ -73,18 +73,18 @@ const char* ToString(PlanStatus status);
 /// Result of PlanFormation.
 struct FormationPlan {
   PlanStatus status = PlanStatus::kNoPath;
-  double cost = 0.0;        ///< Eq. (6) with the nominal weights on this planner's map.
+  double cost = 0.0;                 ///< Eq. (6) with the nominal weights on this planner's map.
   FormationCostBreakdown breakdown;  ///< Its terms.
   std::vector<UniformBspline> trajectories;  ///< One per agent, same dt and point count.
-  double t_start = 0.0;     ///< Absolute time of spline time 0, s.
-  double min_clearance = 0.0;   ///< Smallest sampled obstacle distance, m.
-  double min_separation = 0.0;  ///< Smallest sampled agent-agent distance, m.
+  double t_start = 0.0;                      ///< Absolute time of spline time 0, s.
+  double min_clearance = 0.0;                ///< Smallest sampled obstacle distance, m.
+  double min_separation = 0.0;               ///< Smallest sampled agent-agent distance, m.
   OptimizerStatus optimizer_status = OptimizerStatus::kFailure;  ///< Of the last run.
-  int num_evaluations = 0;  ///< Cost evaluations over all runs.
-  int num_retries = 0;      ///< Re-optimisations performed.
-  double front_end_ms = 0.0;   ///< Wall time of A* and placement, ms (informative).
-  double back_end_ms = 0.0;    ///< Wall time of fit and optimisation, ms (informative).
-  FrontEndResult front_end;    ///< The (perturbed) front-end result used as initial guess.
+  int num_evaluations = 0;    ///< Cost evaluations over all runs.
+  int num_retries = 0;        ///< Re-optimisations performed.
+  double front_end_ms = 0.0;  ///< Wall time of A* and placement, ms (informative).
+  double back_end_ms = 0.0;   ///< Wall time of fit and optimisation, ms (informative).
+  FrontEndResult front_end;   ///< The (perturbed) front-end result used as initial guess.
 };
 
 /// One UAV's STGO solve for all agents (Peng et al. Sec. V): front end on its own map, seeded

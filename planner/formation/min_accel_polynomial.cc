@@ -37,9 +37,9 @@ Eigen::Matrix<double, 6, 6> AccelerationHessian(double t) {
 
 void CheckDurations(const std::vector<double>& durations, Eigen::Index num_waypoints) {
   CANOPY_REQUIRE(num_waypoints >= 2, "need >= 2 waypoints, have " << num_waypoints);
-  CANOPY_REQUIRE(static_cast<Eigen::Index>(durations.size()) == num_waypoints - 1,
-                 "durations has " << durations.size() << " entries for " << num_waypoints
-                                  << " waypoints");
+  CANOPY_REQUIRE(
+      static_cast<Eigen::Index>(durations.size()) == num_waypoints - 1,
+      "durations has " << durations.size() << " entries for " << num_waypoints << " waypoints");
   for (double d : durations) CANOPY_REQUIRE(d > 0.0 && std::isfinite(d), "duration = " << d);
 }
 
@@ -154,9 +154,9 @@ MinAccelPolynomial SolveMinAccelPolynomial(const Eigen::Matrix3Xd& waypoints,
 
 std::vector<double> AllocateSegmentTimes(const Eigen::Matrix3Xd& waypoints, double speed,
                                          double a_max, double min_duration) {
-  CANOPY_REQUIRE(speed > 0.0 && a_max > 0.0 && min_duration > 0.0,
-                 "speed = " << speed << ", a_max = " << a_max << ", min_duration = "
-                            << min_duration);
+  CANOPY_REQUIRE(
+      speed > 0.0 && a_max > 0.0 && min_duration > 0.0,
+      "speed = " << speed << ", a_max = " << a_max << ", min_duration = " << min_duration);
   std::vector<double> out;
   for (Eigen::Index i = 0; i + 1 < waypoints.cols(); ++i) {
     const double len = (waypoints.col(i + 1) - waypoints.col(i)).norm();

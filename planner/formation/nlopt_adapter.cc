@@ -69,12 +69,18 @@ void LbfgsOptions::Validate() const {
 
 const char* ToString(OptimizerStatus status) {
   switch (status) {
-    case OptimizerStatus::kConverged: return "converged";
-    case OptimizerStatus::kMaxEvaluations: return "max_evaluations";
-    case OptimizerStatus::kMaxTime: return "max_time";
-    case OptimizerStatus::kRoundoffLimited: return "roundoff_limited";
-    case OptimizerStatus::kForcedStop: return "forced_stop";
-    case OptimizerStatus::kFailure: return "failure";
+    case OptimizerStatus::kConverged:
+      return "converged";
+    case OptimizerStatus::kMaxEvaluations:
+      return "max_evaluations";
+    case OptimizerStatus::kMaxTime:
+      return "max_time";
+    case OptimizerStatus::kRoundoffLimited:
+      return "roundoff_limited";
+    case OptimizerStatus::kForcedStop:
+      return "forced_stop";
+    case OptimizerStatus::kFailure:
+      return "failure";
   }
   return "unknown";
 }
@@ -109,10 +115,18 @@ OptimizerResult MinimizeLbfgs(const CostCallback& cost, std::vector<double>* x,
     try {
       const nlopt::result r = opt.optimize(work, final_cost);
       switch (r) {
-        case nlopt::MAXEVAL_REACHED: result.status = OptimizerStatus::kMaxEvaluations; break;
-        case nlopt::MAXTIME_REACHED: result.status = OptimizerStatus::kMaxTime; break;
-        case nlopt::FORCED_STOP: result.status = OptimizerStatus::kForcedStop; break;
-        default: result.status = OptimizerStatus::kConverged; break;
+        case nlopt::MAXEVAL_REACHED:
+          result.status = OptimizerStatus::kMaxEvaluations;
+          break;
+        case nlopt::MAXTIME_REACHED:
+          result.status = OptimizerStatus::kMaxTime;
+          break;
+        case nlopt::FORCED_STOP:
+          result.status = OptimizerStatus::kForcedStop;
+          break;
+        default:
+          result.status = OptimizerStatus::kConverged;
+          break;
       }
     } catch (const nlopt::roundoff_limited&) {
       result.status = OptimizerStatus::kRoundoffLimited;

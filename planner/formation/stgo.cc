@@ -39,12 +39,12 @@ std::optional<FormationCandidate> Fail(std::string* error, const std::string& me
 }  // namespace
 
 std::vector<std::uint8_t> SerializeFormationCandidate(const FormationCandidate& c) {
-  CANOPY_REQUIRE(c.num_agents >= 1 && c.num_control_points >= 4,
-                 "num_agents = " << c.num_agents << ", num_control_points = "
-                                 << c.num_control_points);
-  CANOPY_REQUIRE(c.control_points.size() ==
-                     static_cast<std::size_t>(c.num_agents) * c.num_control_points,
-                 "control_points has " << c.control_points.size() << " entries");
+  CANOPY_REQUIRE(
+      c.num_agents >= 1 && c.num_control_points >= 4,
+      "num_agents = " << c.num_agents << ", num_control_points = " << c.num_control_points);
+  CANOPY_REQUIRE(
+      c.control_points.size() == static_cast<std::size_t>(c.num_agents) * c.num_control_points,
+      "control_points has " << c.control_points.size() << " entries");
   std::vector<std::uint8_t> out;
   out.reserve(kHeaderBytes + 24 * c.control_points.size());
   out.push_back('F');
@@ -99,8 +99,8 @@ std::optional<FormationCandidate> ParseFormationCandidate(std::span<const std::u
   c.control_points.resize(count);
   for (std::size_t k = 0; k < count; ++k) {
     const std::size_t at = kHeaderBytes + 24 * k;
-    c.control_points[k] = Eigen::Vector3d(GetF64(bytes, at), GetF64(bytes, at + 8),
-                                          GetF64(bytes, at + 16));
+    c.control_points[k] =
+        Eigen::Vector3d(GetF64(bytes, at), GetF64(bytes, at + 8), GetF64(bytes, at + 16));
     if (!c.control_points[k].allFinite()) return Fail(error, "non-finite control point");
   }
   return c;
@@ -135,16 +135,17 @@ FormationCandidate MakeFormationCandidate(std::uint32_t tick, std::uint32_t send
   for (const UniformBspline& b : trajectories) {
     CANOPY_REQUIRE(b.num_control_points() == c.num_control_points && b.dt() == c.dt,
                    "trajectories differ in point count or dt");
-    for (int j = 0; j < b.num_control_points(); ++j) c.control_points.push_back(b.control_points().col(j));
+    for (int j = 0; j < b.num_control_points(); ++j)
+      c.control_points.push_back(b.control_points().col(j));
   }
   return c;
 }
 
 std::vector<UniformBspline> TrajectoriesOf(const FormationCandidate& c) {
-  CANOPY_REQUIRE(c.num_agents >= 1 && c.num_control_points >= 4 &&
-                     c.control_points.size() ==
-                         static_cast<std::size_t>(c.num_agents) * c.num_control_points,
-                 "inconsistent candidate");
+  CANOPY_REQUIRE(
+      c.num_agents >= 1 && c.num_control_points >= 4 &&
+          c.control_points.size() == static_cast<std::size_t>(c.num_agents) * c.num_control_points,
+      "inconsistent candidate");
   std::vector<UniformBspline> out;
   for (int i = 0; i < c.num_agents; ++i) {
     Eigen::Matrix3Xd q(3, c.num_control_points);

@@ -16,12 +16,12 @@ namespace canopy::planner::formation {
 /// and the cost on the sender's map. Control points are agent-major: agent i's point j is
 /// control_points[i * num_control_points + j], W, m.
 struct FormationCandidate {
-  std::uint32_t tick = 0;     ///< Synchronous planning tick.
-  std::uint32_t sender = 0;   ///< Sending UAV's id.
-  double cost = 0.0;          ///< Eq. (6) on the sender's map (non-finite: failed solve).
-  int num_agents = 0;         ///< >= 1.
-  int num_control_points = 0; ///< Per agent, >= 4.
-  double dt = 0.0;            ///< Knot interval, s, > 0.
+  std::uint32_t tick = 0;      ///< Synchronous planning tick.
+  std::uint32_t sender = 0;    ///< Sending UAV's id.
+  double cost = 0.0;           ///< Eq. (6) on the sender's map (non-finite: failed solve).
+  int num_agents = 0;          ///< >= 1.
+  int num_control_points = 0;  ///< Per agent, >= 4.
+  double dt = 0.0;             ///< Knot interval, s, > 0.
   std::vector<Eigen::Vector3d> control_points;  ///< num_agents * num_control_points entries.
   bool operator==(const FormationCandidate&) const = default;
 };

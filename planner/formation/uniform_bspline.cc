@@ -18,8 +18,8 @@ UniformBspline::UniformBspline(Eigen::Matrix3Xd control_points, double dt)
 
 const Eigen::Matrix4d& BasisMatrix() {
   static const Eigen::Matrix4d kM = (Eigen::Matrix4d() << 1.0, 4.0, 1.0, 0.0,  //
-                                     -3.0, 0.0, 3.0, 0.0,                       //
-                                     3.0, -6.0, 3.0, 0.0,                       //
+                                     -3.0, 0.0, 3.0, 0.0,                      //
+                                     3.0, -6.0, 3.0, 0.0,                      //
                                      -1.0, 3.0, -3.0, 1.0)
                                         .finished() /
                                     6.0;
@@ -36,10 +36,18 @@ void BasisWeights(int num_control_points, double dt, double t, int derivative, i
   const double u = s - k;
   Eigen::RowVector4d powers = Eigen::RowVector4d::Zero();
   switch (derivative) {
-    case 0: powers << 1.0, u, u * u, u * u * u; break;
-    case 1: powers << 0.0, 1.0, 2.0 * u, 3.0 * u * u; break;
-    case 2: powers << 0.0, 0.0, 2.0, 6.0 * u; break;
-    default: powers << 0.0, 0.0, 0.0, 6.0; break;
+    case 0:
+      powers << 1.0, u, u * u, u * u * u;
+      break;
+    case 1:
+      powers << 0.0, 1.0, 2.0 * u, 3.0 * u * u;
+      break;
+    case 2:
+      powers << 0.0, 0.0, 2.0, 6.0 * u;
+      break;
+    default:
+      powers << 0.0, 0.0, 0.0, 6.0;
+      break;
   }
   *first = k;
   *weights = (powers * BasisMatrix()).transpose() / std::pow(dt, derivative);
@@ -63,8 +71,8 @@ Eigen::Matrix3Xd UniformBspline::DerivativeControlPoints(int order) const {
 }
 
 Eigen::MatrixXd SampleMatrix(int num_control_points, double dt, const std::vector<double>& times) {
-  Eigen::MatrixXd s = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(times.size()),
-                                            num_control_points);
+  Eigen::MatrixXd s =
+      Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(times.size()), num_control_points);
   for (size_t k = 0; k < times.size(); ++k) {
     int first = 0;
     Eigen::Vector4d w;

@@ -13,7 +13,8 @@ namespace {
 // Signed distance to an axis-aligned wall box in xy (infinitely tall), analytic gradient.
 class WallField : public DistanceField {
  public:
-  WallField(Eigen::Vector2d lo, Eigen::Vector2d hi, Eigen::Vector3d map_min, Eigen::Vector3d map_max)
+  WallField(Eigen::Vector2d lo, Eigen::Vector2d hi, Eigen::Vector3d map_min,
+            Eigen::Vector3d map_max)
       : lo_(lo), hi_(hi), min_(map_min), max_(map_max) {}
   double Distance(const Eigen::Vector3d& p) const override {
     Eigen::Vector3d g;
@@ -63,15 +64,15 @@ TEST(AstarFrontEnd, FindsAPathAroundAWall) {
   EXPECT_GE(r.turning_points.size(), 3u);  // it has to turn
   bool went_round = false;
   for (const Eigen::Vector3d& p : r.center_path) {
-    EXPECT_GE(map.Distance(p), r.inflation - 1e-9)
-        << p.transpose();
+    EXPECT_GE(map.Distance(p), r.inflation - 1e-9) << p.transpose();
     went_round = went_round || p.y() > 3.0;
   }
   EXPECT_TRUE(went_round);
   // Consecutive turning points see each other on the inflated map.
   for (size_t k = 0; k + 1 < r.turning_points.size(); ++k) {
     for (int s = 0; s <= 50; ++s) {
-      const Eigen::Vector3d p = r.turning_points[k] + (r.turning_points[k + 1] - r.turning_points[k]) * (s / 50.0);
+      const Eigen::Vector3d p =
+          r.turning_points[k] + (r.turning_points[k + 1] - r.turning_points[k]) * (s / 50.0);
       EXPECT_GE(map.Distance(p), r.inflation - 1e-6);
     }
   }
@@ -81,7 +82,8 @@ TEST(AstarFrontEnd, FindsAPathAroundAWall) {
     EXPECT_EQ(r.agent_paths[i].size(), r.turning_points.size());
     EXPECT_LT((r.agent_paths[i][0] - Starts(f, {-5, 0, 1})[i]).norm(), 1e-12);
     for (size_t k = 1; k < r.turning_points.size(); ++k) {
-      const auto slots = PlaceFormation(f, r.turning_points[k], r.turning_yaws[k], r.turning_scales[k]);
+      const auto slots =
+          PlaceFormation(f, r.turning_points[k], r.turning_yaws[k], r.turning_scales[k]);
       EXPECT_LT((r.agent_paths[i][k] - slots[i]).norm(), 1e-12);
     }
   }

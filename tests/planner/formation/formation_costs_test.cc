@@ -61,9 +61,9 @@ TEST(FormationCosts, FormationTermGradientReachesAgentsZeroAndOne) {
   canopy::Rng rng(1);
   const Formation f = Diamond();
   const ControlPoints q = RandomControlPoints(4, 8, 0.3, &rng);
-  ExpectGradientMatches([&](const ControlPoints& x, ControlPoints* g) {
-    return FormationCost(f, x, 1.0, g);
-  }, q, 1e-6);
+  ExpectGradientMatches(
+      [&](const ControlPoints& x, ControlPoints* g) { return FormationCost(f, x, 1.0, g); }, q,
+      1e-6);
   ControlPoints g(4, Eigen::Matrix3Xd::Zero(3, 8));
   FormationCost(f, q, 1.0, &g);
   EXPECT_GT(g[0].rightCols(5).norm(), 1e-3);
@@ -75,7 +75,8 @@ TEST(FormationCosts, FormationTermIsZeroForASimilarFormation) {
   const Formation f = Triangle();
   ControlPoints q(6, Eigen::Matrix3Xd(3, 6));
   for (int j = 0; j < 6; ++j) {
-    const std::vector<Eigen::Vector3d> p = PlaceFormation(f, {0.4 * j, 2.0, 1.0}, 0.1 * j, 0.5 + 0.1 * j);
+    const std::vector<Eigen::Vector3d> p =
+        PlaceFormation(f, {0.4 * j, 2.0, 1.0}, 0.1 * j, 0.5 + 0.1 * j);
     for (int i = 0; i < 6; ++i) q[i].col(j) = p[i];
   }
   EXPECT_NEAR(FormationCost(f, q, 1.0, nullptr), 0.0, 1e-20);
@@ -84,16 +85,16 @@ TEST(FormationCosts, FormationTermIsZeroForASimilarFormation) {
 TEST(FormationCosts, BaselineGradient) {
   canopy::Rng rng(2);
   const Formation f = Rectangle();
-  ExpectGradientMatches([&](const ControlPoints& x, ControlPoints* g) {
-    return BaselineCost(f, x, 1.0, g);
-  }, RandomControlPoints(6, 7, 0.4, &rng), 1e-6);
+  ExpectGradientMatches(
+      [&](const ControlPoints& x, ControlPoints* g) { return BaselineCost(f, x, 1.0, g); },
+      RandomControlPoints(6, 7, 0.4, &rng), 1e-6);
 }
 
 TEST(FormationCosts, SmoothnessGradient) {
   canopy::Rng rng(3);
-  ExpectGradientMatches([&](const ControlPoints& x, ControlPoints* g) {
-    return SmoothnessCost(x, 1.0, g);
-  }, RandomControlPoints(3, 9, 0.3, &rng), 1e-6);
+  ExpectGradientMatches(
+      [&](const ControlPoints& x, ControlPoints* g) { return SmoothnessCost(x, 1.0, g); },
+      RandomControlPoints(3, 9, 0.3, &rng), 1e-6);
 }
 
 TEST(FormationCosts, FeasibilityGradientWithActiveVelocityAndAcceleration) {
@@ -103,9 +104,11 @@ TEST(FormationCosts, FeasibilityGradientWithActiveVelocityAndAcceleration) {
   // above a_max = 2.
   ControlPoints g(2, Eigen::Matrix3Xd::Zero(3, 10));
   FeasibilityCost(q, 0.2, 1.5, 2.0, 1.0, &g);
-  ExpectGradientMatches([&](const ControlPoints& x, ControlPoints* gr) {
-    return FeasibilityCost(x, 0.2, 1.5, 2.0, 1.0, gr);
-  }, q, 1e-5);
+  ExpectGradientMatches(
+      [&](const ControlPoints& x, ControlPoints* gr) {
+        return FeasibilityCost(x, 0.2, 1.5, 2.0, 1.0, gr);
+      },
+      q, 1e-5);
   EXPECT_EQ(FeasibilityCost(q, 0.2, 100.0, 1000.0, 1.0, nullptr), 0.0);
 }
 
@@ -118,26 +121,26 @@ TEST(FormationCosts, ObstacleGradientNearATrunk) {
   const WorldDistanceField map(world, {-5, -5, 0}, {10, 5, 3});
   canopy::Rng rng(5);
   const ControlPoints q = RandomControlPoints(2, 9, 0.2, &rng);
-  ExpectGradientMatches([&](const ControlPoints& x, ControlPoints* g) {
-    return ObstacleCost(map, x, 0.8, 1.0, g);
-  }, q, 1e-5);
+  ExpectGradientMatches(
+      [&](const ControlPoints& x, ControlPoints* g) { return ObstacleCost(map, x, 0.8, 1.0, g); },
+      q, 1e-5);
 }
 
 TEST(FormationCosts, ReciprocalGradientWithClosePairs) {
   canopy::Rng rng(6);
   ControlPoints q = RandomControlPoints(3, 8, 0.3, &rng);
   for (Eigen::Matrix3Xd& qi : q) qi.row(1) *= 0.4;  // agents 0.48 m apart: inside D_r
-  ExpectGradientMatches([&](const ControlPoints& x, ControlPoints* g) {
-    return ReciprocalCost(x, 0.3, 0.9, 3, 1.0, g);
-  }, q, 1e-5);
+  ExpectGradientMatches([&](const ControlPoints& x,
+                            ControlPoints* g) { return ReciprocalCost(x, 0.3, 0.9, 3, 1.0, g); },
+                        q, 1e-5);
 }
 
 TEST(FormationCosts, EndPointGradient) {
   canopy::Rng rng(7);
   const std::vector<Eigen::Vector3d> ends = {{3, 0, 1}, {3.5, 1.3, 1.1}};
-  ExpectGradientMatches([&](const ControlPoints& x, ControlPoints* g) {
-    return EndPointCost(x, ends, 1.0, g);
-  }, RandomControlPoints(2, 6, 0.3, &rng), 1e-6);
+  ExpectGradientMatches(
+      [&](const ControlPoints& x, ControlPoints* g) { return EndPointCost(x, ends, 1.0, g); },
+      RandomControlPoints(2, 6, 0.3, &rng), 1e-6);
 }
 
 TEST(FormationCosts, TotalCostGradientAndBreakdown) {
@@ -157,20 +160,23 @@ TEST(FormationCosts, TotalCostGradientAndBreakdown) {
   FormationCostWeights w;
   ControlPoints q = RandomControlPoints(4, 9, 0.25, &rng);
   q[3].row(1).array() -= 2.5;  // agent 3 next to agent 0: reciprocal term active
-  ExpectGradientMatches([&](const ControlPoints& x, ControlPoints* g) {
-    ControlPoints full;
-    const double v = EvaluateFormationCost(problem, w, x, g ? &full : nullptr);
-    if (g != nullptr) *g = full;
-    return v;
-  }, q, 1e-5);
+  ExpectGradientMatches(
+      [&](const ControlPoints& x, ControlPoints* g) {
+        ControlPoints full;
+        const double v = EvaluateFormationCost(problem, w, x, g ? &full : nullptr);
+        if (g != nullptr) *g = full;
+        return v;
+      },
+      q, 1e-5);
   FormationCostBreakdown b;
   const double total = EvaluateFormationCost(problem, w, q, nullptr, &b);
   EXPECT_GT(b.obstacle, 0.0);
   EXPECT_GT(b.reciprocal, 0.0);
-  EXPECT_NEAR(total, w.formation * b.formation + w.baseline * b.baseline +
-                         w.smoothness * b.smoothness + w.feasibility * b.feasibility +
-                         w.obstacle * b.obstacle + w.reciprocal * b.reciprocal +
-                         w.end_point * b.end_point, 1e-9 * total);
+  EXPECT_NEAR(total,
+              w.formation * b.formation + w.baseline * b.baseline + w.smoothness * b.smoothness +
+                  w.feasibility * b.feasibility + w.obstacle * b.obstacle +
+                  w.reciprocal * b.reciprocal + w.end_point * b.end_point,
+              1e-9 * total);
 }
 
 TEST(FormationCosts, RejectsBadShapesAndWeights) {

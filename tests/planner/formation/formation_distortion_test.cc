@@ -36,7 +36,8 @@ TEST(FormationDistortion, InvariantToASimilarityOfTheCurrentPositions) {
   canopy::Rng rng(2);
   const std::vector<Eigen::Vector3d> ref = Triangle().points_ref;
   std::vector<Eigen::Vector3d> cur = ref;
-  for (Eigen::Vector3d& p : cur) p += 0.2 * Eigen::Vector3d(rng.Normal(), rng.Normal(), rng.Normal());
+  for (Eigen::Vector3d& p : cur)
+    p += 0.2 * Eigen::Vector3d(rng.Normal(), rng.Normal(), rng.Normal());
   const double e = FormationDistortion(ref, cur);
   EXPECT_GT(e, 1e-3);
   for (int k = 0; k < 5; ++k) {

@@ -49,8 +49,8 @@ TEST(OptimizeFormation, MovesATrajectoryOutOfAnObstacle) {
     Eigen::Matrix3Xd wp(3, 2);
     wp.col(0) = f.points_ref[i] + Eigen::Vector3d(0, 0, 1);
     wp.col(1) = f.points_ref[i] + Eigen::Vector3d(10, 0, 1);
-    const MinAccelPolynomial poly = SolveMinAccelPolynomial(wp, {6.0}, Eigen::Vector3d::Zero(),
-                                                            Eigen::Vector3d::Zero());
+    const MinAccelPolynomial poly =
+        SolveMinAccelPolynomial(wp, {6.0}, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
     const UniformBspline b = FitUniformBspline(poly, params.dt, wp.col(0), Eigen::Vector3d::Zero(),
                                                Eigen::Vector3d::Zero());
     q.push_back(b.control_points());
@@ -163,7 +163,8 @@ TEST(PlanFormation, RejectsMalformedRequests) {
 class ForestCrossing : public ::testing::TestWithParam<std::uint64_t> {};
 
 TEST_P(ForestCrossing, DiamondStaysClearOfTrees) {
-  const world_gen::GeneratedWorld g = world_gen::GenerateForest(world_gen::ForestParams{}, GetParam());
+  const world_gen::GeneratedWorld g =
+      world_gen::GenerateForest(world_gen::ForestParams{}, GetParam());
   const Formation f = Diamond();
   FormationPlannerParams params;
   params.lbfgs.max_time_s = 10.0;
@@ -189,8 +190,9 @@ TEST_P(ForestCrossing, DiamondStaysClearOfTrees) {
       for (int i = 0; i < 4; ++i) {
         min_clearance = std::min(min_clearance, truth.Distance(plan.trajectories[i].Position(t)));
         for (int j = i + 1; j < 4; ++j) {
-          min_separation = std::min(min_separation, (plan.trajectories[i].Position(t) -
-                                                     plan.trajectories[j].Position(t)).norm());
+          min_separation = std::min(
+              min_separation,
+              (plan.trajectories[i].Position(t) - plan.trajectories[j].Position(t)).norm());
         }
       }
     }

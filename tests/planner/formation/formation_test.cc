@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
-
 #include <cmath>
 #include <stdexcept>
 
@@ -48,8 +47,9 @@ TEST(Formation, SizesMatchPaperMd) {
 // q_hat reproduces a similarity-transformed formation exactly, including z offsets.
 TEST(Formation, DesiredPositionReproducesASimilarityTransform) {
   canopy::Rng rng(3);
-  const Formation f = FromPoints("3d", {{1.0, 0.2, 0.3}, {-0.7, 0.5, -0.1}, {0.1, -1.1, 0.4},
-                                        {0.4, 0.9, -0.2}, {-0.3, -0.4, 0.0}});
+  const Formation f = FromPoints(
+      "3d",
+      {{1.0, 0.2, 0.3}, {-0.7, 0.5, -0.1}, {0.1, -1.1, 0.4}, {0.4, 0.9, -0.2}, {-0.3, -0.4, 0.0}});
   for (int trial = 0; trial < 20; ++trial) {
     const double yaw = rng.Uniform(-3.1, 3.1);
     const double scale = rng.Uniform(0.3, 2.0);

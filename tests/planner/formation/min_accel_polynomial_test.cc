@@ -11,7 +11,7 @@ namespace {
 
 Eigen::Matrix3Xd Waypoints() {
   Eigen::Matrix3Xd w(3, 5);
-  w << 0, 2, 4, 5, 8,  //
+  w << 0, 2, 4, 5, 8,    //
       0, 1, -1, 1.5, 2,  //
       1, 1.2, 1, 0.8, 1;
   return w;
@@ -55,7 +55,8 @@ TEST(MinAccelPolynomial, LowerCostThanPerturbedFeasibleSolutions) {
         a(r, k) += rng.Normal(0, sigma);
       }
     }
-    const MinAccelPolynomial other = MinAccelPolynomial::FromWaypointDerivatives(durations, w, v, a);
+    const MinAccelPolynomial other =
+        MinAccelPolynomial::FromWaypointDerivatives(durations, w, v, a);
     EXPECT_GT(other.AccelerationCost(), best.AccelerationCost()) << "trial " << trial;
   }
   Eigen::Matrix3Xd seg(3, 2);

@@ -55,19 +55,20 @@ TEST(Stgo, RejectsMalformedBytes) {
     b[at] = value;
     return ParseFormationCandidate(b, &error).has_value();
   };
-  EXPECT_FALSE(corrupt(0, 'X'));  // magic
-  EXPECT_FALSE(corrupt(2, 9));    // version
-  EXPECT_FALSE(corrupt(3, 1));    // reserved
-  EXPECT_FALSE(corrupt(23, 0xFF));  // huge num_agents
-  EXPECT_FALSE(corrupt(24, 3));     // num_control_points < 4 (and length mismatch)
-  EXPECT_FALSE(corrupt(35, 0xFF));  // dt becomes NaN
+  EXPECT_FALSE(corrupt(0, 'X'));                 // magic
+  EXPECT_FALSE(corrupt(2, 9));                   // version
+  EXPECT_FALSE(corrupt(3, 1));                   // reserved
+  EXPECT_FALSE(corrupt(23, 0xFF));               // huge num_agents
+  EXPECT_FALSE(corrupt(24, 3));                  // num_control_points < 4 (and length mismatch)
+  EXPECT_FALSE(corrupt(35, 0xFF));               // dt becomes NaN
   EXPECT_FALSE(corrupt(good.size() - 1, 0xFF));  // last coordinate NaN
   EXPECT_NE(error.find("ParseFormationCandidate"), std::string::npos);
   // Random garbage never crashes and never parses as a different length.
   canopy::Rng rng(5);
   for (int trial = 0; trial < 200; ++trial) {
     std::vector<std::uint8_t> b = good;
-    for (int k = 0; k < 3; ++k) b[rng.UniformIndex(b.size())] = static_cast<std::uint8_t>(rng.NextU64());
+    for (int k = 0; k < 3; ++k)
+      b[rng.UniformIndex(b.size())] = static_cast<std::uint8_t>(rng.NextU64());
     const auto p = ParseFormationCandidate(b, nullptr);
     if (p) {
       EXPECT_EQ(SerializeFormationCandidate(*p), b);
@@ -76,10 +77,13 @@ TEST(Stgo, RejectsMalformedBytes) {
 }
 
 TEST(Stgo, SelectsTheLowestCostWithDeterministicTies) {
-  std::vector<FormationCandidate> c = {MakeCandidate(5, 3, 10.0), MakeCandidate(5, 1, 8.0),
-                                       MakeCandidate(5, 2, 8.0), MakeCandidate(4, 0, 1.0),
-                                       MakeCandidate(5, 0, std::numeric_limits<double>::quiet_NaN()),
-                                       MakeCandidate(5, 4, -std::numeric_limits<double>::infinity())};
+  std::vector<FormationCandidate> c = {
+      MakeCandidate(5, 3, 10.0),
+      MakeCandidate(5, 1, 8.0),
+      MakeCandidate(5, 2, 8.0),
+      MakeCandidate(4, 0, 1.0),
+      MakeCandidate(5, 0, std::numeric_limits<double>::quiet_NaN()),
+      MakeCandidate(5, 4, -std::numeric_limits<double>::infinity())};
   const std::optional<size_t> best = SelectLowestCost(c, 5);
   ASSERT_TRUE(best.has_value());
   EXPECT_EQ(c[*best].sender, 1u);  // ties 8.0: lowest sender; tick 4 and non-finite ignored

@@ -12,7 +12,8 @@ namespace {
 
 UniformBspline RandomSpline(int n, double dt, canopy::Rng* rng) {
   Eigen::Matrix3Xd q(3, n);
-  for (int j = 0; j < n; ++j) q.col(j) = Eigen::Vector3d(j + rng->Normal(), rng->Normal(), rng->Normal());
+  for (int j = 0; j < n; ++j)
+    q.col(j) = Eigen::Vector3d(j + rng->Normal(), rng->Normal(), rng->Normal());
   return UniformBspline(q, dt);
 }
 
@@ -25,7 +26,8 @@ TEST(UniformBspline, DerivativesMatchFiniteDifferences) {
     const double s = t / b.dt();
     if (std::abs(s - std::round(s)) < 1e-3) continue;  // jerk jumps at knots
     for (int d = 1; d <= 3; ++d) {
-      const Eigen::Vector3d numeric = (b.Evaluate(t + kH, d - 1) - b.Evaluate(t - kH, d - 1)) / (2 * kH);
+      const Eigen::Vector3d numeric =
+          (b.Evaluate(t + kH, d - 1) - b.Evaluate(t - kH, d - 1)) / (2 * kH);
       EXPECT_LT((numeric - b.Evaluate(t, d)).norm(), 1e-5 * std::max(1.0, numeric.norm()))
           << "t " << t << " order " << d;
     }

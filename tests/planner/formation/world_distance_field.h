@@ -31,7 +31,8 @@ class WorldDistanceField : public DistanceField {
   static WorldDistanceField Around(const world_gen::WorldDescription& world,
                                    const Eigen::Vector3d& center, double half_xy,
                                    double z_min = 0.0, double z_max = 3.0) {
-    return WorldDistanceField(world, Eigen::Vector3d(center.x() - half_xy, center.y() - half_xy, z_min),
+    return WorldDistanceField(world,
+                              Eigen::Vector3d(center.x() - half_xy, center.y() - half_xy, z_min),
                               Eigen::Vector3d(center.x() + half_xy, center.y() + half_xy, z_max));
   }
 
