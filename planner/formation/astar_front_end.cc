@@ -24,7 +24,12 @@ class SearchGrid {
  public:
   SearchGrid(const DistanceField& map, const Eigen::Vector3d& start_W,
              const Eigen::Vector3d& goal_W, double inflation, const FrontEndParams& params)
-      : map_(map), start_(start_W), goal_(goal_W), inflation_(inflation), params_(params) {
+      : map_(map),
+        start_(start_W),
+        goal_(goal_W),
+        inflation_(inflation),
+        params_(params),
+        start_blocked_(map.Distance(start_W) <= 0.0) {
     min_ = map.MapMin().head<2>().array() + params.boundary_margin;
     const Eigen::Vector2d max = map.MapMax().head<2>().array() - params.boundary_margin;
     nx_ = std::max(1, static_cast<int>(std::floor((max.x() - min_.x()) / params.resolution)) + 1);
@@ -53,10 +58,13 @@ class SearchGrid {
     const double frac = total > 1e-9 ? std::min(1.0, (xy - start_.head<2>()).norm() / total) : 1.0;
     return Eigen::Vector3d(xy.x(), xy.y(), start_.z() + frac * (goal_.z() - start_.z()));
   }
-  // Free at a point: clearance >= inflation, or > 0 within the escape radius of the start.
+  // Near the start, any cell with positive clearance is free; when the start centre itself is
+  // inside an obstacle (a trunk between the agents), any cell near the start is, so that the
+  // centre path can leave it (the agents are not on the centre path).
   bool FreeAt(const Eigen::Vector2d& xy, double clearance) const {
     if (clearance >= inflation_) return true;
-    return clearance > 0.0 && (xy - start_.head<2>()).norm() <= params_.start_escape_radius;
+    if ((xy - start_.head<2>()).norm() > params_.start_escape_radius) return false;
+    return clearance > 0.0 || start_blocked_;
   }
   bool FreeCell(int ix, int iy) {
     float& c = clearance_[static_cast<size_t>(iy) * nx_ + ix];
@@ -79,6 +87,7 @@ class SearchGrid {
   Eigen::Vector3d goal_;
   double inflation_;
   const FrontEndParams& params_;
+  bool start_blocked_ = false;
   Eigen::Vector2d min_;
   Eigen::Vector2d max_;
   int nx_ = 1;

@@ -127,6 +127,7 @@ void FormationPlannerParams::Validate() const {
     fail("safety_samples_per_interval", safety_samples_per_interval);
   }
   if (max_retries < 0) fail("max_retries", max_retries);
+  if (!(fallback_inflation > 0.0)) fail("fallback_inflation", fallback_inflation);
   if (!(retry_weight_growth > 1.0)) fail("retry_weight_growth", retry_weight_growth);
 }
 
@@ -265,6 +266,12 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
   FrontEndParams front_end = params.front_end;
   front_end.boundary_margin += FormationRadius(request.formation);
   FindCenterPath(map, center, request.goal_W, inflation, front_end, &plan.front_end);
+  if (plan.front_end.status == FrontEndStatus::kNoPath && params.fallback_inflation < inflation) {
+    // A pocket the shrunk formation cannot leave: search again with the narrower inflation (the
+    // formation squeezes further and the back end keeps the agents apart).
+    FindCenterPath(map, center, request.goal_W, params.fallback_inflation, front_end,
+                   &plan.front_end);
+  }
   if (plan.front_end.status != FrontEndStatus::kOk) {
     plan.status = FromFrontEnd(plan.front_end.status);
     plan.front_end_ms = MsSince(t0);

@@ -34,6 +34,8 @@ struct FormationPlannerParams {
                                         ///< is closer than this to an obstacle, m, >= 0.
   double min_separation = 0.5;          ///< ... or two agents come closer than this, m, >= 0.
   int safety_samples_per_interval = 4;  ///< Samples per knot interval of the safety check, >= 1.
+  double fallback_inflation = 0.5;      ///< Centre-path inflation of a second A* when the first
+                                        ///< (shrunk radius + margin) finds no path, m, > 0.
   int max_retries = 2;                  ///< Re-optimisations with a raised obstacle weight, >= 0.
   double retry_weight_growth = 4.0;     ///< Factor on lambda_o (and lambda_r) per retry, > 1.
   void Validate() const;                ///< Throws std::invalid_argument naming the bad field.

@@ -123,6 +123,20 @@ TEST(AstarFrontEnd, HorizonCutsThePath) {
   EXPECT_NEAR((r.turning_points.back() - r.turning_points.front()).norm(), 4.0, 0.1);
 }
 
+TEST(AstarFrontEnd, LeavesAStartCentreInsideATrunk) {
+  world_gen::WorldDescription world;
+  world_gen::Cylinder c;
+  c.center_W = Eigen::Vector2d(0.0, 0.0);
+  c.radius = 0.4;
+  world.cylinders.push_back(c);
+  const testing::WorldDistanceField map(world, {-10, -10, 0}, {10, 10, 3});
+  const Formation f = Diamond();  // slots 0.5 m from the trunk, centre inside it
+  const FrontEndResult r = PlanFrontEnd(map, f, Starts(f, {0, 0, 1}), {6, 0, 1}, FrontEndParams{});
+  ASSERT_EQ(r.status, FrontEndStatus::kOk) << ToString(r.status);
+  EXPECT_TRUE(r.reached_goal);
+  EXPECT_GE(map.Distance(r.turning_points.back()), r.inflation);
+}
+
 TEST(AstarFrontEnd, FailureStatuses) {
   const Formation f = Diamond();
   FrontEndParams params;

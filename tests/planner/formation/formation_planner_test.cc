@@ -125,6 +125,32 @@ TEST(PlanFormation, DeterministicForTheSameSeedAndPlannerId) {
   }
 }
 
+// STGO's distributed multi-start: the same request planned by different UAVs starts from
+// different seeded perturbations and yields different candidates.
+TEST(PlanFormation, PlannerIdsGiveDifferentCandidates) {
+  const world_gen::GeneratedWorld g = world_gen::GenerateForest(world_gen::ForestParams{}, 3);
+  const Eigen::Vector3d c = g.start_W + Eigen::Vector3d(4, 0, 0);
+  const WorldDistanceField map = WorldDistanceField::Around(g.world, c, 10.0);
+  FormationPlanRequest req;
+  req.map = &map;
+  req.formation = Diamond();
+  req.starts = StartsAt(req.formation, c);
+  req.goal_W = g.goal_W;
+  FormationPlannerParams params;
+  params.lbfgs.max_time_s = 10.0;
+  std::vector<double> costs;
+  for (std::uint32_t id = 0; id < 3; ++id) {
+    canopy::Rng rng(11);  // same generator state: only planner_id differs
+    req.planner_id = id;
+    const FormationPlan plan = PlanFormation(req, params, &rng);
+    ASSERT_FALSE(plan.trajectories.empty());
+    ASSERT_GE(plan.front_end.turning_points.size(), 3u);  // interior points to perturb
+    costs.push_back(plan.cost);
+  }
+  EXPECT_NE(costs[0], costs[1]);
+  EXPECT_NE(costs[1], costs[2]);
+}
+
 TEST(PlanFormation, UnsafeStartEndsInUnsafeAfterBoundedRetries) {
   const world_gen::WorldDescription world = OneTree({0.0, 0.0}, 0.5);
   const WorldDistanceField map(world, {-10, -10, 0}, {10, 10, 3});
