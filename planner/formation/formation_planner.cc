@@ -181,6 +181,28 @@ ControlPoints ControlPointsOf(const std::vector<UniformBspline>& trajectories) {
   return q;
 }
 
+std::vector<UniformBspline> BrakingTrajectories(const std::vector<AgentStartState>& starts,
+                                                const FormationPlannerParams& params) {
+  params.Validate();
+  CANOPY_REQUIRE(!starts.empty(), "starts is empty");
+  double duration = params.min_segment_duration;
+  for (const AgentStartState& s : starts) {
+    CANOPY_REQUIRE(s.p_W.allFinite() && s.v_W.allFinite() && s.a_W.allFinite(),
+                   "starts holds a non-finite state");
+    duration = std::max(duration, 2.0 * s.v_W.norm() / params.max_acceleration);
+  }
+  std::vector<UniformBspline> out;
+  for (const AgentStartState& s : starts) {
+    Eigen::Matrix3Xd waypoints(3, 2);
+    waypoints.col(0) = s.p_W;
+    waypoints.col(1) = s.p_W + 0.5 * duration * s.v_W;
+    const MinAccelPolynomial poly = SolveMinAccelPolynomial(waypoints, {duration}, s.v_W, s.a_W);
+    out.push_back(
+        FitUniformBspline(poly, params.dt, s.p_W, s.v_W, s.a_W, params.fit_samples_per_interval));
+  }
+  return out;
+}
+
 void SampleSafety(const DistanceField& map, const std::vector<UniformBspline>& trajectories,
                   int samples_per_interval, double* min_clearance, double* min_separation) {
   CANOPY_REQUIRE(!trajectories.empty() && samples_per_interval >= 1,

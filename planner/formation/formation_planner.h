@@ -112,6 +112,13 @@ OptimizerResult OptimizeFormation(const FormationCostProblem& problem,
 /// Control points of all agents' trajectories (same count and dt required).
 ControlPoints ControlPointsOf(const std::vector<UniformBspline>& trajectories);
 
+/// Brake-to-hover trajectories for all agents (STGO fallback when no candidate arrives and the
+/// current one becomes unsafe): from each start state along its velocity to rest, as the
+/// minimum-acceleration quintic over a common duration max(2 |v| / max_acceleration,
+/// min_segment_duration) (stopping distance |v| T / 2), fit as B-splines with params.dt.
+std::vector<UniformBspline> BrakingTrajectories(const std::vector<AgentStartState>& starts,
+                                                const FormationPlannerParams& params);
+
 /// Smallest obstacle distance and agent-agent distance over samples of the trajectories.
 void SampleSafety(const DistanceField& map, const std::vector<UniformBspline>& trajectories,
                   int samples_per_interval, double* min_clearance, double* min_separation);

@@ -169,6 +169,30 @@ TEST(PlanFormation, UnsafeStartEndsInUnsafeAfterBoundedRetries) {
   EXPECT_EQ(plan.trajectories.size(), 2u);
 }
 
+TEST(BrakingTrajectories, StopFromTheStartStateOnACommonGrid) {
+  FormationPlannerParams params;
+  std::vector<AgentStartState> starts = {AtRest({0, 0, 1}), AtRest({1, 1, 1})};
+  starts[0].v_W = Eigen::Vector3d(2.0, 0.0, 0.0);
+  starts[1].v_W = Eigen::Vector3d(0.0, -1.0, 0.2);
+  starts[1].a_W = Eigen::Vector3d(0.5, 0.0, 0.0);
+  const std::vector<UniformBspline> b = BrakingTrajectories(starts, params);
+  ASSERT_EQ(b.size(), 2u);
+  EXPECT_EQ(b[0].num_control_points(), b[1].num_control_points());
+  EXPECT_EQ(b[0].dt(), b[1].dt());
+  EXPECT_NEAR(b[0].duration(), 2.0 * 2.0 / params.max_acceleration, 1e-9);
+  for (size_t i = 0; i < 2; ++i) {
+    EXPECT_LT((b[i].Position(0) - starts[i].p_W).norm(), 1e-12);
+    EXPECT_LT((b[i].Velocity(0) - starts[i].v_W).norm(), 1e-12);
+    EXPECT_LT((b[i].Acceleration(0) - starts[i].a_W).norm(), 1e-12);
+    EXPECT_LT(b[i].Velocity(b[i].duration()).norm(), 0.05);
+    for (double t = 0.0; t < b[i].duration(); t += 0.05) {
+      EXPECT_GE(b[i].Velocity(t).dot(starts[i].v_W), -0.05);  // no reversing
+    }
+  }
+  // Stopping distance |v| T / 2 along the velocity.
+  EXPECT_NEAR(b[0].Position(b[0].duration()).x(), 0.5 * b[0].duration() * 2.0, 0.02);
+}
+
 TEST(PlanFormation, RejectsMalformedRequests) {
   FormationPlanRequest req;
   req.formation = Diamond();
