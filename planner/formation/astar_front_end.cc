@@ -113,6 +113,8 @@ void FrontEndParams::Validate() const {
   RequireParam(heuristic_weight >= 1.0, "heuristic_weight", heuristic_weight);
   RequireParam(max_expansions > 0, "max_expansions", max_expansions);
   RequireParam(max_path_length > 0.0, "max_path_length", max_path_length);
+  RequireParam(boundary_cone_cos >= -1.0 && boundary_cone_cos <= 1.0, "boundary_cone_cos",
+               boundary_cone_cos);
   RequireParam(end_slot_clearance >= 0.0, "end_slot_clearance", end_slot_clearance);
 }
 
@@ -172,6 +174,9 @@ void FindCenterPath(const DistanceField& map, const Eigen::Vector3d& start_W,
   open.push({params.heuristic_weight * (grid.Center(s.x(), s.y()) - goal_xy).norm(), order++,
              start_index});
   int end_index = -1;
+  int best_side = -1;
+  double best_side_h = 0.0;
+  const Eigen::Vector2d goal_dir = (goal_xy - start_xy).normalized();
   static constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
   static constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
   while (!open.empty()) {
@@ -183,12 +188,29 @@ void FindCenterPath(const DistanceField& map, const Eigen::Vector3d& start_W,
     const int ix = node.index % nx;
     const int iy = node.index / nx;
     const bool on_boundary = ix == 0 || iy == 0 || ix == nx - 1 || iy == ny - 1;
-    if ((goal_known && ix == goal_cell.x() && iy == goal_cell.y()) ||
-        (!goal_known && on_boundary && node.index != start_index)) {
+    if (goal_known && ix == goal_cell.x() && iy == goal_cell.y()) {
       end_index = node.index;
       break;
     }
+    if (!goal_known && on_boundary && node.index != start_index) {
+      // Only the boundary towards the goal ends the search at once; a side boundary reached
+      // first is remembered in case nothing better is reachable.
+      const Eigen::Vector2d d = grid.Center(ix, iy) - start_xy;
+      const double h = (grid.Center(ix, iy) - goal_xy).norm();
+      if (d.dot(goal_dir) >= params.boundary_cone_cos * d.norm()) {
+        end_index = node.index;
+        break;
+      }
+      if (best_side < 0 || h < best_side_h) {
+        best_side = node.index;
+        best_side_h = h;
+      }
+    }
     if (result->num_expansions >= params.max_expansions) {
+      if (best_side >= 0) {
+        end_index = best_side;
+        break;
+      }
       result->status = FrontEndStatus::kExpansionLimit;
       return;
     }
@@ -208,6 +230,7 @@ void FindCenterPath(const DistanceField& map, const Eigen::Vector3d& start_W,
       }
     }
   }
+  if (end_index < 0) end_index = best_side;
   if (end_index < 0) {
     result->status = start_blocked ? FrontEndStatus::kStartInCollision : FrontEndStatus::kNoPath;
     return;

@@ -16,9 +16,10 @@ namespace canopy::planner::formation {
 /// inflation = shrink_scale * FormationRadius + safety_margin. The heights of the returned points
 /// are interpolated between the start and goal heights by the fraction of the xy distance
 /// covered. The search ends at the goal cell, or - when the goal lies outside the known map -
-/// at the first boundary cell it expands (the heuristic pulls towards the goal, so that is the
-/// boundary point reached first in the goal's direction). The path is then cut at
-/// max_path_length (the receding horizon; reached_goal is false when cut).
+/// at the first boundary cell it expands that lies in the goal's direction (a cone of
+/// boundary_cone_cos about start->goal; the heuristic pulls towards the goal). When no such cell
+/// is reachable, the expanded boundary cell closest to the goal ends the path. The path is then cut
+/// at max_path_length (the receding horizon; reached_goal is false when cut).
 struct FrontEndParams {
   double resolution = 0.2;           ///< Grid cell edge, m, > 0.
   double shrink_scale = 0.4;         ///< Formation scale at interior turning points, (0, 1].
@@ -28,6 +29,10 @@ struct FrontEndParams {
   double start_escape_radius = 1.5;  ///< Near the start, cells only need positive distance, m.
   double heuristic_weight = 1.2;     ///< A* heuristic weight (1 = optimal), >= 1.
   int max_expansions = 60000;        ///< Node cap; exceeding it returns kExpansionLimit, > 0.
+  double boundary_cone_cos = 0.5;    ///< With the goal beyond the map, a boundary cell ends the
+                                     ///< search at once when its direction from the start is
+                                     ///< within acos(this) of the goal's; other boundary cells
+                                     ///< only when nothing of that kind is reachable, [-1, 1].
   double max_path_length = 8.0;      ///< Planning horizon: the centre path is cut after this
                                      ///< length (receding horizon), m, > 0.
   double end_slot_clearance = 0.5;   ///< The end formation is full size when every slot clears

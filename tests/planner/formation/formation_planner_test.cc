@@ -3,10 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
+#include <optional>
 #include <stdexcept>
 
 #include "common/random.h"
 #include "planner/formation/min_accel_polynomial.h"
+#include "planner/formation/stgo.h"
 #include "tests/planner/formation/world_distance_field.h"
 #include "world_gen/generators.h"
 
@@ -208,8 +211,10 @@ TEST(PlanFormation, RejectsMalformedRequests) {
   EXPECT_THROW(PlanFormation(req, params, nullptr), std::invalid_argument);
 }
 
-// A 4-UAV diamond crosses the default forest in receding-horizon steps, each agent following
-// the plan kinematically for `kStep` s before the next plan from the reached state.
+// A 4-UAV diamond crosses the default forest in receding-horizon steps with STGO: at every step
+// each UAV plans all agents (its own planner_id, same map here), the candidates go through the
+// wire format, the lowest-cost safe one is adopted and every agent follows it kinematically for
+// `kStep` s before the next tick.
 class ForestCrossing : public ::testing::TestWithParam<std::uint64_t> {};
 
 TEST_P(ForestCrossing, DiamondStaysClearOfTrees) {
@@ -217,49 +222,76 @@ TEST_P(ForestCrossing, DiamondStaysClearOfTrees) {
       world_gen::GenerateForest(world_gen::ForestParams{}, GetParam());
   const Formation f = Diamond();
   FormationPlannerParams params;
-  params.lbfgs.max_time_s = 10.0;
+  params.lbfgs.max_time_s = 10.0;  // evaluation cap only: deterministic
   std::vector<AgentStartState> states = StartsAt(f, g.start_W);
   canopy::Rng rng(GetParam());
   constexpr double kStep = 1.0;
+  constexpr std::uint32_t kUavs = 4;
   const WorldDistanceField truth(g.world, {-30, -30, 0}, {30, 30, 3}, 100.0);
   double min_clearance = 1e9;
   double min_separation = 1e9;
   bool arrived = false;
-  for (int step = 0; step < 60 && !arrived; ++step) {
+  int steps = 0;
+  int kept = 0;
+  std::vector<UniformBspline> adopted;
+  double t_offset = 0.0;
+  for (std::uint32_t tick = 0; tick < 60 && !arrived; ++tick, ++steps) {
     Eigen::Vector3d c = Eigen::Vector3d::Zero();
     for (const AgentStartState& s : states) c += s.p_W / 4.0;
     const WorldDistanceField map = WorldDistanceField::Around(g.world, c, 10.0);
-    FormationPlanRequest req{&map, states, g.goal_W, f, 0, step * kStep};
-    const FormationPlan plan = PlanFormation(req, params, &rng);
-    ASSERT_EQ(plan.status, PlanStatus::kOk)
-        << "step " << step << " centre " << c.transpose() << ": " << ToString(plan.status)
-        << " clearance " << plan.min_clearance << " separation " << plan.min_separation;
-    const double t_end = std::min(kStep, plan.trajectories[0].duration());
+    std::vector<FormationCandidate> received;
+    for (std::uint32_t uav = 0; uav < kUavs; ++uav) {
+      FormationPlanRequest req{&map, states, g.goal_W, f, uav, tick * kStep};
+      const FormationPlan plan = PlanFormation(req, params, &rng);
+      if (plan.trajectories.empty()) continue;
+      const double cost =
+          plan.status == PlanStatus::kOk ? plan.cost : std::numeric_limits<double>::infinity();
+      const auto bytes =
+          SerializeFormationCandidate(MakeFormationCandidate(tick, uav, cost, plan.trajectories));
+      received.push_back(*ParseFormationCandidate(bytes));
+    }
+    const std::optional<size_t> pick = SelectLowestCost(received, tick);
+    if (pick.has_value()) {
+      adopted = TrajectoriesOf(received[*pick]);
+      t_offset = 0.0;
+      double planned_clearance = 0.0;
+      double planned_separation = 0.0;
+      SampleSafety(truth, adopted, 4, &planned_clearance, &planned_separation);
+      EXPECT_GT(planned_clearance, 0.3) << "tick " << tick;
+    } else {
+      // No safe candidate this tick: keep flying the current trajectory.
+      ++kept;
+      ASSERT_FALSE(adopted.empty()) << "tick " << tick << ": no safe candidate and no trajectory";
+      t_offset += kStep;
+      ASSERT_LT(t_offset + kStep, adopted[0].duration()) << "tick " << tick;
+    }
+    const double t_end = std::min(t_offset + kStep, adopted[0].duration());
     for (int k = 0; k <= 20; ++k) {
-      const double t = t_end * k / 20.0;
+      const double t = t_offset + (t_end - t_offset) * k / 20.0;
       for (int i = 0; i < 4; ++i) {
-        min_clearance = std::min(min_clearance, truth.Distance(plan.trajectories[i].Position(t)));
+        min_clearance = std::min(min_clearance, truth.Distance(adopted[i].Position(t)));
         for (int j = i + 1; j < 4; ++j) {
-          min_separation = std::min(
-              min_separation,
-              (plan.trajectories[i].Position(t) - plan.trajectories[j].Position(t)).norm());
+          min_separation =
+              std::min(min_separation, (adopted[i].Position(t) - adopted[j].Position(t)).norm());
         }
       }
     }
     for (int i = 0; i < 4; ++i) {
-      states[i] = {plan.trajectories[i].Position(t_end), plan.trajectories[i].Velocity(t_end),
-                   plan.trajectories[i].Acceleration(t_end)};
+      states[i].p_W = adopted[i].Position(t_end);
+      states[i].v_W = adopted[i].Velocity(t_end);
+      states[i].a_W = adopted[i].Acceleration(t_end);
     }
     c.setZero();
     for (const AgentStartState& s : states) c += s.p_W / 4.0;
     arrived = (c - g.goal_W).norm() < 1.0;
   }
-  EXPECT_TRUE(arrived);
+  EXPECT_TRUE(arrived) << steps << " ticks";
+  EXPECT_LE(kept, steps / 4) << "too many ticks without a safe candidate";
   EXPECT_GT(min_clearance, 0.3);
   EXPECT_GT(min_separation, 0.5);
 }
 
-INSTANTIATE_TEST_SUITE_P(Seeds, ForestCrossing, ::testing::Values(1u, 2u, 3u, 4u));
+INSTANTIATE_TEST_SUITE_P(Seeds, ForestCrossing, ::testing::Values(1u, 2u, 3u, 4u, 6u, 7u));
 
 }  // namespace
 }  // namespace canopy::planner::formation
