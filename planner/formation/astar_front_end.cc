@@ -22,9 +22,14 @@ void RequireParam(bool ok, const char* field, double value) {
 // The search grid over the known map at a fixed height, with lazily cached clearances.
 class SearchGrid {
  public:
-  SearchGrid(const DistanceField& map, const Eigen::Vector3d& start_W, const Eigen::Vector3d& goal_W,
-             double inflation, const FrontEndParams& params)
-      : map_(map), start_(start_W), goal_(goal_W), inflation_(inflation), params_(params) {
+  SearchGrid(const DistanceField& map, const Eigen::Vector3d& start_W,
+             const Eigen::Vector3d& goal_W, double inflation, const FrontEndParams& params)
+      : map_(map),
+        start_(start_W),
+        goal_(goal_W),
+        inflation_(inflation),
+        params_(params),
+        start_blocked_(map.Distance(start_W) <= 0.0) {
     min_ = map.MapMin().head<2>().array() + params.boundary_margin;
     const Eigen::Vector2d max = map.MapMax().head<2>().array() - params.boundary_margin;
     nx_ = std::max(1, static_cast<int>(std::floor((max.x() - min_.x()) / params.resolution)) + 1);
@@ -39,31 +44,34 @@ class SearchGrid {
     return (p.array() >= min_.array()).all() && (p.array() <= max_.array()).all();
   }
   Eigen::Vector2i CellOf(const Eigen::Vector2d& p) const {
-    return Eigen::Vector2i(std::clamp(static_cast<int>(std::lround((p.x() - min_.x()) / params_.resolution)), 0, nx_ - 1),
-                           std::clamp(static_cast<int>(std::lround((p.y() - min_.y()) / params_.resolution)), 0, ny_ - 1));
+    return Eigen::Vector2i(
+        std::clamp(static_cast<int>(std::lround((p.x() - min_.x()) / params_.resolution)), 0,
+                   nx_ - 1),
+        std::clamp(static_cast<int>(std::lround((p.y() - min_.y()) / params_.resolution)), 0,
+                   ny_ - 1));
   }
   Eigen::Vector2d Center(int ix, int iy) const {
     return min_ + params_.resolution * Eigen::Vector2d(ix, iy);
   }
   Eigen::Vector3d Point3(const Eigen::Vector2d& xy) const {
     const double total = (goal_.head<2>() - start_.head<2>()).norm();
-    const double frac =
-        total > 1e-9 ? std::min(1.0, (xy - start_.head<2>()).norm() / total) : 1.0;
+    const double frac = total > 1e-9 ? std::min(1.0, (xy - start_.head<2>()).norm() / total) : 1.0;
     return Eigen::Vector3d(xy.x(), xy.y(), start_.z() + frac * (goal_.z() - start_.z()));
   }
-  // Free at a point: clearance >= inflation, or > 0 within the escape radius of the start.
+  // Near the start, any cell with positive clearance is free; when the start centre itself is
+  // inside an obstacle (a trunk between the agents), any cell near the start is, so that the
+  // centre path can leave it (the agents are not on the centre path).
   bool FreeAt(const Eigen::Vector2d& xy, double clearance) const {
     if (clearance >= inflation_) return true;
-    return clearance > 0.0 && (xy - start_.head<2>()).norm() <= params_.start_escape_radius;
+    if ((xy - start_.head<2>()).norm() > params_.start_escape_radius) return false;
+    return clearance > 0.0 || start_blocked_;
   }
   bool FreeCell(int ix, int iy) {
     float& c = clearance_[static_cast<size_t>(iy) * nx_ + ix];
     if (std::isnan(c)) c = static_cast<float>(map_.Distance(Point3(Center(ix, iy))));
     return FreeAt(Center(ix, iy), c);
   }
-  bool FreePoint(const Eigen::Vector2d& xy) const {
-    return FreeAt(xy, map_.Distance(Point3(xy)));
-  }
+  bool FreePoint(const Eigen::Vector2d& xy) const { return FreeAt(xy, map_.Distance(Point3(xy))); }
   bool LineOfSight(const Eigen::Vector2d& a, const Eigen::Vector2d& b) const {
     const double len = (b - a).norm();
     const int steps = std::max(1, static_cast<int>(std::ceil(len / (0.5 * params_.resolution))));
@@ -79,6 +87,7 @@ class SearchGrid {
   Eigen::Vector3d goal_;
   double inflation_;
   const FrontEndParams& params_;
+  bool start_blocked_ = false;
   Eigen::Vector2d min_;
   Eigen::Vector2d max_;
   int nx_ = 1;
@@ -104,17 +113,25 @@ void FrontEndParams::Validate() const {
   RequireParam(heuristic_weight >= 1.0, "heuristic_weight", heuristic_weight);
   RequireParam(max_expansions > 0, "max_expansions", max_expansions);
   RequireParam(max_path_length > 0.0, "max_path_length", max_path_length);
+  RequireParam(boundary_cone_cos >= -1.0 && boundary_cone_cos <= 1.0, "boundary_cone_cos",
+               boundary_cone_cos);
   RequireParam(end_slot_clearance >= 0.0, "end_slot_clearance", end_slot_clearance);
 }
 
 const char* ToString(FrontEndStatus status) {
   switch (status) {
-    case FrontEndStatus::kOk: return "ok";
-    case FrontEndStatus::kStartInCollision: return "start_in_collision";
-    case FrontEndStatus::kStartOutsideMap: return "start_outside_map";
-    case FrontEndStatus::kGoalInCollision: return "goal_in_collision";
-    case FrontEndStatus::kNoPath: return "no_path";
-    case FrontEndStatus::kExpansionLimit: return "expansion_limit";
+    case FrontEndStatus::kOk:
+      return "ok";
+    case FrontEndStatus::kStartInCollision:
+      return "start_in_collision";
+    case FrontEndStatus::kStartOutsideMap:
+      return "start_outside_map";
+    case FrontEndStatus::kGoalInCollision:
+      return "goal_in_collision";
+    case FrontEndStatus::kNoPath:
+      return "no_path";
+    case FrontEndStatus::kExpansionLimit:
+      return "expansion_limit";
   }
   return "unknown";
 }
@@ -134,10 +151,9 @@ void FindCenterPath(const DistanceField& map, const Eigen::Vector3d& start_W,
     result->status = FrontEndStatus::kStartOutsideMap;
     return;
   }
-  if (map.Distance(start_W) <= 0.0) {
-    result->status = FrontEndStatus::kStartInCollision;
-    return;
-  }
+  // A centre inside an obstacle (a trunk between the agents) is still expanded; only its
+  // neighbours must be free.
+  const bool start_blocked = map.Distance(start_W) <= 0.0;
   const bool goal_known = grid.InKnown(goal_xy);
   const Eigen::Vector2i goal_cell = grid.CellOf(goal_xy);
   if (goal_known && !grid.FreeCell(goal_cell.x(), goal_cell.y())) {
@@ -158,6 +174,9 @@ void FindCenterPath(const DistanceField& map, const Eigen::Vector3d& start_W,
   open.push({params.heuristic_weight * (grid.Center(s.x(), s.y()) - goal_xy).norm(), order++,
              start_index});
   int end_index = -1;
+  int best_side = -1;
+  double best_side_h = 0.0;
+  const Eigen::Vector2d goal_dir = (goal_xy - start_xy).normalized();
   static constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
   static constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
   while (!open.empty()) {
@@ -169,12 +188,29 @@ void FindCenterPath(const DistanceField& map, const Eigen::Vector3d& start_W,
     const int ix = node.index % nx;
     const int iy = node.index / nx;
     const bool on_boundary = ix == 0 || iy == 0 || ix == nx - 1 || iy == ny - 1;
-    if ((goal_known && ix == goal_cell.x() && iy == goal_cell.y()) ||
-        (!goal_known && on_boundary && node.index != start_index)) {
+    if (goal_known && ix == goal_cell.x() && iy == goal_cell.y()) {
       end_index = node.index;
       break;
     }
+    if (!goal_known && on_boundary && node.index != start_index) {
+      // Only the boundary towards the goal ends the search at once; a side boundary reached
+      // first is remembered in case nothing better is reachable.
+      const Eigen::Vector2d d = grid.Center(ix, iy) - start_xy;
+      const double h = (grid.Center(ix, iy) - goal_xy).norm();
+      if (d.dot(goal_dir) >= params.boundary_cone_cos * d.norm()) {
+        end_index = node.index;
+        break;
+      }
+      if (best_side < 0 || h < best_side_h) {
+        best_side = node.index;
+        best_side_h = h;
+      }
+    }
     if (result->num_expansions >= params.max_expansions) {
+      if (best_side >= 0) {
+        end_index = best_side;
+        break;
+      }
       result->status = FrontEndStatus::kExpansionLimit;
       return;
     }
@@ -189,13 +225,14 @@ void FindCenterPath(const DistanceField& map, const Eigen::Vector3d& start_W,
       if (gj < g[j]) {
         g[j] = gj;
         parent[j] = node.index;
-        open.push({gj + params.heuristic_weight * (grid.Center(jx, jy) - goal_xy).norm(), order++,
-                   j});
+        open.push(
+            {gj + params.heuristic_weight * (grid.Center(jx, jy) - goal_xy).norm(), order++, j});
       }
     }
   }
+  if (end_index < 0) end_index = best_side;
   if (end_index < 0) {
-    result->status = FrontEndStatus::kNoPath;
+    result->status = start_blocked ? FrontEndStatus::kStartInCollision : FrontEndStatus::kNoPath;
     return;
   }
   std::vector<Eigen::Vector2d> cells;
@@ -281,8 +318,7 @@ void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
     if (k + 1 < num_tp) {
       const double out = heading(tp[k], tp[k + 1], in);
       const Eigen::Vector2d bisector(std::cos(in) + std::cos(out), std::sin(in) + std::sin(out));
-      result.turning_yaws[k] =
-          bisector.norm() > 1e-9 ? std::atan2(bisector.y(), bisector.x()) : in;
+      result.turning_yaws[k] = bisector.norm() > 1e-9 ? std::atan2(bisector.y(), bisector.x()) : in;
     } else {
       result.turning_yaws[k] = in;
     }

@@ -1,5 +1,6 @@
 #include "planner/formation/formation_distortion.h"
 
+#include <Eigen/LU>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
@@ -41,27 +42,16 @@ SimilarityTransform AlignSimilarity(const std::vector<Eigen::Vector3d>& referenc
     out.residual = var_ref;
     return out;
   }
-  // GCC 12 reports a false maybe-uninitialized inside Eigen's fixed-size JacobiSVD.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#endif
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Eigen::Vector3d singular_values = svd.singularValues();
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic pop
-#endif
+  // Dynamic-size SVD: GCC 12 reports a false maybe-uninitialized inside the fixed-size one.
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(Eigen::MatrixXd(cov),
+                                              Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::Matrix3d u = svd.matrixU();
+  const Eigen::Matrix3d v = svd.matrixV();
+  const Eigen::VectorXd singular = svd.singularValues();
   Eigen::Vector3d sign = Eigen::Vector3d::Ones();
-  // 3x3 determinants as triple products (Eigen's determinant() needs the LU module, whose
-  // inclusion trips a GCC 12 false maybe-uninitialized warning inside JacobiSVD).
-  const auto det3 = [](const Eigen::Matrix3d& m) {
-    return m(0, 0) * (m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1)) -
-           m(0, 1) * (m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0)) +
-           m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
-  };
-  if (det3(svd.matrixU()) * det3(svd.matrixV()) < 0.0) sign.z() = -1.0;
-  const double trace_ds = singular_values.dot(sign);
-  out.rotation = svd.matrixU() * sign.asDiagonal() * svd.matrixV().transpose();
+  if (u.determinant() * v.determinant() < 0.0) sign.z() = -1.0;
+  const double trace_ds = singular(0) * sign(0) + singular(1) * sign(1) + singular(2) * sign(2);
+  out.rotation = u * sign.asDiagonal() * v.transpose();
   out.scale = trace_ds / var_cur;
   out.translation = mu_ref - out.scale * out.rotation * mu_cur;
   out.residual = std::max(0.0, var_ref - trace_ds * trace_ds / var_cur);

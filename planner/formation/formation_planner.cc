@@ -20,12 +20,18 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
 
 PlanStatus FromFrontEnd(FrontEndStatus s) {
   switch (s) {
-    case FrontEndStatus::kOk: return PlanStatus::kOk;
-    case FrontEndStatus::kStartInCollision: return PlanStatus::kStartInCollision;
-    case FrontEndStatus::kStartOutsideMap: return PlanStatus::kStartOutsideMap;
-    case FrontEndStatus::kGoalInCollision: return PlanStatus::kGoalInCollision;
-    case FrontEndStatus::kNoPath: return PlanStatus::kNoPath;
-    case FrontEndStatus::kExpansionLimit: return PlanStatus::kExpansionLimit;
+    case FrontEndStatus::kOk:
+      return PlanStatus::kOk;
+    case FrontEndStatus::kStartInCollision:
+      return PlanStatus::kStartInCollision;
+    case FrontEndStatus::kStartOutsideMap:
+      return PlanStatus::kStartOutsideMap;
+    case FrontEndStatus::kGoalInCollision:
+      return PlanStatus::kGoalInCollision;
+    case FrontEndStatus::kNoPath:
+      return PlanStatus::kNoPath;
+    case FrontEndStatus::kExpansionLimit:
+      return PlanStatus::kExpansionLimit;
   }
   return PlanStatus::kNoPath;
 }
@@ -36,14 +42,15 @@ void PerturbTurningPoints(const DistanceField& map, double stddev, canopy::Rng* 
                           FrontEndResult* fe) {
   std::vector<Eigen::Vector3d>& tp = fe->turning_points;
   for (size_t k = 1; k + 1 < tp.size(); ++k) {
-    const Eigen::Vector3d candidate = tp[k] + Eigen::Vector3d(rng->Normal(0.0, stddev),
-                                                               rng->Normal(0.0, stddev), 0.0);
+    const Eigen::Vector3d candidate =
+        tp[k] + Eigen::Vector3d(rng->Normal(0.0, stddev), rng->Normal(0.0, stddev), 0.0);
     bool ok = true;
     for (const Eigen::Vector3d* other : {&tp[k - 1], &tp[k + 1]}) {
       const double len = (candidate - *other).norm();
       const int steps = std::max(1, static_cast<int>(std::ceil(len / 0.1)));
       for (int s = 1; s <= steps && ok; ++s) {
-        const Eigen::Vector3d p = candidate + (*other - candidate) * (static_cast<double>(s) / steps);
+        const Eigen::Vector3d p =
+            candidate + (*other - candidate) * (static_cast<double>(s) / steps);
         const bool near_start = (p - tp.front()).norm() < 1e-9;
         ok = near_start || map.Distance(p) >= fe->inflation;
       }
@@ -51,6 +58,23 @@ void PerturbTurningPoints(const DistanceField& map, double stddev, canopy::Rng* 
     }
     if (ok) tp[k] = candidate;
   }
+}
+
+constexpr int kMaxTimeScalingRounds = 4;
+// Only gross violations stretch time; moderate ones are left to J_d.
+constexpr double kTimeScalingThreshold = 1.5;
+
+// How far a polynomial exceeds the limits, as a time-scaling factor (>= 1 means too fast):
+// max(v_peak / v_max, sqrt(a_peak / a_max)) over samples.
+double LimitRatio(const MinAccelPolynomial& poly, const FormationPlannerParams& params) {
+  constexpr int kSamples = 60;
+  double ratio = 0.0;
+  for (int k = 0; k <= kSamples; ++k) {
+    const double t = poly.duration() * k / kSamples;
+    ratio = std::max({ratio, poly.Evaluate(t, 1).norm() / params.max_velocity,
+                      std::sqrt(poly.Evaluate(t, 2).norm() / params.max_acceleration)});
+  }
+  return ratio;
 }
 
 std::vector<double> PackFree(const ControlPoints& q) {
@@ -79,8 +103,8 @@ void UnpackFree(const std::vector<double>& x, ControlPoints* q) {
 
 void FormationPlannerParams::Validate() const {
   auto fail = [](const char* field, double value) {
-    throw std::invalid_argument(std::string("FormationPlannerParams::Validate: ") + field +
-                                " = " + std::to_string(value));
+    throw std::invalid_argument(std::string("FormationPlannerParams::Validate: ") + field + " = " +
+                                std::to_string(value));
   };
   weights.Validate();
   front_end.Validate();
@@ -103,19 +127,28 @@ void FormationPlannerParams::Validate() const {
     fail("safety_samples_per_interval", safety_samples_per_interval);
   }
   if (max_retries < 0) fail("max_retries", max_retries);
+  if (!(fallback_inflation > 0.0)) fail("fallback_inflation", fallback_inflation);
   if (!(retry_weight_growth > 1.0)) fail("retry_weight_growth", retry_weight_growth);
 }
 
 const char* ToString(PlanStatus status) {
   switch (status) {
-    case PlanStatus::kOk: return "ok";
-    case PlanStatus::kStartInCollision: return "start_in_collision";
-    case PlanStatus::kStartOutsideMap: return "start_outside_map";
-    case PlanStatus::kGoalInCollision: return "goal_in_collision";
-    case PlanStatus::kNoPath: return "no_path";
-    case PlanStatus::kExpansionLimit: return "expansion_limit";
-    case PlanStatus::kOptimizerFailed: return "optimizer_failed";
-    case PlanStatus::kUnsafe: return "unsafe";
+    case PlanStatus::kOk:
+      return "ok";
+    case PlanStatus::kStartInCollision:
+      return "start_in_collision";
+    case PlanStatus::kStartOutsideMap:
+      return "start_outside_map";
+    case PlanStatus::kGoalInCollision:
+      return "goal_in_collision";
+    case PlanStatus::kNoPath:
+      return "no_path";
+    case PlanStatus::kExpansionLimit:
+      return "expansion_limit";
+    case PlanStatus::kOptimizerFailed:
+      return "optimizer_failed";
+    case PlanStatus::kUnsafe:
+      return "unsafe";
   }
   return "unknown";
 }
@@ -148,6 +181,28 @@ ControlPoints ControlPointsOf(const std::vector<UniformBspline>& trajectories) {
   return q;
 }
 
+std::vector<UniformBspline> BrakingTrajectories(const std::vector<AgentStartState>& starts,
+                                                const FormationPlannerParams& params) {
+  params.Validate();
+  CANOPY_REQUIRE(!starts.empty(), "starts is empty");
+  double duration = params.min_segment_duration;
+  for (const AgentStartState& s : starts) {
+    CANOPY_REQUIRE(s.p_W.allFinite() && s.v_W.allFinite() && s.a_W.allFinite(),
+                   "starts holds a non-finite state");
+    duration = std::max(duration, 2.0 * s.v_W.norm() / params.max_acceleration);
+  }
+  std::vector<UniformBspline> out;
+  for (const AgentStartState& s : starts) {
+    Eigen::Matrix3Xd waypoints(3, 2);
+    waypoints.col(0) = s.p_W;
+    waypoints.col(1) = s.p_W + 0.5 * duration * s.v_W;
+    const MinAccelPolynomial poly = SolveMinAccelPolynomial(waypoints, {duration}, s.v_W, s.a_W);
+    out.push_back(
+        FitUniformBspline(poly, params.dt, s.p_W, s.v_W, s.a_W, params.fit_samples_per_interval));
+  }
+  return out;
+}
+
 void SampleSafety(const DistanceField& map, const std::vector<UniformBspline>& trajectories,
                   int samples_per_interval, double* min_clearance, double* min_separation) {
   CANOPY_REQUIRE(!trajectories.empty() && samples_per_interval >= 1,
@@ -164,7 +219,8 @@ void SampleSafety(const DistanceField& map, const std::vector<UniformBspline>& t
       clearance = std::min(clearance, map.Distance(p[i]));
     }
     for (size_t a = 0; a < p.size(); ++a) {
-      for (size_t b = a + 1; b < p.size(); ++b) separation = std::min(separation, (p[a] - p[b]).norm());
+      for (size_t b = a + 1; b < p.size(); ++b)
+        separation = std::min(separation, (p[a] - p[b]).norm());
     }
   }
   if (min_clearance != nullptr) *min_clearance = clearance;
@@ -232,6 +288,12 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
   FrontEndParams front_end = params.front_end;
   front_end.boundary_margin += FormationRadius(request.formation);
   FindCenterPath(map, center, request.goal_W, inflation, front_end, &plan.front_end);
+  if (plan.front_end.status == FrontEndStatus::kNoPath && params.fallback_inflation < inflation) {
+    // A pocket the shrunk formation cannot leave: search again with the narrower inflation (the
+    // formation squeezes further and the back end keeps the agents apart).
+    FindCenterPath(map, center, request.goal_W, params.fallback_inflation, front_end,
+                   &plan.front_end);
+  }
   if (plan.front_end.status != FrontEndStatus::kOk) {
     plan.status = FromFrontEnd(plan.front_end.status);
     plan.front_end_ms = MsSince(t0);
@@ -257,13 +319,27 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
         waypoints[i], params.cruise_speed, params.max_acceleration, params.min_segment_duration);
     for (size_t k = 0; k < d.size(); ++k) durations[k] = std::max(durations[k], d[k]);
   }
+  // Stretch the allocation while any agent's polynomial exceeds the limits (the start velocity
+  // may point away from the path).
+  std::vector<MinAccelPolynomial> polys;
+  for (int round = 0; round < kMaxTimeScalingRounds; ++round) {
+    polys.clear();
+    double ratio = 1.0;
+    for (int i = 0; i < num_agents; ++i) {
+      const AgentStartState& s = request.starts[i];
+      polys.push_back(SolveMinAccelPolynomial(waypoints[i], durations, s.v_W, s.a_W));
+      ratio = std::max(ratio, LimitRatio(polys.back(), params));
+    }
+    if (ratio <= kTimeScalingThreshold) break;
+    for (double& d : durations) d *= std::min(ratio, 2.0);
+  }
   ControlPoints q;
   double dt = params.dt;
   for (int i = 0; i < num_agents; ++i) {
     const AgentStartState& s = request.starts[i];
-    const MinAccelPolynomial poly = SolveMinAccelPolynomial(waypoints[i], durations, s.v_W, s.a_W);
-    const UniformBspline fit = FitUniformBspline(poly, params.dt, s.p_W, s.v_W, s.a_W,
-                                                 params.fit_samples_per_interval);
+    const MinAccelPolynomial& poly = polys[i];
+    const UniformBspline fit =
+        FitUniformBspline(poly, params.dt, s.p_W, s.v_W, s.a_W, params.fit_samples_per_interval);
     dt = fit.dt();
     q.push_back(fit.control_points());
   }
@@ -299,10 +375,10 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
     return plan;
   }
   plan.cost = EvaluateFormationCost(problem, params.weights, q, nullptr, &plan.breakdown);
-  plan.status = plan.min_clearance >= params.min_clearance &&
-                        plan.min_separation >= params.min_separation
-                    ? PlanStatus::kOk
-                    : PlanStatus::kUnsafe;
+  plan.status =
+      plan.min_clearance >= params.min_clearance && plan.min_separation >= params.min_separation
+          ? PlanStatus::kOk
+          : PlanStatus::kUnsafe;
   plan.back_end_ms = MsSince(t1);
   return plan;
 }

@@ -24,12 +24,20 @@ struct CallbackData {
   std::vector<double> best_x;
   double best_cost = std::numeric_limits<double>::infinity();
   int num_evaluations = 0;
+  int max_evaluations = 0;
+  bool hit_cap = false;
   bool non_finite = false;
   nlopt::opt* opt = nullptr;
 };
 
 double Trampoline(const std::vector<double>& x, std::vector<double>& grad, void* data) {
   auto* d = static_cast<CallbackData*>(data);
+  if (d->num_evaluations >= d->max_evaluations) {
+    // L-BFGS may overrun maxeval inside a line search; the cap is enforced here.
+    d->hit_cap = true;
+    d->opt->force_stop();
+    return std::numeric_limits<double>::max();
+  }
   ++d->num_evaluations;
   const double value = (*d->cost)(x, grad.empty() ? nullptr : &grad);
   bool finite = std::isfinite(value);
@@ -61,12 +69,18 @@ void LbfgsOptions::Validate() const {
 
 const char* ToString(OptimizerStatus status) {
   switch (status) {
-    case OptimizerStatus::kConverged: return "converged";
-    case OptimizerStatus::kMaxEvaluations: return "max_evaluations";
-    case OptimizerStatus::kMaxTime: return "max_time";
-    case OptimizerStatus::kRoundoffLimited: return "roundoff_limited";
-    case OptimizerStatus::kForcedStop: return "forced_stop";
-    case OptimizerStatus::kFailure: return "failure";
+    case OptimizerStatus::kConverged:
+      return "converged";
+    case OptimizerStatus::kMaxEvaluations:
+      return "max_evaluations";
+    case OptimizerStatus::kMaxTime:
+      return "max_time";
+    case OptimizerStatus::kRoundoffLimited:
+      return "roundoff_limited";
+    case OptimizerStatus::kForcedStop:
+      return "forced_stop";
+    case OptimizerStatus::kFailure:
+      return "failure";
   }
   return "unknown";
 }
@@ -80,6 +94,7 @@ OptimizerResult MinimizeLbfgs(const CostCallback& cost, std::vector<double>* x,
   CallbackData data;
   data.cost = &cost;
   data.best_x = *x;
+  data.max_evaluations = options.max_evaluations;
   OptimizerResult result;
   // NLopt's L-BFGS gives up (failure / roundoff) when a line search fails, e.g. at a kink of the
   // obstacle term; restarting from the best point with a fresh memory usually goes on.
@@ -100,10 +115,18 @@ OptimizerResult MinimizeLbfgs(const CostCallback& cost, std::vector<double>* x,
     try {
       const nlopt::result r = opt.optimize(work, final_cost);
       switch (r) {
-        case nlopt::MAXEVAL_REACHED: result.status = OptimizerStatus::kMaxEvaluations; break;
-        case nlopt::MAXTIME_REACHED: result.status = OptimizerStatus::kMaxTime; break;
-        case nlopt::FORCED_STOP: result.status = OptimizerStatus::kForcedStop; break;
-        default: result.status = OptimizerStatus::kConverged; break;
+        case nlopt::MAXEVAL_REACHED:
+          result.status = OptimizerStatus::kMaxEvaluations;
+          break;
+        case nlopt::MAXTIME_REACHED:
+          result.status = OptimizerStatus::kMaxTime;
+          break;
+        case nlopt::FORCED_STOP:
+          result.status = OptimizerStatus::kForcedStop;
+          break;
+        default:
+          result.status = OptimizerStatus::kConverged;
+          break;
       }
     } catch (const nlopt::roundoff_limited&) {
       result.status = OptimizerStatus::kRoundoffLimited;
@@ -112,6 +135,10 @@ OptimizerResult MinimizeLbfgs(const CostCallback& cost, std::vector<double>* x,
     } catch (const std::runtime_error&) {
       // nlopt::opt throws std::runtime_error for NLOPT_FAILURE.
       result.status = OptimizerStatus::kFailure;
+    }
+    if (data.hit_cap) {
+      result.status = OptimizerStatus::kMaxEvaluations;
+      break;
     }
     if (data.non_finite) {
       result.status = OptimizerStatus::kForcedStop;
