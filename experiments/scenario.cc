@@ -287,7 +287,6 @@ void VisitFields(V& v, PlannerSection& s) {
   v.Choice("consensus", sp.consensus, {"stgo", "own"});
   v.Field("lead_time", a.lead_time, kPositive);
   v.Field("goal_reached_distance", a.goal_reached_distance, kPositive);
-  v.Field("brake_deceleration", a.brake_deceleration, kPositive);
   v.Field("brake_clearance", a.brake_clearance, kNonNegative);
   v.Field("dt", p.dt, Range{0.02, 5.0});
   v.Field("max_velocity", p.max_velocity, kPositive);
@@ -365,6 +364,17 @@ planner::AutopilotParams DefaultAutopilotParams() {
   // trial depend on the machine's speed).
   p.planner.lbfgs.max_time_s = 10.0;
   p.yaw_policy = planner::YawPolicy::kVelocity;
+  // Yaw decisions at 3 instants 0.7 s apart, group bests broadcast every 5 iterations as
+  // float32: a tenth of the exchange of broadcasting every iteration, same consensus.
+  // The 0.98 kg airframe's collision disc is 0.3 m in radius: a sampled trajectory is safe
+  // only with that plus a margin for map error (GMM resampling, 0.1 m cells) to spare, and the
+  // obstacle cost starts well before it.
+  p.planner.min_clearance = 0.42;
+  p.planner.safety_distance = 0.8;
+  p.yaw_plan_points = 3;
+  p.yaw_plan_spacing = 0.7;
+  p.yaw.dpso.broadcast_every = 5;
+  p.yaw.dpso.yaw_encoding = planner::active_sensing::DpsoYawEncoding::kFloat32;
   return p;
 }
 

@@ -338,8 +338,9 @@ void Simulation::PlanYaws(std::uint32_t tick) {
   }
   // DPSO (Alg. 1): every UAV's particle group runs, exchanging group bests over the network's
   // loss model; the exchange is simulated inside the tick (its compute time is not charged in
-  // sim time). The problem is posed on the lowest-id flying UAV's map and plan, which under
-  // STGO and GMM sharing every UAV holds alike.
+  // sim time). The problem is posed on the lowest-id flying UAV's plan and map, which under
+  // STGO and GMM sharing every UAV holds alike (the per-agent-map variant of PlanYawsDpso
+  // gives the same plan on equal maps at four times the simulation cost).
   const Uav* poser = nullptr;
   for (const auto& u : uavs_) {
     if (!u->crashed) {
@@ -404,7 +405,7 @@ void Simulation::DetectCrashes() {
   for (int i = 0; i < num_uavs(); ++i) {
     Uav& a = *uavs_[static_cast<size_t>(i)];
     const physics::BodyState si = a.vehicle->state();
-    if (!si.p_W.allFinite() || !si.v_W.allFinite() || !si.w_B.allFinite()) {
+    if (!physics::IsFinite(si)) {
       Crash(i, "non-finite state", -1);
       continue;
     }

@@ -41,10 +41,6 @@ T Get(std::span<const std::uint8_t> bytes, size_t* offset) {
   return value;
 }
 
-// Penalty added to the cost of a candidate whose solver still reported it unsafe, so that every
-// safe candidate wins over it while it remains better than keeping nothing.
-constexpr double kUnsafePenalty = 1e6;
-
 }  // namespace
 
 void AutopilotParams::Validate() const {
@@ -61,7 +57,6 @@ void AutopilotParams::Validate() const {
   positive("lead_time", lead_time);
   positive("yaw_plan_spacing", yaw_plan_spacing);
   positive("max_yaw_rate", max_yaw_rate);
-  positive("brake_deceleration", brake_deceleration);
   positive("goal_reached_distance", goal_reached_distance);
   if (yaw_plan_points < 1) {
     throw std::invalid_argument("AutopilotParams: yaw_plan_points = " +
@@ -172,21 +167,6 @@ Autopilot::StartState Autopilot::PlannedState(int agent, double t) const {
 
 TrackingReference Autopilot::AgentReference(int agent, double t) const {
   TrackingReference r;
-  if (agent == id_ && braking_ && t >= brake_t0_) {
-    const double speed = brake_from_.v_W.norm();
-    const double stop_time = speed / params_.brake_deceleration;
-    const double tau = std::min(t - brake_t0_, stop_time);
-    const Eigen::Vector3d dir = speed > 1e-9 ? Eigen::Vector3d(brake_from_.v_W / speed)
-                                             : Eigen::Vector3d::Zero();
-    r.p_W = brake_from_.p_W + brake_from_.v_W * tau -
-            0.5 * params_.brake_deceleration * tau * tau * dir;
-    if (t - brake_t0_ < stop_time) {
-      r.v_W = brake_from_.v_W - params_.brake_deceleration * tau * dir;
-      r.a_W = -params_.brake_deceleration * dir;
-    }
-    r.yaw = brake_from_.yaw;
-    return r;
-  }
   const SwarmPlan* plan = PlanAtImpl(active_, pending_, t);
   if (!plan) {
     r.p_W = hover_W_[static_cast<size_t>(agent)];
@@ -227,7 +207,7 @@ double Autopilot::PlannedYaw(double t) const {
 TrackingReference Autopilot::Reference(double t) {
   AdvancePlans(t);
   TrackingReference r = AgentReference(id_, t);
-  if (!(braking_ && t >= brake_t0_)) {
+  {
     const double target = PlannedYaw(t);
     // Slope of the piecewise-linear yaw plan, limited to what the airframe can follow.
     double rate = 0.0;
@@ -297,14 +277,14 @@ std::vector<std::uint8_t> Autopilot::PlanTick(std::uint32_t tick) {
   formation::FormationPlan plan = formation::PlanFormation(request, params_.planner, &rng);
   last_plan_ms_ = NowMs() - t1;
   last_own_plan_ = plan;
-  if (plan.trajectories.empty() ||
-      (plan.status != formation::PlanStatus::kOk && plan.status != formation::PlanStatus::kUnsafe) ||
+  // Only safe results become candidates: an unsafe one is no better than keeping the current
+  // plan (or braking, when that has become unsafe too).
+  if (plan.trajectories.empty() || plan.status != formation::PlanStatus::kOk ||
       !std::isfinite(plan.cost)) {
     return {};
   }
-  const double cost = plan.status == formation::PlanStatus::kOk ? plan.cost : plan.cost + kUnsafePenalty;
   formation::FormationCandidate own = formation::MakeFormationCandidate(
-      tick, static_cast<std::uint32_t>(id_), cost, plan.trajectories);
+      tick, static_cast<std::uint32_t>(id_), plan.cost, plan.trajectories);
   candidates_.push_back(own);
   return formation::SerializeFormationCandidate(own);
 }
@@ -324,19 +304,31 @@ void Autopilot::OnCandidateMessage(std::span<const std::uint8_t> bytes) {
 bool Autopilot::ActiveUnsafe(double t) const {
   const SwarmPlan* plan = PlanAtImpl(active_, pending_, t);
   if (!plan) return false;
-  const formation::UniformBspline& s = plan->trajectories[static_cast<size_t>(id_)];
-  for (double tau = std::max(0.0, t - plan->t_start); tau <= s.duration(); tau += 0.05) {
-    const Eigen::Vector3d p = s.Position(tau);
-    if (map_.esdf().InMap(p) && map_.esdf().Distance(p) < params_.brake_clearance) return true;
+  for (const formation::UniformBspline& s : plan->trajectories) {
+    for (double tau = std::max(0.0, t - plan->t_start); tau <= s.duration(); tau += 0.05) {
+      const Eigen::Vector3d p = s.Position(tau);
+      if (map_.esdf().InMap(p) && map_.esdf().Distance(p) < params_.brake_clearance) return true;
+    }
   }
   return false;
 }
 
-void Autopilot::StartBraking(double t) {
-  if (braking_) return;
-  brake_from_ = AgentReference(id_, t);
-  brake_from_.yaw = last_yaw_;
-  brake_t0_ = t;
+void Autopilot::StartBraking() {
+  // Every agent brakes to hover from its start state of this tick: under STGO every UAV that
+  // holds the same (unsafe) candidates reaches the same decision, so the swarm stops together.
+  std::vector<formation::AgentStartState> starts;
+  for (int j = 0; j < num_agents(); ++j) {
+    auto it = tick_states_.find(j);
+    const StartState s = it != tick_states_.end() ? it->second : PlannedState(j, tick_t_start_);
+    starts.push_back({s.p_W, s.v_W, s.a_W});
+  }
+  SwarmPlan plan;
+  plan.trajectories = formation::BrakingTrajectories(starts, params_.planner);
+  plan.t_start = tick_t_start_;
+  plan.tick = tick_;
+  plan.sender = static_cast<std::uint32_t>(id_);
+  plan.cost = std::numeric_limits<double>::infinity();
+  pending_ = std::move(plan);
   braking_ = true;
 }
 
@@ -365,8 +357,8 @@ AdoptResult Autopilot::Adopt(std::uint32_t tick) {
     result.cost = c.cost;
     return result;
   }
-  if (!goal_reached_ && ActiveUnsafe(tick_t_start_)) {
-    StartBraking(tick_t_start_);
+  if (!goal_reached_ && !braking_ && ActiveUnsafe(tick_t_start_)) {
+    StartBraking();
     result.braking = true;
   }
   return result;

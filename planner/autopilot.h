@@ -40,7 +40,6 @@ struct AutopilotParams {
   int yaw_plan_points = 5;        ///< m: yaw decision times along the trajectories, >= 1.
   double yaw_plan_spacing = 0.5;  ///< Time between yaw decision times, s, > 0.
   double max_yaw_rate = 1.5;      ///< Yaw reference rate limit, rad/s, > 0.
-  double brake_deceleration = 2.5;  ///< Deceleration of an emergency stop, m/s^2, > 0.
   double brake_clearance = 0.15;  ///< Brake when the flown trajectory comes closer than this to
                                   ///< an obstacle of the own map, m, >= 0.
   double goal_reached_distance = 0.5;  ///< Formation centre within this of the goal: no more
@@ -70,7 +69,8 @@ struct AdoptResult {
   std::uint32_t sender = 0;     ///< Whose candidate.
   double cost = 0.0;
   int num_candidates = 0;       ///< Candidates held for the tick.
-  bool braking = false;         ///< No plan adopted and the current one was unsafe: braking.
+  bool braking = false;         ///< No safe candidate and the current plan was unsafe: the
+                                ///< whole swarm brakes to hover.
 };
 
 /// Trajectories of all agents that a UAV flies by (the adopted candidate).
@@ -150,7 +150,7 @@ class Autopilot {
   StartState PlannedState(int agent, double t) const;
   double PlannedYaw(double t) const;
   bool ActiveUnsafe(double t) const;
-  void StartBraking(double t);
+  void StartBraking();
 
   int id_;
   formation::Formation formation_;
@@ -173,8 +173,6 @@ class Autopilot {
   bool goal_reached_ = false;
   Eigen::Vector3d map_centre_W_ = Eigen::Vector3d::Zero();
   bool braking_ = false;
-  double brake_t0_ = 0.0;
-  TrackingReference brake_from_;
   double last_yaw_ = 0.0;
   double last_map_ms_ = 0.0, last_esdf_ms_ = 0.0, last_plan_ms_ = 0.0;
 };

@@ -1,0 +1,7 @@
+# Sharp corner (Fig. 3): the velocity-direction-consistency yaw baseline.
+name: corner_velocity_yaw
+world: {generator: sharp_corner}
+formation: {shape: diamond}
+mission: {mode: formation, time_limit_s: 45}
+active_sensing: {policy: velocity}
+outputs: {topdown: false}
