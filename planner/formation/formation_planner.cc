@@ -14,6 +14,9 @@
 namespace canopy::planner::formation {
 namespace {
 
+// How much closer than its start a formation that starts inside min_clearance may come, m.
+constexpr double kStartClearanceSlack = 0.03;
+
 double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -348,6 +351,15 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
   const FormationCostProblem problem =
       MakeCostProblem(map, request.formation, params, dt, std::move(end_points));
 
+  // A plan must keep min_clearance, except that a formation that already starts closer than
+  // that (after braking next to a trunk) may leave as long as it gets no closer; without this,
+  // a swarm stopped within min_clearance could never plan again.
+  double start_clearance = std::numeric_limits<double>::infinity();
+  for (const AgentStartState& s : request.starts) {
+    start_clearance = std::min(start_clearance, map.Distance(s.p_W));
+  }
+  const double required_clearance =
+      std::max(0.0, std::min(params.min_clearance, start_clearance - kStartClearanceSlack));
   FormationCostWeights weights = params.weights;
   bool finite = true;
   for (int attempt = 0; attempt <= params.max_retries; ++attempt) {
@@ -360,7 +372,7 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
     for (int i = 0; i < num_agents; ++i) plan.trajectories.emplace_back(q[i], dt);
     SampleSafety(map, plan.trajectories, params.safety_samples_per_interval, &plan.min_clearance,
                  &plan.min_separation);
-    const bool clear_ok = plan.min_clearance >= params.min_clearance;
+    const bool clear_ok = plan.min_clearance >= required_clearance;
     const bool separation_ok = plan.min_separation >= params.min_separation;
     if (clear_ok && separation_ok) break;
     if (attempt == params.max_retries) break;
@@ -376,7 +388,7 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
   }
   plan.cost = EvaluateFormationCost(problem, params.weights, q, nullptr, &plan.breakdown);
   plan.status =
-      plan.min_clearance >= params.min_clearance && plan.min_separation >= params.min_separation
+      plan.min_clearance >= required_clearance && plan.min_separation >= params.min_separation
           ? PlanStatus::kOk
           : PlanStatus::kUnsafe;
   plan.back_end_ms = MsSince(t1);
