@@ -154,21 +154,41 @@ TEST(PlanFormation, PlannerIdsGiveDifferentCandidates) {
   EXPECT_NE(costs[1], costs[2]);
 }
 
-TEST(PlanFormation, UnsafeStartEndsInUnsafeAfterBoundedRetries) {
+TEST(PlanFormation, StartInsideMinClearanceMayLeaveButComesNoCloser) {
   const world_gen::WorldDescription world = OneTree({0.0, 0.0}, 0.5);
   const WorldDistanceField map(world, {-10, -10, 0}, {10, 10, 3});
   FormationPlanRequest req;
   req.map = &map;
   req.formation = FromPoints("pair", {{0, 0.6, 0}, {0, -0.6, 0}});
-  // Agent 0 starts 0.1 m from the trunk: no trajectory from there is clear by 0.35 m.
+  // Agent 0 starts 0.1 m from the trunk, inside min_clearance (0.35 m).
   req.starts = {AtRest({-0.6, 0.0, 1.0}), AtRest({-0.6, -1.2, 1.0})};
   req.goal_W = {-6.0, -0.6, 1.0};
   FormationPlannerParams params;
+  params.min_clearance = 0.35;
+  const FormationPlan plan = PlanFormation(req, params, nullptr);
+  EXPECT_EQ(plan.status, PlanStatus::kOk);
+  EXPECT_GE(plan.min_clearance, 0.1 - 0.03 - 1e-9);
+  ASSERT_EQ(plan.trajectories.size(), 2u);
+  // It leaves: the end is far from the trunk.
+  const UniformBspline& a0 = plan.trajectories[0];
+  EXPECT_GT(map.Distance(a0.Position(a0.duration())), 1.0);
+}
+
+TEST(PlanFormation, UnsafeEndsInUnsafeAfterBoundedRetries) {
+  const world_gen::WorldDescription world = OneTree({0.0, 0.0}, 0.5);
+  const WorldDistanceField map(world, {-10, -10, 0}, {10, 10, 3});
+  FormationPlanRequest req;
+  req.map = &map;
+  req.formation = FromPoints("pair", {{0, 0.6, 0}, {0, -0.6, 0}});
+  req.starts = {AtRest({-3.0, 0.6, 1.0}), AtRest({-3.0, -0.6, 1.0})};
+  req.goal_W = {-6.0, 0.0, 1.0};
+  FormationPlannerParams params;
   params.max_retries = 2;
+  params.min_separation = 5.0;  // the pair is 1.2 m apart: no result can be safe
   const FormationPlan plan = PlanFormation(req, params, nullptr);
   EXPECT_EQ(plan.status, PlanStatus::kUnsafe);
   EXPECT_EQ(plan.num_retries, 2);
-  EXPECT_LT(plan.min_clearance, params.min_clearance);
+  EXPECT_LT(plan.min_separation, params.min_separation);
   EXPECT_EQ(plan.trajectories.size(), 2u);
 }
 
