@@ -216,7 +216,7 @@ render::FlightVideoOptions VideoOptions(const Scenario& scenario, const std::str
 }
 
 std::string RenderRunDirectory(const std::filesystem::path& run_dir, const std::string& view,
-                               const std::filesystem::path& out) {
+                               const std::filesystem::path& out, double png_time) {
   const Scenario scenario =
       ParseScenario(Slurp(run_dir / "scenario.yaml"), (run_dir / "scenario.yaml").string());
   const world_gen::WorldDescription world = world_gen::LoadWorld((run_dir / "world.json").string());
@@ -229,10 +229,12 @@ std::string RenderRunDirectory(const std::filesystem::path& run_dir, const std::
   if (out.extension() == ".png") {
     auto created = render::Renderer::Create(world, options.render);
     if (created.status != render::RenderStatus::kOk) return created.message;
-    render::WritePng(render::RenderFrame(created.renderer.get(),
-                                         SceneFromLog(flight, flight.times.size() - 1, scenario, goal),
-                                         options),
-                     out.string());
+    const double at = png_time >= 0.0 ? png_time : 0.5 * flight.times.back();
+    size_t k = 0;
+    while (k + 1 < flight.times.size() && flight.times[k] < at) ++k;
+    render::WritePng(
+        render::RenderFrame(created.renderer.get(), SceneFromLog(flight, k, scenario, goal), options),
+        out.string());
     return "";
   }
   const std::filesystem::path tmp = out.parent_path() / (".partial_" + out.filename().string());

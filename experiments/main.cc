@@ -68,7 +68,8 @@ int CmdBatch(canopy::experiments::BatchOptions options) {
   return missing ? kExitFailed : kExitOk;
 }
 
-int CmdRender(const std::string& run_dir, const std::string& view, std::string out) {
+int CmdRender(const std::string& run_dir, const std::string& view, std::string out,
+              double png_time) {
   if (!std::filesystem::is_directory(run_dir)) {
     std::cerr << "canopy render: " << run_dir << ": not a run directory\n";
     return kExitBadInput;
@@ -78,7 +79,7 @@ int CmdRender(const std::string& run_dir, const std::string& view, std::string o
     return kExitBadInput;
   }
   if (out.empty()) out = (std::filesystem::path(run_dir) / ("render_" + view + ".mp4")).string();
-  const std::string error = canopy::experiments::RenderRunDirectory(run_dir, view, out);
+  const std::string error = canopy::experiments::RenderRunDirectory(run_dir, view, out, png_time);
   if (!error.empty()) {
     std::cerr << "canopy render: " << error << "\n";
     return kExitFailed;
@@ -140,7 +141,9 @@ int main(int argc, char** argv) {
   auto* render = app.add_subcommand("render", "Render a run directory's logs into a video or PNG");
   render->add_option("run_dir", render_dir, "Run directory")->required();
   render->add_option("--view", render_view, "chase | top | fixed | side_by_side");
-  render->add_option("--out", render_out, "Output .mp4 (or .png: the last frame)");
+  render->add_option("--out", render_out, "Output .mp4, or .png for one frame");
+  double render_at = -1.0;
+  render->add_option("--at", render_at, "PNG: sim time of the frame, s (default mid-flight)");
 
   std::string report_dir;
   auto* report = app.add_subcommand("report", "Tables and plots for a batch or a set of batches");
@@ -162,7 +165,7 @@ int main(int argc, char** argv) {
       return CmdBatch(batch_options);
     }
     if (app.got_subcommand("report")) return CmdReport(report_dir);
-    if (app.got_subcommand("render")) return CmdRender(render_dir, render_view, render_out);
+    if (app.got_subcommand("render")) return CmdRender(render_dir, render_view, render_out, render_at);
   } catch (const ScenarioError& e) {
     std::cerr << e.what() << "\n";
     return kExitBadInput;

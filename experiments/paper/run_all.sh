@@ -12,7 +12,7 @@ out="${1:-$root/runs/paper}"
 trials="${2:-20}"
 jobs="${3:-$(nproc)}"
 engine="${4:-local}"
-"$root/scripts/setup.sh"
+if [[ "${CANOPY_SKIP_SETUP:-0}" != 1 ]]; then "$root/scripts/setup.sh"; fi
 canopy="${CANOPY_BUILD_DIR:-$root/build/release}/experiments/canopy"
 mkdir -p "$out"
 for scenario in "$here"/*.yaml; do

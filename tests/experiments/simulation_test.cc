@@ -60,3 +60,42 @@ mission: {mode: reference, num_uavs: 1, time_limit_s: 8,
 
 }  // namespace
 }  // namespace canopy::experiments
+
+namespace canopy::experiments {
+namespace {
+
+// The closed loop of the paper (GMM sharing, STGO, DPSO yaw) under physics: the main job's
+// scenario crosses the default forest without a collision, and is bit-reproducible.
+TEST(ClosedLoopTest, DiamondCrossesTheDefaultForest) {
+  Scenario s = LoadScenario("forest_diamond");
+  s.seed = 2;
+  Simulation sim(s);
+  sim.Run();
+  const Metrics& m = sim.metrics();
+  EXPECT_TRUE(m.success) << m.failure_reason << "\n" << sim.events_csv().substr(0, 2000);
+  EXPECT_EQ(m.collisions, 0);
+  EXPECT_TRUE(m.reached_goal);
+  ASSERT_TRUE(m.e_dist_mean.has_value());
+  EXPECT_LT(*m.e_dist_mean, 1.0);
+  ASSERT_TRUE(m.bandwidth_map_kbps.has_value());
+  EXPECT_GT(*m.bandwidth_map_kbps, 0.0);
+  EXPECT_GT(m.formation_plan.samples_ms.size(), 10u);
+  EXPECT_GT(m.dpso.samples_ms.size(), 10u);
+  for (int i = 0; i < sim.num_uavs(); ++i) {
+    EXPECT_LT((sim.Snapshot(i).state.p_W - sim.world().goal_W).norm(), s.mission.goal_radius);
+  }
+}
+
+TEST(ClosedLoopTest, SameSeedGivesBitIdenticalLogs) {
+  Scenario s = LoadScenario("forest_diamond");
+  s.mission.time_limit_s = 4.0;
+  Simulation a(s), b(s);
+  a.Run();
+  b.Run();
+  EXPECT_EQ(a.trajectory_csv(), b.trajectory_csv());
+  EXPECT_EQ(a.events_csv(), b.events_csv());
+  EXPECT_NE(a.events_csv().find("adopt"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace canopy::experiments
