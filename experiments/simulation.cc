@@ -125,6 +125,8 @@ Simulation::Simulation(const Scenario& scenario) : scenario_(scenario) {
   autopilot_params.camera.aspect_ratio =
       static_cast<double>(scenario_.camera.width_px) / scenario_.camera.height_px;
   autopilot_params.camera.max_depth = scenario_.camera.max_range;
+  autopilot_params.area_min = world_.world.bounds_min;
+  autopilot_params.area_max = world_.world.bounds_max;
   if (scenario_.planning.consensus == "own") autopilot_params.consensus = planner::ConsensusMode::kOwnResult;
   if (formation_mode() && autopilot_params.yaw_policy == planner::YawPolicy::kDpso) {
     frustum_table_ = std::make_unique<planner::active_sensing::FrustumCellTable>(

@@ -269,7 +269,8 @@ std::vector<std::uint8_t> Autopilot::PlanTick(std::uint32_t tick) {
   map_.UpdateEsdf();
   last_esdf_ms_ = NowMs() - t0;
   const FlightBandField band(&map_.esdf(), map_centre_W_.z() - params_.band_below,
-                             map_centre_W_.z() + params_.band_above);
+                             map_centre_W_.z() + params_.band_above, params_.area_min,
+                             params_.area_max);
   request.map = &band;
   Rng rng = Rng::ForStream(seed_, (static_cast<std::uint64_t>(tick) << 16) ^
                                       (0x504c414eULL + static_cast<std::uint64_t>(id_)));

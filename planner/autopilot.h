@@ -40,13 +40,15 @@ struct AutopilotParams {
   int yaw_plan_points = 5;        ///< m: yaw decision times along the trajectories, >= 1.
   double yaw_plan_spacing = 0.5;  ///< Time between yaw decision times, s, > 0.
   double max_yaw_rate = 1.5;      ///< Yaw reference rate limit, rad/s, > 0.
-  double brake_clearance = 0.15;  ///< Brake when the flown trajectory comes closer than this to
+  double brake_clearance = 0.35;  ///< Brake when the flown trajectory comes closer than this to
                                   ///< an obstacle of the own map, m, >= 0.
   double goal_reached_distance = 0.5;  ///< Formation centre within this of the goal: no more
                                        ///< planning, m, > 0.
   double band_below = 1.0;        ///< Virtual floor of the planner's distance field this far
                                   ///< below the start height (see FlightBandField), m, > 0.
   double band_above = 1.5;        ///< Virtual ceiling this far above the start height, m, > 0.
+  Eigen::Vector2d area_min = Eigen::Vector2d::Constant(-1e9);  ///< Operating area, W xy, m: the
+  Eigen::Vector2d area_max = Eigen::Vector2d::Constant(1e9);   ///< planner keeps inside it.
   double recenter_distance = 2.0; ///< The map window follows the formation centre once it is
                                   ///< this far from the window centre (xy), m, >= 0; a move
                                   ///< recomputes the whole ESDF, so not every tick.

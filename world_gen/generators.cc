@@ -151,8 +151,10 @@ GeneratedWorld GenerateForest(const ForestParams& params, std::uint64_t seed) {
   w.name = "forest";
   Eigen::Vector2d lo = params.area_min.cwiseMin(params.start_W.head<2>()).cwiseMin(params.goal_W.head<2>());
   Eigen::Vector2d hi = params.area_max.cwiseMax(params.start_W.head<2>()).cwiseMax(params.goal_W.head<2>());
-  w.bounds_min = lo.array() - params.margin;
-  w.bounds_max = hi.array() + params.margin;
+  // The operating area: the forest's full width in y (so that a formation has to fly through
+  // it, not around it), and in x the forest, start and goal plus the margin.
+  w.bounds_min = Eigen::Vector2d(lo.x() - params.margin, params.area_min.y());
+  w.bounds_max = Eigen::Vector2d(hi.x() + params.margin, params.area_max.y());
   const double reach = std::max(params.min_spacing, params.max_diameter + params.min_gap);
   DiskGrid grid(params.area_min, params.area_max, reach);
   int attempts = 0;

@@ -31,7 +31,9 @@ struct ForestParams {
   Eigen::Vector3d start_W = Eigen::Vector3d(-20.0, 0.0, 1.0);  ///< Formation start, m.
   Eigen::Vector3d goal_W = Eigen::Vector3d(20.0, 0.0, 1.0);    ///< Formation goal, m.
   double keep_out_radius = 3.0;   ///< No trunk closer than this to start or goal (xy), m, >= 0.
-  double margin = 4.0;            ///< World bounds extend this far beyond area/start/goal, m.
+  double margin = 4.0;            ///< World bounds extend this far in x beyond the area, start
+                                  ///< and goal, m; in y they are the area's (fly through, not
+                                  ///< around).
   int max_attempts = 200000;      ///< Dart-throwing attempts before giving up, > 0.
   void Validate() const;          ///< Throws std::invalid_argument naming the bad field.
 };

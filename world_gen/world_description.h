@@ -30,8 +30,10 @@ struct Box {
 struct WorldDescription {
   std::string name = "empty";                  ///< Generator or file name, informative only.
   double ground_z = 0.0;                       ///< Height of the ground plane, m.
-  Eigen::Vector2d bounds_min = Eigen::Vector2d(-20.0, -20.0);  ///< Region of interest, m.
-  Eigen::Vector2d bounds_max = Eigen::Vector2d(20.0, 20.0);    ///< Region of interest, m.
+  /// Operating area, m: vehicles are to stay inside it (the planners treat its border as an
+  /// obstacle, as ego-planner-swarm's bounded map does).
+  Eigen::Vector2d bounds_min = Eigen::Vector2d(-20.0, -20.0);
+  Eigen::Vector2d bounds_max = Eigen::Vector2d(20.0, 20.0);
   std::vector<Cylinder> cylinders;
   std::vector<Box> boxes;
   bool operator==(const WorldDescription&) const = default;

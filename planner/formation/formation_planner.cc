@@ -192,7 +192,7 @@ std::vector<UniformBspline> BrakingTrajectories(const std::vector<AgentStartStat
   for (const AgentStartState& s : starts) {
     CANOPY_REQUIRE(s.p_W.allFinite() && s.v_W.allFinite() && s.a_W.allFinite(),
                    "starts holds a non-finite state");
-    duration = std::max(duration, 2.0 * s.v_W.norm() / params.max_acceleration);
+    duration = std::max(duration, 1.5 * s.v_W.norm() / params.max_acceleration);
   }
   std::vector<UniformBspline> out;
   for (const AgentStartState& s : starts) {

@@ -116,8 +116,9 @@ ControlPoints ControlPointsOf(const std::vector<UniformBspline>& trajectories);
 
 /// Brake-to-hover trajectories for all agents (STGO fallback when no candidate arrives and the
 /// current one becomes unsafe): from each start state along its velocity to rest, as the
-/// minimum-acceleration quintic over a common duration max(2 |v| / max_acceleration,
-/// min_segment_duration) (stopping distance |v| T / 2), fit as B-splines with params.dt.
+/// minimum-acceleration quintic over a common duration max(1.5 |v| / max_acceleration,
+/// min_segment_duration) (peak deceleration about max_acceleration, stopping distance
+/// |v| T / 2), fit as B-splines with params.dt.
 std::vector<UniformBspline> BrakingTrajectories(const std::vector<AgentStartState>& starts,
                                                 const FormationPlannerParams& params);
 

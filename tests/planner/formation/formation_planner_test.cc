@@ -202,7 +202,7 @@ TEST(BrakingTrajectories, StopFromTheStartStateOnACommonGrid) {
   ASSERT_EQ(b.size(), 2u);
   EXPECT_EQ(b[0].num_control_points(), b[1].num_control_points());
   EXPECT_EQ(b[0].dt(), b[1].dt());
-  EXPECT_NEAR(b[0].duration(), 2.0 * 2.0 / params.max_acceleration, 1e-9);
+  EXPECT_NEAR(b[0].duration(), 1.5 * 2.0 / params.max_acceleration, 1e-9);
   for (size_t i = 0; i < 2; ++i) {
     EXPECT_LT((b[i].Position(0) - starts[i].p_W).norm(), 1e-12);
     EXPECT_LT((b[i].Velocity(0) - starts[i].v_W).norm(), 1e-12);
