@@ -42,6 +42,13 @@ formation: {shape: diamond}
 mission: {mode: formation, time_limit_s: 60}
 active_sensing: {policy: dpso}
 )"},
+      {"sparse_forest_diamond", "forest_diamond in a 60-tree forest (same area)",
+       R"(name: sparse_forest_diamond
+world: {generator: forest, forest: {num_trees: 60}}
+formation: {shape: diamond}
+mission: {mode: formation, time_limit_s: 60}
+active_sensing: {policy: dpso}
+)"},
       {"forest_diamond_velocity_yaw", "forest_diamond with the velocity-direction yaw baseline",
        R"(name: forest_diamond_velocity_yaw
 world: {generator: forest}
