@@ -123,8 +123,7 @@ Autopilot::Autopilot(int id, const formation::Formation& formation, const Eigen:
         p.sender_id = static_cast<std::uint32_t>(id);
         return p;
       }()),
-      map_rng_(Rng::ForStream(seed, 0x4d6170ULL + static_cast<std::uint64_t>(id))),
-      last_yaw_(start_yaw) {
+      map_rng_(Rng::ForStream(seed, 0x4d6170ULL + static_cast<std::uint64_t>(id))) {
   formation_.Validate();
   params_.Validate();
   CANOPY_REQUIRE(static_cast<int>(start_positions_W.size()) == formation_.num_agents(),
@@ -207,19 +206,14 @@ double Autopilot::PlannedYaw(double t) const {
 TrackingReference Autopilot::Reference(double t) {
   AdvancePlans(t);
   TrackingReference r = AgentReference(id_, t);
-  {
-    const double target = PlannedYaw(t);
-    // Slope of the piecewise-linear yaw plan, limited to what the airframe can follow.
-    double rate = 0.0;
-    if (active_yaw_ && active_yaw_->times.size() >= 2) {
-      const double h = 1e-3;
-      rate = WrapAngle(active_sensing::InterpolateYaw(*active_yaw_, id_, t + h) - target) / h;
-      rate = std::clamp(rate, -params_.max_yaw_rate, params_.max_yaw_rate);
-    }
-    r.yaw = target;
-    r.yaw_rate = rate;
+  r.yaw = PlannedYaw(t);
+  // Slope of the piecewise-linear yaw plan, limited to what the airframe can follow.
+  if (active_yaw_ && active_yaw_->times.size() >= 2) {
+    const double h = 1e-3;
+    const double ahead = active_sensing::InterpolateYaw(*active_yaw_, id_, t + h);
+    const double rate = WrapAngle(ahead - r.yaw) / h;
+    r.yaw_rate = std::clamp(rate, -params_.max_yaw_rate, params_.max_yaw_rate);
   }
-  last_yaw_ = r.yaw;
   return r;
 }
 

@@ -175,7 +175,6 @@ class Autopilot {
   bool goal_reached_ = false;
   Eigen::Vector3d map_centre_W_ = Eigen::Vector3d::Zero();
   bool braking_ = false;
-  double last_yaw_ = 0.0;
   double last_map_ms_ = 0.0, last_esdf_ms_ = 0.0, last_plan_ms_ = 0.0;
 };
 

@@ -1,0 +1,111 @@
+#include "planner/autopilot.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+namespace canopy::planner {
+namespace {
+
+AutopilotParams TestParams() {
+  AutopilotParams p;
+  p.planner.lbfgs.max_time_s = 10.0;  // evaluation cap only: deterministic
+  p.yaw_policy = YawPolicy::kVelocity;
+  return p;
+}
+
+TEST(StateMessageTest, RoundTripsAndRejectsMalformedBytes) {
+  const auto bytes = SerializeStateMessage(3, 7, 1.25, {1, 2, 3}, {0.5, 0, 0}, {0, 0, -1});
+  const auto m = ParseStateMessage(bytes);
+  ASSERT_TRUE(m.has_value());
+  EXPECT_EQ(m->sender, 3u);
+  EXPECT_EQ(m->tick, 7u);
+  EXPECT_EQ(m->t, 1.25);
+  EXPECT_EQ(m->p_W, Eigen::Vector3d(1, 2, 3));
+  EXPECT_EQ(m->a_W, Eigen::Vector3d(0, 0, -1));
+  for (size_t n = 0; n < bytes.size(); ++n) {
+    EXPECT_FALSE(ParseStateMessage(std::span(bytes.data(), n)).has_value()) << n;
+  }
+  auto bad = bytes;
+  bad[0] = 'X';
+  EXPECT_FALSE(ParseStateMessage(bad).has_value());
+  bad = bytes;
+  const double nan = std::nan("");
+  std::memcpy(bad.data() + 20, &nan, sizeof(nan));  // p_W.x
+  EXPECT_FALSE(ParseStateMessage(bad).has_value());
+}
+
+// Two UAVs run one synchronous tick in free space: they exchange start states and candidates,
+// adopt the same (lowest-cost) candidate, and the reference stays continuous at the switch.
+TEST(AutopilotTest, TwoUavsAdoptTheSameCandidateAndTheReferenceIsContinuous) {
+  const formation::Formation f = formation::FromPoints("pair", {{0, 0.6, 0}, {0, -0.6, 0}});
+  const std::vector<Eigen::Vector3d> starts = {{0, 0.6, 1}, {0, -0.6, 1}};
+  const Eigen::Vector3d goal(6, 0, 1);
+  const AutopilotParams params = TestParams();
+  Autopilot a(0, f, goal, starts, 0.0, params, 11);
+  Autopilot b(1, f, goal, starts, 0.0, params, 11);
+  // Before any plan: hover at the own start.
+  EXPECT_EQ(a.Reference(0.0).p_W, starts[0]);
+  const auto sa = a.BeginTick(0, 0.2);
+  const auto sb = b.BeginTick(0, 0.2);
+  a.OnStateMessage(sb);
+  b.OnStateMessage(sa);
+  const auto ca = a.PlanTick(0);
+  const auto cb = b.PlanTick(0);
+  ASSERT_FALSE(ca.empty());
+  ASSERT_FALSE(cb.empty());
+  a.OnCandidateMessage(cb);
+  b.OnCandidateMessage(ca);
+  const AdoptResult ra = a.Adopt(0);
+  const AdoptResult rb = b.Adopt(0);
+  ASSERT_TRUE(ra.adopted);
+  ASSERT_TRUE(rb.adopted);
+  EXPECT_EQ(ra.num_candidates, 2);
+  EXPECT_EQ(ra.sender, rb.sender);
+  EXPECT_EQ(ra.cost, rb.cost);
+  const double t_start = 0.2 + params.lead_time;
+  // Until the plan's start the UAV keeps hovering; from then on it follows the plan, which
+  // starts where the hover was.
+  EXPECT_EQ(a.Reference(t_start - 1e-3).p_W, starts[0]);
+  EXPECT_LT((a.Reference(t_start).p_W - starts[0]).norm(), 1e-6);
+  const TrackingReference later_a = a.Reference(t_start + 2.0);
+  const TrackingReference later_b = b.Reference(t_start + 2.0);
+  EXPECT_GT(later_a.p_W.x(), 0.5);  // heading for the goal
+  // Both hold the same plan: b's view of agent 0 equals a's own reference.
+  EXPECT_EQ(b.AgentReference(0, t_start + 2.0).p_W, later_a.p_W);
+  EXPECT_EQ(a.AgentReference(1, t_start + 2.0).p_W, later_b.p_W);
+}
+
+TEST(AutopilotTest, OwnResultModeIgnoresOthersCandidates) {
+  const formation::Formation f = formation::FromPoints("pair", {{0, 0.6, 0}, {0, -0.6, 0}});
+  const std::vector<Eigen::Vector3d> starts = {{0, 0.6, 1}, {0, -0.6, 1}};
+  AutopilotParams params = TestParams();
+  params.consensus = ConsensusMode::kOwnResult;
+  Autopilot a(0, f, {6, 0, 1}, starts, 0.0, params, 11);
+  Autopilot b(1, f, {6, 0, 1}, starts, 0.0, params, 11);
+  a.OnStateMessage(b.BeginTick(0, 0.2));
+  b.OnStateMessage(a.BeginTick(0, 0.2));
+  const auto ca = a.PlanTick(0);
+  a.OnCandidateMessage(b.PlanTick(0));
+  const AdoptResult r = a.Adopt(0);
+  ASSERT_TRUE(r.adopted);
+  EXPECT_EQ(r.sender, 0u);
+  EXPECT_EQ(r.num_candidates, 1);
+  EXPECT_FALSE(ca.empty());
+}
+
+TEST(AutopilotTest, RejectsBadConstruction) {
+  const formation::Formation f = formation::FromPoints("pair", {{0, 0.6, 0}, {0, -0.6, 0}});
+  EXPECT_THROW(Autopilot(0, f, {6, 0, 1}, {{0, 0, 1}}, 0.0, TestParams(), 1),
+               std::invalid_argument);
+  EXPECT_THROW(Autopilot(2, f, {6, 0, 1}, {{0, 0.6, 1}, {0, -0.6, 1}}, 0.0, TestParams(), 1),
+               std::invalid_argument);
+  AutopilotParams bad = TestParams();
+  bad.lead_time = -1.0;
+  EXPECT_THROW(Autopilot(0, f, {6, 0, 1}, {{0, 0.6, 1}, {0, -0.6, 1}}, 0.0, bad, 1),
+               std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace canopy::planner
