@@ -16,11 +16,6 @@ namespace {
 
 constexpr double kPlannedHorizon = 4.0;  // s of reference path drawn ahead of a UAV
 
-double YawOf(const Eigen::Quaterniond& q_WB) {
-  const Eigen::Vector3d x_W = q_WB * Eigen::Vector3d::UnitX();
-  return std::atan2(x_W.y(), x_W.x());
-}
-
 double VerticalFov(const Scenario& s) {
   const double aspect = static_cast<double>(s.camera.width_px) / s.camera.height_px;
   return 2.0 * std::atan(std::tan(0.5 * DegToRad(s.camera.fov_deg)) / aspect);
@@ -112,7 +107,7 @@ render::SceneFrame SceneFromLog(const LoggedFlight& flight, size_t k, const Scen
     pose.crashed = s.crashed;
     frame.uavs.push_back(pose);
     if (!s.crashed && scenario.mission.mode == "formation") {
-      frame.fovs.push_back(render::MakeFovTriangle(s.agent, s.p_W, YawOf(s.q_WB), fov,
+      frame.fovs.push_back(render::MakeFovTriangle(s.agent, s.p_W, HeadingOf(s.q_WB), fov,
                                                    scenario.camera.max_range, vfov));
     }
     mean_v += s.v_W;
@@ -186,7 +181,7 @@ render::Image TopDownFromLog(const world_gen::WorldDescription& world, const Log
     const size_t k = std::min(n - 1, static_cast<size_t>(q * (n - 1) / 6.0));
     for (const LoggedSample& s : flight.samples[k]) {
       if (s.crashed) continue;
-      data.fovs.push_back(render::MakeFovTriangle(s.agent, s.p_W, YawOf(s.q_WB), fov,
+      data.fovs.push_back(render::MakeFovTriangle(s.agent, s.p_W, HeadingOf(s.q_WB), fov,
                                                   scenario.camera.max_range));
       data.uav_positions.push_back(s.p_W);
     }

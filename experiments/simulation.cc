@@ -28,11 +28,6 @@ double WallSeconds() {
 
 double WallMs() { return 1e3 * WallSeconds(); }
 
-double YawOf(const Eigen::Quaterniond& q_WB) {
-  const Eigen::Vector3d x_W = q_WB * Eigen::Vector3d::UnitX();
-  return std::atan2(x_W.y(), x_W.x());
-}
-
 vehicles::FlatOutput ToFlat(const planner::TrackingReference& r) {
   vehicles::FlatOutput f;
   f.p_W = r.p_W;
@@ -191,7 +186,7 @@ UavSnapshot Simulation::Snapshot(int i) const {
   s.reference = u.last_reference;
   s.crashed = u.crashed;
   s.arrived = u.arrived;
-  s.yaw = YawOf(s.state.q_WB);
+  s.yaw = HeadingOf(s.state.q_WB);
   if (u.autopilot && !u.crashed) {
     const double t = time();
     for (double tau = 0.0; tau <= 6.0; tau += 0.1) {
@@ -208,7 +203,7 @@ double Simulation::CurrentFovOverlapRate() const {
     if (u->crashed) continue;
     const physics::BodyState s = u->vehicle->state();
     triangles.push_back(planner::active_sensing::MakeFovTriangle(
-        s.p_W.head<2>(), YawOf(s.q_WB), fov, scenario_.camera.max_range));
+        s.p_W.head<2>(), HeadingOf(s.q_WB), fov, scenario_.camera.max_range));
   }
   if (triangles.size() < 2) return 0.0;
   return planner::active_sensing::FovOverlapRate(triangles);
@@ -240,12 +235,22 @@ void Simulation::ControlStep() {
   }
 }
 
-void Simulation::PerceptionStep() {
-  const double t = time();
+double HeadingOf(const Eigen::Quaterniond& q_WB) {
+  const Eigen::Vector3d x_W = q_WB * Eigen::Vector3d::UnitX();
+  return std::atan2(x_W.y(), x_W.x());
+}
+
+std::vector<Eigen::Vector3d> Simulation::RangePositions() const {
   std::vector<Eigen::Vector3d> positions;
   if (scenario_.network.range_m > 0.0) {
     for (const auto& u : uavs_) positions.push_back(u->vehicle->state().p_W);
   }
+  return positions;
+}
+
+void Simulation::PerceptionStep() {
+  const double t = time();
+  const std::vector<Eigen::Vector3d> positions = RangePositions();
   for (auto& u : uavs_) {
     if (u->crashed) continue;
     const vehicles::DepthFrame frame =
@@ -280,10 +285,7 @@ void Simulation::PlanningStep() {
   if (since < 0) return;
   const std::int64_t phase = since % tick_every_;
   const double t = time();
-  std::vector<Eigen::Vector3d> positions;
-  if (scenario_.network.range_m > 0.0) {
-    for (const auto& u : uavs_) positions.push_back(u->vehicle->state().p_W);
-  }
+  const std::vector<Eigen::Vector3d> positions = RangePositions();
   if (phase == 0) {
     tick_ = static_cast<std::uint32_t>(since / tick_every_);
     for (auto& u : uavs_) {

@@ -85,6 +85,8 @@ class Simulation {
   void PlanningStep();
   void PlanYaws(std::uint32_t tick);
   bool formation_mode() const { return scenario_.mission.mode == "formation"; }
+  /// UAV positions for the network's range limit (empty when the range is unlimited).
+  std::vector<Eigen::Vector3d> RangePositions() const;
 
   Scenario scenario_;
   world_gen::GeneratedWorld world_;
@@ -122,6 +124,9 @@ class Simulation {
   double wall_start_ = 0.0;
   double last_crash_time_ = 0.0;
 };
+
+/// Heading of a body's x axis in the W xy plane, rad.
+double HeadingOf(const Eigen::Quaterniond& q_WB);
 
 /// Start positions of the UAVs of a scenario (formation slots around the start, or a line for
 /// reference missions), W.

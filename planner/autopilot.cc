@@ -244,13 +244,9 @@ std::vector<std::uint8_t> Autopilot::PlanTick(std::uint32_t tick) {
   request.goal_W = goal_W_;
   request.planner_id = static_cast<std::uint32_t>(id_);
   request.t_start = tick_t_start_;
+  request.starts = TickStarts();
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-  for (int j = 0; j < num_agents(); ++j) {
-    auto it = tick_states_.find(j);
-    const StartState s = it != tick_states_.end() ? it->second : PlannedState(j, tick_t_start_);
-    request.starts.push_back({s.p_W, s.v_W, s.a_W});
-    centre += s.p_W;
-  }
+  for (const formation::AgentStartState& s : request.starts) centre += s.p_W;
   centre /= static_cast<double>(num_agents());
   if ((centre - goal_W_).norm() < params_.goal_reached_distance) goal_reached_ = true;
   if (goal_reached_) return {};
@@ -308,17 +304,25 @@ bool Autopilot::ActiveUnsafe(double t) const {
   return false;
 }
 
-void Autopilot::StartBraking() {
-  // Every agent brakes to hover from its start state of this tick: under STGO every UAV that
-  // holds the same (unsafe) candidates reaches the same decision, so the swarm stops together.
+std::vector<formation::AgentStartState> Autopilot::TickStarts() const {
   std::vector<formation::AgentStartState> starts;
   for (int j = 0; j < num_agents(); ++j) {
     auto it = tick_states_.find(j);
     const StartState s = it != tick_states_.end() ? it->second : PlannedState(j, tick_t_start_);
     starts.push_back({s.p_W, s.v_W, s.a_W});
   }
+  return starts;
+}
+
+const active_sensing::YawPlan* Autopilot::LatestYawPlan() const {
+  return pending_yaw_ ? &*pending_yaw_ : (active_yaw_ ? &*active_yaw_ : nullptr);
+}
+
+void Autopilot::StartBraking() {
+  // Every agent brakes to hover from its start state of this tick: under STGO every UAV that
+  // holds the same (unsafe) candidates reaches the same decision, so the swarm stops together.
   SwarmPlan plan;
-  plan.trajectories = formation::BrakingTrajectories(starts, params_.planner);
+  plan.trajectories = formation::BrakingTrajectories(TickStarts(), params_.planner);
   plan.t_start = tick_t_start_;
   plan.tick = tick_;
   plan.sender = static_cast<std::uint32_t>(id_);
@@ -375,9 +379,8 @@ std::optional<active_sensing::YawPlanRequest> Autopilot::MakeYawRequest() const 
     req.p_W.push_back(std::move(p));
     req.v_W.push_back(std::move(v));
   }
+  const active_sensing::YawPlan* yaw = LatestYawPlan();
   for (int i = 0; i < n; ++i) {
-    const active_sensing::YawPlan* yaw =
-        pending_yaw_ ? &*pending_yaw_ : (active_yaw_ ? &*active_yaw_ : nullptr);
     req.current_yaw.push_back(yaw ? active_sensing::InterpolateYaw(*yaw, i, tick_t_start_)
                                   : WrapAngle(start_yaw_));
   }
@@ -392,9 +395,8 @@ void Autopilot::SetYawPlan(const active_sensing::YawPlan& plan) {
                  "yaw plan has " << plan.yaw.front().size() << " agents, expected "
                                  << num_agents());
   std::vector<double> current;
+  const active_sensing::YawPlan* yaw = LatestYawPlan();
   for (int i = 0; i < num_agents(); ++i) {
-    const active_sensing::YawPlan* yaw =
-        pending_yaw_ ? &*pending_yaw_ : (active_yaw_ ? &*active_yaw_ : nullptr);
     current.push_back(yaw ? active_sensing::InterpolateYaw(*yaw, i, plan.times.front())
                           : WrapAngle(start_yaw_));
   }

@@ -153,6 +153,10 @@ class Autopilot {
   double PlannedYaw(double t) const;
   bool ActiveUnsafe(double t) const;
   void StartBraking();
+  /// Every agent's start state of the current tick: received, else from the plan held.
+  std::vector<formation::AgentStartState> TickStarts() const;
+  /// The newest yaw plan held (pending, else active; null before the first).
+  const active_sensing::YawPlan* LatestYawPlan() const;
 
   int id_;
   formation::Formation formation_;
