@@ -16,10 +16,7 @@ namespace {
 
 constexpr double kPlannedHorizon = 4.0;  // s of reference path drawn ahead of a UAV
 
-double VerticalFov(const Scenario& s) {
-  const double aspect = static_cast<double>(s.camera.width_px) / s.camera.height_px;
-  return 2.0 * std::atan(std::tan(0.5 * DegToRad(s.camera.fov_deg)) / aspect);
-}
+double VerticalFov(const Scenario& s) { return CameraFrustumOf(s.camera).VerticalFov(); }
 
 std::string Slurp(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);

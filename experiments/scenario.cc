@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "common/angles.h"
 #include "experiments/config_io.h"
 #include "world_gen/world_io.h"
 
@@ -94,10 +95,9 @@ void VisitFields(V& v, vehicles::QuadrotorParams& p) {
 
 template <class V>
 void VisitFields(V& v, VehicleSpec& s) {
-  const std::string before = s.preset;
   v.Choice("preset", s.preset, {"default_980g", "crazyflie2x"});
   if constexpr (V::kReading) {
-    if (s.preset != before || v.Has("preset")) {
+    if (v.Has("preset")) {
       s.params = s.preset == "crazyflie2x" ? vehicles::QuadrotorParams::Crazyflie2x()
                                            : vehicles::QuadrotorParams::Default980g();
     }
@@ -356,6 +356,14 @@ void PlanningSpec::Validate() const {
   if (!(rate_hz > 0.0) || consensus_wait_s >= 1.0 / rate_hz) {
     throw std::invalid_argument("consensus_wait_s: must be shorter than the tick period");
   }
+}
+
+planner::active_sensing::CameraFrustum CameraFrustumOf(const vehicles::DepthCameraParams& camera) {
+  planner::active_sensing::CameraFrustum f;
+  f.horizontal_fov = DegToRad(camera.fov_deg);
+  f.aspect_ratio = static_cast<double>(camera.width_px) / camera.height_px;
+  f.max_depth = camera.max_range;
+  return f;
 }
 
 planner::AutopilotParams DefaultAutopilotParams() {

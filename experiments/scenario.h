@@ -122,6 +122,9 @@ struct Scenario {
   std::string source_dir;                 ///< Directory for relative paths (not written out).
 };
 
+/// The frustum of a scenario's depth camera, as the yaw planner and the renderer see it.
+planner::active_sensing::CameraFrustum CameraFrustumOf(const vehicles::DepthCameraParams& camera);
+
 /// Parses a scenario. Throws ScenarioError ("file:line: key: what is wrong") on any bad input.
 Scenario ParseScenario(const std::string& yaml_text, const std::string& file_name);
 /// Loads a scenario file, or a built-in scenario when `name_or_path` names one.

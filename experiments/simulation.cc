@@ -116,10 +116,7 @@ Simulation::Simulation(const Scenario& scenario) : scenario_(scenario) {
     adopt_offset_ = static_cast<int>(std::lround(scenario_.planning.consensus_wait_s * hz));
   }
   planner::AutopilotParams autopilot_params = scenario_.autopilot;
-  autopilot_params.camera.horizontal_fov = DegToRad(scenario_.camera.fov_deg);
-  autopilot_params.camera.aspect_ratio =
-      static_cast<double>(scenario_.camera.width_px) / scenario_.camera.height_px;
-  autopilot_params.camera.max_depth = scenario_.camera.max_range;
+  autopilot_params.camera = CameraFrustumOf(scenario_.camera);
   autopilot_params.area_min = world_.world.bounds_min;
   autopilot_params.area_max = world_.world.bounds_max;
   if (scenario_.planning.consensus == "own") autopilot_params.consensus = planner::ConsensusMode::kOwnResult;

@@ -4,6 +4,8 @@
 
 #include "experiments/config_io.h"
 
+#include <cmath>
+
 namespace canopy::experiments {
 namespace {
 
@@ -68,6 +70,26 @@ TEST(ScenarioTest, PresetThenOverrides) {
 
 TEST(ScenarioTest, UnknownFileIsBadInput) {
   EXPECT_THROW(LoadScenario("/nonexistent/scenario.yaml"), ScenarioError);
+}
+
+}  // namespace
+}  // namespace canopy::experiments
+
+namespace canopy::experiments {
+namespace {
+
+TEST(CameraFrustumOfTest, MatchesTheCamera) {
+  vehicles::DepthCameraParams c;
+  c.fov_deg = 60.0;
+  c.width_px = 160;
+  c.height_px = 120;
+  c.max_range = 5.0;
+  const auto f = CameraFrustumOf(c);
+  EXPECT_NEAR(f.horizontal_fov, M_PI / 3.0, 1e-12);
+  EXPECT_NEAR(f.aspect_ratio, 4.0 / 3.0, 1e-12);
+  EXPECT_EQ(f.max_depth, 5.0);
+  // tan(vfov / 2) = tan(30 deg) * 3 / 4.
+  EXPECT_NEAR(std::tan(0.5 * f.VerticalFov()), std::tan(M_PI / 6.0) * 0.75, 1e-12);
 }
 
 }  // namespace
