@@ -205,6 +205,7 @@ void VisitFields(V& v, planner::mapping::OccupancyGridParams& p) {
   v.Field("p_max", p.p_max, kUnit);
   v.Field("p_occupied", p.p_occupied, kUnit);
   v.Field("max_range", p.max_range, kPositive);
+  v.Field("hit_thickness", p.hit_thickness, Range{0.0, 2.0});
 }
 
 template <class V>
@@ -379,6 +380,12 @@ planner::AutopilotParams DefaultAutopilotParams() {
   // obstacle cost starts well before it.
   p.planner.min_clearance = 0.42;
   p.planner.safety_distance = 0.8;
+  // Two such discs touch at 0.6 m between centres: plans keep 0.75 and the reciprocal cost
+  // starts at 1.0.
+  p.planner.min_separation = 0.75;
+  // Trunks are at least 0.25 m thick: a hit fills that much unseen space behind it.
+  p.map.grid.hit_thickness = 0.25;
+  p.planner.reciprocal_distance = 1.0;
   p.yaw_plan_points = 3;
   p.yaw_plan_spacing = 0.7;
   p.yaw.dpso.broadcast_every = 5;

@@ -67,6 +67,9 @@ void AutopilotParams::Validate() const {
   if (!(recenter_distance >= 0.0)) {
     throw std::invalid_argument("AutopilotParams: recenter_distance must be >= 0");
   }
+  if (!(swarm_filter_radius >= 0.0)) {
+    throw std::invalid_argument("AutopilotParams: swarm_filter_radius must be >= 0");
+  }
   if (!(brake_clearance >= 0.0)) {
     throw std::invalid_argument("AutopilotParams: brake_clearance must be >= 0");
   }
@@ -139,7 +142,19 @@ Autopilot::Autopilot(int id, const formation::Formation& formation, const Eigen:
 std::vector<std::uint8_t> Autopilot::OnDepthFrame(double t, const Eigen::Vector3d& origin_W,
                                                   std::span<const Eigen::Vector3d> points_W) {
   const double t0 = NowMs();
-  std::vector<std::uint8_t> bytes = map_.OnOwnFrame(t, origin_W, points_W, &map_rng_);
+  std::vector<Eigen::Vector3d> others;
+  for (int j = 0; j < num_agents(); ++j) {
+    if (j != id_) others.push_back(AgentReference(j, t).p_W);
+  }
+  const double r2 = params_.swarm_filter_radius * params_.swarm_filter_radius;
+  std::vector<Eigen::Vector3d> kept;
+  kept.reserve(points_W.size());
+  for (const Eigen::Vector3d& p : points_W) {
+    bool on_agent = false;
+    for (const Eigen::Vector3d& o : others) on_agent = on_agent || (p - o).squaredNorm() < r2;
+    if (!on_agent) kept.push_back(p);
+  }
+  std::vector<std::uint8_t> bytes = map_.OnOwnFrame(t, origin_W, kept, &map_rng_);
   last_map_ms_ = NowMs() - t0;
   return bytes;
 }

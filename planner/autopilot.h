@@ -49,6 +49,9 @@ struct AutopilotParams {
   double band_above = 1.5;        ///< Virtual ceiling this far above the start height, m, > 0.
   Eigen::Vector2d area_min = Eigen::Vector2d::Constant(-1e9);  ///< Operating area, W xy, m: the
   Eigen::Vector2d area_max = Eigen::Vector2d::Constant(1e9);   ///< planner keeps inside it.
+  double swarm_filter_radius = 0.6;  ///< Depth points within this of another agent's planned
+                                     ///< position are dropped before fitting (its body is no
+                                     ///< obstacle; J_r keeps the agents apart), m, >= 0.
   double recenter_distance = 2.0; ///< The map window follows the formation centre once it is
                                   ///< this far from the window centre (xy), m, >= 0; a move
                                   ///< recomputes the whole ESDF, so not every tick.
@@ -104,7 +107,8 @@ class Autopilot {
   int num_agents() const { return formation_.num_agents(); }
 
   // Perception.
-  /// Fits the frame, inserts it, returns the map message to broadcast (empty: nothing to send).
+  /// Drops the points on other agents (swarm_filter_radius about their planned positions at t),
+  /// fits the frame, inserts it, returns the map message to broadcast (empty: nothing to send).
   std::vector<std::uint8_t> OnDepthFrame(double t, const Eigen::Vector3d& origin_W,
                                          std::span<const Eigen::Vector3d> points_W);
   /// A received map message; malformed ones are counted and ignored.

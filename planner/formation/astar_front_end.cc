@@ -23,11 +23,13 @@ void RequireParam(bool ok, const char* field, double value) {
 class SearchGrid {
  public:
   SearchGrid(const DistanceField& map, const Eigen::Vector3d& start_W,
-             const Eigen::Vector3d& goal_W, double inflation, const FrontEndParams& params)
+             const Eigen::Vector3d& goal_W, double inflation, double preferred_inflation,
+             const FrontEndParams& params)
       : map_(map),
         start_(start_W),
         goal_(goal_W),
         inflation_(inflation),
+        preferred_(std::max(inflation, preferred_inflation)),
         params_(params),
         start_blocked_(map.Distance(start_W) <= 0.0) {
     min_ = map.MapMin().head<2>().array() + params.boundary_margin;
@@ -61,31 +63,43 @@ class SearchGrid {
   // Near the start, any cell with positive clearance is free; when the start centre itself is
   // inside an obstacle (a trunk between the agents), any cell near the start is, so that the
   // centre path can leave it (the agents are not on the centre path).
-  bool FreeAt(const Eigen::Vector2d& xy, double clearance) const {
-    if (clearance >= inflation_) return true;
+  bool FreeAt(const Eigen::Vector2d& xy, double clearance, double threshold) const {
+    if (clearance >= threshold) return true;
     if ((xy - start_.head<2>()).norm() > params_.start_escape_radius) return false;
     return clearance > 0.0 || start_blocked_;
   }
-  bool FreeCell(int ix, int iy) {
+  double CellClearance(int ix, int iy) {
     float& c = clearance_[static_cast<size_t>(iy) * nx_ + ix];
     if (std::isnan(c)) c = static_cast<float>(map_.Distance(Point3(Center(ix, iy))));
-    return FreeAt(Center(ix, iy), c);
+    return c;
   }
-  bool FreePoint(const Eigen::Vector2d& xy) const { return FreeAt(xy, map_.Distance(Point3(xy))); }
-  bool LineOfSight(const Eigen::Vector2d& a, const Eigen::Vector2d& b) const {
+  bool FreeCell(int ix, int iy) { return FreeAt(Center(ix, iy), CellClearance(ix, iy), inflation_); }
+  // Cost factor of a step into a cell: 1 at or above the preferred inflation, up to
+  // 1 + narrow_cost at zero clearance.
+  double StepFactor(int ix, int iy) {
+    const double deficit = std::clamp((preferred_ - CellClearance(ix, iy)) / preferred_, 0.0, 1.0);
+    return 1.0 + params_.narrow_cost * deficit;
+  }
+  double PointClearance(const Eigen::Vector2d& xy) const { return map_.Distance(Point3(xy)); }
+  // Free segment at clearance `threshold` (>= the hard inflation).
+  bool LineOfSight(const Eigen::Vector2d& a, const Eigen::Vector2d& b, double threshold) const {
     const double len = (b - a).norm();
     const int steps = std::max(1, static_cast<int>(std::ceil(len / (0.5 * params_.resolution))));
     for (int k = 0; k <= steps; ++k) {
-      if (!FreePoint(a + (b - a) * (static_cast<double>(k) / steps))) return false;
+      const Eigen::Vector2d p = a + (b - a) * (static_cast<double>(k) / steps);
+      if (!FreeAt(p, PointClearance(p), threshold)) return false;
     }
     return true;
   }
+  double inflation() const { return inflation_; }
+  double preferred() const { return preferred_; }
 
  private:
   const DistanceField& map_;
   Eigen::Vector3d start_;
   Eigen::Vector3d goal_;
   double inflation_;
+  double preferred_;
   const FrontEndParams& params_;
   bool start_blocked_ = false;
   Eigen::Vector2d min_;
@@ -115,7 +129,13 @@ void FrontEndParams::Validate() const {
   RequireParam(max_path_length > 0.0, "max_path_length", max_path_length);
   RequireParam(boundary_cone_cos >= -1.0 && boundary_cone_cos <= 1.0, "boundary_cone_cos",
                boundary_cone_cos);
-  RequireParam(end_slot_clearance >= 0.0, "end_slot_clearance", end_slot_clearance);
+  RequireParam(agent_clearance > 0.0, "agent_clearance", agent_clearance);
+  RequireParam(narrow_cost >= 0.0, "narrow_cost", narrow_cost);
+  RequireParam(waypoint_spacing > 0.0, "waypoint_spacing", waypoint_spacing);
+  RequireParam(slot_clearance >= 0.0, "slot_clearance", slot_clearance);
+  RequireParam(column_spacing > 0.0, "column_spacing", column_spacing);
+  RequireParam(slot_separation >= 0.0, "slot_separation", slot_separation);
+  RequireParam(squeeze_window >= 0.0, "squeeze_window", squeeze_window);
 }
 
 const char* ToString(FrontEndStatus status) {
@@ -136,15 +156,19 @@ const char* ToString(FrontEndStatus status) {
   return "unknown";
 }
 
+double PreferredClearance(const Formation& formation, const FrontEndParams& params) {
+  return FormationRadius(formation) + params.safety_margin;
+}
+
 void FindCenterPath(const DistanceField& map, const Eigen::Vector3d& start_W,
-                    const Eigen::Vector3d& goal_W, double inflation, const FrontEndParams& params,
-                    FrontEndResult* result) {
+                    const Eigen::Vector3d& goal_W, double inflation, double preferred_inflation,
+                    const FrontEndParams& params, FrontEndResult* result) {
   params.Validate();
   CANOPY_REQUIRE(result != nullptr, "result is null");
   CANOPY_REQUIRE(start_W.allFinite() && goal_W.allFinite(), "start or goal not finite");
   *result = FrontEndResult{};
   result->inflation = inflation;
-  SearchGrid grid(map, start_W, goal_W, inflation, params);
+  SearchGrid grid(map, start_W, goal_W, inflation, preferred_inflation, params);
   const Eigen::Vector2d start_xy = start_W.head<2>();
   const Eigen::Vector2d goal_xy = goal_W.head<2>();
   if (!grid.InKnown(start_xy)) {
@@ -220,7 +244,8 @@ void FindCenterPath(const DistanceField& map, const Eigen::Vector3d& start_W,
       if (jx < 0 || jy < 0 || jx >= nx || jy >= ny) continue;
       const int j = jy * nx + jx;
       if (closed[j] || !grid.FreeCell(jx, jy)) continue;
-      const double step = (k < 4 ? 1.0 : std::sqrt(2.0)) * params.resolution;
+      const double step =
+          (k < 4 ? 1.0 : std::sqrt(2.0)) * params.resolution * grid.StepFactor(jx, jy);
       const double gj = g[node.index] + step;
       if (gj < g[j]) {
         g[j] = gj;
@@ -255,14 +280,24 @@ void FindCenterPath(const DistanceField& map, const Eigen::Vector3d& start_W,
   }
   if (cells.size() == 1) cells.push_back(cells.front());
   for (const Eigen::Vector2d& c : cells) result->center_path.push_back(grid.Point3(c));
-  // Line-of-sight pruning on the inflated map: from each kept point jump to the farthest
-  // visible path point.
+  // Line-of-sight pruning: from each kept point jump to the farthest path point it sees at the
+  // clearance of the stretch it replaces (capped at the preferred inflation), so a shortcut never
+  // runs through a narrower gap than the one the search chose.
+  std::vector<double> cell_clearance(cells.size());
+  for (size_t k = 0; k < cells.size(); ++k) cell_clearance[k] = grid.PointClearance(cells[k]);
   size_t cur = 0;
   result->turning_points.push_back(result->center_path.front());
   while (cur + 1 < cells.size()) {
     size_t next = cur + 1;
+    std::vector<double> stretch_min(cells.size(), grid.preferred());
+    for (size_t k = cur + 1; k < cells.size(); ++k) {
+      stretch_min[k] = std::min(stretch_min[k - 1], cell_clearance[k]);
+    }
     for (size_t k = cells.size() - 1; k > cur + 1; --k) {
-      if (grid.LineOfSight(cells[cur], cells[k])) {
+      // Half a cell of slack: the segment passes between cell centres.
+      const double threshold =
+          std::max(grid.inflation(), stretch_min[k] - 0.5 * params.resolution);
+      if (grid.LineOfSight(cells[cur], cells[k], threshold)) {
         next = k;
         break;
       }
@@ -284,20 +319,66 @@ FrontEndResult PlanFrontEnd(const DistanceField& map, const Formation& formation
   Eigen::Vector3d center = Eigen::Vector3d::Zero();
   for (const Eigen::Vector3d& p : agent_starts_W) center += p;
   center /= static_cast<double>(agent_starts_W.size());
-  const double inflation = params.shrink_scale * FormationRadius(formation) + params.safety_margin;
   FrontEndParams search = params;
   search.boundary_margin += FormationRadius(formation);
   FrontEndResult result;
-  FindCenterPath(map, center, goal_W, inflation, search, &result);
+  FindCenterPath(map, center, goal_W, params.agent_clearance, PreferredClearance(formation, params),
+                 search, &result);
   if (result.status != FrontEndStatus::kOk) return result;
   PlaceAgentPaths(map, formation, agent_starts_W, params, &result);
   return result;
 }
 
+namespace {
+
+// A polyline parameterised by arc length, extended along its end tangents beyond both ends.
+class ArcPath {
+ public:
+  explicit ArcPath(const std::vector<Eigen::Vector3d>& points) : points_(points) {
+    arc_.push_back(0.0);
+    for (size_t k = 1; k < points_.size(); ++k) {
+      arc_.push_back(arc_.back() + (points_[k] - points_[k - 1]).head<2>().norm());
+    }
+  }
+  double length() const { return arc_.back(); }
+  double ArcAt(size_t k) const { return arc_[k]; }
+  Eigen::Vector3d At(double sigma) const {
+    const size_t k = Segment(sigma);
+    const double len = arc_[k + 1] - arc_[k];
+    const Eigen::Vector3d d = SegmentDirection(k);
+    if (len <= 1e-12) return points_[k] + (sigma - arc_[k]) * d;
+    return points_[k] + (sigma - arc_[k]) / len * (points_[k + 1] - points_[k]);
+  }
+  // Heading of the path over [sigma - h, sigma + h] (smooths the corners).
+  double Heading(double sigma, double fallback) const {
+    constexpr double kHalfWindow = 0.5;
+    const Eigen::Vector2d d = (At(sigma + kHalfWindow) - At(sigma - kHalfWindow)).head<2>();
+    return d.norm() > 1e-9 ? std::atan2(d.y(), d.x()) : fallback;
+  }
+
+ private:
+  size_t Segment(double sigma) const {
+    size_t k = 0;
+    while (k + 2 < points_.size() && sigma > arc_[k + 1]) ++k;
+    return k;
+  }
+  // Unit xy direction of segment k (for the extensions); zero for a degenerate path.
+  Eigen::Vector3d SegmentDirection(size_t k) const {
+    const Eigen::Vector3d d = points_[k + 1] - points_[k];
+    const double n = d.head<2>().norm();
+    return n > 1e-12 ? Eigen::Vector3d(d.x() / n, d.y() / n, 0.0) : Eigen::Vector3d::Zero();
+  }
+  std::vector<Eigen::Vector3d> points_;
+  std::vector<double> arc_;
+};
+
+}  // namespace
+
 void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
                      const std::vector<Eigen::Vector3d>& agent_starts_W,
                      const FrontEndParams& params, FrontEndResult* result_out) {
   formation.Validate();
+  params.Validate();
   CANOPY_REQUIRE(result_out != nullptr && result_out->turning_points.size() >= 2,
                  "result needs >= 2 turning points");
   CANOPY_REQUIRE(static_cast<int>(agent_starts_W.size()) == formation.num_agents(),
@@ -305,43 +386,115 @@ void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
                                        << formation.num_agents() << " agents");
   FrontEndResult& result = *result_out;
   const std::vector<Eigen::Vector3d>& tp = result.turning_points;
-  const size_t num_tp = tp.size();
-  auto heading = [](const Eigen::Vector3d& from, const Eigen::Vector3d& to, double fallback) {
-    const Eigen::Vector2d d = (to - from).head<2>();
-    return d.norm() > 1e-9 ? std::atan2(d.y(), d.x()) : fallback;
+  const ArcPath path(tp);
+  const int num_agents = formation.num_agents();
+
+  // Waypoints: every turning point, each segment cut into pieces of at most waypoint_spacing.
+  std::vector<double> sigma = {0.0};
+  result.waypoints = {tp.front()};
+  result.waypoint_segments = {0};
+  for (size_t k = 0; k + 1 < tp.size(); ++k) {
+    const double len = path.ArcAt(k + 1) - path.ArcAt(k);
+    const int pieces = std::max(1, static_cast<int>(std::ceil(len / params.waypoint_spacing - 1e-9)));
+    for (int j = 1; j <= pieces; ++j) {
+      const double f = static_cast<double>(j) / pieces;
+      sigma.push_back(path.ArcAt(k) + f * len);
+      result.waypoints.push_back(tp[k] + f * (tp[k + 1] - tp[k]));
+      result.waypoint_segments.push_back(static_cast<int>(k));
+    }
+  }
+  const size_t num_wp = result.waypoints.size();
+
+  // Centre clearance along the path, sampled at the search resolution.
+  const double length = path.length();
+  const int num_samples = std::max(1, static_cast<int>(std::ceil(length / params.resolution)));
+  std::vector<double> clearance(num_samples + 1);
+  for (int k = 0; k <= num_samples; ++k) {
+    clearance[k] = map.Distance(path.At(length * k / num_samples));
+  }
+  auto window_clearance = [&](double s) {
+    double c = std::numeric_limits<double>::infinity();
+    for (int k = 0; k <= num_samples; ++k) {
+      if (std::abs(length * k / num_samples - s) <= params.squeeze_window) c = std::min(c, clearance[k]);
+    }
+    return c;
   };
-  result.turning_yaws.assign(num_tp, 0.0);
-  result.turning_scales.assign(num_tp, params.shrink_scale);
-  result.turning_scales[0] = 1.0;
-  for (size_t k = 1; k < num_tp; ++k) {
-    const double in = heading(tp[k - 1], tp[k], result.turning_yaws[k - 1]);
-    if (k + 1 < num_tp) {
-      const double out = heading(tp[k], tp[k + 1], in);
-      const Eigen::Vector2d bisector(std::cos(in) + std::cos(out), std::sin(in) + std::sin(out));
-      result.turning_yaws[k] = bisector.norm() > 1e-9 ? std::atan2(bisector.y(), bisector.x()) : in;
-    } else {
-      result.turning_yaws[k] = in;
+
+  // Column order: front to back along the first leg, by the agents' start positions (ties: the
+  // left one first, then the lower index), so agents never swap places inside the column.
+  const double first_yaw = path.Heading(0.5, 0.0);
+  const Eigen::Vector2d forward(std::cos(first_yaw), std::sin(first_yaw));
+  const Eigen::Vector2d left(-forward.y(), forward.x());
+  std::vector<int> order(num_agents);
+  for (int i = 0; i < num_agents; ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    const Eigen::Vector2d pa = agent_starts_W[a].head<2>();
+    const Eigen::Vector2d pb = agent_starts_W[b].head<2>();
+    const double fa = pa.dot(forward), fb = pb.dot(forward);
+    if (std::abs(fa - fb) > 1e-6) return fa > fb;
+    return pa.dot(left) > pb.dot(left) + 1e-6;
+  });
+  std::vector<double> column(num_agents);
+  for (int r = 0; r < num_agents; ++r) {
+    column[order[r]] = (0.5 * (num_agents - 1) - r) * params.column_spacing;
+  }
+  const double radius = FormationRadius(formation);
+  // Smallest scale at which the slots keep slot_separation apart.
+  double closest = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < num_agents; ++i) {
+    for (int j = i + 1; j < num_agents; ++j) {
+      closest = std::min(closest, (formation.points_ref[i] - formation.points_ref[j]).norm());
     }
   }
-  {
-    result.turning_yaws[0] = result.turning_yaws[1];
-    // Full-size formation at the end when all its slots are clear.
-    const std::vector<Eigen::Vector3d> full =
-        PlaceFormation(formation, tp.back(), result.turning_yaws.back(), 1.0);
-    bool clear = true;
-    for (const Eigen::Vector3d& p : full) {
-      clear = clear && map.InMap(p) && map.Distance(p) >= params.end_slot_clearance;
+  const double min_scale =
+      std::isfinite(closest) && closest > 0.0
+          ? std::clamp(params.slot_separation / closest, params.shrink_scale, 1.0)
+          : params.shrink_scale;
+  double half_width = 0.0;  // largest lateral offset of a slot at unit scale
+  for (const Eigen::Vector3d& r : formation.points_ref) half_width = std::max(half_width, std::abs(r.y()));
+
+  result.waypoint_yaws.assign(num_wp, first_yaw);
+  result.waypoint_scales.assign(num_wp, 1.0);
+  result.waypoint_squeezes.assign(num_wp, 1.0);
+  result.agent_paths.assign(num_agents, {});
+  for (int i = 0; i < num_agents; ++i) result.agent_paths[i].push_back(agent_starts_W[i]);
+  // Scale and squeeze from the clearance nearby, then limited in how fast they grow along the
+  // path (kRecoveryPerMetre), so the formation closes up ahead of a gap and opens again after
+  // it instead of jumping between waypoints.
+  constexpr double kRecoveryPerMetre = 0.5;
+  for (size_t w = 1; w < num_wp; ++w) {
+    const double room = window_clearance(sigma[w]) - params.slot_clearance;
+    const double scale = radius > 0.0 ? std::clamp(room / radius, min_scale, 1.0) : 1.0;
+    result.waypoint_scales[w] = scale;
+    result.waypoint_squeezes[w] =
+        half_width > 0.0 ? std::clamp(room / (scale * half_width), 0.0, 1.0) : 1.0;
+  }
+  for (std::vector<double>* v : {&result.waypoint_scales, &result.waypoint_squeezes}) {
+    std::vector<double> limited = *v;
+    for (size_t w = 1; w < num_wp; ++w) {
+      for (size_t u = 1; u < num_wp; ++u) {
+        limited[w] = std::min(limited[w], (*v)[u] + kRecoveryPerMetre * std::abs(sigma[w] - sigma[u]));
+      }
     }
-    if (clear) result.turning_scales.back() = 1.0;
+    *v = limited;
   }
-  result.agent_paths.assign(agent_starts_W.size(), {});
-  for (size_t i = 0; i < agent_starts_W.size(); ++i) {
-    result.agent_paths[i].push_back(agent_starts_W[i]);
-  }
-  for (size_t k = 1; k < num_tp; ++k) {
-    const std::vector<Eigen::Vector3d> slots =
-        PlaceFormation(formation, tp[k], result.turning_yaws[k], result.turning_scales[k]);
-    for (size_t i = 0; i < slots.size(); ++i) result.agent_paths[i].push_back(slots[i]);
+  for (size_t w = 1; w < num_wp; ++w) {
+    const double s = sigma[w];
+    const double scale = result.waypoint_scales[w];
+    const double squeeze = result.waypoint_squeezes[w];
+    result.waypoint_yaws[w] = path.Heading(s, result.waypoint_yaws[w - 1]);
+    for (int i = 0; i < num_agents; ++i) {
+      const Eigen::Vector3d& r = formation.points_ref[i];
+      // The agents string out along the path before they close up sideways (the column weight
+      // reaches 1 at squeeze 1/2), so that no two slots come closer than in either shape.
+      const double column_weight = std::min(1.0, 2.0 * (1.0 - squeeze));
+      const double along = (1.0 - column_weight) * scale * r.x() + column_weight * column[i];
+      const double lateral = squeeze * scale * r.y();
+      const double yaw = path.Heading(s + along, result.waypoint_yaws[w]);
+      const Eigen::Vector3d normal(-std::sin(yaw), std::cos(yaw), 0.0);
+      result.agent_paths[i].push_back(path.At(s + along) + lateral * normal +
+                                      Eigen::Vector3d(0.0, 0.0, scale * r.z()));
+    }
   }
 }
 

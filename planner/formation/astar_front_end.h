@@ -12,18 +12,30 @@ namespace canopy::planner::formation {
 ///
 /// A* runs for the formation centre on an 8-connected grid in the horizontal plane at the start
 /// centre's height (the forest's obstacles are vertical trunks, so a 3-D search adds cost and no
-/// paths); a cell is free when the DistanceField's value there is at least
-/// inflation = shrink_scale * FormationRadius + safety_margin. The heights of the returned points
-/// are interpolated between the start and goal heights by the fraction of the xy distance
-/// covered. The search ends at the goal cell, or - when the goal lies outside the known map -
-/// at the first boundary cell it expands that lies in the goal's direction (a cone of
-/// boundary_cone_cos about start->goal; the heuristic pulls towards the goal). When no such cell
-/// is reachable, the expanded boundary cell closest to the goal ends the path. The path is then cut
-/// at max_path_length (the receding horizon; reached_goal is false when cut).
+/// paths). A cell is free when the DistanceField's value there is at least the hard inflation
+/// (one agent's clearance, agent_clearance); a cell below the preferred clearance
+/// (FormationRadius + safety_margin: the full formation fits) costs extra in proportion to the
+/// deficit, so the centre keeps to the middle of gaps and to wide ones, and takes a narrow one
+/// only when that saves a long detour (in a dense forest there is often no crossing at even the
+/// shrunk formation's width). The heights of the returned points are interpolated between the start and
+/// goal heights by the fraction of the xy distance covered. The search ends at the goal cell,
+/// or - when the goal lies outside the known map - at the first boundary cell it expands that
+/// lies in the goal's direction (a cone of boundary_cone_cos about start->goal; the heuristic
+/// pulls towards the goal). When no such cell is reachable, the expanded boundary cell closest to
+/// the goal ends the path. The path is then cut at max_path_length (the receding horizon;
+/// reached_goal is false when cut).
+///
+/// Placement: the simplified centre path is resampled at most waypoint_spacing apart; at each
+/// waypoint the formation is placed along the path with a scale set by the clearance nearby
+/// (the smallest that keeps slot_separation where it is tight, up to full size in the open). Where even the shrunk
+/// formation's width does not fit, it squeezes into a column: lateral offsets shrink and the
+/// agents string out along the path in the order of their start positions (the paper: "when
+/// encountering narrow corridors, the formation will shrink and temporarily break").
 struct FrontEndParams {
   double resolution = 0.2;           ///< Grid cell edge, m, > 0.
   double shrink_scale = 0.4;         ///< Formation scale at interior turning points, (0, 1].
-  double safety_margin = 0.35;       ///< Added to the shrunk formation radius, m, >= 0.
+  double safety_margin = 0.45;       ///< Added to the formation radius for the centre path's
+                                     ///< preferred clearance, m, >= 0.
   double boundary_margin = 0.4;      ///< Known map = map box shrunk by this in xy, m, >= 0;
                                      ///< PlanFrontEnd adds FormationRadius so slots stay inside.
   double start_escape_radius = 1.5;  ///< Near the start, cells only need positive distance, m.
@@ -35,8 +47,20 @@ struct FrontEndParams {
                                      ///< only when nothing of that kind is reachable, [-1, 1].
   double max_path_length = 8.0;      ///< Planning horizon: the centre path is cut after this
                                      ///< length (receding horizon), m, > 0.
-  double end_slot_clearance = 0.5;   ///< The end formation is full size when every slot clears
-                                     ///< obstacles by this much, else shrink_scale, m, >= 0.
+  double agent_clearance = 0.5;      ///< Hard clearance of the centre path: one agent passes, m,
+                                     ///< > 0.
+  double narrow_cost = 4.0;          ///< Extra A* cost per metre through a cell whose clearance is
+                                     ///< below the preferred clearance, times the relative
+                                     ///< deficit, >= 0.
+  double waypoint_spacing = 1.0;     ///< Most distance between the placed waypoints, m, > 0.
+  double slot_clearance = 0.45;      ///< Clearance left to the outermost slot beside the centre,
+                                     ///< m, >= 0; sets each waypoint's scale and squeeze.
+  double column_spacing = 0.9;       ///< Distance between agents in a column, m, > 0.
+  double slot_separation = 0.8;      ///< Slots keep this far apart: the formation never shrinks
+                                     ///< below the scale that gives it (nor below
+                                     ///< shrink_scale), m, >= 0.
+  double squeeze_window = 1.5;       ///< Arc length before and after a waypoint whose smallest
+                                     ///< centre clearance sets its scale and squeeze, m, >= 0.
   void Validate() const;             ///< Throws std::invalid_argument naming the bad field.
 };
 
@@ -60,30 +84,41 @@ struct FrontEndResult {
   double inflation = 0.0;     ///< Clearance used for the centre path, m.
   std::vector<Eigen::Vector3d> center_path;     ///< A* cell centres, start to end.
   std::vector<Eigen::Vector3d> turning_points;  ///< Simplified centre path, first = start.
-  std::vector<double> turning_yaws;             ///< Formation heading at each turning point, rad.
-  std::vector<double> turning_scales;           ///< Formation scale at each turning point.
+  /// The turning-point polyline resampled at most waypoint_spacing apart (first = start, every
+  /// turning point included); the agents' slots are placed here.
+  std::vector<Eigen::Vector3d> waypoints;
+  std::vector<int> waypoint_segments;  ///< Turning-point segment of the piece ending at waypoint
+                                       ///< k (k >= 1; entry 0 is 0).
+  std::vector<double> waypoint_yaws;     ///< Path heading at each waypoint, rad.
+  std::vector<double> waypoint_scales;   ///< Formation scale at each waypoint.
+  std::vector<double> waypoint_squeezes; ///< 1 = formation shape, 0 = single column.
   /// agent_paths[i][k]: agent i's initial path; k = 0 is its start, k >= 1 its slot at
-  /// turning point k.
+  /// waypoint k.
   std::vector<std::vector<Eigen::Vector3d>> agent_paths;
 };
 
+/// The centre path's preferred clearance, FormationRadius + safety_margin, m.
+double PreferredClearance(const Formation& formation, const FrontEndParams& params);
+
 /// A* centre path and its simplification only (no formation placement); used by PlanFrontEnd.
-/// `result` gets status, reached_goal, num_expansions, inflation, center_path, turning_points.
+/// `inflation` is the hard clearance, `preferred_inflation` (>= inflation) the one below which a
+/// cell pays narrow_cost; line-of-sight shortcuts never run narrower than the stretch of path
+/// they replace (nor than preferred_inflation). `result` gets status, reached_goal,
+/// num_expansions, inflation, center_path, turning_points.
 void FindCenterPath(const DistanceField& map, const Eigen::Vector3d& start_W,
-                    const Eigen::Vector3d& goal_W, double inflation, const FrontEndParams& params,
-                    FrontEndResult* result);
+                    const Eigen::Vector3d& goal_W, double inflation, double preferred_inflation,
+                    const FrontEndParams& params, FrontEndResult* result);
 
 /// Formation placement on an existing centre path (result->turning_points, which a caller may
-/// have perturbed): fills turning_yaws, turning_scales and agent_paths as PlanFrontEnd does.
+/// have perturbed): fills the waypoint fields and agent_paths as PlanFrontEnd does.
 void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
                      const std::vector<Eigen::Vector3d>& agent_starts_W,
                      const FrontEndParams& params, FrontEndResult* result);
 
 /// The full front end for a formation whose agents start at `agent_starts_W` (one per agent, in
 /// the formation's agent order): centre path from their centroid towards goal_W (formation
-/// centre), turning points, and each agent's initial path through its slots, placed with the
-/// heading of the path (the bisector of the incoming and outgoing directions at interior points,
-/// the incoming one at the end). Throws std::invalid_argument on inconsistent sizes.
+/// centre), turning points, waypoints, and each agent's initial path through its slots (see the
+/// placement rule above). Throws std::invalid_argument on inconsistent sizes.
 FrontEndResult PlanFrontEnd(const DistanceField& map, const Formation& formation,
                             const std::vector<Eigen::Vector3d>& agent_starts_W,
                             const Eigen::Vector3d& goal_W, const FrontEndParams& params);

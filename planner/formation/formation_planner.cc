@@ -64,20 +64,28 @@ void PerturbTurningPoints(const DistanceField& map, double stddev, canopy::Rng* 
 }
 
 constexpr int kMaxTimeScalingRounds = 4;
+// Shortest time allocated to one waypoint piece, s.
+constexpr double kMinPieceDuration = 0.05;
 // Only gross violations stretch time; moderate ones are left to J_d.
-constexpr double kTimeScalingThreshold = 1.5;
+constexpr double kTimeScalingThreshold = 1.15;
 
-// How far a polynomial exceeds the limits, as a time-scaling factor (>= 1 means too fast):
-// max(v_peak / v_max, sqrt(a_peak / a_max)) over samples.
-double LimitRatio(const MinAccelPolynomial& poly, const FormationPlannerParams& params) {
-  constexpr int kSamples = 60;
-  double ratio = 0.0;
-  for (int k = 0; k <= kSamples; ++k) {
-    const double t = poly.duration() * k / kSamples;
-    ratio = std::max({ratio, poly.Evaluate(t, 1).norm() / params.max_velocity,
-                      std::sqrt(poly.Evaluate(t, 2).norm() / params.max_acceleration)});
+// How far each segment of a polynomial exceeds the limits, as a time-scaling factor (> 1 means
+// too fast): max(v_peak / v_max, sqrt(a_peak / a_max)) over samples of the segment; the ratios
+// are max-accumulated into *ratios (one per segment).
+void AccumulateSegmentLimitRatios(const MinAccelPolynomial& poly,
+                                  const FormationPlannerParams& params,
+                                  std::vector<double>* ratios) {
+  constexpr int kSamplesPerSegment = 12;
+  double t0 = 0.0;
+  for (int seg = 0; seg < poly.num_segments(); ++seg) {
+    const double d = poly.durations()[seg];
+    for (int k = 0; k <= kSamplesPerSegment; ++k) {
+      const double t = t0 + d * k / kSamplesPerSegment;
+      (*ratios)[seg] = std::max({(*ratios)[seg], poly.Evaluate(t, 1).norm() / params.max_velocity,
+                                 std::sqrt(poly.Evaluate(t, 2).norm() / params.max_acceleration)});
+    }
+    t0 += d;
   }
-  return ratio;
 }
 
 std::vector<double> PackFree(const ControlPoints& q) {
@@ -102,7 +110,33 @@ void UnpackFree(const std::vector<double>& x, ControlPoints* q) {
   }
 }
 
+// Within the dynamic limits stretched by dynamic_slack (speed) and its square (acceleration,
+// as for a time scaling): the airframe can still track it.
+bool DynamicsOk(const FormationPlan& plan, const FormationPlannerParams& params) {
+  return plan.peak_speed <= params.dynamic_slack * params.max_velocity &&
+         plan.peak_acceleration <=
+             params.dynamic_slack * params.dynamic_slack * params.max_acceleration;
+}
+
 }  // namespace
+
+void SamplePeaks(const std::vector<UniformBspline>& trajectories, int samples_per_interval,
+                 double* peak_speed, double* peak_acceleration) {
+  CANOPY_REQUIRE(!trajectories.empty() && samples_per_interval >= 1,
+                 "need trajectories and samples_per_interval >= 1");
+  double v = 0.0;
+  double a = 0.0;
+  for (const UniformBspline& b : trajectories) {
+    const int num_samples = (b.num_control_points() - 3) * samples_per_interval + 1;
+    for (int k = 0; k < num_samples; ++k) {
+      const double t = b.duration() * k / std::max(1, num_samples - 1);
+      v = std::max(v, b.Velocity(t).norm());
+      a = std::max(a, b.Acceleration(t).norm());
+    }
+  }
+  if (peak_speed != nullptr) *peak_speed = v;
+  if (peak_acceleration != nullptr) *peak_acceleration = a;
+}
 
 void FormationPlannerParams::Validate() const {
   auto fail = [](const char* field, double value) {
@@ -130,6 +164,7 @@ void FormationPlannerParams::Validate() const {
     fail("safety_samples_per_interval", safety_samples_per_interval);
   }
   if (max_retries < 0) fail("max_retries", max_retries);
+  if (!(dynamic_slack >= 1.0)) fail("dynamic_slack", dynamic_slack);
   if (!(fallback_inflation > 0.0)) fail("fallback_inflation", fallback_inflation);
   if (!(retry_weight_growth > 1.0)) fail("retry_weight_growth", retry_weight_growth);
 }
@@ -286,15 +321,16 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
   Eigen::Vector3d center = Eigen::Vector3d::Zero();
   for (const Eigen::Vector3d& p : starts_p) center += p;
   center /= num_agents;
-  const double inflation = params.front_end.shrink_scale * FormationRadius(request.formation) +
-                           params.front_end.safety_margin;
+  // Hard clearance: one agent's; more is preferred (see FrontEndParams).
+  const double preferred = PreferredClearance(request.formation, params.front_end);
+  const double inflation = params.front_end.agent_clearance;
   FrontEndParams front_end = params.front_end;
   front_end.boundary_margin += FormationRadius(request.formation);
-  FindCenterPath(map, center, request.goal_W, inflation, front_end, &plan.front_end);
+  FindCenterPath(map, center, request.goal_W, inflation, preferred, front_end, &plan.front_end);
   if (plan.front_end.status == FrontEndStatus::kNoPath && params.fallback_inflation < inflation) {
-    // A pocket the shrunk formation cannot leave: search again with the narrower inflation (the
-    // formation squeezes further and the back end keeps the agents apart).
-    FindCenterPath(map, center, request.goal_W, params.fallback_inflation, front_end,
+    // A pocket even one agent cannot leave at that clearance: search again with the narrower
+    // fallback (the back end keeps the agents off the trunks).
+    FindCenterPath(map, center, request.goal_W, params.fallback_inflation, preferred, front_end,
                    &plan.front_end);
   }
   if (plan.front_end.status != FrontEndStatus::kOk) {
@@ -309,32 +345,55 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
   PlaceAgentPaths(map, request.formation, starts_p, params.front_end, &plan.front_end);
   plan.front_end_ms = MsSince(t0);
 
-  // Common time allocation: every agent's segment k gets the longest agent's duration.
+  // Common time allocation: one trapezoidal speed profile along the waypoints (from the
+  // formation's start speed up to cruise_speed and down to rest at the horizon, at half the
+  // acceleration limit), over each piece's longest agent leg.
   const auto t1 = std::chrono::steady_clock::now();
-  const size_t num_wp = plan.front_end.turning_points.size();
+  const FrontEndResult& fe = plan.front_end;
+  const size_t num_wp = fe.waypoints.size();
   std::vector<Eigen::Matrix3Xd> waypoints(num_agents, Eigen::Matrix3Xd(3, num_wp));
-  std::vector<double> durations(num_wp - 1, 0.0);
   for (int i = 0; i < num_agents; ++i) {
     for (size_t k = 0; k < num_wp; ++k) {
-      waypoints[i].col(static_cast<Eigen::Index>(k)) = plan.front_end.agent_paths[i][k];
+      waypoints[i].col(static_cast<Eigen::Index>(k)) = fe.agent_paths[i][k];
     }
-    const std::vector<double> d = AllocateSegmentTimes(
-        waypoints[i], params.cruise_speed, params.max_acceleration, params.min_segment_duration);
-    for (size_t k = 0; k < d.size(); ++k) durations[k] = std::max(durations[k], d[k]);
   }
-  // Stretch the allocation while any agent's polynomial exceeds the limits (the start velocity
-  // may point away from the path).
+  std::vector<double> piece_length(num_wp - 1, 0.0);
+  for (size_t k = 0; k + 1 < num_wp; ++k) {
+    for (int i = 0; i < num_agents; ++i) {
+      piece_length[k] =
+          std::max(piece_length[k], (waypoints[i].col(k + 1) - waypoints[i].col(k)).norm());
+    }
+  }
+  Eigen::Vector3d start_velocity = Eigen::Vector3d::Zero();
+  for (const AgentStartState& s : request.starts) start_velocity += s.v_W / num_agents;
+  std::vector<double> durations =
+      AllocateProfileTimes(piece_length, start_velocity.norm(), params.cruise_speed,
+                           0.5 * params.max_acceleration, kMinPieceDuration);
+  double total_duration = 0.0;
+  for (double d : durations) total_duration += d;
+  if (total_duration < params.min_segment_duration) {
+    for (double& d : durations) d *= params.min_segment_duration / total_duration;
+  }
+  // Stretch the segments where any agent's polynomial grossly exceeds the limits (the start
+  // velocity may point away from the path; a squeeze into a column moves agents sideways), each
+  // by its own ratio, so the rest of the flight keeps its speed.
   std::vector<MinAccelPolynomial> polys;
   for (int round = 0; round < kMaxTimeScalingRounds; ++round) {
     polys.clear();
-    double ratio = 1.0;
+    std::vector<double> ratios(durations.size(), 0.0);
     for (int i = 0; i < num_agents; ++i) {
       const AgentStartState& s = request.starts[i];
       polys.push_back(SolveMinAccelPolynomial(waypoints[i], durations, s.v_W, s.a_W));
-      ratio = std::max(ratio, LimitRatio(polys.back(), params));
+      AccumulateSegmentLimitRatios(polys.back(), params, &ratios);
     }
-    if (ratio <= kTimeScalingThreshold) break;
-    for (double& d : durations) d *= std::min(ratio, 2.0);
+    bool stretched = false;
+    for (size_t k = 0; k < durations.size(); ++k) {
+      if (ratios[k] > kTimeScalingThreshold) {
+        durations[k] *= std::min(ratios[k], 2.0);
+        stretched = true;
+      }
+    }
+    if (!stretched) break;
   }
   ControlPoints q;
   double dt = params.dt;
@@ -372,13 +431,17 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
     for (int i = 0; i < num_agents; ++i) plan.trajectories.emplace_back(q[i], dt);
     SampleSafety(map, plan.trajectories, params.safety_samples_per_interval, &plan.min_clearance,
                  &plan.min_separation);
+    SamplePeaks(plan.trajectories, params.safety_samples_per_interval, &plan.peak_speed,
+                &plan.peak_acceleration);
     const bool clear_ok = plan.min_clearance >= required_clearance;
     const bool separation_ok = plan.min_separation >= params.min_separation;
-    if (clear_ok && separation_ok) break;
+    const bool dynamics_ok = DynamicsOk(plan, params);
+    if (clear_ok && separation_ok && dynamics_ok) break;
     if (attempt == params.max_retries) break;
     ++plan.num_retries;
     if (!clear_ok) weights.obstacle *= params.retry_weight_growth;
     if (!separation_ok) weights.reciprocal *= params.retry_weight_growth;
+    if (!dynamics_ok) weights.feasibility *= params.retry_weight_growth;
   }
   if (!finite) {
     plan.status = PlanStatus::kOptimizerFailed;
@@ -387,10 +450,10 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
     return plan;
   }
   plan.cost = EvaluateFormationCost(problem, params.weights, q, nullptr, &plan.breakdown);
-  plan.status =
-      plan.min_clearance >= required_clearance && plan.min_separation >= params.min_separation
-          ? PlanStatus::kOk
-          : PlanStatus::kUnsafe;
+  plan.status = plan.min_clearance >= required_clearance &&
+                        plan.min_separation >= params.min_separation && DynamicsOk(plan, params)
+                    ? PlanStatus::kOk
+                    : PlanStatus::kUnsafe;
   plan.back_end_ms = MsSince(t1);
   return plan;
 }

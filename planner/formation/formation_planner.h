@@ -38,7 +38,11 @@ struct FormationPlannerParams {
   int safety_samples_per_interval = 4;  ///< Samples per knot interval of the safety check, >= 1.
   double fallback_inflation = 0.5;      ///< Centre-path inflation of a second A* when the first
                                         ///< (shrunk radius + margin) finds no path, m, > 0.
-  int max_retries = 2;                  ///< Re-optimisations with a raised obstacle weight, >= 0.
+  double dynamic_slack = 1.5;           ///< ... or its peak speed exceeds this times max_velocity,
+                                        ///< or its peak acceleration this squared times
+                                        ///< max_acceleration (untrackable), >= 1.
+  int max_retries = 2;                  ///< Re-optimisations with a raised weight on the violated
+                                        ///< term (obstacle, reciprocal or feasibility), >= 0.
   double retry_weight_growth = 4.0;     ///< Factor on lambda_o (and lambda_r) per retry, > 1.
   void Validate() const;                ///< Throws std::invalid_argument naming the bad field.
 };
@@ -83,6 +87,8 @@ struct FormationPlan {
   double t_start = 0.0;                      ///< Absolute time of spline time 0, s.
   double min_clearance = 0.0;                ///< Smallest sampled obstacle distance, m.
   double min_separation = 0.0;               ///< Smallest sampled agent-agent distance, m.
+  double peak_speed = 0.0;                   ///< Largest sampled speed of any agent, m/s.
+  double peak_acceleration = 0.0;            ///< Largest sampled acceleration, m/s^2.
   OptimizerStatus optimizer_status = OptimizerStatus::kFailure;  ///< Of the last run.
   int num_evaluations = 0;    ///< Cost evaluations over all runs.
   int num_retries = 0;        ///< Re-optimisations performed.
@@ -121,6 +127,10 @@ ControlPoints ControlPointsOf(const std::vector<UniformBspline>& trajectories);
 /// |v| T / 2), fit as B-splines with params.dt.
 std::vector<UniformBspline> BrakingTrajectories(const std::vector<AgentStartState>& starts,
                                                 const FormationPlannerParams& params);
+
+/// Largest speed and acceleration norm over samples_per_interval samples per knot interval.
+void SamplePeaks(const std::vector<UniformBspline>& trajectories, int samples_per_interval,
+                 double* peak_speed, double* peak_acceleration);
 
 /// Smallest obstacle distance and agent-agent distance over samples of the trajectories.
 void SampleSafety(const DistanceField& map, const std::vector<UniformBspline>& trajectories,

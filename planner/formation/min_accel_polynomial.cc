@@ -165,6 +165,44 @@ std::vector<double> AllocateSegmentTimes(const Eigen::Matrix3Xd& waypoints, doub
   return out;
 }
 
+std::vector<double> AllocateProfileTimes(const std::vector<double>& lengths, double start_speed,
+                                         double speed, double accel, double min_duration) {
+  CANOPY_REQUIRE(speed > 0.0 && accel > 0.0 && min_duration > 0.0,
+                 "speed = " << speed << ", accel = " << accel << ", min_duration = " << min_duration);
+  double total = 0.0;
+  for (double l : lengths) {
+    CANOPY_REQUIRE(l >= 0.0 && std::isfinite(l), "segment length " << l);
+    total += l;
+  }
+  const double v0 = std::clamp(start_speed, 0.0, speed);
+  // Peak speed: cruise, or where the acceleration and the braking distances meet.
+  const double vp = std::min(speed, std::sqrt(std::max(v0 * v0, 0.5 * v0 * v0 + accel * total)));
+  const double d_up = std::max(0.0, (vp * vp - v0 * v0) / (2.0 * accel));
+  const double d_down = vp * vp / (2.0 * accel);
+  const double t_up = (vp - v0) / accel;
+  const double t_cruise_end = t_up + std::max(0.0, total - d_up - d_down) / vp;
+  const double d_cruise_end = total - d_down;
+  // Time at which the profile has covered distance s.
+  auto time_at = [&](double s) {
+    if (s <= d_up) {
+      return (std::sqrt(v0 * v0 + 2.0 * accel * s) - v0) / accel;
+    }
+    if (s <= d_cruise_end) return t_up + (s - d_up) / vp;
+    const double rest = std::max(0.0, total - s);  // distance left to stop
+    return t_cruise_end + (vp - std::sqrt(2.0 * accel * rest)) / accel;
+  };
+  std::vector<double> out;
+  double s = 0.0;
+  double t_prev = 0.0;
+  for (double l : lengths) {
+    s += l;
+    const double t = time_at(std::min(s, total));
+    out.push_back(std::max(t - t_prev, min_duration));
+    t_prev = t;
+  }
+  return out;
+}
+
 UniformBspline FitUniformBspline(const MinAccelPolynomial& polynomial, double nominal_dt,
                                  const Eigen::Vector3d& p0_W, const Eigen::Vector3d& v0_W,
                                  const Eigen::Vector3d& a0_W, int samples_per_interval) {

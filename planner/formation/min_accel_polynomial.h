@@ -56,6 +56,14 @@ MinAccelPolynomial SolveMinAccelPolynomial(const Eigen::Matrix3Xd& waypoints,
 std::vector<double> AllocateSegmentTimes(const Eigen::Matrix3Xd& waypoints, double speed,
                                          double a_max, double min_duration);
 
+/// Segment durations along a path of consecutive segment lengths (m, >= 0) flown with one
+/// trapezoidal speed profile: from start_speed (clamped to [0, speed]) up to `speed` at
+/// acceleration `accel`, cruising, and down to rest at the end with the same deceleration (a
+/// triangle when the path is too short to reach `speed`). Each segment's duration is the time
+/// the profile takes over it, at least min_duration. speed, accel, min_duration > 0.
+std::vector<double> AllocateProfileTimes(const std::vector<double>& lengths, double start_speed,
+                                         double speed, double accel, double min_duration);
+
 /// Least-squares fit of a uniform cubic B-spline to `samples_per_interval` samples per knot
 /// interval of `polynomial`, with q_0..q_2 fixed by the start position, velocity and
 /// acceleration. The interval is the largest dt <= nominal_dt that divides the duration into a

@@ -33,6 +33,9 @@ void OccupancyGridParams::Validate() const {
   if (static_cast<long long>(size_cells.x()) * size_cells.y() * size_cells.z() > (1LL << 30)) {
     fail("size_cells", "more than 2^30 cells");
   }
+  if (!(hit_thickness >= 0.0 && hit_thickness <= 2.0)) {
+    fail("hit_thickness", std::to_string(hit_thickness));
+  }
   if (!(p_hit > 0.5 && p_hit < 1.0)) fail("p_hit", std::to_string(p_hit));
   if (!(p_miss > 0.0 && p_miss < 0.5)) fail("p_miss", std::to_string(p_miss));
   if (!(p_min > 0.0 && p_min < 0.5)) fail("p_min", std::to_string(p_min));
@@ -246,32 +249,50 @@ void OccupancyGrid::InsertRays(const Eigen::Vector3d& origin_W,
     const Eigen::Vector3d start = origin_W + t0 * d;
     const Eigen::Vector3d end = origin_W + t1 * d;
     const Eigen::Vector3i end_cell = CellIndex(end);
-    TraverseCells(start, end, res, [&](const Eigen::Vector3i& cell) {
-      // The clipped segment stays in the window up to rounding; guard anyway.
-      int s[3];
+    // Storage index of a window cell, -1 outside (the clipped segment stays inside up to
+    // rounding; the thickness extension may leave it).
+    auto storage = [&](const Eigen::Vector3i& cell) {
+      int st[3];
       for (int i = 0; i < 3; ++i) {
         const int off = cell[i] - origin_[i];
-        if (static_cast<unsigned>(off) >= static_cast<unsigned>(n[i])) return;
-        s[i] = off + base_[i];
-        if (s[i] >= n[i]) s[i] -= n[i];
+        if (static_cast<unsigned>(off) >= static_cast<unsigned>(n[i])) return -1;
+        st[i] = off + base_[i];
+        if (st[i] >= n[i]) st[i] -= n[i];
       }
-      const int idx = s[0] + n[0] * (s[1] + n[1] * s[2]);
+      return st[0] + n[0] * (st[1] + n[1] * st[2]);
+    };
+    TraverseCells(start, end, res, [&](const Eigen::Vector3i& cell) {
+      const int idx = storage(cell);
+      if (idx < 0) return;
       const bool is_hit = hit && cell == end_cell;
       std::uint8_t& flag = update_flag_[idx];
       if (flag == 0) touched_.push_back(idx);
       if (is_hit) {
         flag = 2;
-      } else if (flag == 0) {
+      } else if (flag == 0 || flag == 3) {
         flag = 1;
       }
     });
+    if (hit && params_.hit_thickness > 0.0) {
+      const Eigen::Vector3d behind = end + d.normalized() * params_.hit_thickness;
+      TraverseCells(end, behind, res, [&](const Eigen::Vector3i& cell) {
+        const int idx = storage(cell);
+        if (idx < 0 || cell == end_cell || known_[idx] != 0) return;
+        std::uint8_t& flag = update_flag_[idx];
+        if (flag == 0) {
+          touched_.push_back(idx);
+          flag = 3;
+        }
+      });
+    }
   }
   for (int idx : touched_) {
     const bool was_occupied = OccupiedAt(idx);
-    float l = log_odds_[idx] + (update_flag_[idx] == 2 ? hit_log_odds_ : miss_log_odds_);
+    const std::uint8_t flag = update_flag_[idx];
+    float l = log_odds_[idx] + (flag == 2 || flag == 3 ? hit_log_odds_ : miss_log_odds_);
     l = std::clamp(l, min_log_odds_, max_log_odds_);
     log_odds_[idx] = l;
-    known_[idx] = 1;
+    if (flag != 3) known_[idx] = 1;  // an inferred (thickness) hit leaves the cell unknown
     update_flag_[idx] = 0;
     if (OccupiedAt(idx) != was_occupied) changed_.Extend(StorageToCell(idx));
   }

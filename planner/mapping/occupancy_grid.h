@@ -24,6 +24,11 @@ struct OccupancyGridParams {
   /// Rays longer than this are cut here and only clear space (no hit), m, > 0. Camera range
   /// (5 m) plus room for the spread of points resampled from a GMM.
   double max_range = 6.0;
+  /// A hit also counts for the never-observed cells up to this far behind it along the ray
+  /// (obstacles are assumed at least this thick), so the unseen side of a trunk is not free
+  /// space to the planner; observed cells are never changed this way and these inferred cells
+  /// stay unknown. 0 disables, m, in [0, 2].
+  double hit_thickness = 0.0;
   void Validate() const;            ///< Throws std::invalid_argument naming the bad field.
 };
 

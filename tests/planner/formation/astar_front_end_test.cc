@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -76,19 +77,84 @@ TEST(AstarFrontEnd, FindsAPathAroundAWall) {
       EXPECT_GE(map.Distance(p), r.inflation - 1e-6);
     }
   }
-  // Every agent path starts at the agent and passes through its slots.
+  // Waypoints: the start, every turning point, nothing farther apart than waypoint_spacing.
+  ASSERT_GE(r.waypoints.size(), r.turning_points.size());
+  EXPECT_LT((r.waypoints.front() - r.turning_points.front()).norm(), 1e-12);
+  EXPECT_LT((r.waypoints.back() - r.turning_points.back()).norm(), 1e-12);
+  for (size_t k = 1; k < r.waypoints.size(); ++k) {
+    EXPECT_LE((r.waypoints[k] - r.waypoints[k - 1]).norm(), params.waypoint_spacing + 1e-9);
+    EXPECT_GE(r.waypoint_scales[k], params.shrink_scale - 1e-12);
+    EXPECT_LE(r.waypoint_scales[k], 1.0 + 1e-12);
+    EXPECT_GE(r.waypoint_squeezes[k], 0.0);
+    EXPECT_LE(r.waypoint_squeezes[k], 1.0);
+  }
+  for (const Eigen::Vector3d& t : r.turning_points) {
+    double nearest = 1e9;
+    for (const Eigen::Vector3d& w : r.waypoints) nearest = std::min(nearest, (w - t).norm());
+    EXPECT_LT(nearest, 1e-9);
+  }
+  // Every agent path starts at the agent; in the open, on the straight last leg, the slots are
+  // the full formation placed at the end.
   ASSERT_EQ(r.agent_paths.size(), 4u);
+  const auto end_slots = PlaceFormation(f, r.waypoints.back(), r.waypoint_yaws.back(), 1.0);
+  EXPECT_NEAR(r.waypoint_scales.back(), 1.0, 1e-12);
+  EXPECT_NEAR(r.waypoint_squeezes.back(), 1.0, 1e-12);
   for (int i = 0; i < 4; ++i) {
-    EXPECT_EQ(r.agent_paths[i].size(), r.turning_points.size());
+    EXPECT_EQ(r.agent_paths[i].size(), r.waypoints.size());
     EXPECT_LT((r.agent_paths[i][0] - Starts(f, {-5, 0, 1})[i]).norm(), 1e-12);
-    for (size_t k = 1; k < r.turning_points.size(); ++k) {
-      const auto slots =
-          PlaceFormation(f, r.turning_points[k], r.turning_yaws[k], r.turning_scales[k]);
-      EXPECT_LT((r.agent_paths[i][k] - slots[i]).norm(), 1e-12);
+    EXPECT_LT((r.agent_paths[i].back() - end_slots[i]).norm(), 1e-9);
+  }
+  // Next to the wall's end the formation shrinks.
+  double smallest = 1.0;
+  for (double s : r.waypoint_scales) smallest = std::min(smallest, s);
+  EXPECT_LT(smallest, 1.0);
+}
+
+TEST(AstarFrontEnd, SqueezesIntoAColumnThroughANarrowGap) {
+  // A fence of trunks across x = 0 with one 1.2 m gap at y = 0; elsewhere 0.1 m gaps.
+  world_gen::WorldDescription world;
+  for (int k = 0; k < 14; ++k) {
+    for (double sign : {-1.0, 1.0}) {
+      world_gen::Cylinder c;
+      c.center_W = Eigen::Vector2d(0.0, sign * (0.9 + 0.7 * k));
+      c.radius = 0.3;
+      world.cylinders.push_back(c);
     }
   }
-  EXPECT_NEAR(r.turning_scales[1], params.shrink_scale, 1e-12);
-  EXPECT_NEAR(r.turning_scales.back(), 1.0, 1e-12);  // open space at the goal
+  const testing::WorldDistanceField map(world, {-10, -10, 0}, {10, 10, 3});
+  const Formation f = Diamond();
+  FrontEndParams params;
+  params.max_path_length = 100.0;
+  const FrontEndResult r = PlanFrontEnd(map, f, Starts(f, {-5, 0, 1}), {5, 0, 1}, params);
+  ASSERT_EQ(r.status, FrontEndStatus::kOk) << ToString(r.status);
+  EXPECT_TRUE(r.reached_goal);
+  size_t gap = 0;
+  for (size_t k = 1; k < r.waypoints.size(); ++k) {
+    if (std::abs(r.waypoints[k].x()) < std::abs(r.waypoints[gap].x())) gap = k;
+  }
+  EXPECT_LT(std::abs(r.waypoints[gap].y()), 0.1);
+  EXPECT_LE(r.waypoint_squeezes[gap], 0.5);  // strung out into a column
+  for (size_t k = 1; k < r.waypoints.size(); ++k) {
+    for (int i = 0; i < 4; ++i) {
+      EXPECT_GE(map.Distance(r.agent_paths[i][k]), 0.4) << "agent " << i << " waypoint " << k;
+      for (int j = i + 1; j < 4; ++j) {
+        EXPECT_GE((r.agent_paths[i][k] - r.agent_paths[j][k]).norm(), 0.75 - 1e-9)
+            << "agents " << i << ", " << j << " at waypoint " << k;
+      }
+    }
+  }
+  // The column keeps the start order along the direction of travel (+x).
+  std::vector<int> order = {0, 1, 2, 3};
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    return r.agent_paths[a][gap].x() > r.agent_paths[b][gap].x();
+  });
+  std::vector<int> start_order = order;
+  const auto starts = Starts(f, {-5, 0, 1});
+  std::stable_sort(start_order.begin(), start_order.end(), [&](int a, int b) {
+    return starts[a].x() > starts[b].x() + 1e-6;
+  });
+  EXPECT_EQ(order.front(), start_order.front());
+  EXPECT_EQ(order.back(), start_order.back());
 }
 
 TEST(AstarFrontEnd, StopsAtTheMapBoundaryTowardsAFarGoal) {

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <optional>
 #include <stdexcept>
@@ -255,7 +257,7 @@ TEST_P(ForestCrossing, DiamondStaysClearOfTrees) {
   int kept = 0;
   std::vector<UniformBspline> adopted;
   double t_offset = 0.0;
-  for (std::uint32_t tick = 0; tick < 60 && !arrived; ++tick, ++steps) {
+  for (std::uint32_t tick = 0; tick < 90 && !arrived; ++tick, ++steps) {
     Eigen::Vector3d c = Eigen::Vector3d::Zero();
     for (const AgentStartState& s : states) c += s.p_W / 4.0;
     const WorldDistanceField map = WorldDistanceField::Around(g.world, c, 10.0);

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <stdexcept>
 
 #include "common/random.h"
@@ -98,4 +99,23 @@ TEST(MinAccelPolynomial, TimeAllocationAndValidation) {
 }
 
 }  // namespace
+TEST(AllocateProfileTimes, TriangleAndTrapezoidProfiles) {
+  // Too short to reach the speed: accelerate at 1 m/s^2 over the first metre, brake over the
+  // second; peak sqrt(2) m/s, each half takes sqrt(2) s.
+  const std::vector<double> tri = AllocateProfileTimes({1.0, 1.0}, 0.0, 10.0, 1.0, 0.01);
+  ASSERT_EQ(tri.size(), 2u);
+  EXPECT_NEAR(tri[0], std::sqrt(2.0), 1e-9);
+  EXPECT_NEAR(tri[1], std::sqrt(2.0), 1e-9);
+  // Already at cruise: 8 m at 2 m/s, then 2 m of braking at 1 m/s^2 (2 s).
+  const std::vector<double> trap = AllocateProfileTimes({4.0, 4.0, 2.0}, 2.0, 2.0, 1.0, 0.01);
+  ASSERT_EQ(trap.size(), 3u);
+  EXPECT_NEAR(trap[0], 2.0, 1e-9);
+  EXPECT_NEAR(trap[1], 2.0, 1e-9);
+  EXPECT_NEAR(trap[2], 2.0, 1e-9);
+  // A zero-length piece gets the floor; bad arguments throw.
+  EXPECT_NEAR(AllocateProfileTimes({0.0, 1.0}, 0.0, 1.0, 1.0, 0.05)[0], 0.05, 1e-12);
+  EXPECT_THROW(AllocateProfileTimes({1.0}, 0.0, 0.0, 1.0, 0.1), std::invalid_argument);
+  EXPECT_THROW(AllocateProfileTimes({-1.0}, 0.0, 1.0, 1.0, 0.1), std::invalid_argument);
+}
+
 }  // namespace canopy::planner::formation

@@ -65,6 +65,33 @@ TEST(OccupancyGridTest, LogOddsUpdatesAlongARay) {
   EXPECT_NEAR(grid.OccupancyProbability(C(5, 0, 0)), 0.12, 1e-6);
 }
 
+TEST(OccupancyGridTest, HitThicknessFillsUnseenCellsBehindAHitOnly) {
+  OccupancyGridParams params = SmallGrid();
+  params.hit_thickness = 0.25;
+  OccupancyGrid grid(params);
+  const Eigen::Vector3d origin = C(0, 0, 0);
+  // First observe cell 12 as free (a ray through it), then hit cell 10 from the same origin.
+  grid.InsertRays(origin, std::vector<Eigen::Vector3d>{C(14, 0, 0)});
+  grid.InsertRays(origin, std::vector<Eigen::Vector3d>{C(10, 0, 0)});
+  const double hit = Logit(0.65);
+  const double miss = Logit(0.35);
+  EXPECT_NEAR(grid.LogOdds(C(10, 0, 0)), miss + hit, 1e-6);  // observed cells as before
+  EXPECT_NEAR(grid.LogOdds(C(12, 0, 0)), miss, 1e-6);        // observed free: untouched
+  // A fresh grid: the never-observed cells up to 0.25 m behind the hit get hits, stay unknown.
+  OccupancyGrid fresh(params);
+  for (int k = 0; k < 3; ++k) fresh.InsertRays(origin, std::vector<Eigen::Vector3d>{C(10, 0, 0)});
+  for (int x : {11, 12}) {
+    EXPECT_NEAR(fresh.LogOdds(C(x, 0, 0)), 3 * hit, 1e-6) << x;
+    EXPECT_TRUE(fresh.IsOccupied(C(x, 0, 0))) << x;
+    EXPECT_FALSE(fresh.IsKnown(C(x, 0, 0))) << x;
+  }
+  EXPECT_EQ(fresh.LogOdds(C(14, 0, 0)), 0.0);  // beyond the thickness
+  // Seeing through an inferred cell later makes it known free space.
+  fresh.InsertRays(C(11, 5, 0), std::vector<Eigen::Vector3d>{C(11, -5, 0)});
+  EXPECT_TRUE(fresh.IsKnown(C(11, 0, 0)));
+  EXPECT_NEAR(fresh.LogOdds(C(11, 0, 0)), 3 * hit + miss, 1e-6);
+}
+
 TEST(OccupancyGridTest, EachCellOnceAndHitsWinWithinOneInsert) {
   OccupancyGrid grid(SmallGrid());
   const Eigen::Vector3d origin = C(0, 5, 5);
