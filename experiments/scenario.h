@@ -86,7 +86,8 @@ planner::AutopilotParams DefaultAutopilotParams();
 /// Formation planning schedule and switches (the parameters of the solve live in
 /// AutopilotParams).
 struct PlanningSpec {
-  double rate_hz = 2.0;             ///< Synchronous planning ticks per second, Hz, > 0.
+  double rate_hz = 1.0;             ///< Synchronous planning ticks per second, Hz, > 0 (1 Hz: a
+                                    ///< plan is flown long enough to commit to a gap).
   double first_tick_s = 0.2;        ///< Time of the first tick (after the first frames), s.
   double state_wait_s = 0.02;       ///< After a tick: start states exchanged, then solve, s.
   double consensus_wait_s = 0.06;   ///< After a tick: the candidates' deadline (adopt), s;
