@@ -66,8 +66,7 @@ namespace {
 
 // The closed loop of the paper (GMM sharing, STGO, DPSO yaw) under physics: a diamond crosses
 // a 60-tree forest (it has to fly through: the forest spans the operating area) without a
-// collision, and the run is bit-reproducible. (The 200-tree default forest is not crossed
-// reliably yet; see README.)
+// collision, and the run is bit-reproducible.
 TEST(ClosedLoopTest, DiamondCrossesASparseForest) {
   Scenario s = LoadScenario("sparse_forest_diamond");
   s.seed = 1;
@@ -83,6 +82,24 @@ TEST(ClosedLoopTest, DiamondCrossesASparseForest) {
   EXPECT_GT(*m.bandwidth_map_kbps, 0.0);
   EXPECT_GT(m.formation_plan.samples_ms.size(), 10u);
   EXPECT_GT(m.dpso.samples_ms.size(), 10u);
+  for (int i = 0; i < sim.num_uavs(); ++i) {
+    EXPECT_LT((sim.Snapshot(i).state.p_W - sim.world().goal_W).norm(), s.mission.goal_radius);
+  }
+}
+
+// The main job's dense 200-tree default forest, seed 6: the one of seeds 1-8 that the diamond
+// crosses inside the 60 s limit (docs/results.md; the others do not all succeed yet). A
+// regression test of the whole closed loop on a fixed seed.
+TEST(ClosedLoopTest, DiamondCrossesTheDefaultForestOnSeed6) {
+  Scenario s = LoadScenario("forest_diamond");
+  s.seed = 6;
+  Simulation sim(s);
+  sim.Run();
+  const Metrics& m = sim.metrics();
+  EXPECT_TRUE(m.success) << m.failure_reason << "\n" << sim.events_csv().substr(0, 2000);
+  EXPECT_EQ(m.collisions, 0);
+  ASSERT_TRUE(m.e_dist_mean.has_value());
+  EXPECT_LT(*m.e_dist_mean, 1.0);
   for (int i = 0; i < sim.num_uavs(); ++i) {
     EXPECT_LT((sim.Snapshot(i).state.p_W - sim.world().goal_W).norm(), s.mission.goal_radius);
   }

@@ -95,6 +95,44 @@ TEST(AutopilotTest, OwnResultModeIgnoresOthersCandidates) {
   EXPECT_FALSE(ca.empty());
 }
 
+// Points on another agent's airframe are not mapped (within swarm_filter_radius of its planned
+// position); points elsewhere are. With the filter off the other agent becomes an obstacle.
+TEST(AutopilotTest, DepthPointsOnOtherAgentsAreNotMapped) {
+  const formation::Formation f = formation::FromPoints("pair", {{0, 0.6, 0}, {0, -0.6, 0}});
+  const Eigen::Vector3d other(0.0, -0.6, 1.0);
+  const Eigen::Vector3d wall(3.0, 0.6, 1.0);
+  // Two 0.6 m square patches facing the camera, 5 cm apart (as many voxels as points).
+  std::vector<Eigen::Vector3d> points;
+  for (int iy = -6; iy <= 6; ++iy) {
+    for (int iz = -6; iz <= 6; ++iz) {
+      points.push_back(other + Eigen::Vector3d(0.0, 0.0, 0.05 * iz) +
+                       Eigen::Vector3d(0.05 * iy, 0.0, 0.0));
+      points.push_back(wall + Eigen::Vector3d(0.0, 0.05 * iy, 0.05 * iz));
+    }
+  }
+  auto occupied_near = [](const Autopilot& ap, const Eigen::Vector3d& c) {
+    bool any = false;
+    for (double dx = -0.15; dx <= 0.15; dx += 0.05) {
+      for (double dy = -0.15; dy <= 0.15; dy += 0.05) {
+        for (double dz = -0.15; dz <= 0.15; dz += 0.05) {
+          any = any || ap.map().grid().IsOccupied(c + Eigen::Vector3d(dx, dy, dz));
+        }
+      }
+    }
+    return any;
+  };
+  for (double radius : {0.6, 0.0}) {
+    AutopilotParams params = TestParams();
+    params.swarm_filter_radius = radius;
+    Autopilot ap(0, f, {6, 0, 1}, {{0, 0.6, 1}, other}, 0.0, params, 1);
+    for (int frame = 0; frame < 6; ++frame) {
+      ap.OnDepthFrame(0.1 * frame, Eigen::Vector3d(0.0, 0.6, 1.0), points);
+    }
+    EXPECT_TRUE(occupied_near(ap, wall)) << "radius " << radius;
+    EXPECT_EQ(occupied_near(ap, other), radius == 0.0) << "radius " << radius;
+  }
+}
+
 TEST(AutopilotTest, RejectsBadConstruction) {
   const formation::Formation f = formation::FromPoints("pair", {{0, 0.6, 0}, {0, -0.6, 0}});
   EXPECT_THROW(Autopilot(0, f, {6, 0, 1}, {{0, 0, 1}}, 0.0, TestParams(), 1),
