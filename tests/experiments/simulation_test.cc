@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <sstream>
+#include <string>
 
 namespace canopy::experiments {
 namespace {
@@ -64,12 +66,11 @@ mission: {mode: reference, num_uavs: 1, time_limit_s: 8,
 namespace canopy::experiments {
 namespace {
 
-// The closed loop of the paper (GMM sharing, STGO, DPSO yaw) under physics: a diamond crosses
-// a 60-tree forest (it has to fly through: the forest spans the operating area) without a
-// collision, and the run is bit-reproducible.
-TEST(ClosedLoopTest, DiamondCrossesASparseForest) {
-  Scenario s = LoadScenario("sparse_forest_diamond");
-  s.seed = 1;
+// Runs a built-in formation scenario on a seed and checks that it crosses: success, no
+// collision, every UAV in the goal region, a bounded e_dist, maps shared, plans made.
+void ExpectCrossing(const std::string& name, std::uint64_t seed) {
+  Scenario s = LoadScenario(name);
+  s.seed = seed;
   Simulation sim(s);
   sim.Run();
   const Metrics& m = sim.metrics();
@@ -87,23 +88,15 @@ TEST(ClosedLoopTest, DiamondCrossesASparseForest) {
   }
 }
 
+// The closed loop of the paper (GMM sharing, STGO, DPSO yaw) under physics: a diamond crosses
+// a 60-tree forest (it has to fly through: the forest spans the operating area) without a
+// collision.
+TEST(ClosedLoopTest, DiamondCrossesASparseForest) { ExpectCrossing("sparse_forest_diamond", 1); }
+
 // The main job's dense 200-tree default forest, seed 6: the one of seeds 1-8 that the diamond
 // crosses inside the 60 s limit (docs/results.md; the others do not all succeed yet). A
 // regression test of the whole closed loop on a fixed seed.
-TEST(ClosedLoopTest, DiamondCrossesTheDefaultForestOnSeed6) {
-  Scenario s = LoadScenario("forest_diamond");
-  s.seed = 6;
-  Simulation sim(s);
-  sim.Run();
-  const Metrics& m = sim.metrics();
-  EXPECT_TRUE(m.success) << m.failure_reason << "\n" << sim.events_csv().substr(0, 2000);
-  EXPECT_EQ(m.collisions, 0);
-  ASSERT_TRUE(m.e_dist_mean.has_value());
-  EXPECT_LT(*m.e_dist_mean, 1.0);
-  for (int i = 0; i < sim.num_uavs(); ++i) {
-    EXPECT_LT((sim.Snapshot(i).state.p_W - sim.world().goal_W).norm(), s.mission.goal_radius);
-  }
-}
+TEST(ClosedLoopTest, DiamondCrossesTheDefaultForestOnSeed6) { ExpectCrossing("forest_diamond", 6); }
 
 TEST(ClosedLoopTest, SameSeedGivesBitIdenticalLogs) {
   Scenario s = LoadScenario("forest_diamond");
