@@ -285,11 +285,12 @@ void FindCenterPath(const DistanceField& map, const Eigen::Vector3d& start_W,
   // runs through a narrower gap than the one the search chose.
   std::vector<double> cell_clearance(cells.size());
   for (size_t k = 0; k < cells.size(); ++k) cell_clearance[k] = grid.PointClearance(cells[k]);
+  std::vector<double> stretch_min(cells.size());  // min clearance over cells (cur, k]
   size_t cur = 0;
   result->turning_points.push_back(result->center_path.front());
   while (cur + 1 < cells.size()) {
     size_t next = cur + 1;
-    std::vector<double> stretch_min(cells.size(), grid.preferred());
+    stretch_min[cur] = grid.preferred();
     for (size_t k = cur + 1; k < cells.size(); ++k) {
       stretch_min[k] = std::min(stretch_min[k - 1], cell_clearance[k]);
     }
@@ -392,7 +393,6 @@ void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
   // Waypoints: every turning point, each segment cut into pieces of at most waypoint_spacing.
   std::vector<double> sigma = {0.0};
   result.waypoints = {tp.front()};
-  result.waypoint_segments = {0};
   for (size_t k = 0; k + 1 < tp.size(); ++k) {
     const double len = path.ArcAt(k + 1) - path.ArcAt(k);
     const int pieces = std::max(1, static_cast<int>(std::ceil(len / params.waypoint_spacing - 1e-9)));
@@ -400,7 +400,6 @@ void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
       const double f = static_cast<double>(j) / pieces;
       sigma.push_back(path.ArcAt(k) + f * len);
       result.waypoints.push_back(tp[k] + f * (tp[k + 1] - tp[k]));
-      result.waypoint_segments.push_back(static_cast<int>(k));
     }
   }
   const size_t num_wp = result.waypoints.size();

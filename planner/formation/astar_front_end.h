@@ -87,8 +87,6 @@ struct FrontEndResult {
   /// The turning-point polyline resampled at most waypoint_spacing apart (first = start, every
   /// turning point included); the agents' slots are placed here.
   std::vector<Eigen::Vector3d> waypoints;
-  std::vector<int> waypoint_segments;  ///< Turning-point segment of the piece ending at waypoint
-                                       ///< k (k >= 1; entry 0 is 0).
   std::vector<double> waypoint_yaws;     ///< Path heading at each waypoint, rad.
   std::vector<double> waypoint_scales;   ///< Formation scale at each waypoint.
   std::vector<double> waypoint_squeezes; ///< 1 = formation shape, 0 = single column.

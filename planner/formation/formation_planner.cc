@@ -120,24 +120,6 @@ bool DynamicsOk(const FormationPlan& plan, const FormationPlannerParams& params)
 
 }  // namespace
 
-void SamplePeaks(const std::vector<UniformBspline>& trajectories, int samples_per_interval,
-                 double* peak_speed, double* peak_acceleration) {
-  CANOPY_REQUIRE(!trajectories.empty() && samples_per_interval >= 1,
-                 "need trajectories and samples_per_interval >= 1");
-  double v = 0.0;
-  double a = 0.0;
-  for (const UniformBspline& b : trajectories) {
-    const int num_samples = (b.num_control_points() - 3) * samples_per_interval + 1;
-    for (int k = 0; k < num_samples; ++k) {
-      const double t = b.duration() * k / std::max(1, num_samples - 1);
-      v = std::max(v, b.Velocity(t).norm());
-      a = std::max(a, b.Acceleration(t).norm());
-    }
-  }
-  if (peak_speed != nullptr) *peak_speed = v;
-  if (peak_acceleration != nullptr) *peak_acceleration = a;
-}
-
 void FormationPlannerParams::Validate() const {
   auto fail = [](const char* field, double value) {
     throw std::invalid_argument(std::string("FormationPlannerParams::Validate: ") + field + " = " +
@@ -242,19 +224,27 @@ std::vector<UniformBspline> BrakingTrajectories(const std::vector<AgentStartStat
 }
 
 void SampleSafety(const DistanceField& map, const std::vector<UniformBspline>& trajectories,
-                  int samples_per_interval, double* min_clearance, double* min_separation) {
+                  int samples_per_interval, double* min_clearance, double* min_separation,
+                  double* peak_speed, double* peak_acceleration) {
   CANOPY_REQUIRE(!trajectories.empty() && samples_per_interval >= 1,
                  "need trajectories and samples_per_interval >= 1");
   const UniformBspline& first = trajectories.front();
   const int num_samples = (first.num_control_points() - 3) * samples_per_interval + 1;
   double clearance = std::numeric_limits<double>::infinity();
   double separation = std::numeric_limits<double>::infinity();
+  double speed = 0.0;
+  double acceleration = 0.0;
+  const bool peaks = peak_speed != nullptr || peak_acceleration != nullptr;
   std::vector<Eigen::Vector3d> p(trajectories.size());
   for (int k = 0; k < num_samples; ++k) {
     const double t = first.duration() * k / std::max(1, num_samples - 1);
     for (size_t i = 0; i < trajectories.size(); ++i) {
       p[i] = trajectories[i].Position(t);
       clearance = std::min(clearance, map.Distance(p[i]));
+      if (peaks) {
+        speed = std::max(speed, trajectories[i].Velocity(t).norm());
+        acceleration = std::max(acceleration, trajectories[i].Acceleration(t).norm());
+      }
     }
     for (size_t a = 0; a < p.size(); ++a) {
       for (size_t b = a + 1; b < p.size(); ++b)
@@ -263,6 +253,8 @@ void SampleSafety(const DistanceField& map, const std::vector<UniformBspline>& t
   }
   if (min_clearance != nullptr) *min_clearance = clearance;
   if (min_separation != nullptr) *min_separation = separation;
+  if (peak_speed != nullptr) *peak_speed = speed;
+  if (peak_acceleration != nullptr) *peak_acceleration = acceleration;
 }
 
 OptimizerResult OptimizeFormation(const FormationCostProblem& problem,
@@ -430,9 +422,7 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
     plan.trajectories.clear();
     for (int i = 0; i < num_agents; ++i) plan.trajectories.emplace_back(q[i], dt);
     SampleSafety(map, plan.trajectories, params.safety_samples_per_interval, &plan.min_clearance,
-                 &plan.min_separation);
-    SamplePeaks(plan.trajectories, params.safety_samples_per_interval, &plan.peak_speed,
-                &plan.peak_acceleration);
+                 &plan.min_separation, &plan.peak_speed, &plan.peak_acceleration);
     const bool clear_ok = plan.min_clearance >= required_clearance;
     const bool separation_ok = plan.min_separation >= params.min_separation;
     const bool dynamics_ok = DynamicsOk(plan, params);

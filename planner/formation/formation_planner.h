@@ -128,12 +128,11 @@ ControlPoints ControlPointsOf(const std::vector<UniformBspline>& trajectories);
 std::vector<UniformBspline> BrakingTrajectories(const std::vector<AgentStartState>& starts,
                                                 const FormationPlannerParams& params);
 
-/// Largest speed and acceleration norm over samples_per_interval samples per knot interval.
-void SamplePeaks(const std::vector<UniformBspline>& trajectories, int samples_per_interval,
-                 double* peak_speed, double* peak_acceleration);
-
-/// Smallest obstacle distance and agent-agent distance over samples of the trajectories.
+/// Smallest obstacle distance and agent-agent distance over samples of the trajectories (same
+/// point count and dt), samples_per_interval per knot interval; optionally also the largest
+/// speed and acceleration norm of any agent at those samples.
 void SampleSafety(const DistanceField& map, const std::vector<UniformBspline>& trajectories,
-                  int samples_per_interval, double* min_clearance, double* min_separation);
+                  int samples_per_interval, double* min_clearance, double* min_separation,
+                  double* peak_speed = nullptr, double* peak_acceleration = nullptr);
 
 }  // namespace canopy::planner::formation

@@ -218,7 +218,6 @@ void OccupancyGrid::InsertRays(const Eigen::Vector3d& origin_W,
   const double eps = 1e-6 * res;
   const Eigen::Vector3d lo = WindowMin().array() + eps;
   const Eigen::Vector3d hi = WindowMax().array() - eps;
-  const Eigen::Vector3i& n = params_.size_cells;
   for (const Eigen::Vector3d& p : points_W) {
     if (!p.allFinite()) continue;
     Eigen::Vector3d d = p - origin_W;
@@ -252,14 +251,7 @@ void OccupancyGrid::InsertRays(const Eigen::Vector3d& origin_W,
     // Storage index of a window cell, -1 outside (the clipped segment stays inside up to
     // rounding; the thickness extension may leave it).
     auto storage = [&](const Eigen::Vector3i& cell) {
-      int st[3];
-      for (int i = 0; i < 3; ++i) {
-        const int off = cell[i] - origin_[i];
-        if (static_cast<unsigned>(off) >= static_cast<unsigned>(n[i])) return -1;
-        st[i] = off + base_[i];
-        if (st[i] >= n[i]) st[i] -= n[i];
-      }
-      return st[0] + n[0] * (st[1] + n[1] * st[2]);
+      return InWindow(cell) ? StorageIndex(cell) : -1;
     };
     TraverseCells(start, end, res, [&](const Eigen::Vector3i& cell) {
       const int idx = storage(cell);

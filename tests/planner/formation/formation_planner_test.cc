@@ -80,6 +80,25 @@ TEST(OptimizeFormation, MovesATrajectoryOutOfAnObstacle) {
   EXPECT_GT(min_clearance(q), 0.3);
 }
 
+// Two straight splines at 1.5 m/s along x, 1 m apart in y, passing 0.5 m from a trunk's surface:
+// clearance, separation, peak speed and acceleration are known exactly.
+TEST(SampleSafety, ClearanceSeparationAndPeaksOfStraightFlights) {
+  const WorldDistanceField map(OneTree({5.0, 2.0}, 0.5), {-10, -10, 0}, {10, 10, 3}, 100.0);
+  constexpr double kDt = 0.2;
+  std::vector<UniformBspline> t;
+  for (double y : {0.0, 1.0}) {
+    Eigen::Matrix3Xd q(3, 40);
+    for (int j = 0; j < 40; ++j) q.col(j) = Eigen::Vector3d(1.5 * kDt * j, y, 1.0);
+    t.emplace_back(q, kDt);
+  }
+  double clearance = 0.0, separation = 0.0, speed = 0.0, acceleration = 1.0;
+  SampleSafety(map, t, 4, &clearance, &separation, &speed, &acceleration);
+  EXPECT_NEAR(clearance, 0.5, 1e-3);  // agent 1 at y = 1 abreast of the trunk (samples 7.5 cm apart)
+  EXPECT_NEAR(separation, 1.0, 1e-9);
+  EXPECT_NEAR(speed, 1.5, 1e-9);
+  EXPECT_NEAR(acceleration, 0.0, 1e-9);
+}
+
 TEST(PlanFormation, FreeSpaceReachesTheGoalInFormation) {
   const world_gen::WorldDescription empty;
   const WorldDistanceField map(empty, {-10, -10, 0}, {10, 10, 3});
