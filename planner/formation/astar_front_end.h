@@ -33,7 +33,7 @@ namespace canopy::planner::formation {
 /// encountering narrow corridors, the formation will shrink and temporarily break").
 struct FrontEndParams {
   double resolution = 0.2;           ///< Grid cell edge, m, > 0.
-  double shrink_scale = 0.4;         ///< Formation scale at interior turning points, (0, 1].
+  double shrink_scale = 0.4;         ///< Smallest formation scale at a waypoint, (0, 1].
   double safety_margin = 0.45;       ///< Added to the formation radius for the centre path's
                                      ///< preferred clearance, m, >= 0.
   double boundary_margin = 0.4;      ///< Known map = map box shrunk by this in xy, m, >= 0;

@@ -152,19 +152,6 @@ MinAccelPolynomial SolveMinAccelPolynomial(const Eigen::Matrix3Xd& waypoints,
   return MinAccelPolynomial::FromWaypointDerivatives(durations, waypoints, vel, acc);
 }
 
-std::vector<double> AllocateSegmentTimes(const Eigen::Matrix3Xd& waypoints, double speed,
-                                         double a_max, double min_duration) {
-  CANOPY_REQUIRE(
-      speed > 0.0 && a_max > 0.0 && min_duration > 0.0,
-      "speed = " << speed << ", a_max = " << a_max << ", min_duration = " << min_duration);
-  std::vector<double> out;
-  for (Eigen::Index i = 0; i + 1 < waypoints.cols(); ++i) {
-    const double len = (waypoints.col(i + 1) - waypoints.col(i)).norm();
-    out.push_back(std::max({len / speed, 2.0 * std::sqrt(len / a_max), min_duration}));
-  }
-  return out;
-}
-
 std::vector<double> AllocateProfileTimes(const std::vector<double>& lengths, double start_speed,
                                          double speed, double accel, double min_duration) {
   CANOPY_REQUIRE(speed > 0.0 && accel > 0.0 && min_duration > 0.0,

@@ -51,11 +51,6 @@ MinAccelPolynomial SolveMinAccelPolynomial(const Eigen::Matrix3Xd& waypoints,
                                            const Eigen::Vector3d& v0_W,
                                            const Eigen::Vector3d& a0_W);
 
-/// Segment durations from the speed and acceleration limits: each segment of length L gets
-/// max(L / speed, 2 sqrt(L / a_max), min_duration); speed, a_max, min_duration > 0.
-std::vector<double> AllocateSegmentTimes(const Eigen::Matrix3Xd& waypoints, double speed,
-                                         double a_max, double min_duration);
-
 /// Segment durations along a path of consecutive segment lengths (m, >= 0) flown with one
 /// trapezoidal speed profile: from start_speed (clamped to [0, speed]) up to `speed` at
 /// acceleration `accel`, cruising, and down to rest at the end with the same deceleration (a

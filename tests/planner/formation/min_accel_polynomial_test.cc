@@ -18,10 +18,17 @@ Eigen::Matrix3Xd Waypoints() {
   return w;
 }
 
+// The planner's time allocation over the waypoints: one profile at 1.8 m/s, 1.5 m/s^2.
+std::vector<double> Durations(const Eigen::Matrix3Xd& w, double start_speed) {
+  std::vector<double> lengths;
+  for (Eigen::Index k = 0; k + 1 < w.cols(); ++k) lengths.push_back((w.col(k + 1) - w.col(k)).norm());
+  return AllocateProfileTimes(lengths, start_speed, 1.8, 1.5, 0.05);
+}
+
 TEST(MinAccelPolynomial, PassesWaypointsWithContinuousDerivativesAndEndState) {
   const Eigen::Matrix3Xd w = Waypoints();
-  const std::vector<double> durations = AllocateSegmentTimes(w, 1.8, 3.0, 0.3);
   const Eigen::Vector3d v0(1.0, 0.5, 0), a0(0.5, 0, 0.1);
+  const std::vector<double> durations = Durations(w, v0.norm());
   const MinAccelPolynomial p = SolveMinAccelPolynomial(w, durations, v0, a0);
   double t = 0.0;
   for (int k = 0; k <= p.num_segments(); ++k) {
@@ -42,7 +49,7 @@ TEST(MinAccelPolynomial, PassesWaypointsWithContinuousDerivativesAndEndState) {
 
 TEST(MinAccelPolynomial, LowerCostThanPerturbedFeasibleSolutions) {
   const Eigen::Matrix3Xd w = Waypoints();
-  const std::vector<double> durations = AllocateSegmentTimes(w, 1.8, 3.0, 0.3);
+  const std::vector<double> durations = Durations(w, 0.0);
   const MinAccelPolynomial best =
       SolveMinAccelPolynomial(w, durations, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   canopy::Rng rng(9);
@@ -72,7 +79,7 @@ TEST(MinAccelPolynomial, BsplineFitStaysWithinTwoCentimetres) {
   const Eigen::Matrix3Xd w = Waypoints();
   const Eigen::Vector3d v0(1.2, -0.4, 0), a0(0.3, 0.2, 0);
   const MinAccelPolynomial p =
-      SolveMinAccelPolynomial(w, AllocateSegmentTimes(w, 1.8, 3.0, 0.3), v0, a0);
+      SolveMinAccelPolynomial(w, Durations(w, v0.norm()), v0, a0);
   const UniformBspline b = FitUniformBspline(p, 0.3, w.col(0), v0, a0);
   EXPECT_LE(b.dt(), 0.3 + 1e-12);
   EXPECT_NEAR(b.duration(), p.duration(), 1e-9);
@@ -87,15 +94,11 @@ TEST(MinAccelPolynomial, BsplineFitStaysWithinTwoCentimetres) {
   EXPECT_LT((b.Acceleration(0) - a0).norm(), 1e-12);
 }
 
-TEST(MinAccelPolynomial, TimeAllocationAndValidation) {
+TEST(MinAccelPolynomial, RejectsDurationsThatDoNotMatchTheWaypoints) {
   Eigen::Matrix3Xd w(3, 3);
   w << 0, 3.6, 3.61, 0, 0, 0, 0, 0, 0;
-  const std::vector<double> d = AllocateSegmentTimes(w, 1.8, 2.0, 0.3);
-  EXPECT_NEAR(d[0], std::max(2.0, 2.0 * std::sqrt(3.6 / 2.0)), 1e-12);
-  EXPECT_NEAR(d[1], 0.3, 1e-12);
   EXPECT_THROW(SolveMinAccelPolynomial(w, {1.0}, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()),
                std::invalid_argument);
-  EXPECT_THROW(AllocateSegmentTimes(w, 0.0, 1.0, 0.1), std::invalid_argument);
 }
 
 }  // namespace
