@@ -47,9 +47,13 @@ double MeanSize(const std::vector<std::vector<std::uint8_t>>& messages) {
 }
 
 // Receiving one message: parse, resample (GMM) and raycast into the grid.
-void RunInsert(benchmark::State& state, const std::vector<std::vector<std::uint8_t>>& messages) {
+// `hit_thickness`: OccupancyGridParams::hit_thickness (the scenarios fly with 0.25 m).
+void RunInsert(benchmark::State& state, const std::vector<std::vector<std::uint8_t>>& messages,
+               double hit_thickness = 0.0) {
   const Prepared& data = Data();
-  MapBuilder builder(MapBuilderParams{}, data.flight.center_W);
+  MapBuilderParams params;
+  params.grid.hit_thickness = hit_thickness;
+  MapBuilder builder(params, data.flight.center_W);
   std::size_t i = 0;
   double total_ms = 0.0;
   for (auto _ : state) {
@@ -66,6 +70,11 @@ void BM_OccupancyInsert_GmmMessage(benchmark::State& state) {
   RunInsert(state, Data().gmm_messages);
 }
 BENCHMARK(BM_OccupancyInsert_GmmMessage)->Unit(benchmark::kMillisecond);
+
+void BM_OccupancyInsert_GmmMessage_Thickness(benchmark::State& state) {
+  RunInsert(state, Data().gmm_messages, 0.25);
+}
+BENCHMARK(BM_OccupancyInsert_GmmMessage_Thickness)->Unit(benchmark::kMillisecond);
 
 void BM_OccupancyInsert_RawMessage(benchmark::State& state) {
   RunInsert(state, Data().raw_messages);

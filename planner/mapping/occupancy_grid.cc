@@ -218,6 +218,7 @@ void OccupancyGrid::InsertRays(const Eigen::Vector3d& origin_W,
   const double eps = 1e-6 * res;
   const Eigen::Vector3d lo = WindowMin().array() + eps;
   const Eigen::Vector3d hi = WindowMax().array() - eps;
+  const Eigen::Vector3i& n = params_.size_cells;
   for (const Eigen::Vector3d& p : points_W) {
     if (!p.allFinite()) continue;
     Eigen::Vector3d d = p - origin_W;
@@ -249,9 +250,17 @@ void OccupancyGrid::InsertRays(const Eigen::Vector3d& origin_W,
     const Eigen::Vector3d end = origin_W + t1 * d;
     const Eigen::Vector3i end_cell = CellIndex(end);
     // Storage index of a window cell, -1 outside (the clipped segment stays inside up to
-    // rounding; the thickness extension may leave it).
+    // rounding; the thickness extension may leave it). One pass that checks and indexes:
+    // InWindow + StorageIndex here made an insert 50 % slower (mapping benchmark).
     auto storage = [&](const Eigen::Vector3i& cell) {
-      return InWindow(cell) ? StorageIndex(cell) : -1;
+      int st[3];
+      for (int i = 0; i < 3; ++i) {
+        const int off = cell[i] - origin_[i];
+        if (static_cast<unsigned>(off) >= static_cast<unsigned>(n[i])) return -1;
+        st[i] = off + base_[i];
+        if (st[i] >= n[i]) st[i] -= n[i];
+      }
+      return st[0] + n[0] * (st[1] + n[1] * st[2]);
     };
     TraverseCells(start, end, res, [&](const Eigen::Vector3i& cell) {
       const int idx = storage(cell);
