@@ -206,6 +206,7 @@ void VisitFields(V& v, planner::mapping::OccupancyGridParams& p) {
   v.Field("p_occupied", p.p_occupied, kUnit);
   v.Field("max_range", p.max_range, kPositive);
   v.Field("hit_thickness", p.hit_thickness, Range{0.0, 2.0});
+  v.Field("miss_skip_distance", p.miss_skip_distance, Range{0.0, 1.0});
 }
 
 template <class V>
@@ -226,6 +227,14 @@ void VisitFields(V& v, planner::formation::FrontEndParams& p) {
   v.Field("safety_margin", p.safety_margin, kNonNegative);
   v.Field("max_expansions", p.max_expansions, Range{1, 1e8});
   v.Field("max_path_length", p.max_path_length, kPositive);
+  v.Field("agent_clearance", p.agent_clearance, kPositive);
+  v.Field("narrow_cost", p.narrow_cost, kNonNegative);
+  v.Field("slot_clearance", p.slot_clearance, kNonNegative);
+  v.Field("column_spacing", p.column_spacing, kPositive);
+  v.Field("waypoint_spacing", p.waypoint_spacing, kPositive);
+  v.Field("squeeze_window", p.squeeze_window, kNonNegative);
+  v.Field("prior_discount", p.prior_discount, Range{0.0, 0.99});
+  v.Field("prior_radius", p.prior_radius, kNonNegative);
 }
 
 template <class V>
@@ -248,6 +257,7 @@ void VisitMapping(V& v, MappingSpec& spec, planner::mapping::MapBuilderParams& p
   }
   v.Field("share_rate_hz", spec.share_rate_hz, Range{0.01, 1000});
   v.Field("voxel_size", p.voxel_size, Range{0.005, 2.0});
+  v.Field("own_frames_raw", p.own_frames_raw);
   v.Section("em", p.em);
   v.Section("grid", p.grid);
   v.Field("esdf_max_distance", p.esdf.max_distance, kPositive);
@@ -289,12 +299,19 @@ void VisitFields(V& v, PlannerSection& s) {
   v.Field("lead_time", a.lead_time, kPositive);
   v.Field("goal_reached_distance", a.goal_reached_distance, kPositive);
   v.Field("brake_clearance", a.brake_clearance, kNonNegative);
+  v.Field("swarm_filter_radius", a.swarm_filter_radius, kNonNegative);
+  v.Field("stop_clearance", a.stop_clearance, kNonNegative);
+  v.Field("stop_horizon", a.stop_horizon, kPositive);
   v.Field("dt", p.dt, Range{0.02, 5.0});
   v.Field("max_velocity", p.max_velocity, kPositive);
   v.Field("max_acceleration", p.max_acceleration, kPositive);
   v.Field("cruise_speed", p.cruise_speed, kPositive);
   v.Field("safety_distance", p.safety_distance, kPositive);
   v.Field("reciprocal_distance", p.reciprocal_distance, kPositive);
+  v.Field("min_clearance", p.min_clearance, kNonNegative);
+  v.Field("min_separation", p.min_separation, kNonNegative);
+  v.Field("fallback_inflation", p.fallback_inflation, kPositive);
+  v.Field("column_formation_weight", p.column_formation_weight, kUnit);
   v.Field("perturbation_stddev", p.perturbation_stddev, kNonNegative);
   v.Field("max_retries", p.max_retries, Range{0, 100});
   v.Field("max_evaluations", p.lbfgs.max_evaluations, Range{1, 1e7});
@@ -378,13 +395,31 @@ planner::AutopilotParams DefaultAutopilotParams() {
   // The 0.98 kg airframe's collision disc is 0.3 m in radius: a sampled trajectory is safe
   // only with that plus a margin for map error (GMM resampling, 0.1 m cells) to spare, and the
   // obstacle cost starts well before it.
-  p.planner.min_clearance = 0.42;
+  // The default forest's widest crossing has 0.5-0.6 m of clearance for most seeds
+  // (docs/results.md): the centre path needs only 0.4 m (a 0.3 m disc with 0.1 m to spare; the
+  // soft narrow cost still prefers wide gaps), and a sampled trajectory is safe at 0.36 m.
+  p.planner.min_clearance = 0.36;
+  p.planner.front_end.agent_clearance = 0.4;
+  p.planner.fallback_inflation = 0.35;
+  // Waypoints 3 m apart: 1 m placements made every replan demand a new squeeze 1 m ahead,
+  // and the formation crawled (0.8 m/s; 3 m: 1.1 m/s, docs/results.md).
+  p.planner.front_end.waypoint_spacing = 3.0;
   p.planner.safety_distance = 0.8;
   // Two such discs touch at 0.6 m between centres: plans keep 0.75 and the reciprocal cost
   // starts at 1.0.
   p.planner.min_separation = 0.75;
-  // Trunks are at least 0.25 m thick: a hit fills that much unseen space behind it.
-  p.map.grid.hit_thickness = 0.25;
+  // A hit fills 0.5 m of unseen space behind it (trunks are 0.25-1.05 m thick: the far side
+  // of a trunk seen from the front is not free space), and rays do not carve the last 0.2 m
+  // before their end (grazing rays and points resampled behind a surface eroded trunks that
+  // the swarm then hit).
+  p.map.grid.hit_thickness = 0.5;
+  p.map.grid.miss_skip_distance = 0.2;
+  // Depth points on other agents: the 0.3 m airframe plus tracking error, not more (0.6 m
+  // dropped trunk points next to agents passing them).
+  p.swarm_filter_radius = 0.4;
+  // The velocity-direction term at 1.5 (paper's weights unpublished; 0.5 let the cameras turn
+  // away from where the agents fly, and they hit trunks nobody had seen).
+  p.yaw.weights.velocity = 1.5;
   p.planner.reciprocal_distance = 1.0;
   p.yaw_plan_points = 3;
   p.yaw_plan_spacing = 0.7;

@@ -255,6 +255,11 @@ void Simulation::PerceptionStep() {
     std::vector<std::uint8_t> bytes =
         u->autopilot->OnDepthFrame(t, frame.origin_W, frame.points_W);
     metrics_.gmm_fit.Add(u->autopilot->last_map_ms());
+    std::vector<std::uint8_t> stop = u->autopilot->CheckFlownPlan(t);
+    if (!stop.empty()) {
+      LogEvent("stop", u->index, -1, fmt::format("tick={}", tick_));
+      network_->Broadcast(u->index, vehicles::Channel::kConsensus, t, std::move(stop), positions);
+    }
     if (bytes.empty()) continue;
     network_->Broadcast(u->index, vehicles::Channel::kMap, t, std::move(bytes), positions);
   }
@@ -271,7 +276,13 @@ void Simulation::DeliverMessages() {
         metrics_.occupancy_insert.Add(r.autopilot->last_map_ms());
         break;
       case vehicles::Channel::kState: r.autopilot->OnStateMessage(bytes); break;
-      case vehicles::Channel::kConsensus: r.autopilot->OnCandidateMessage(bytes); break;
+      case vehicles::Channel::kConsensus:
+        if (planner::IsStopMessage(bytes)) {
+          r.autopilot->OnStopMessage(bytes);
+        } else {
+          r.autopilot->OnCandidateMessage(bytes);
+        }
+        break;
       case vehicles::Channel::kDpso: break;  // DPSO exchanges run inside PlanYaws
     }
   }

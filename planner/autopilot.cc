@@ -25,6 +25,9 @@ double NowMs() {
 constexpr std::uint8_t kStateMagic[3] = {'C', 'S', 'T'};
 constexpr std::uint8_t kStateVersion = 1;
 constexpr size_t kStateSize = 4 + 4 + 4 + 8 + 9 * 8;
+constexpr double kPriorSampleStep = 0.1;  // s between samples of the prior centre path
+constexpr double kStopSampleStep = 0.05;  // s between samples of the emergency check
+constexpr double kStopSlack = 0.05;       // m an agent already inside stop_clearance may lose
 
 template <class T>
 void Put(std::vector<std::uint8_t>* out, T value) {
@@ -67,6 +70,12 @@ void AutopilotParams::Validate() const {
   if (!(recenter_distance >= 0.0)) {
     throw std::invalid_argument("AutopilotParams: recenter_distance must be >= 0");
   }
+  if (!(stop_clearance >= 0.0)) {
+    throw std::invalid_argument("AutopilotParams: stop_clearance must be >= 0");
+  }
+  if (!(stop_horizon > 0.0)) {
+    throw std::invalid_argument("AutopilotParams: stop_horizon must be > 0");
+  }
   if (!(swarm_filter_radius >= 0.0)) {
     throw std::invalid_argument("AutopilotParams: swarm_filter_radius must be >= 0");
   }
@@ -108,6 +117,39 @@ std::optional<StateMessage> ParseStateMessage(std::span<const std::uint8_t> byte
   if (!std::isfinite(m.t) || !m.p_W.allFinite() || !m.v_W.allFinite() || !m.a_W.allFinite()) {
     return std::nullopt;
   }
+  return m;
+}
+
+// Stop message layout: magic "CES" + version, sender u32, tick u32, t f64.
+constexpr std::uint8_t kStopMagic[3] = {'C', 'E', 'S'};
+constexpr std::uint8_t kStopVersion = 1;
+constexpr size_t kStopSize = 4 + 4 + 4 + 8;
+
+std::vector<std::uint8_t> SerializeStopMessage(std::uint32_t sender, std::uint32_t tick, double t) {
+  std::vector<std::uint8_t> out;
+  out.reserve(kStopSize);
+  out.insert(out.end(), kStopMagic, kStopMagic + 3);
+  out.push_back(kStopVersion);
+  Put(&out, sender);
+  Put(&out, tick);
+  Put(&out, t);
+  return out;
+}
+
+bool IsStopMessage(std::span<const std::uint8_t> bytes) {
+  return bytes.size() >= 3 && std::memcmp(bytes.data(), kStopMagic, 3) == 0;
+}
+
+std::optional<StopMessage> ParseStopMessage(std::span<const std::uint8_t> bytes) {
+  if (bytes.size() != kStopSize || !IsStopMessage(bytes) || bytes[3] != kStopVersion) {
+    return std::nullopt;
+  }
+  size_t off = 4;
+  StopMessage m;
+  m.sender = Get<std::uint32_t>(bytes, &off);
+  m.tick = Get<std::uint32_t>(bytes, &off);
+  m.t = Get<double>(bytes, &off);
+  if (!std::isfinite(m.t)) return std::nullopt;
   return m;
 }
 
@@ -173,6 +215,71 @@ const SwarmPlan* PlanAtImpl(const std::optional<SwarmPlan>& active,
   return active ? &*active : nullptr;
 }
 }  // namespace
+
+double Autopilot::GridClearance(const Eigen::Vector3d& p, double cap) const {
+  const mapping::OccupancyGrid& grid = map_.grid();
+  const double res = grid.resolution();
+  const int reach = static_cast<int>(std::ceil(cap / res));
+  const Eigen::Vector3i c = grid.CellIndex(p);
+  double best2 = cap * cap;
+  for (int dz = -reach; dz <= reach; ++dz) {
+    for (int dy = -reach; dy <= reach; ++dy) {
+      for (int dx = -reach; dx <= reach; ++dx) {
+        const Eigen::Vector3i cell = c + Eigen::Vector3i(dx, dy, dz);
+        if (!grid.InWindow(cell) || !grid.CellOccupied(cell)) continue;
+        best2 = std::min(best2, (grid.CellCenter(cell) - p).squaredNorm());
+      }
+    }
+  }
+  return std::sqrt(best2);
+}
+
+std::vector<std::uint8_t> Autopilot::CheckFlownPlan(double t) {
+  if (params_.stop_clearance <= 0.0 || braking_ || goal_reached_) return {};
+  const SwarmPlan* plan = PlanAtImpl(active_, pending_, t);
+  if (!plan) return {};
+  const double cap = params_.stop_clearance;
+  for (int j = 0; j < num_agents(); ++j) {
+    // An agent that is already that close (leaving a trunk it braked next to) only may not
+    // get closer.
+    const double now = GridClearance(AgentReference(j, t).p_W, cap);
+    const double limit = std::min(cap, now - kStopSlack);
+    for (double tau = kStopSampleStep; tau <= params_.stop_horizon + 1e-9;
+         tau += kStopSampleStep) {
+      if (GridClearance(AgentReference(j, t + tau).p_W, cap) < limit) {
+        EmergencyStop(t);
+        return SerializeStopMessage(static_cast<std::uint32_t>(id_), tick_, t);
+      }
+    }
+  }
+  return {};
+}
+
+void Autopilot::OnStopMessage(std::span<const std::uint8_t> bytes) {
+  const std::optional<StopMessage> m = ParseStopMessage(bytes);
+  if (!m || static_cast<int>(m->sender) == id_ || static_cast<int>(m->sender) >= num_agents()) {
+    return;
+  }
+  if (!braking_) EmergencyStop(m->t);
+}
+
+void Autopilot::EmergencyStop(double t) {
+  std::vector<formation::AgentStartState> starts;
+  for (int j = 0; j < num_agents(); ++j) {
+    const StartState s = PlannedState(j, t);
+    starts.push_back({s.p_W, s.v_W, s.a_W});
+  }
+  SwarmPlan plan;
+  plan.trajectories = formation::BrakingTrajectories(starts, params_.planner);
+  plan.t_start = t;
+  plan.tick = tick_;
+  plan.sender = static_cast<std::uint32_t>(id_);
+  plan.cost = std::numeric_limits<double>::infinity();
+  active_ = std::move(plan);
+  pending_.reset();
+  braking_ = true;
+  stop_time_ = t;
+}
 
 Autopilot::StartState Autopilot::PlannedState(int agent, double t) const {
   const TrackingReference r = AgentReference(agent, t);
@@ -260,6 +367,7 @@ std::vector<std::uint8_t> Autopilot::PlanTick(std::uint32_t tick) {
   request.planner_id = static_cast<std::uint32_t>(id_);
   request.t_start = tick_t_start_;
   request.starts = TickStarts();
+  request.prior_center_path = PriorCenterPath(tick_t_start_);
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
   for (const formation::AgentStartState& s : request.starts) centre += s.p_W;
   centre /= static_cast<double>(num_agents());
@@ -305,6 +413,21 @@ void Autopilot::OnCandidateMessage(std::span<const std::uint8_t> bytes) {
     if (held.sender == c->sender && held.tick == c->tick) return;
   }
   candidates_.push_back(std::move(*c));
+}
+
+std::vector<Eigen::Vector3d> Autopilot::PriorCenterPath(double t) const {
+  std::vector<Eigen::Vector3d> path;
+  const SwarmPlan* plan = PlanAtImpl(active_, pending_, t);
+  if (!plan || plan->trajectories.empty()) return path;
+  const double end = plan->trajectories.front().duration();
+  for (double tau = std::max(0.0, t - plan->t_start);; tau += kPriorSampleStep) {
+    const double at = std::min(tau, end);
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (const formation::UniformBspline& s : plan->trajectories) c += s.Position(at);
+    path.push_back(c / static_cast<double>(plan->trajectories.size()));
+    if (at >= end) break;
+  }
+  return path;
 }
 
 bool Autopilot::ActiveUnsafe(double t) const {
@@ -355,6 +478,12 @@ AdoptResult Autopilot::Adopt(std::uint32_t tick) {
     pool.push_back(c);
   }
   result.num_candidates = static_cast<int>(pool.size());
+  if (stop_time_ >= tick_t_start_ - params_.lead_time) {
+    // An emergency stop came after this tick began: its candidates start from states of the
+    // plan that was stopped. Keep braking; the next tick plans from the braked states.
+    result.braking = true;
+    return result;
+  }
   const std::optional<size_t> best = formation::SelectLowestCost(pool, tick);
   if (best) {
     const formation::FormationCandidate& c = pool[*best];

@@ -2,6 +2,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <optional>
 #include <span>
@@ -52,6 +53,11 @@ struct AutopilotParams {
   double swarm_filter_radius = 0.6;  ///< Depth points within this of another agent's planned
                                      ///< position are dropped before fitting (its body is no
                                      ///< obstacle; J_r keeps the agents apart), m, >= 0.
+  double stop_clearance = 0.3;    ///< Between ticks, at every own depth frame: an occupied cell
+                                  ///< of the own map closer than this to any agent's flown
+                                  ///< trajectory within stop_horizon stops the whole swarm (a
+                                  ///< stop message; the next tick replans), m, >= 0 (0: off).
+  double stop_horizon = 1.0;      ///< See stop_clearance, s, > 0.
   double recenter_distance = 2.0; ///< The map window follows the formation centre once it is
                                   ///< this far from the window centre (xy), m, >= 0; a move
                                   ///< recomputes the whole ESDF, so not every tick.
@@ -113,6 +119,14 @@ class Autopilot {
                                          std::span<const Eigen::Vector3d> points_W);
   /// A received map message; malformed ones are counted and ignored.
   void OnMapMessage(std::span<const std::uint8_t> bytes);
+  /// Emergency check of the plan being flown against the own map as it is now (new trunks
+  /// appear between planning ticks): when an agent's trajectory within stop_horizon of t comes
+  /// closer than stop_clearance to an occupied cell (closer than it already is, for an agent
+  /// that starts that close), every agent brakes to hover from its planned state at t, and the
+  /// stop message to broadcast is returned (empty: nothing found, or already braking).
+  std::vector<std::uint8_t> CheckFlownPlan(double t);
+  /// A received stop message: brake the same way from the sender's stop time.
+  void OnStopMessage(std::span<const std::uint8_t> bytes);
 
   // Planning tick.
   /// Starts tick `tick` at time t_tick; returns the own start-state message to broadcast.
@@ -156,7 +170,13 @@ class Autopilot {
   StartState PlannedState(int agent, double t) const;
   double PlannedYaw(double t) const;
   bool ActiveUnsafe(double t) const;
+  /// Formation centre of the plan flown at t, from t to its end (empty before the first plan).
+  std::vector<Eigen::Vector3d> PriorCenterPath(double t) const;
   void StartBraking();
+  /// Brakes every agent from its planned state at t, at once (drops a pending plan).
+  void EmergencyStop(double t);
+  /// Smallest distance from p to an occupied cell centre of the own grid, capped at `cap`.
+  double GridClearance(const Eigen::Vector3d& p, double cap) const;
   /// Every agent's start state of the current tick: received, else from the plan held.
   std::vector<formation::AgentStartState> TickStarts() const;
   /// The newest yaw plan held (pending, else active; null before the first).
@@ -183,6 +203,7 @@ class Autopilot {
   bool goal_reached_ = false;
   Eigen::Vector3d map_centre_W_ = Eigen::Vector3d::Zero();
   bool braking_ = false;
+  double stop_time_ = -std::numeric_limits<double>::infinity();  ///< Last emergency stop, s.
   double last_map_ms_ = 0.0, last_esdf_ms_ = 0.0, last_plan_ms_ = 0.0;
 };
 
@@ -191,6 +212,17 @@ std::vector<std::uint8_t> SerializeStateMessage(std::uint32_t sender, std::uint3
                                                 double t, const Eigen::Vector3d& p_W,
                                                 const Eigen::Vector3d& v_W,
                                                 const Eigen::Vector3d& a_W);
+/// Emergency stop message (sender, tick, stop time as float64).
+std::vector<std::uint8_t> SerializeStopMessage(std::uint32_t sender, std::uint32_t tick, double t);
+struct StopMessage {
+  std::uint32_t sender = 0, tick = 0;
+  double t = 0.0;
+};
+/// Parses a stop message; std::nullopt for malformed bytes (never reads out of bounds).
+std::optional<StopMessage> ParseStopMessage(std::span<const std::uint8_t> bytes);
+/// True when the bytes carry a stop message's magic (they share the consensus channel).
+bool IsStopMessage(std::span<const std::uint8_t> bytes);
+
 struct StateMessage {
   std::uint32_t sender = 0, tick = 0;
   double t = 0.0;

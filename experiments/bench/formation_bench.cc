@@ -48,7 +48,7 @@ BenchScene MakeScene(const Formation& formation) {
       scene.maps.emplace_back(local, 0.1);
       scene.starts.push_back(states);
     }
-    FormationPlanRequest req{&local, states, g.goal_W, formation, 0, 0.0};
+    FormationPlanRequest req{&local, states, g.goal_W, formation, 0, 0.0, {}};
     const FormationPlan plan = PlanFormation(req, params, &rng);
     if (plan.trajectories.empty()) break;
     const double t = std::min(1.0, plan.trajectories[0].duration());
@@ -77,7 +77,7 @@ void BM_FormationPlan(benchmark::State& state) {
   int evaluations = 0;
   for (auto _ : state) {
     const size_t i = k++ % scene.maps.size();
-    FormationPlanRequest req{&scene.maps[i], scene.starts[i], scene.goal_W, formation, 0, 0.0};
+    FormationPlanRequest req{&scene.maps[i], scene.starts[i], scene.goal_W, formation, 0, 0.0, {}};
     const auto t0 = std::chrono::steady_clock::now();
     const FormationPlan plan = PlanFormation(req, params, &rng);
     total_ms +=

@@ -1,4 +1,5 @@
-# FOV overlap on the line formation (Fig. 4a): velocity-direction yaw.
+# FOV overlap on the line formation (Fig. 4a): velocity-direction yaw. Its DPSO counterpart
+# (Fig. 4b) is table2_line, the same line formation with the full system.
 name: overlap_velocity_yaw
 world: {generator: forest}
 formation: {shape: line}

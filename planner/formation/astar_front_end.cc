@@ -78,7 +78,38 @@ class SearchGrid {
   // 1 + narrow_cost at zero clearance.
   double StepFactor(int ix, int iy) {
     const double deficit = std::clamp((preferred_ - CellClearance(ix, iy)) / preferred_, 0.0, 1.0);
-    return 1.0 + params_.narrow_cost * deficit;
+    const double factor = 1.0 + params_.narrow_cost * deficit;
+    if (!near_prior_.empty() && near_prior_[static_cast<size_t>(iy) * nx_ + ix]) {
+      return factor * (1.0 - params_.prior_discount);
+    }
+    return factor;
+  }
+  // Marks the cells within prior_radius of the polyline `path` (xy).
+  void MarkPrior(const std::vector<Eigen::Vector3d>& path) {
+    if (path.empty() || params_.prior_discount <= 0.0) return;
+    near_prior_.assign(static_cast<size_t>(nx_) * ny_, 0);
+    const int reach = static_cast<int>(std::ceil(params_.prior_radius / params_.resolution));
+    const double r2 = params_.prior_radius * params_.prior_radius;
+    auto mark = [&](const Eigen::Vector2d& p) {
+      const Eigen::Vector2i c = CellOf(p);
+      for (int dy = -reach; dy <= reach; ++dy) {
+        for (int dx = -reach; dx <= reach; ++dx) {
+          const int ix = c.x() + dx;
+          const int iy = c.y() + dy;
+          if (ix < 0 || iy < 0 || ix >= nx_ || iy >= ny_) continue;
+          if ((Center(ix, iy) - p).squaredNorm() <= r2) {
+            near_prior_[static_cast<size_t>(iy) * nx_ + ix] = 1;
+          }
+        }
+      }
+    };
+    mark(path.front().head<2>());
+    for (size_t k = 1; k < path.size(); ++k) {
+      const Eigen::Vector2d a = path[k - 1].head<2>();
+      const Eigen::Vector2d b = path[k].head<2>();
+      const int steps = static_cast<int>(std::ceil((b - a).norm() / (0.5 * params_.resolution)));
+      for (int i = 1; i <= steps; ++i) mark(a + (b - a) * (static_cast<double>(i) / steps));
+    }
   }
   double PointClearance(const Eigen::Vector2d& xy) const { return map_.Distance(Point3(xy)); }
   // Free segment at clearance `threshold` (>= the hard inflation).
@@ -107,6 +138,7 @@ class SearchGrid {
   int nx_ = 1;
   int ny_ = 1;
   std::vector<float> clearance_;
+  std::vector<char> near_prior_;  // empty: no prior path
 };
 
 struct OpenNode {
@@ -136,6 +168,8 @@ void FrontEndParams::Validate() const {
   RequireParam(column_spacing > 0.0, "column_spacing", column_spacing);
   RequireParam(slot_separation >= 0.0, "slot_separation", slot_separation);
   RequireParam(squeeze_window >= 0.0, "squeeze_window", squeeze_window);
+  RequireParam(prior_discount >= 0.0 && prior_discount < 1.0, "prior_discount", prior_discount);
+  RequireParam(prior_radius >= 0.0, "prior_radius", prior_radius);
 }
 
 const char* ToString(FrontEndStatus status) {
@@ -162,13 +196,15 @@ double PreferredClearance(const Formation& formation, const FrontEndParams& para
 
 void FindCenterPath(const DistanceField& map, const Eigen::Vector3d& start_W,
                     const Eigen::Vector3d& goal_W, double inflation, double preferred_inflation,
-                    const FrontEndParams& params, FrontEndResult* result) {
+                    const FrontEndParams& params, FrontEndResult* result,
+                    const std::vector<Eigen::Vector3d>* prior_path) {
   params.Validate();
   CANOPY_REQUIRE(result != nullptr, "result is null");
   CANOPY_REQUIRE(start_W.allFinite() && goal_W.allFinite(), "start or goal not finite");
   *result = FrontEndResult{};
   result->inflation = inflation;
   SearchGrid grid(map, start_W, goal_W, inflation, preferred_inflation, params);
+  if (prior_path != nullptr) grid.MarkPrior(*prior_path);
   const Eigen::Vector2d start_xy = start_W.head<2>();
   const Eigen::Vector2d goal_xy = goal_W.head<2>();
   if (!grid.InKnown(start_xy)) {

@@ -61,6 +61,11 @@ struct FrontEndParams {
                                      ///< shrink_scale), m, >= 0.
   double squeeze_window = 1.5;       ///< Arc length before and after a waypoint whose smallest
                                      ///< centre clearance sets its scale and squeeze, m, >= 0.
+  double prior_discount = 0.3;       ///< Commitment: a step within prior_radius of the prior
+                                     ///< centre path (the plan being flown) costs this fraction
+                                     ///< less, so a replan keeps its gap unless another is
+                                     ///< clearly better, [0, 1).
+  double prior_radius = 0.6;         ///< See prior_discount, m, >= 0.
   void Validate() const;             ///< Throws std::invalid_argument naming the bad field.
 };
 
@@ -103,9 +108,12 @@ double PreferredClearance(const Formation& formation, const FrontEndParams& para
 /// cell pays narrow_cost; line-of-sight shortcuts never run narrower than the stretch of path
 /// they replace (nor than preferred_inflation). `result` gets status, reached_goal,
 /// num_expansions, inflation, center_path, turning_points.
+/// `prior_path` (may be null or empty): the centre path of the plan being flown; steps near it
+/// are discounted by prior_discount (see FrontEndParams).
 void FindCenterPath(const DistanceField& map, const Eigen::Vector3d& start_W,
                     const Eigen::Vector3d& goal_W, double inflation, double preferred_inflation,
-                    const FrontEndParams& params, FrontEndResult* result);
+                    const FrontEndParams& params, FrontEndResult* result,
+                    const std::vector<Eigen::Vector3d>* prior_path = nullptr);
 
 /// Formation placement on an existing centre path (result->turning_points, which a caller may
 /// have perturbed): fills the waypoint fields and agent_paths as PlanFrontEnd does.

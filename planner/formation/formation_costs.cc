@@ -59,12 +59,22 @@ void FormationCostWeights::Validate() const {
   }
 }
 
+namespace {
+void CheckPointWeights(std::span<const double> w, int n, const char* who) {
+  if (w.empty()) return;
+  CANOPY_REQUIRE(static_cast<int>(w.size()) == n,
+                 who << ": " << w.size() << " point weights for " << n << " control points");
+  for (double x : w) CANOPY_REQUIRE(std::isfinite(x) && x >= 0.0, who << ": point weight " << x);
+}
+}  // namespace
+
 // Eq. (7), Peng et al.
 double FormationCost(const Formation& formation, const ControlPoints& q, double scale,
-                     ControlPoints* gradient) {
+                     ControlPoints* gradient, std::span<const double> point_weights) {
   const int n = CheckShapes(q, gradient, "FormationCost");
   CANOPY_REQUIRE(static_cast<int>(q.size()) == formation.num_agents(),
                  "q has " << q.size() << " agents, formation " << formation.num_agents());
+  CheckPointWeights(point_weights, n, "FormationCost");
   const int a0 = formation.agent0;
   const int a1 = formation.agent1;
   double cost = 0.0;
@@ -75,10 +85,12 @@ double FormationCost(const Formation& formation, const ControlPoints& q, double 
       Eigen::Matrix<double, 6, 1> base;
       base << q[a0].col(j), q[a1].col(j);
       const Eigen::Vector3d r = q[i].col(j) - (map.coefficients * base + map.offset);
-      cost += r.squaredNorm();
+      const double w = point_weights.empty() ? 1.0 : point_weights[static_cast<size_t>(j)];
+      cost += w * r.squaredNorm();
       if (gradient != nullptr) {
-        (*gradient)[i].col(j) += scale * 2.0 * r;
-        const Eigen::Matrix<double, 6, 1> g_base = -2.0 * scale * map.coefficients.transpose() * r;
+        (*gradient)[i].col(j) += scale * w * 2.0 * r;
+        const Eigen::Matrix<double, 6, 1> g_base =
+            -2.0 * scale * w * map.coefficients.transpose() * r;
         (*gradient)[a0].col(j) += g_base.head<3>();
         (*gradient)[a1].col(j) += g_base.tail<3>();
       }
@@ -89,10 +101,11 @@ double FormationCost(const Formation& formation, const ControlPoints& q, double 
 
 // Eq. (8), Peng et al.
 double BaselineCost(const Formation& formation, const ControlPoints& q, double scale,
-                    ControlPoints* gradient) {
+                    ControlPoints* gradient, std::span<const double> point_weights) {
   const int n = CheckShapes(q, gradient, "BaselineCost");
   CANOPY_REQUIRE(static_cast<int>(q.size()) == formation.num_agents(),
                  "q has " << q.size() << " agents, formation " << formation.num_agents());
+  CheckPointWeights(point_weights, n, "BaselineCost");
   const double d_ref = ReferenceBaseline(formation);
   const int a0 = formation.agent0;
   const int a1 = formation.agent1;
@@ -100,10 +113,11 @@ double BaselineCost(const Formation& formation, const ControlPoints& q, double s
   for (int j = kFirstFreeControlPoint; j < n; ++j) {
     const Eigen::Vector3d d = q[a0].col(j) - q[a1].col(j);
     const double e = d.squaredNorm() - d_ref * d_ref;
-    cost += e * e;
+    const double w = point_weights.empty() ? 1.0 : point_weights[static_cast<size_t>(j)];
+    cost += w * e * e;
     if (gradient != nullptr) {
-      (*gradient)[a0].col(j) += scale * 4.0 * e * d;
-      (*gradient)[a1].col(j) -= scale * 4.0 * e * d;
+      (*gradient)[a0].col(j) += scale * w * 4.0 * e * d;
+      (*gradient)[a1].col(j) -= scale * w * 4.0 * e * d;
     }
   }
   return cost;
@@ -243,8 +257,10 @@ double EvaluateFormationCost(const FormationCostProblem& problem,
     for (size_t i = 0; i < q.size(); ++i) gradient->at(i).setZero(3, q[i].cols());
   }
   FormationCostBreakdown b;
-  b.formation = FormationCost(problem.formation, q, weights.formation, gradient);
-  b.baseline = BaselineCost(problem.formation, q, weights.baseline, gradient);
+  b.formation = FormationCost(problem.formation, q, weights.formation, gradient,
+                              problem.formation_point_weights);
+  b.baseline = BaselineCost(problem.formation, q, weights.baseline, gradient,
+                            problem.formation_point_weights);
   b.smoothness = SmoothnessCost(q, weights.smoothness, gradient);
   b.feasibility = FeasibilityCost(q, problem.dt, problem.max_velocity, problem.max_acceleration,
                                   weights.feasibility, gradient);

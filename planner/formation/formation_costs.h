@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <span>
 #include <vector>
 
 #include "planner/formation/formation.h"
@@ -20,14 +21,17 @@ inline constexpr int kFirstFreeControlPoint = 3;
 // to it (same shape as q, gradients of the fixed columns included; the optimiser ignores them).
 // Sizes are checked (std::invalid_argument).
 
-/// Eq. (7): J_f = sum_{i not 0,1} sum_{j>=3} || q^i_j - q_hat^i_j ||^2, q_hat affine in
+/// Eq. (7): J_f = sum_{i not 0,1} sum_{j>=3} w_j || q^i_j - q_hat^i_j ||^2, q_hat affine in
 /// (q^0_j, q^1_j) (DesiredPositionCoefficients), so the gradient reaches agents 0 and 1. m^2.
+/// `point_weights` w_j, one per control point (empty: all 1, the paper's term), let the
+/// formation break where the front end squeezed it into a column.
 double FormationCost(const Formation& formation, const ControlPoints& q, double scale,
-                     ControlPoints* gradient);
+                     ControlPoints* gradient, std::span<const double> point_weights = {});
 
-/// Eq. (8): J_b = sum_{j>=3} (|| q^0_j - q^1_j ||^2 - d_ref^2)^2, d_ref = ReferenceBaseline. m^4.
+/// Eq. (8): J_b = sum_{j>=3} w_j (|| q^0_j - q^1_j ||^2 - d_ref^2)^2, d_ref =
+/// ReferenceBaseline, w_j as for FormationCost. m^4.
 double BaselineCost(const Formation& formation, const ControlPoints& q, double scale,
-                    ControlPoints* gradient);
+                    ControlPoints* gradient, std::span<const double> point_weights = {});
 
 /// Eq. (9): elastic band J_s = sum_i sum_{j=3}^{n-2} || 2 q_j - q_{j-1} - q_{j+1} ||^2. m^2.
 double SmoothnessCost(const ControlPoints& q, double scale, ControlPoints* gradient);
@@ -78,6 +82,8 @@ struct FormationCostProblem {
   double reciprocal_distance = 0.9;         ///< D_r of Eq. (13), m.
   int reciprocal_samples_per_interval = 2;  ///< Samples t_k per knot interval for J_r.
   std::vector<Eigen::Vector3d> end_points;  ///< p_hat_end^i from the front end, W, m.
+  /// w_j of J_f and J_b per control point (empty: all 1).
+  std::vector<double> formation_point_weights;
 };
 
 /// Every term's unweighted value and the weighted total of Eq. (6).

@@ -15,7 +15,7 @@ namespace canopy::planner::formation {
 namespace {
 
 // How much closer than its start a formation that starts inside min_clearance may come, m.
-constexpr double kStartClearanceSlack = 0.03;
+constexpr double kStartClearanceSlack = 0.06;
 
 double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -149,6 +149,12 @@ void FormationPlannerParams::Validate() const {
   if (!(dynamic_slack >= 1.0)) fail("dynamic_slack", dynamic_slack);
   if (!(fallback_inflation > 0.0)) fail("fallback_inflation", fallback_inflation);
   if (!(retry_weight_growth > 1.0)) fail("retry_weight_growth", retry_weight_growth);
+  if (!(slow_retry_factor > 0.0 && slow_retry_factor <= 1.0)) {
+    fail("slow_retry_factor", slow_retry_factor);
+  }
+  if (!(column_formation_weight >= 0.0 && column_formation_weight <= 1.0)) {
+    fail("column_formation_weight", column_formation_weight);
+  }
 }
 
 const char* ToString(PlanStatus status) {
@@ -171,6 +177,28 @@ const char* ToString(PlanStatus status) {
       return "unsafe";
   }
   return "unknown";
+}
+
+std::vector<double> SqueezeWeights(const std::vector<double>& squeezes,
+                                   const std::vector<double>& durations, double dt,
+                                   int num_control_points, double column_weight) {
+  CANOPY_REQUIRE(squeezes.size() == durations.size() + 1,
+                 squeezes.size() << " squeezes for " << durations.size() << " pieces");
+  std::vector<double> w(static_cast<size_t>(num_control_points), 1.0);
+  if (column_weight >= 1.0) return w;
+  for (int j = 0; j < num_control_points; ++j) {
+    // Control point j weighs most on the position at knot j - 1.
+    double t = std::max(0.0, (j - 1) * dt);
+    size_t k = 0;
+    while (k < durations.size() && t > durations[k]) t -= durations[k++];
+    double squeeze = squeezes.back();
+    if (k < durations.size()) {
+      const double f = durations[k] > 0.0 ? std::clamp(t / durations[k], 0.0, 1.0) : 1.0;
+      squeeze = (1.0 - f) * squeezes[k] + f * squeezes[k + 1];
+    }
+    w[static_cast<size_t>(j)] = std::max(column_weight, std::clamp(squeeze, 0.0, 1.0));
+  }
+  return w;
 }
 
 FormationCostProblem MakeCostProblem(const DistanceField& map, const Formation& formation,
@@ -318,12 +346,13 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
   const double inflation = params.front_end.agent_clearance;
   FrontEndParams front_end = params.front_end;
   front_end.boundary_margin += FormationRadius(request.formation);
-  FindCenterPath(map, center, request.goal_W, inflation, preferred, front_end, &plan.front_end);
+  FindCenterPath(map, center, request.goal_W, inflation, preferred, front_end, &plan.front_end,
+                 &request.prior_center_path);
   if (plan.front_end.status == FrontEndStatus::kNoPath && params.fallback_inflation < inflation) {
     // A pocket even one agent cannot leave at that clearance: search again with the narrower
     // fallback (the back end keeps the agents off the trunks).
     FindCenterPath(map, center, request.goal_W, params.fallback_inflation, preferred, front_end,
-                   &plan.front_end);
+                   &plan.front_end, &request.prior_center_path);
   }
   if (plan.front_end.status != FrontEndStatus::kOk) {
     plan.status = FromFrontEnd(plan.front_end.status);
@@ -358,50 +387,6 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
   }
   Eigen::Vector3d start_velocity = Eigen::Vector3d::Zero();
   for (const AgentStartState& s : request.starts) start_velocity += s.v_W / num_agents;
-  std::vector<double> durations =
-      AllocateProfileTimes(piece_length, start_velocity.norm(), params.cruise_speed,
-                           0.5 * params.max_acceleration, kMinPieceDuration);
-  double total_duration = 0.0;
-  for (double d : durations) total_duration += d;
-  if (total_duration < params.min_segment_duration) {
-    for (double& d : durations) d *= params.min_segment_duration / total_duration;
-  }
-  // Stretch the segments where any agent's polynomial grossly exceeds the limits (the start
-  // velocity may point away from the path; a squeeze into a column moves agents sideways), each
-  // by its own ratio, so the rest of the flight keeps its speed.
-  std::vector<MinAccelPolynomial> polys;
-  for (int round = 0; round < kMaxTimeScalingRounds; ++round) {
-    polys.clear();
-    std::vector<double> ratios(durations.size(), 0.0);
-    for (int i = 0; i < num_agents; ++i) {
-      const AgentStartState& s = request.starts[i];
-      polys.push_back(SolveMinAccelPolynomial(waypoints[i], durations, s.v_W, s.a_W));
-      AccumulateSegmentLimitRatios(polys.back(), params, &ratios);
-    }
-    bool stretched = false;
-    for (size_t k = 0; k < durations.size(); ++k) {
-      if (ratios[k] > kTimeScalingThreshold) {
-        durations[k] *= std::min(ratios[k], 2.0);
-        stretched = true;
-      }
-    }
-    if (!stretched) break;
-  }
-  ControlPoints q;
-  double dt = params.dt;
-  for (int i = 0; i < num_agents; ++i) {
-    const AgentStartState& s = request.starts[i];
-    const MinAccelPolynomial& poly = polys[i];
-    const UniformBspline fit =
-        FitUniformBspline(poly, params.dt, s.p_W, s.v_W, s.a_W, params.fit_samples_per_interval);
-    dt = fit.dt();
-    q.push_back(fit.control_points());
-  }
-  std::vector<Eigen::Vector3d> end_points;
-  for (int i = 0; i < num_agents; ++i) end_points.push_back(plan.front_end.agent_paths[i].back());
-  const FormationCostProblem problem =
-      MakeCostProblem(map, request.formation, params, dt, std::move(end_points));
-
   // A plan must keep min_clearance, except that a formation that already starts closer than
   // that (after braking next to a trunk) may leave as long as it gets no closer; without this,
   // a swarm stopped within min_clearance could never plan again.
@@ -411,27 +396,89 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
   }
   const double required_clearance =
       std::max(0.0, std::min(params.min_clearance, start_clearance - kStartClearanceSlack));
-  FormationCostWeights weights = params.weights;
-  bool finite = true;
-  for (int attempt = 0; attempt <= params.max_retries; ++attempt) {
-    const OptimizerResult r = OptimizeFormation(problem, weights, params.lbfgs, &q);
-    plan.optimizer_status = r.status;
-    plan.num_evaluations += r.num_evaluations;
-    finite = std::isfinite(r.cost);
-    if (!finite) break;
-    plan.trajectories.clear();
-    for (int i = 0; i < num_agents; ++i) plan.trajectories.emplace_back(q[i], dt);
-    SampleSafety(map, plan.trajectories, params.safety_samples_per_interval, &plan.min_clearance,
-                 &plan.min_separation, &plan.peak_speed, &plan.peak_acceleration);
-    const bool clear_ok = plan.min_clearance >= required_clearance;
-    const bool separation_ok = plan.min_separation >= params.min_separation;
-    const bool dynamics_ok = DynamicsOk(plan, params);
-    if (clear_ok && separation_ok && dynamics_ok) break;
-    if (attempt == params.max_retries) break;
+  std::vector<Eigen::Vector3d> end_points;
+  for (int i = 0; i < num_agents; ++i) end_points.push_back(plan.front_end.agent_paths[i].back());
+
+  // One solve at a cruise speed: time allocation, polynomials, fit, optimisation with retries.
+  // Returns false when the optimiser gave no finite result.
+  ControlPoints q;
+  FormationCostProblem problem;
+  auto solve = [&](double cruise_speed) {
+    std::vector<double> durations =
+        AllocateProfileTimes(piece_length, start_velocity.norm(), cruise_speed,
+                             0.5 * params.max_acceleration, kMinPieceDuration);
+    double total_duration = 0.0;
+    for (double d : durations) total_duration += d;
+    if (total_duration < params.min_segment_duration) {
+      for (double& d : durations) d *= params.min_segment_duration / total_duration;
+    }
+    // Stretch the segments where any agent's polynomial grossly exceeds the limits (the start
+    // velocity may point away from the path; a squeeze into a column moves agents sideways),
+    // each by its own ratio, so the rest of the flight keeps its speed.
+    std::vector<MinAccelPolynomial> polys;
+    for (int round = 0; round < kMaxTimeScalingRounds; ++round) {
+      polys.clear();
+      std::vector<double> ratios(durations.size(), 0.0);
+      for (int i = 0; i < num_agents; ++i) {
+        const AgentStartState& s = request.starts[i];
+        polys.push_back(SolveMinAccelPolynomial(waypoints[i], durations, s.v_W, s.a_W));
+        AccumulateSegmentLimitRatios(polys.back(), params, &ratios);
+      }
+      bool stretched = false;
+      for (size_t k = 0; k < durations.size(); ++k) {
+        if (ratios[k] > kTimeScalingThreshold) {
+          durations[k] *= std::min(ratios[k], 2.0);
+          stretched = true;
+        }
+      }
+      if (!stretched) break;
+    }
+    q.clear();
+    double dt = params.dt;
+    for (int i = 0; i < num_agents; ++i) {
+      const AgentStartState& s = request.starts[i];
+      const UniformBspline fit = FitUniformBspline(polys[i], params.dt, s.p_W, s.v_W, s.a_W,
+                                                   params.fit_samples_per_interval);
+      dt = fit.dt();
+      q.push_back(fit.control_points());
+    }
+    problem = MakeCostProblem(map, request.formation, params, dt, end_points);
+    problem.formation_point_weights =
+        SqueezeWeights(fe.waypoint_squeezes, durations, dt, static_cast<int>(q.front().cols()),
+                       params.column_formation_weight);
+    FormationCostWeights weights = params.weights;
+    for (int attempt = 0; attempt <= params.max_retries; ++attempt) {
+      const OptimizerResult r = OptimizeFormation(problem, weights, params.lbfgs, &q);
+      plan.optimizer_status = r.status;
+      plan.num_evaluations += r.num_evaluations;
+      if (!std::isfinite(r.cost)) return false;
+      plan.trajectories.clear();
+      for (int i = 0; i < num_agents; ++i) plan.trajectories.emplace_back(q[i], dt);
+      SampleSafety(map, plan.trajectories, params.safety_samples_per_interval,
+                   &plan.min_clearance, &plan.min_separation, &plan.peak_speed,
+                   &plan.peak_acceleration);
+      const bool clear_ok = plan.min_clearance >= required_clearance;
+      const bool separation_ok = plan.min_separation >= params.min_separation;
+      const bool dynamics_ok = DynamicsOk(plan, params);
+      if (clear_ok && separation_ok && dynamics_ok) break;
+      if (attempt == params.max_retries) break;
+      ++plan.num_retries;
+      if (!clear_ok) weights.obstacle *= params.retry_weight_growth;
+      if (!separation_ok) weights.reciprocal *= params.retry_weight_growth;
+      if (!dynamics_ok) weights.feasibility *= params.retry_weight_growth;
+    }
+    return true;
+  };
+  auto safe = [&] {
+    return plan.min_clearance >= required_clearance &&
+           plan.min_separation >= params.min_separation && DynamicsOk(plan, params);
+  };
+  bool finite = solve(params.cruise_speed);
+  if (!(finite && safe()) && params.slow_retry_factor < 1.0) {
+    // Unsafe at cruise speed (typically: squeezing into a column from a hover right before a
+    // narrow gap): once more with a slower allocation, which gives the agents time to line up.
     ++plan.num_retries;
-    if (!clear_ok) weights.obstacle *= params.retry_weight_growth;
-    if (!separation_ok) weights.reciprocal *= params.retry_weight_growth;
-    if (!dynamics_ok) weights.feasibility *= params.retry_weight_growth;
+    finite = solve(params.slow_retry_factor * params.cruise_speed);
   }
   if (!finite) {
     plan.status = PlanStatus::kOptimizerFailed;
@@ -440,10 +487,7 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
     return plan;
   }
   plan.cost = EvaluateFormationCost(problem, params.weights, q, nullptr, &plan.breakdown);
-  plan.status = plan.min_clearance >= required_clearance &&
-                        plan.min_separation >= params.min_separation && DynamicsOk(plan, params)
-                    ? PlanStatus::kOk
-                    : PlanStatus::kUnsafe;
+  plan.status = safe() ? PlanStatus::kOk : PlanStatus::kUnsafe;
   plan.back_end_ms = MsSince(t1);
   return plan;
 }

@@ -43,6 +43,13 @@ struct FormationPlannerParams {
                                         ///< max_acceleration (untrackable), >= 1.
   int max_retries = 2;                  ///< Re-optimisations with a raised weight on the violated
                                         ///< term (obstacle, reciprocal or feasibility), >= 0.
+  double column_formation_weight = 1.0;  ///< w_j of J_f and J_b (FormationCost) where the front
+                                        ///< end squeezed the formation into a column (squeeze
+                                        ///< 0); w_j = max(this, squeeze) in between, 1 in the
+                                        ///< open (the paper's uniform term: set 1), [0, 1].
+  double slow_retry_factor = 0.5;       ///< When the result is still unsafe after the retries,
+                                        ///< solve once more with cruise_speed times this, (0, 1]
+                                        ///< (1: no slow retry).
   double retry_weight_growth = 4.0;     ///< Factor on lambda_o (and lambda_r) per retry, > 1.
   void Validate() const;                ///< Throws std::invalid_argument naming the bad field.
 };
@@ -62,6 +69,9 @@ struct FormationPlanRequest {
   Formation formation;                               ///< Reference formation.
   std::uint32_t planner_id = 0;  ///< Index of the planning UAV (seeds the perturbation).
   double t_start = 0.0;          ///< Time of the start states, s (copied to the plan).
+  /// Centre path of the plan being flown, from the start on (may be empty): the front end
+  /// prefers to stay near it (FrontEndParams::prior_discount).
+  std::vector<Eigen::Vector3d> prior_center_path;
 };
 
 enum class PlanStatus {
@@ -91,7 +101,8 @@ struct FormationPlan {
   double peak_acceleration = 0.0;            ///< Largest sampled acceleration, m/s^2.
   OptimizerStatus optimizer_status = OptimizerStatus::kFailure;  ///< Of the last run.
   int num_evaluations = 0;    ///< Cost evaluations over all runs.
-  int num_retries = 0;        ///< Re-optimisations performed.
+  int num_retries = 0;        ///< Re-optimisations performed (the slow second solve counts
+                              ///< one, and its own retries on top).
   double front_end_ms = 0.0;  ///< Wall time of A* and placement, ms (informative).
   double back_end_ms = 0.0;   ///< Wall time of fit and optimisation, ms (informative).
   FrontEndResult front_end;   ///< The (perturbed) front-end result used as initial guess.
@@ -104,6 +115,13 @@ struct FormationPlan {
 /// retries. Throws std::invalid_argument on a malformed request or params.
 FormationPlan PlanFormation(const FormationPlanRequest& request,
                             const FormationPlannerParams& params, canopy::Rng* rng);
+
+/// w_j of J_f and J_b per control point (FormationCost): the front end's squeeze (1 formation,
+/// 0 column) at the time of knot j - 1, interpolated along the pieces of `durations` between
+/// the waypoints of `squeezes` (one more than pieces), never below column_weight.
+std::vector<double> SqueezeWeights(const std::vector<double>& squeezes,
+                                   const std::vector<double>& durations, double dt,
+                                   int num_control_points, double column_weight);
 
 /// The cost problem PlanFormation optimises, for re-scoring a set of trajectories on any map:
 /// `end_points` are the targets p_hat_end (e.g. the last control points' end positions).

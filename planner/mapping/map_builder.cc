@@ -71,8 +71,12 @@ std::vector<std::uint8_t> MapBuilder::OnOwnFrame(double t, const Eigen::Vector3d
       break;
     }
   }
-  // Our own frame goes in exactly as every receiver will insert it.
-  InsertParsed(bytes);
+  if (params_.own_frames_raw) {
+    grid_.InsertRays(origin_W, points);
+  } else {
+    // Our own frame goes in exactly as every receiver will insert it.
+    InsertParsed(bytes);
+  }
   if (params_.share_mode == ShareMode::kNone) return {};
   return bytes;
 }

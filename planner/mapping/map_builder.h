@@ -30,6 +30,10 @@ struct MapBuilderParams {
   /// the paper's 40x; 0.1 m leaves ~600, where the raw cloud is only ~14x a faithful GMM.
   double voxel_size = 0.05;
   EmParams em;                         ///< GMM fit.
+  /// Own frames go into the own grid as the downsampled cloud itself (the UAV holds it; the
+  /// GMM is lossy on thin, far trunks); false: through the own message exactly as a receiver
+  /// rebuilds it, so that every UAV with the same messages holds a bit-identical grid.
+  bool own_frames_raw = true;
   OccupancyGridParams grid;            ///< Occupancy grid window and sensor model.
   EsdfParams esdf;                     ///< Distance field.
   void Validate() const;               ///< Throws std::invalid_argument naming the bad field.

@@ -33,6 +33,9 @@ void OccupancyGridParams::Validate() const {
   if (static_cast<long long>(size_cells.x()) * size_cells.y() * size_cells.z() > (1LL << 30)) {
     fail("size_cells", "more than 2^30 cells");
   }
+  if (!(miss_skip_distance >= 0.0 && miss_skip_distance <= 1.0)) {
+    fail("miss_skip_distance", std::to_string(miss_skip_distance));
+  }
   if (!(hit_thickness >= 0.0 && hit_thickness <= 2.0)) {
     fail("hit_thickness", std::to_string(hit_thickness));
   }
@@ -262,10 +265,16 @@ void OccupancyGrid::InsertRays(const Eigen::Vector3d& origin_W,
       }
       return st[0] + n[0] * (st[1] + n[1] * st[2]);
     };
+    const double skip2 = hit ? params_.miss_skip_distance * params_.miss_skip_distance : 0.0;
     TraverseCells(start, end, res, [&](const Eigen::Vector3i& cell) {
       const int idx = storage(cell);
       if (idx < 0) return;
       const bool is_hit = hit && cell == end_cell;
+      if (!is_hit && skip2 > 0.0 &&
+          ((cell.cast<double>().array() + 0.5) * res - end.array()).matrix().squaredNorm() <
+              skip2) {
+        return;
+      }
       std::uint8_t& flag = update_flag_[idx];
       if (flag == 0) touched_.push_back(idx);
       if (is_hit) {

@@ -29,6 +29,10 @@ struct OccupancyGridParams {
   /// space to the planner; observed cells are never changed this way and these inferred cells
   /// stay unknown. 0 disables, m, in [0, 2].
   double hit_thickness = 0.0;
+  /// Cells of a hit ray closer than this to its end point get no miss: a ray that grazes a
+  /// surface, or ends on a point resampled from a Gaussian a little behind it, does not carve
+  /// the surface away. 0 disables, m, in [0, 1].
+  double miss_skip_distance = 0.0;
   void Validate() const;            ///< Throws std::invalid_argument naming the bad field.
 };
 

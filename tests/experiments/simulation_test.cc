@@ -93,10 +93,9 @@ void ExpectCrossing(const std::string& name, std::uint64_t seed) {
 // collision.
 TEST(ClosedLoopTest, DiamondCrossesASparseForest) { ExpectCrossing("sparse_forest_diamond", 1); }
 
-// The main job's dense 200-tree default forest, seed 6: the one of seeds 1-8 that the diamond
-// crosses inside the 60 s limit (docs/results.md; the others do not all succeed yet). A
-// regression test of the whole closed loop on a fixed seed.
-TEST(ClosedLoopTest, DiamondCrossesTheDefaultForestOnSeed6) { ExpectCrossing("forest_diamond", 6); }
+// The main job's dense 200-tree default forest, seed 5 (crossed in 33 s; not every seed is,
+// docs/results.md). A regression test of the whole closed loop on a fixed seed.
+TEST(ClosedLoopTest, DiamondCrossesTheDefaultForestOnSeed5) { ExpectCrossing("forest_diamond", 5); }
 
 TEST(ClosedLoopTest, SameSeedGivesBitIdenticalLogs) {
   Scenario s = LoadScenario("forest_diamond");

@@ -71,8 +71,16 @@ CONF
 }
 
 slurm_local_stop() {
-  local dir="$1"
+  local dir="$1" pids=() pid
   for f in "$dir/slurmd.pid" "$dir/slurmctld.pid"; do
-    if [[ -f "$f" ]]; then kill "$(cat "$f")" 2>/dev/null || true; fi
+    if [[ -f "$f" ]]; then
+      pid="$(cat "$f")"
+      kill "$pid" 2>/dev/null && pids+=("$pid")
+    fi
+  done
+  # slurmctld saves its state while it shuts down: wait (up to 10 s) so that removing the
+  # directory does not race with it.
+  for pid in "${pids[@]}"; do
+    for _ in $(seq 100); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
   done
 }

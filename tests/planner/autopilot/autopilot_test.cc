@@ -133,6 +133,83 @@ TEST(AutopilotTest, DepthPointsOnOtherAgentsAreNotMapped) {
   }
 }
 
+TEST(StopMessageTest, RoundTripsAndRejectsMalformedBytes) {
+  const auto bytes = SerializeStopMessage(2, 9, 4.5);
+  EXPECT_TRUE(IsStopMessage(bytes));
+  const auto m = ParseStopMessage(bytes);
+  ASSERT_TRUE(m.has_value());
+  EXPECT_EQ(m->sender, 2u);
+  EXPECT_EQ(m->tick, 9u);
+  EXPECT_EQ(m->t, 4.5);
+  for (size_t n = 0; n < bytes.size(); ++n) {
+    EXPECT_FALSE(ParseStopMessage(std::span(bytes.data(), n)).has_value()) << n;
+  }
+  auto bad = bytes;
+  const double nan = std::nan("");
+  std::memcpy(bad.data() + 12, &nan, sizeof(nan));
+  EXPECT_FALSE(ParseStopMessage(bad).has_value());
+  // State messages (and candidates, which have their own magic) are not stop messages.
+  EXPECT_FALSE(IsStopMessage(SerializeStateMessage(0, 0, 0.0, {}, {}, {})));
+}
+
+// Between ticks a wall appears in front of the pair (a depth frame of UAV a): a's check of the
+// flown plan stops the swarm at once, the reference comes to rest short of the wall, the stop
+// message makes b brake identically, and a tick that began before the stop adopts nothing.
+TEST(AutopilotTest, AnObstacleAheadBetweenTicksStopsTheSwarm) {
+  const formation::Formation f = formation::FromPoints("pair", {{0, 0.6, 0}, {0, -0.6, 0}});
+  const std::vector<Eigen::Vector3d> starts = {{0, 0.6, 1}, {0, -0.6, 1}};
+  const Eigen::Vector3d goal(8, 0, 1);
+  const AutopilotParams params = TestParams();
+  Autopilot a(0, f, goal, starts, 0.0, params, 11);
+  Autopilot b(1, f, goal, starts, 0.0, params, 11);
+  a.OnStateMessage(b.BeginTick(0, 0.2));
+  b.OnStateMessage(a.BeginTick(0, 0.2));
+  const auto ca = a.PlanTick(0);
+  const auto cb = b.PlanTick(0);
+  a.OnCandidateMessage(cb);
+  b.OnCandidateMessage(ca);
+  ASSERT_TRUE(a.Adopt(0).adopted);
+  ASSERT_TRUE(b.Adopt(0).adopted);
+  const double t = 0.2 + params.lead_time + 1.5;
+  const TrackingReference now = a.Reference(t);
+  ASSERT_GT(now.v_W.x(), 0.5);  // under way to the goal
+  // Nothing in the map yet: the plan is fine.
+  EXPECT_TRUE(a.CheckFlownPlan(t).empty());
+  // Tick 1 begins, then a 3 m wide wall shows up 1.2 m ahead of a.
+  a.OnStateMessage(b.BeginTick(1, t - 0.02));
+  b.OnStateMessage(a.BeginTick(1, t - 0.02));
+  const double wall_x = now.p_W.x() + 1.2;
+  std::vector<Eigen::Vector3d> wall;
+  for (double y = -1.5; y <= 1.5; y += 0.05) {
+    for (double z = 0.5; z <= 1.5; z += 0.05) wall.emplace_back(wall_x, y, z);
+  }
+  for (int frame = 0; frame < 3; ++frame) a.OnDepthFrame(t, now.p_W, wall);
+  const std::vector<std::uint8_t> stop = a.CheckFlownPlan(t);
+  ASSERT_FALSE(stop.empty());
+  EXPECT_TRUE(a.braking());
+  EXPECT_TRUE(a.CheckFlownPlan(t + 0.05).empty());  // already braking: no second message
+  // The reference is continuous at the stop and comes to rest short of the wall.
+  EXPECT_LT((a.Reference(t).p_W - now.p_W).norm(), 1e-9);
+  double max_x = -1e9;
+  for (double tau = t; tau <= t + 3.0; tau += 0.01) max_x = std::max(max_x, a.Reference(tau).p_W.x());
+  EXPECT_LT(max_x, wall_x - params.stop_clearance);
+  EXPECT_LT(a.Reference(t + 3.0).v_W.norm(), 1e-9);
+  // b brakes from the same planned states: the same trajectories.
+  b.OnStopMessage(stop);
+  EXPECT_TRUE(b.braking());
+  for (int agent = 0; agent < 2; ++agent) {
+    EXPECT_EQ(b.AgentReference(agent, t + 0.4).p_W, a.AgentReference(agent, t + 0.4).p_W);
+  }
+  // Tick 1 began before the stop: its candidates start from the stopped plan's states.
+  const auto c1a = a.PlanTick(1);
+  const auto c1b = b.PlanTick(1);
+  if (!c1b.empty()) a.OnCandidateMessage(c1b);
+  const AdoptResult r = a.Adopt(1);
+  EXPECT_FALSE(r.adopted);
+  EXPECT_TRUE(r.braking);
+  EXPECT_TRUE(a.braking());
+}
+
 TEST(AutopilotTest, RejectsBadConstruction) {
   const formation::Formation f = formation::FromPoints("pair", {{0, 0.6, 0}, {0, -0.6, 0}});
   EXPECT_THROW(Autopilot(0, f, {6, 0, 1}, {{0, 0, 1}}, 0.0, TestParams(), 1),

@@ -52,6 +52,36 @@ std::vector<Eigen::Vector3d> Starts(const Formation& f, const Eigen::Vector3d& c
   return PlaceFormation(f, c, 0.0, 1.0);
 }
 
+// A wall across the straight line with equal ways round on either side: the search keeps to
+// the side of the prior path (the plan being flown) whichever side that is.
+TEST(AstarFrontEnd, KeepsToThePriorPathsSideOfAWall) {
+  const WallField map({-0.2, -2.0}, {0.2, 2.0}, {-10, -10, 0}, {10, 10, 3});
+  const Formation f = FromPoints("pair", {{0, 0.1, 0}, {0, -0.1, 0}});
+  FrontEndParams params;
+  params.max_path_length = 100.0;
+  for (double side : {1.0, -1.0}) {
+    const std::vector<Eigen::Vector3d> prior = {
+        {-5, 0, 1}, {-1.5, side * 3.0, 1}, {1.5, side * 3.0, 1}, {5, 0, 1}};
+    FrontEndResult r;
+    FindCenterPath(map, {-5, 0, 1}, {5, 0, 1}, 0.5, PreferredClearance(f, params), params, &r,
+                   &prior);
+    ASSERT_EQ(r.status, FrontEndStatus::kOk);
+    double y_at_wall = 0.0;
+    for (const Eigen::Vector3d& p : r.center_path) {
+      if (std::abs(p.x()) < 0.1) y_at_wall = p.y();
+    }
+    EXPECT_GT(side * y_at_wall, 2.0) << "side " << side;
+  }
+  // Without a discount the prior path changes nothing.
+  params.prior_discount = 0.0;
+  const std::vector<Eigen::Vector3d> prior = {{-5, 0, 1}, {0, -3, 1}, {5, 0, 1}};
+  FrontEndResult with, without;
+  FindCenterPath(map, {-5, 0, 1}, {5, 0, 1}, 0.5, PreferredClearance(f, params), params, &with,
+                 &prior);
+  FindCenterPath(map, {-5, 0, 1}, {5, 0, 1}, 0.5, PreferredClearance(f, params), params, &without);
+  EXPECT_EQ(with.center_path, without.center_path);
+}
+
 TEST(AstarFrontEnd, FindsAPathAroundAWall) {
   // Wall across x = 0 from y = -6 to y = 3; the way round is through y > 3.
   const WallField map({-0.2, -6.0}, {0.2, 3.0}, {-10, -10, 0}, {10, 10, 3});

@@ -90,6 +90,36 @@ TEST(FormationCosts, BaselineGradient) {
       RandomControlPoints(6, 7, 0.4, &rng), 1e-6);
 }
 
+// Per-control-point weights w_j (the front end's squeeze): gradients still match central
+// differences, and the weighted term is the sum of the per-point terms times w_j.
+TEST(FormationCosts, PointWeightedFormationAndBaselineTerms) {
+  canopy::Rng rng(21);
+  const Formation f = Diamond();
+  const int n = 8;
+  const ControlPoints q = RandomControlPoints(4, n, 0.3, &rng);
+  const std::vector<double> w = {1.0, 1.0, 1.0, 1.0, 0.5, 0.1, 0.1, 0.7};
+  ExpectGradientMatches(
+      [&](const ControlPoints& x, ControlPoints* g) { return FormationCost(f, x, 1.0, g, w); }, q,
+      1e-6);
+  ExpectGradientMatches(
+      [&](const ControlPoints& x, ControlPoints* g) { return BaselineCost(f, x, 1.0, g, w); }, q,
+      1e-6);
+  double expected_f = 0.0, expected_b = 0.0;
+  for (int j = kFirstFreeControlPoint; j < n; ++j) {
+    std::vector<double> only(n, 0.0);
+    only[j] = 1.0;
+    expected_f += w[j] * FormationCost(f, q, 1.0, nullptr, only);
+    expected_b += w[j] * BaselineCost(f, q, 1.0, nullptr, only);
+  }
+  EXPECT_NEAR(FormationCost(f, q, 1.0, nullptr, w), expected_f, 1e-12);
+  EXPECT_NEAR(BaselineCost(f, q, 1.0, nullptr, w), expected_b, 1e-12);
+  // All ones is the paper's unweighted term; a wrong size is rejected.
+  EXPECT_DOUBLE_EQ(FormationCost(f, q, 1.0, nullptr, std::vector<double>(n, 1.0)),
+                   FormationCost(f, q, 1.0, nullptr));
+  EXPECT_THROW(FormationCost(f, q, 1.0, nullptr, std::vector<double>(n - 1, 1.0)),
+               std::invalid_argument);
+}
+
 TEST(FormationCosts, SmoothnessGradient) {
   canopy::Rng rng(3);
   ExpectGradientMatches(

@@ -206,11 +206,31 @@ TEST(PlanFormation, UnsafeEndsInUnsafeAfterBoundedRetries) {
   FormationPlannerParams params;
   params.max_retries = 2;
   params.min_separation = 5.0;  // the pair is 1.2 m apart: no result can be safe
+  params.slow_retry_factor = 1.0;  // no slow second solve
   const FormationPlan plan = PlanFormation(req, params, nullptr);
   EXPECT_EQ(plan.status, PlanStatus::kUnsafe);
   EXPECT_EQ(plan.num_retries, 2);
   EXPECT_LT(plan.min_separation, params.min_separation);
   EXPECT_EQ(plan.trajectories.size(), 2u);
+  // With the slow second solve: its own start and retries come on top, and it is unsafe too.
+  params.slow_retry_factor = 0.5;
+  const FormationPlan slow = PlanFormation(req, params, nullptr);
+  EXPECT_EQ(slow.status, PlanStatus::kUnsafe);
+  EXPECT_EQ(slow.num_retries, 2 * params.max_retries + 1);
+  EXPECT_EQ(slow.trajectories.size(), 2u);
+}
+
+// Squeeze per waypoint -> weight per control point: control point j follows the squeeze at
+// knot j - 1's time, linearly between waypoints, never below the column weight.
+TEST(SqueezeWeights, FollowTheSqueezeAlongTheAllocatedTimes) {
+  // Waypoints at t = 0, 1, 2 s with squeezes 1, 0, 1; knots every 0.5 s.
+  const std::vector<double> w = SqueezeWeights({1.0, 0.0, 1.0}, {1.0, 1.0}, 0.5, 7, 0.1);
+  ASSERT_EQ(w.size(), 7u);
+  const std::vector<double> expected = {1.0, 1.0, 0.5, 0.1, 0.5, 1.0, 1.0};  // t = 0,0,.5,1,...
+  for (size_t j = 0; j < w.size(); ++j) EXPECT_NEAR(w[j], expected[j], 1e-12) << j;
+  // Column weight 1: the paper's uniform term.
+  for (double x : SqueezeWeights({1.0, 0.0, 1.0}, {1.0, 1.0}, 0.5, 7, 1.0)) EXPECT_EQ(x, 1.0);
+  EXPECT_THROW(SqueezeWeights({1.0, 0.0}, {1.0, 1.0}, 0.5, 7, 0.1), std::invalid_argument);
 }
 
 TEST(BrakingTrajectories, StopFromTheStartStateOnACommonGrid) {
@@ -264,6 +284,11 @@ TEST_P(ForestCrossing, DiamondStaysClearOfTrees) {
   const Formation f = Diamond();
   FormationPlannerParams params;
   params.lbfgs.max_time_s = 10.0;  // evaluation cap only: deterministic
+  // The forest settings of the scenarios (experiments/scenario.cc DefaultAutopilotParams).
+  params.min_clearance = 0.36;
+  params.front_end.agent_clearance = 0.4;
+  params.fallback_inflation = 0.35;
+  params.front_end.waypoint_spacing = 3.0;
   std::vector<AgentStartState> states = StartsAt(f, g.start_W);
   canopy::Rng rng(GetParam());
   constexpr double kStep = 1.0;
@@ -282,7 +307,7 @@ TEST_P(ForestCrossing, DiamondStaysClearOfTrees) {
     const WorldDistanceField map = WorldDistanceField::Around(g.world, c, 10.0);
     std::vector<FormationCandidate> received;
     for (std::uint32_t uav = 0; uav < kUavs; ++uav) {
-      FormationPlanRequest req{&map, states, g.goal_W, f, uav, tick * kStep};
+      FormationPlanRequest req{&map, states, g.goal_W, f, uav, tick * kStep, {}};
       const FormationPlan plan = PlanFormation(req, params, &rng);
       if (plan.trajectories.empty()) continue;
       const double cost =

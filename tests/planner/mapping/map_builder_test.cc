@@ -80,11 +80,14 @@ TEST_F(ForestFlightTest, MapRebuiltFromGmmsMatchesTheRawCloudMap) {
 }
 
 TEST_F(ForestFlightTest, BuildersThatReceivedTheSameMessagesHoldIdenticalGrids) {
-  // Two senders fly the same path, offset in time; a third UAV only listens.
+  // Two senders fly the same path, offset in time; a third UAV only listens. Own frames go in
+  // through the own message (own_frames_raw = false), as every receiver rebuilds them.
   MapBuilderParams p0;
   p0.sender_id = 0;
+  p0.own_frames_raw = false;
   MapBuilderParams p1;
   p1.sender_id = 1;
+  p1.own_frames_raw = false;
   MapBuilder uav0(p0, flight_->center_W);
   MapBuilder uav1(p1, flight_->center_W);
   MapBuilderParams p2;

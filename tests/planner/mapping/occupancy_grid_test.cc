@@ -92,6 +92,25 @@ TEST(OccupancyGridTest, HitThicknessFillsUnseenCellsBehindAHitOnly) {
   EXPECT_NEAR(fresh.LogOdds(C(11, 0, 0)), 3 * hit + miss, 1e-6);
 }
 
+// A surface seen at cell 10, then rays that end a little behind it (a point resampled from a
+// Gaussian, a grazing ray): without miss_skip_distance they carve the surface away, with it the
+// cells within that distance of each ray's end keep their state.
+TEST(OccupancyGridTest, MissSkipKeepsSurfacesBeforeARaysEnd) {
+  const Eigen::Vector3d origin = C(0, 0, 0);
+  for (double skip : {0.0, 0.2}) {
+    OccupancyGridParams params = SmallGrid();
+    params.miss_skip_distance = skip;
+    OccupancyGrid grid(params);
+    for (int k = 0; k < 4; ++k) grid.InsertRays(origin, std::vector<Eigen::Vector3d>{C(10, 0, 0)});
+    ASSERT_TRUE(grid.IsOccupied(C(10, 0, 0)));
+    for (int k = 0; k < 8; ++k) grid.InsertRays(origin, std::vector<Eigen::Vector3d>{C(11, 0, 0)});
+    EXPECT_EQ(grid.IsOccupied(C(10, 0, 0)), skip > 0.0) << "skip " << skip;
+    // Far from the end the ray still clears: cell 5 is 0.6 m before it.
+    EXPECT_LT(grid.LogOdds(C(5, 0, 0)), 0.0) << "skip " << skip;
+    EXPECT_TRUE(grid.IsOccupied(C(11, 0, 0)));
+  }
+}
+
 TEST(OccupancyGridTest, EachCellOnceAndHitsWinWithinOneInsert) {
   OccupancyGrid grid(SmallGrid());
   const Eigen::Vector3d origin = C(0, 5, 5);
