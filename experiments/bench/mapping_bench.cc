@@ -47,12 +47,14 @@ double MeanSize(const std::vector<std::vector<std::uint8_t>>& messages) {
 }
 
 // Receiving one message: parse, resample (GMM) and raycast into the grid.
-// `hit_thickness`: OccupancyGridParams::hit_thickness (the scenarios fly with 0.25 m).
+// `hit_thickness`, `miss_skip`: OccupancyGridParams::hit_thickness and miss_skip_distance (the
+// scenarios fly with 0.5 m and 0.2 m).
 void RunInsert(benchmark::State& state, const std::vector<std::vector<std::uint8_t>>& messages,
-               double hit_thickness = 0.0) {
+               double hit_thickness = 0.0, double miss_skip = 0.0) {
   const Prepared& data = Data();
   MapBuilderParams params;
   params.grid.hit_thickness = hit_thickness;
+  params.grid.miss_skip_distance = miss_skip;
   MapBuilder builder(params, data.flight.center_W);
   std::size_t i = 0;
   double total_ms = 0.0;
@@ -72,7 +74,7 @@ void BM_OccupancyInsert_GmmMessage(benchmark::State& state) {
 BENCHMARK(BM_OccupancyInsert_GmmMessage)->Unit(benchmark::kMillisecond);
 
 void BM_OccupancyInsert_GmmMessage_Thickness(benchmark::State& state) {
-  RunInsert(state, Data().gmm_messages, 0.25);
+  RunInsert(state, Data().gmm_messages, 0.5, 0.2);  // as the scenarios fly
 }
 BENCHMARK(BM_OccupancyInsert_GmmMessage_Thickness)->Unit(benchmark::kMillisecond);
 
