@@ -350,9 +350,10 @@ void Simulation::PlanYaws(std::uint32_t tick) {
   }
   // DPSO (Alg. 1): every UAV's particle group runs, exchanging group bests over the network's
   // loss model; the exchange is simulated inside the tick (its compute time is not charged in
-  // sim time). The problem is posed on the lowest-id flying UAV's plan and map, which under
-  // STGO and GMM sharing every UAV holds alike (the per-agent-map variant of PlanYawsDpso
-  // gives the same plan on equal maps at four times the simulation cost).
+  // sim time). The problem is posed on the lowest-id flying UAV's plan and map: under STGO
+  // every UAV holds the same plan, and with map sharing nearly the same map (each inserts its
+  // own frames raw and the others' as resampled GMMs); the per-agent-map variant of
+  // PlanYawsDpso poses each group on its own map at four times the simulation cost.
   const Uav* poser = nullptr;
   for (const auto& u : uavs_) {
     if (!u->crashed) {

@@ -93,14 +93,15 @@ struct SwarmPlan {
   double cost = 0.0;
 };
 
-/// One UAV's onboard autonomy: its map (own frames through its own GMM, received messages),
+/// One UAV's onboard autonomy: its map (own depth frames, received map messages),
 /// synchronous formation planning with STGO, and its yaw plan. Simulator-agnostic: it sees
 /// point clouds, message bytes and times, and returns references and message bytes.
 ///
 /// A planning tick runs in three phases that the caller schedules (with network latency in
 /// between): BeginTick (broadcast own start state) -> PlanTick (solve for all agents, broadcast
 /// the candidate) -> Adopt (lowest cost wins). The plan takes effect lead_time after the tick,
-/// so the reference stays continuous.
+/// so the reference stays continuous. Between ticks CheckFlownPlan (after each own depth frame)
+/// and OnStopMessage may stop the whole swarm when the map shows an obstacle ahead.
 class Autopilot {
  public:
   /// `start_positions_W`: every agent's start position (formation order); the UAV hovers at its

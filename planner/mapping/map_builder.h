@@ -49,9 +49,10 @@ struct MapBuilderStats {
   std::int64_t last_num_points = 0;    ///< Points after downsampling of the last own frame.
 };
 
-/// One UAV's map (the mapping part of planner::Autopilot): its own frames go in through its own
-/// GMM exactly as a receiver would rebuild them, received messages go in the same way, so every
-/// UAV that received the same messages (in the same order) holds a bit-identical grid.
+/// One UAV's map (the mapping part of planner::Autopilot): its own frames go in as the
+/// downsampled cloud (own_frames_raw; or through its own GMM exactly as a receiver rebuilds
+/// them, and then every UAV that received the same messages in the same order holds a
+/// bit-identical grid), received messages are resampled (GMM) or inserted (raw cloud).
 class MapBuilder {
  public:
   /// Grid window centred on center_W. Throws std::invalid_argument on bad params.
