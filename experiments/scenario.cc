@@ -312,6 +312,7 @@ void VisitFields(V& v, PlannerSection& s) {
   v.Field("min_separation", p.min_separation, kNonNegative);
   v.Field("fallback_inflation", p.fallback_inflation, kPositive);
   v.Field("column_formation_weight", p.column_formation_weight, kUnit);
+  v.Field("slow_retry_factor", p.slow_retry_factor, Range{0.01, 1.0});
   v.Field("perturbation_stddev", p.perturbation_stddev, kNonNegative);
   v.Field("max_retries", p.max_retries, Range{0, 100});
   v.Field("max_evaluations", p.lbfgs.max_evaluations, Range{1, 1e7});

@@ -33,7 +33,7 @@ struct FormationPlannerParams {
   double min_clearance = 0.3;           ///< A result is unsafe when a sampled position of any agent
                                         ///< is closer than this to an obstacle, m, >= 0 (or,
                                         ///< when the start is already closer, closer than the
-                                        ///< start's clearance less 3 cm).
+                                        ///< start's clearance less 6 cm).
   double min_separation = 0.5;          ///< ... or two agents come closer than this, m, >= 0.
   int safety_samples_per_interval = 4;  ///< Samples per knot interval of the safety check, >= 1.
   double fallback_inflation = 0.5;      ///< Centre-path inflation of a second A* when the first
