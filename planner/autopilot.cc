@@ -27,7 +27,11 @@ constexpr std::uint8_t kStateVersion = 1;
 constexpr size_t kStateSize = 4 + 4 + 4 + 8 + 9 * 8;
 constexpr double kPriorSampleStep = 0.1;  // s between samples of the prior centre path
 constexpr double kStopSampleStep = 0.05;  // s between samples of the emergency check
-constexpr double kStopSlack = 0.05;       // m an agent already inside stop_clearance may lose
+// m the swarm may lose below its closest agent's clearance when that is inside stop_clearance:
+// the planner's start slack (6 cm, on the ESDF) plus the difference between the ESDF and the
+// distance to the nearest occupied cell centre, so that a plan the planner accepted next to a
+// trunk is not stopped at once.
+constexpr double kStopSlack = 0.1;
 
 template <class T>
 void Put(std::vector<std::uint8_t>* out, T value) {
@@ -239,11 +243,14 @@ std::vector<std::uint8_t> Autopilot::CheckFlownPlan(double t) {
   const SwarmPlan* plan = PlanAtImpl(active_, pending_, t);
   if (!plan) return {};
   const double cap = params_.stop_clearance;
+  // When an agent is already that close (leaving a trunk the swarm braked next to), the limit
+  // drops for the whole swarm, as the planner's required clearance does (PlanFormation).
+  double closest = cap + kStopSlack;
   for (int j = 0; j < num_agents(); ++j) {
-    // An agent that is already that close (leaving a trunk it braked next to) only may not
-    // get closer.
-    const double now = GridClearance(AgentReference(j, t).p_W, cap);
-    const double limit = std::min(cap, now - kStopSlack);
+    closest = std::min(closest, GridClearance(AgentReference(j, t).p_W, cap + kStopSlack));
+  }
+  const double limit = std::min(cap, closest - kStopSlack);  // cap while all are clear
+  for (int j = 0; j < num_agents(); ++j) {
     for (double tau = kStopSampleStep; tau <= params_.stop_horizon + 1e-9;
          tau += kStopSampleStep) {
       if (GridClearance(AgentReference(j, t + tau).p_W, cap) < limit) {
@@ -478,9 +485,11 @@ AdoptResult Autopilot::Adopt(std::uint32_t tick) {
     pool.push_back(c);
   }
   result.num_candidates = static_cast<int>(pool.size());
-  if (stop_time_ >= tick_t_start_ - params_.lead_time) {
-    // An emergency stop came after this tick began: its candidates start from states of the
-    // plan that was stopped. Keep braking; the next tick plans from the braked states.
+  if (stop_time_ >= tick_t_start_ - 2.0 * params_.lead_time) {
+    // An emergency stop came after this tick began, or up to lead_time before (its message may
+    // have reached the others after they sent their start states): the candidates may start
+    // from states of the plan that was stopped. Keep braking; a later tick plans from the
+    // braked states. Every UAV decides on the sender's stop time, so all alike.
     result.braking = true;
     return result;
   }

@@ -53,7 +53,7 @@ struct AutopilotParams {
   double swarm_filter_radius = 0.6;  ///< Depth points within this of another agent's planned
                                      ///< position are dropped before fitting (its body is no
                                      ///< obstacle; J_r keeps the agents apart), m, >= 0.
-  double stop_clearance = 0.3;    ///< Between ticks, at every own depth frame: an occupied cell
+  double stop_clearance = 0.25;   ///< Between ticks, at every own depth frame: an occupied cell
                                   ///< of the own map closer than this to any agent's flown
                                   ///< trajectory within stop_horizon stops the whole swarm (a
                                   ///< stop message; the next tick replans), m, >= 0 (0: off).
@@ -122,9 +122,11 @@ class Autopilot {
   void OnMapMessage(std::span<const std::uint8_t> bytes);
   /// Emergency check of the plan being flown against the own map as it is now (new trunks
   /// appear between planning ticks): when an agent's trajectory within stop_horizon of t comes
-  /// closer than stop_clearance to an occupied cell (closer than it already is, for an agent
-  /// that starts that close), every agent brakes to hover from its planned state at t, and the
-  /// stop message to broadcast is returned (empty: nothing found, or already braking).
+  /// closer than stop_clearance to an occupied cell (or, while some agent is already inside
+  /// stop_clearance, closer than that agent's clearance less 0.1 m), every agent brakes to hover
+  /// from its planned state at t, and the stop message to broadcast is returned (empty: nothing
+  /// found, or already braking). A tick that began before the stop time plus lead_time
+  /// adopts nothing.
   std::vector<std::uint8_t> CheckFlownPlan(double t);
   /// A received stop message: brake the same way from the sender's stop time.
   void OnStopMessage(std::span<const std::uint8_t> bytes);

@@ -210,6 +210,72 @@ TEST(AutopilotTest, AnObstacleAheadBetweenTicksStopsTheSwarm) {
   EXPECT_TRUE(a.braking());
 }
 
+// The pair of the test above, after tick 0 was adopted and flown for 1.5 s.
+struct FlyingPair {
+  formation::Formation f = formation::FromPoints("pair", {{0, 0.6, 0}, {0, -0.6, 0}});
+  AutopilotParams params = TestParams();
+  Autopilot a{0, f, {8, 0, 1}, {{0, 0.6, 1}, {0, -0.6, 1}}, 0.0, params, 11};
+  Autopilot b{1, f, {8, 0, 1}, {{0, 0.6, 1}, {0, -0.6, 1}}, 0.0, params, 11};
+  double t = 0.2 + params.lead_time + 1.5;
+  FlyingPair() {
+    a.OnStateMessage(b.BeginTick(0, 0.2));
+    b.OnStateMessage(a.BeginTick(0, 0.2));
+    const auto ca = a.PlanTick(0);
+    const auto cb = b.PlanTick(0);
+    a.OnCandidateMessage(cb);
+    b.OnCandidateMessage(ca);
+    a.Adopt(0);
+    b.Adopt(0);
+  }
+};
+
+// A vertical strip of points 0.3 m long along x, beside c (lateral offset dy), z 0.5-1.5 m.
+std::vector<Eigen::Vector3d> Strip(const Eigen::Vector3d& c, double dy) {
+  std::vector<Eigen::Vector3d> points;
+  for (double x = -0.15; x <= 0.15; x += 0.05) {
+    for (double z = 0.5; z <= 1.5; z += 0.05) points.emplace_back(c.x() + x, c.y() + dy, z);
+  }
+  return points;
+}
+
+// A stop sent shortly before a tick begins (its message reaches the others after they sent
+// their start states): that tick adopts nothing either.
+TEST(AutopilotTest, AStopJustBeforeATickRefusesThatTick) {
+  FlyingPair pair;
+  Autopilot& a = pair.a;
+  const double t = pair.t;
+  const TrackingReference now = a.Reference(t);
+  const std::vector<Eigen::Vector3d> wall = Strip(now.p_W + Eigen::Vector3d(1.0, 0, 0), 0.0);
+  for (int frame = 0; frame < 3; ++frame) a.OnDepthFrame(t, now.p_W, wall);
+  ASSERT_FALSE(a.CheckFlownPlan(t).empty());
+  a.BeginTick(1, t + 0.01);
+  a.PlanTick(1);
+  const AdoptResult r = a.Adopt(1);
+  EXPECT_FALSE(r.adopted);
+  EXPECT_TRUE(r.braking);
+}
+
+// While one agent is already inside stop_clearance (next to a trunk it braked beside), the
+// limit drops for the whole swarm, as the planner's required clearance does: the other agent
+// passing a trunk at 0.17 m is no reason to stop then; alone, it is.
+TEST(AutopilotTest, TheStopLimitFollowsTheClosestAgent) {
+  for (bool agent0_close : {false, true}) {
+    FlyingPair pair;
+    Autopilot& a = pair.a;
+    const double t = pair.t;
+    const Eigen::Vector3d p0 = a.AgentReference(0, t).p_W;
+    const Eigen::Vector3d p1_ahead = a.AgentReference(1, t + 0.6).p_W;
+    std::vector<Eigen::Vector3d> points = Strip(p1_ahead, -0.17);
+    if (agent0_close) {
+      const std::vector<Eigen::Vector3d> beside = Strip(p0, 0.12);
+      points.insert(points.end(), beside.begin(), beside.end());
+    }
+    const Eigen::Vector3d origin(p0.x() - 1.0, 0.0, 1.0);
+    for (int frame = 0; frame < 3; ++frame) a.OnDepthFrame(t, origin, points);
+    EXPECT_EQ(a.CheckFlownPlan(t).empty(), agent0_close) << "agent 0 close: " << agent0_close;
+  }
+}
+
 TEST(AutopilotTest, RejectsBadConstruction) {
   const formation::Formation f = formation::FromPoints("pair", {{0, 0.6, 0}, {0, -0.6, 0}});
   EXPECT_THROW(Autopilot(0, f, {6, 0, 1}, {{0, 0, 1}}, 0.0, TestParams(), 1),
