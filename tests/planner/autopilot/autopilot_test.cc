@@ -152,25 +152,43 @@ TEST(StopMessageTest, RoundTripsAndRejectsMalformedBytes) {
   EXPECT_FALSE(IsStopMessage(SerializeStateMessage(0, 0, 0.0, {}, {}, {})));
 }
 
+// A pair in free space that adopted tick 0 together; `t` is 1.5 s into that plan.
+struct FlyingPair {
+  formation::Formation f = formation::FromPoints("pair", {{0, 0.6, 0}, {0, -0.6, 0}});
+  AutopilotParams params = TestParams();
+  Autopilot a{0, f, {8, 0, 1}, {{0, 0.6, 1}, {0, -0.6, 1}}, 0.0, params, 11};
+  Autopilot b{1, f, {8, 0, 1}, {{0, 0.6, 1}, {0, -0.6, 1}}, 0.0, params, 11};
+  double t = 0.2 + params.lead_time + 1.5;
+  FlyingPair() {
+    a.OnStateMessage(b.BeginTick(0, 0.2));
+    b.OnStateMessage(a.BeginTick(0, 0.2));
+    const auto ca = a.PlanTick(0);
+    const auto cb = b.PlanTick(0);
+    a.OnCandidateMessage(cb);
+    b.OnCandidateMessage(ca);
+    EXPECT_TRUE(a.Adopt(0).adopted);
+    EXPECT_TRUE(b.Adopt(0).adopted);
+  }
+};
+
+// A vertical strip of points 0.3 m long along x, beside c (lateral offset dy), z 0.5-1.5 m.
+std::vector<Eigen::Vector3d> Strip(const Eigen::Vector3d& c, double dy) {
+  std::vector<Eigen::Vector3d> points;
+  for (double x = -0.15; x <= 0.15; x += 0.05) {
+    for (double z = 0.5; z <= 1.5; z += 0.05) points.emplace_back(c.x() + x, c.y() + dy, z);
+  }
+  return points;
+}
+
 // Between ticks a wall appears in front of the pair (a depth frame of UAV a): a's check of the
 // flown plan stops the swarm at once, the reference comes to rest short of the wall, the stop
 // message makes b brake identically, and a tick that began before the stop adopts nothing.
 TEST(AutopilotTest, AnObstacleAheadBetweenTicksStopsTheSwarm) {
-  const formation::Formation f = formation::FromPoints("pair", {{0, 0.6, 0}, {0, -0.6, 0}});
-  const std::vector<Eigen::Vector3d> starts = {{0, 0.6, 1}, {0, -0.6, 1}};
-  const Eigen::Vector3d goal(8, 0, 1);
-  const AutopilotParams params = TestParams();
-  Autopilot a(0, f, goal, starts, 0.0, params, 11);
-  Autopilot b(1, f, goal, starts, 0.0, params, 11);
-  a.OnStateMessage(b.BeginTick(0, 0.2));
-  b.OnStateMessage(a.BeginTick(0, 0.2));
-  const auto ca = a.PlanTick(0);
-  const auto cb = b.PlanTick(0);
-  a.OnCandidateMessage(cb);
-  b.OnCandidateMessage(ca);
-  ASSERT_TRUE(a.Adopt(0).adopted);
-  ASSERT_TRUE(b.Adopt(0).adopted);
-  const double t = 0.2 + params.lead_time + 1.5;
+  FlyingPair pair;
+  Autopilot& a = pair.a;
+  Autopilot& b = pair.b;
+  const AutopilotParams& params = pair.params;
+  const double t = pair.t;
   const TrackingReference now = a.Reference(t);
   ASSERT_GT(now.v_W.x(), 0.5);  // under way to the goal
   // Nothing in the map yet: the plan is fine.
@@ -208,34 +226,6 @@ TEST(AutopilotTest, AnObstacleAheadBetweenTicksStopsTheSwarm) {
   EXPECT_FALSE(r.adopted);
   EXPECT_TRUE(r.braking);
   EXPECT_TRUE(a.braking());
-}
-
-// The pair of the test above, after tick 0 was adopted and flown for 1.5 s.
-struct FlyingPair {
-  formation::Formation f = formation::FromPoints("pair", {{0, 0.6, 0}, {0, -0.6, 0}});
-  AutopilotParams params = TestParams();
-  Autopilot a{0, f, {8, 0, 1}, {{0, 0.6, 1}, {0, -0.6, 1}}, 0.0, params, 11};
-  Autopilot b{1, f, {8, 0, 1}, {{0, 0.6, 1}, {0, -0.6, 1}}, 0.0, params, 11};
-  double t = 0.2 + params.lead_time + 1.5;
-  FlyingPair() {
-    a.OnStateMessage(b.BeginTick(0, 0.2));
-    b.OnStateMessage(a.BeginTick(0, 0.2));
-    const auto ca = a.PlanTick(0);
-    const auto cb = b.PlanTick(0);
-    a.OnCandidateMessage(cb);
-    b.OnCandidateMessage(ca);
-    a.Adopt(0);
-    b.Adopt(0);
-  }
-};
-
-// A vertical strip of points 0.3 m long along x, beside c (lateral offset dy), z 0.5-1.5 m.
-std::vector<Eigen::Vector3d> Strip(const Eigen::Vector3d& c, double dy) {
-  std::vector<Eigen::Vector3d> points;
-  for (double x = -0.15; x <= 0.15; x += 0.05) {
-    for (double z = 0.5; z <= 1.5; z += 0.05) points.emplace_back(c.x() + x, c.y() + dy, z);
-  }
-  return points;
 }
 
 // A stop sent shortly before a tick begins (its message reaches the others after they sent
