@@ -220,24 +220,6 @@ const SwarmPlan* PlanAtImpl(const std::optional<SwarmPlan>& active,
 }
 }  // namespace
 
-double Autopilot::GridClearance(const Eigen::Vector3d& p, double cap) const {
-  const mapping::OccupancyGrid& grid = map_.grid();
-  const double res = grid.resolution();
-  const int reach = static_cast<int>(std::ceil(cap / res));
-  const Eigen::Vector3i c = grid.CellIndex(p);
-  double best2 = cap * cap;
-  for (int dz = -reach; dz <= reach; ++dz) {
-    for (int dy = -reach; dy <= reach; ++dy) {
-      for (int dx = -reach; dx <= reach; ++dx) {
-        const Eigen::Vector3i cell = c + Eigen::Vector3i(dx, dy, dz);
-        if (!grid.InWindow(cell) || !grid.CellOccupied(cell)) continue;
-        best2 = std::min(best2, (grid.CellCenter(cell) - p).squaredNorm());
-      }
-    }
-  }
-  return std::sqrt(best2);
-}
-
 std::vector<std::uint8_t> Autopilot::CheckFlownPlan(double t) {
   if (params_.stop_clearance <= 0.0 || braking_ || goal_reached_) return {};
   const SwarmPlan* plan = PlanAtImpl(active_, pending_, t);
@@ -247,13 +229,13 @@ std::vector<std::uint8_t> Autopilot::CheckFlownPlan(double t) {
   // drops for the whole swarm, as the planner's required clearance does (PlanFormation).
   double closest = cap + kStopSlack;
   for (int j = 0; j < num_agents(); ++j) {
-    closest = std::min(closest, GridClearance(AgentReference(j, t).p_W, cap + kStopSlack));
+    closest = std::min(closest, map_.grid().OccupiedDistance(AgentReference(j, t).p_W, cap + kStopSlack));
   }
   const double limit = std::min(cap, closest - kStopSlack);  // cap while all are clear
   for (int j = 0; j < num_agents(); ++j) {
     for (double tau = kStopSampleStep; tau <= params_.stop_horizon + 1e-9;
          tau += kStopSampleStep) {
-      if (GridClearance(AgentReference(j, t + tau).p_W, cap) < limit) {
+      if (map_.grid().OccupiedDistance(AgentReference(j, t + tau).p_W, cap) < limit) {
         EmergencyStop(t);
         return SerializeStopMessage(static_cast<std::uint32_t>(id_), tick_, t);
       }

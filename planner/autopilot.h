@@ -178,8 +178,6 @@ class Autopilot {
   void StartBraking();
   /// Brakes every agent from its planned state at t, at once (drops a pending plan).
   void EmergencyStop(double t);
-  /// Smallest distance from p to an occupied cell centre of the own grid, capped at `cap`.
-  double GridClearance(const Eigen::Vector3d& p, double cap) const;
   /// Every agent's start state of the current tick: received, else from the plan held.
   std::vector<formation::AgentStartState> TickStarts() const;
   /// The newest yaw plan held (pending, else active; null before the first).

@@ -74,6 +74,9 @@ class OccupancyGrid : public OccupancyQuery {
   double LogOdds(const Eigen::Vector3d& p_W) const;
   bool IsOccupied(const Eigen::Vector3d& p_W) const;
   bool IsKnown(const Eigen::Vector3d& p_W) const;
+  /// Distance from p_W to the nearest occupied cell centre of the window, capped at `cap`
+  /// (returned when none is closer), m. Looks at the cells within cap only.
+  double OccupiedDistance(const Eigen::Vector3d& p_W, double cap) const;
 
   /// Global cell index of a point, and the centre of a cell, W.
   Eigen::Vector3i CellIndex(const Eigen::Vector3d& p_W) const;

@@ -111,6 +111,19 @@ TEST(OccupancyGridTest, MissSkipKeepsSurfacesBeforeARaysEnd) {
   }
 }
 
+TEST(OccupancyGridTest, OccupiedDistanceToTheNearestOccupiedCellCentreCapped) {
+  OccupancyGrid grid(SmallGrid());
+  const Eigen::Vector3d origin = C(0, 0, 0);
+  for (int k = 0; k < 3; ++k) grid.InsertRays(origin, std::vector<Eigen::Vector3d>{C(10, 5, 5)});
+  ASSERT_TRUE(grid.IsOccupied(C(10, 5, 5)));
+  const Eigen::Vector3d p = C(10, 5, 5) + Eigen::Vector3d(0.13, -0.21, 0.04);
+  EXPECT_NEAR(grid.OccupiedDistance(p, 0.5), Eigen::Vector3d(0.13, -0.21, 0.04).norm(), 1e-12);
+  EXPECT_NEAR(grid.OccupiedDistance(p, 0.2), 0.2, 1e-12);  // nothing within the cap
+  EXPECT_NEAR(grid.OccupiedDistance(C(30, 20, 10), 0.4), 0.4, 1e-12);
+  // Outside the window (unknown cells) nothing is occupied.
+  EXPECT_NEAR(grid.OccupiedDistance(Eigen::Vector3d(-50, -50, -50), 0.3), 0.3, 1e-12);
+}
+
 TEST(OccupancyGridTest, EachCellOnceAndHitsWinWithinOneInsert) {
   OccupancyGrid grid(SmallGrid());
   const Eigen::Vector3d origin = C(0, 5, 5);
