@@ -29,6 +29,16 @@ class OccupancyQuery {
   virtual ~OccupancyQuery() = default;
   /// Occupancy probability of the cell containing p_W, in [0, 1]; 0.5 when unknown or outside.
   virtual double OccupancyProbability(const Eigen::Vector3d& p_W) const = 0;
+  /// OccupancyProbability at the vertical stack of points (x, y, z0 + l dz), l = l_begin ..
+  /// l_begin + count - 1 (z computed exactly so), into out[0 .. count). The same values as the
+  /// point query; a map overrides it to read a stack without a virtual call and a window test per
+  /// cell (the perception cache reads about 340,000 cells per camera position this way).
+  virtual void OccupancyProbabilityStack(double x, double y, double z0, double dz, int l_begin,
+                                         int count, double* out) const {
+    for (int k = 0; k < count; ++k) {
+      out[k] = OccupancyProbability(Eigen::Vector3d(x, y, z0 + (l_begin + k) * dz));
+    }
+  }
   /// Cell edge length, m.
   virtual double resolution() const = 0;
   virtual bool InMap(const Eigen::Vector3d& p_W) const = 0;

@@ -14,7 +14,9 @@
 #include "planner/active_sensing/perception.h"
 #include "planner/active_sensing/yaw_cost.h"
 #include "planner/active_sensing/yaw_plan.h"
+#include "planner/mapping/map_builder.h"
 #include "tests/planner/active_sensing/test_maps.h"
+#include "tests/planner/mapping/forest_frames.h"
 #include "world_gen/generators.h"
 
 namespace canopy::planner::active_sensing {
@@ -133,6 +135,42 @@ void BM_Dpso_PerceptionCache(benchmark::State& state) {
   state.counters["value"] = value / static_cast<double>(state.iterations());
 }
 
+// The same caches on the map a flight reads: the OccupancyGrid ring buffer (20 x 20 x 4 m at
+// 0.1 m, as the scenarios fly) after 26 camera frames of a forest flight went in, the four
+// cameras around the middle of the path.
+void BM_Dpso_PerceptionCache_Grid(benchmark::State& state) {
+  const Scene& scene = GetScene();
+  static const auto built = [] {
+    const mapping::testing::ForestFlight flight = mapping::testing::MakeForestFlight(1, 26);
+    auto builder = std::make_unique<mapping::MapBuilder>(mapping::MapBuilderParams{},
+                                                         flight.center_W);
+    Rng rng(7);
+    for (const auto& f : flight.frames) builder->OnOwnFrame(0.0, f.origin_W, f.points_W, &rng);
+    return std::make_pair(std::move(builder), flight.center_W);
+  }();
+  const mapping::OccupancyGrid& grid = built.first->grid();
+  const int n = static_cast<int>(state.range(0));
+  std::vector<Eigen::Vector3d> cameras;
+  for (int i = 0; i < n; ++i) {
+    cameras.push_back(built.second + Eigen::Vector3d(-1.0 + 0.7 * (i % 2), -2.25 + 1.5 * i, 0.0));
+  }
+  double total_ms = 0.0;
+  double cpu_ms = 0.0;
+  double value = 0.0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = ThreadCpuMs();
+    for (const Eigen::Vector3d& p : cameras) {
+      value += BuildPerceptionCache(*scene.table, grid, p).BinValue(0);
+    }
+    total_ms += Ms(std::chrono::steady_clock::now() - t0);
+    cpu_ms += ThreadCpuMs() - c0;
+  }
+  state.counters["ms"] = total_ms / static_cast<double>(state.iterations());
+  state.counters["cpu_ms"] = cpu_ms / static_cast<double>(state.iterations());
+  state.counters["value"] = value / static_cast<double>(state.iterations());
+}
+
 // The one-off frustum table (per camera and map resolution).
 void BM_Dpso_FrustumTable(benchmark::State& state) {
   double total_ms = 0.0;
@@ -212,6 +250,7 @@ void BM_Dpso_Round(benchmark::State& state) {
 BENCHMARK(BM_Dpso_Clip)->Name("BM_Dpso")->Arg(4)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dpso_Boost)->Arg(4)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dpso_PerceptionCache)->Arg(4)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Dpso_PerceptionCache_Grid)->Arg(4)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dpso_FrustumTable)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dpso_Round)->Arg(4)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_YawPlan)->Arg(4)->Unit(benchmark::kMillisecond);

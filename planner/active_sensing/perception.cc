@@ -199,14 +199,14 @@ PerceptionCache BuildPerceptionCache(const FrustumCellTable& table, const Occupa
   const int num_bins = table.num_yaw_bins();
   std::vector<double> diff(static_cast<std::size_t>(num_bins) + 1, 0.0);
   EntropyMemo entropy;
+  std::vector<double> stack;
   for (const FrustumCellTable::Cell& cell : table.cells()) {
     // The same query points as DirectPerceptionValue: p_C + (i res, j res, l res).
-    Eigen::Vector3d p_W(p_C_W.x() + cell.i * res, p_C_W.y() + cell.j * res, 0.0);
+    stack.resize(cell.l_count);
+    map.OccupancyProbabilityStack(p_C_W.x() + cell.i * res, p_C_W.y() + cell.j * res, p_C_W.z(),
+                                  res, cell.l_begin, cell.l_count, stack.data());
     double stack_entropy = 0.0;
-    for (int l = cell.l_begin; l < cell.l_begin + cell.l_count; ++l) {
-      p_W.z() = p_C_W.z() + l * res;
-      stack_entropy += entropy(map.OccupancyProbability(p_W));
-    }
+    for (const double p : stack) stack_entropy += entropy(p);
     if (stack_entropy == 0.0) continue;
     for (int r = 0; r < cell.num_runs; ++r) {
       diff[cell.begin[r]] += stack_entropy;

@@ -39,7 +39,17 @@ void Esdf::TakeGeometry(const OccupancyGrid& grid) {
   grid_version_ = grid.window_version();
   const double cells = params_.max_distance / resolution_;
   cap2_ = cells * cells;
-  distance_.assign(static_cast<std::size_t>(size_.prod()), params_.max_distance);
+  // The distance of every squared cell distance below the cap, when that is a small table.
+  distance_of_.clear();
+  if (cap2_ <= 1 << 16) {
+    distance_of_.resize(static_cast<std::size_t>(std::ceil(cap2_)));
+    for (std::size_t v = 0; v < distance_of_.size(); ++v) {
+      distance_of_[v] =
+          std::min(std::sqrt(static_cast<double>(v)) * resolution_, params_.max_distance);
+    }
+  }
+  // UpdateAll's Compute writes every cell.
+  distance_.resize(static_cast<std::size_t>(size_.prod()));
   const int longest = size_.maxCoeff();
   row_.resize(longest);
   v_.resize(longest);
@@ -84,36 +94,34 @@ std::int64_t Esdf::Update(OccupancyGrid* grid) {
 
 // Felzenszwalb & Huttenlocher (2012), Algorithm 1: lower envelope of parabolas
 // (q - p)^2 + f(p). Parabolas whose vertex is at or above the cap cannot bring any value below
-// it and are skipped, so the capped result is exact.
-void Esdf::Transform1d(double* f, int n, std::ptrdiff_t stride) {
+// it and are skipped, so the capped result is exact. Values are exact integers (squared cell
+// distances) and every intersection is a correctly rounded quotient of exact integers, so the
+// envelope is the exact one.
+void Esdf::Transform1d(std::int32_t* f, int n, std::ptrdiff_t stride) {
   int present = 0;
-  bool all_zero = true;
+  std::int32_t any = 0;
   for (int q = 0; q < n; ++q) {
-    const double value = f[q * stride];
-    row_[q] = value;
-    if (value < cap2_) ++present;
-    if (value != 0.0) all_zero = false;
+    const std::int32_t value = f[q * stride];
+    // Branch-free compaction of the present parabolas (written always, kept when present).
+    v_[present] = q;
+    row_[present] = static_cast<double>(value) + static_cast<double>(q) * q;
+    present += value != kAbsent ? 1 : 0;
+    any |= value;
   }
+  const bool all_zero = any == 0;
   if (all_zero) return;
-  if (present == 0) {
-    for (int q = 0; q < n; ++q) f[q * stride] = cap2_;
-    return;
-  }
-  int k = -1;
-  for (int q = 0; q < n; ++q) {
-    if (row_[q] >= cap2_) continue;
-    const double fq = row_[q] + static_cast<double>(q) * q;
-    if (k < 0) {
-      k = 0;
-      v_[0] = q;
-      z_[0] = -kInf;
-      z_[1] = kInf;
-      continue;
-    }
+  if (present == 0) return;  // every value is already the cap
+  // row_[j] = f(v_[j]) + v_[j]^2 for the present parabolas, in order; build the envelope in
+  // place over them (parabolas [0, k] kept in v_ / row_, boundaries z_).
+  int k = 0;
+  z_[0] = -kInf;
+  z_[1] = kInf;
+  for (int j = 1; j < present; ++j) {
+    const int q = v_[j];
+    const double fq = row_[j];
     double s = 0.0;
     while (true) {
-      const int p = v_[k];
-      s = (fq - (row_[p] + static_cast<double>(p) * p)) / (2.0 * (q - p));
+      s = (fq - row_[k]) / (2.0 * (q - v_[k]));
       if (s <= z_[k]) {
         --k;  // z_[0] = -inf, so k stays >= 0.
       } else {
@@ -122,6 +130,7 @@ void Esdf::Transform1d(double* f, int n, std::ptrdiff_t stride) {
     }
     ++k;
     v_[k] = q;
+    row_[k] = fq;
     z_[k] = s;
     z_[k + 1] = kInf;
   }
@@ -129,8 +138,63 @@ void Esdf::Transform1d(double* f, int n, std::ptrdiff_t stride) {
   for (int q = 0; q < n; ++q) {
     while (z_[k + 1] < q) ++k;
     const int p = v_[k];
-    const double dq = static_cast<double>(q - p);
-    f[q * stride] = std::min(dq * dq + row_[p], cap2_);
+    // f(p) + (q - p)^2 = row_[k] - p^2 + (q - p)^2 = row_[k] + q (q - 2p), exactly.
+    const double value = row_[k] + static_cast<double>(q) * (q - 2 * p);
+    f[q * stride] = value < cap2_ ? static_cast<std::int32_t>(value) : kAbsent;
+  }
+}
+
+void Esdf::DistanceRows(const OccupancyGrid& grid, const CellBox& compute, int z) {
+  const Eigen::Vector3i m = compute.max - compute.min + Eigen::Vector3i::Ones();
+  const int nx = m.x();
+  occupied_.resize(nx);
+  std::size_t i = static_cast<std::size_t>(z) * nx * m.y();
+  // Squared distance in a row to the nearest source cell (occupied for the positive field, free
+  // for the negative one), or kAbsent at or beyond the cap: two sweeps.
+  const int far = std::numeric_limits<int>::max() / 4;
+  auto sweep = [&](std::int32_t* out, std::uint8_t source) {
+    int last = -far;
+    for (int x = 0; x < nx; ++x) {
+      if (occupied_[x] == source) last = x;
+      scratch_[x] = x - last;
+    }
+    int next = far;
+    for (int x = nx - 1; x >= 0; --x) {
+      if (occupied_[x] == source) next = x;
+      const int d = std::min(scratch_[x], next - x);  // >= nx: no source in the row
+      const double d2 = static_cast<double>(d) * d;
+      out[x] = d < nx && d2 < cap2_ ? static_cast<std::int32_t>(d2) : kAbsent;
+    }
+  };
+  scratch_.resize(nx);
+  const int n0 = size_.x();
+  const int sx0 = FloorMod(compute.min.x() - origin_.x() + base_.x(), n0);
+  {
+    for (int y = 0; y < m.y(); ++y, i += nx) {
+      const int row_start = StorageIndex(Eigen::Vector3i(compute.min.x(), compute.min.y() + y,
+                                                         compute.min.z() + z)) - sx0;
+      int sx = sx0;
+      std::uint8_t any = 0;
+      for (int x = 0; x < nx; ++x) {
+        const std::uint8_t occupied = grid.OccupiedAt(row_start + sx) ? 1 : 0;
+        occupied_[x] = occupied;
+        any |= occupied;
+        if (++sx == n0) sx = 0;
+      }
+      if (any == 0) {  // all free: no occupied source, every free cell its own
+        std::fill(positive_.data() + i, positive_.data() + i + nx, kAbsent);
+        std::fill(negative_.data() + i, negative_.data() + i + nx, 0);
+        continue;
+      }
+      std::uint8_t* flag_y = column_y_.data() + static_cast<std::size_t>(z) * nx;
+      std::uint8_t* flag_z = column_z_.data() + static_cast<std::size_t>(y) * nx;
+      for (int x = 0; x < nx; ++x) {
+        flag_y[x] |= occupied_[x];
+        flag_z[x] |= occupied_[x];
+      }
+      sweep(positive_.data() + i, 1);
+      sweep(negative_.data() + i, 0);
+    }
   }
 }
 
@@ -139,44 +203,55 @@ void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const Cell
   const std::size_t total = static_cast<std::size_t>(m.prod());
   positive_.resize(total);
   negative_.resize(total);
-  std::size_t i = 0;
-  for (int z = 0; z < m.z(); ++z) {
-    for (int y = 0; y < m.y(); ++y) {
-      for (int x = 0; x < m.x(); ++x, ++i) {
-        const bool occupied =
-            grid.OccupiedAt(StorageIndex(compute.min + Eigen::Vector3i(x, y, z)));
-        positive_[i] = occupied ? 0.0 : kInf;
-        negative_[i] = occupied ? kInf : 0.0;
-      }
-    }
-  }
   const std::ptrdiff_t sy = m.x();
   const std::ptrdiff_t sz = static_cast<std::ptrdiff_t>(m.x()) * m.y();
   // Only the written cells need the final pass, and only their x range the y pass.
   const Eigen::Vector3i w0 = write.min - compute.min;
   const Eigen::Vector3i w1 = write.max - compute.min;
-  for (double* field : {positive_.data(), negative_.data()}) {
-    for (int z = 0; z < m.z(); ++z) {
-      for (int y = 0; y < m.y(); ++y) Transform1d(field + z * sz + y * sy, m.x(), 1);
-    }
-    for (int z = 0; z < m.z(); ++z) {
-      for (int x = w0.x(); x <= w1.x(); ++x) Transform1d(field + z * sz + x, m.y(), sy);
-    }
-    for (int y = w0.y(); y <= w1.y(); ++y) {
-      for (int x = w0.x(); x <= w1.x(); ++x) Transform1d(field + y * sy + x, m.z(), sz);
+  column_y_.assign(static_cast<std::size_t>(m.z()) * m.x(), 0);
+  column_z_.assign(static_cast<std::size_t>(m.y()) * m.x(), 0);
+  std::int32_t* pos = positive_.data();
+  std::int32_t* neg = negative_.data();
+  // The x and y passes plane by plane, while the plane is in cache. The negative field is 0 at
+  // every free cell after every pass (a free cell is its own nearest free cell), so only
+  // columns holding an occupied cell can change there.
+  for (int z = 0; z < m.z(); ++z) {
+    DistanceRows(grid, compute, z);  // the x pass, straight from the grid
+    const std::uint8_t* flag = column_y_.data() + static_cast<std::size_t>(z) * m.x();
+    for (int x = w0.x(); x <= w1.x(); ++x) {
+      Transform1d(pos + z * sz + x, m.y(), sy);
+      if (flag[x] != 0) Transform1d(neg + z * sz + x, m.y(), sy);
     }
   }
   const double dmax = params_.max_distance;
-  for (int z = write.min.z(); z <= write.max.z(); ++z) {
-    for (int y = write.min.y(); y <= write.max.y(); ++y) {
-      for (int x = write.min.x(); x <= write.max.x(); ++x) {
-        const std::size_t local = static_cast<std::size_t>(x - compute.min.x()) +
-                                  static_cast<std::size_t>(y - compute.min.y()) * sy +
-                                  static_cast<std::size_t>(z - compute.min.z()) * sz;
-        const int idx = StorageIndex(Eigen::Vector3i(x, y, z));
-        distance_[idx] = grid.OccupiedAt(idx)
-                             ? -std::min(std::sqrt(negative_[local]) * resolution_, dmax)
-                             : std::min(std::sqrt(positive_[local]) * resolution_, dmax);
+  const double capped = std::min(std::sqrt(cap2_) * resolution_, dmax);
+  const double* table = distance_of_.empty() ? nullptr : distance_of_.data();
+  auto distance = [&](std::int32_t v) {
+    if (v == kAbsent) return capped;
+    return table != nullptr ? table[v]
+                            : std::min(std::sqrt(static_cast<double>(v)) * resolution_, dmax);
+  };
+  const int n0 = size_.x();
+  const int sx0 = FloorMod(write.min.x() - origin_.x() + base_.x(), n0);
+  // The z pass and the signed distances, slab by slab of constant y (in cache together).
+  for (int y = w0.y(); y <= w1.y(); ++y) {
+    const std::uint8_t* flag = column_z_.data() + static_cast<std::size_t>(y) * m.x();
+    for (int x = w0.x(); x <= w1.x(); ++x) {
+      Transform1d(pos + y * sy + x, m.z(), sz);
+      if (flag[x] != 0) Transform1d(neg + y * sy + x, m.z(), sz);
+    }
+    const int gy = compute.min.y() + y;
+    for (int gz = write.min.z(); gz <= write.max.z(); ++gz) {
+      const std::size_t local0 = static_cast<std::size_t>(w0.x()) +
+                                 static_cast<std::size_t>(y) * sy +
+                                 static_cast<std::size_t>(gz - compute.min.z()) * sz;
+      const int row_start = StorageIndex(Eigen::Vector3i(write.min.x(), gy, gz)) - sx0;
+      int sx = sx0;
+      for (int x = 0; x <= w1.x() - w0.x(); ++x) {
+        const std::size_t local = local0 + x;
+        const int idx = row_start + sx;
+        distance_[idx] = grid.OccupiedAt(idx) ? -distance(neg[local]) : distance(pos[local]);
+        if (++sx == n0) sx = 0;
       }
     }
   }

@@ -2,6 +2,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "planner/map_interfaces.h"
@@ -65,8 +66,14 @@ class Esdf : public DistanceField {
   }
   /// Transforms over `compute` (global cells, inside the window) and writes `write` (a subset).
   void Compute(const OccupancyGrid& grid, const CellBox& compute, const CellBox& write);
+  /// The x pass over plane z (0-based in `compute`) into positive_ and negative_, read straight
+  /// from the grid; marks the columns holding occupied cells in column_y_ and column_z_.
+  void DistanceRows(const OccupancyGrid& grid, const CellBox& compute, int z);
   /// 1-D lower envelope of parabolas on f (n values, stride), in place.
-  void Transform1d(double* f, int n, std::ptrdiff_t stride);
+  void Transform1d(std::int32_t* f, int n, std::ptrdiff_t stride);
+
+  /// A squared distance at or beyond the cap (no parabola).
+  static constexpr std::int32_t kAbsent = std::numeric_limits<std::int32_t>::max();
 
   EsdfParams params_;
   double resolution_ = 0.1;
@@ -76,12 +83,17 @@ class Esdf : public DistanceField {
   std::uint64_t grid_version_ = 0;
   double cap2_ = 0.0;  ///< (max_distance / resolution)^2, cell units.
   std::vector<double> distance_;  ///< Signed, m, in the grid's storage order.
+  std::vector<double> distance_of_;  ///< min(sqrt(v) resolution, max_distance), v < cap2_
   CellBox last_region_;
-  // Scratch, reused between updates.
-  std::vector<double> positive_;
-  std::vector<double> negative_;
+  // Scratch, reused between updates. The fields hold squared cell distances (exact integers
+  // below the cap, so 32 bits suffice and halve the memory traffic of doubles) or kAbsent.
+  std::vector<std::int32_t> positive_;
+  std::vector<std::int32_t> negative_;
+  std::vector<std::uint8_t> occupied_;
+  std::vector<std::uint8_t> column_y_;  ///< (z, x) of the compute box: the y column holds an occupied cell
+  std::vector<std::uint8_t> column_z_;  ///< (y, x): the z column holds an occupied cell
+  std::vector<int> scratch_;
   std::vector<double> row_;
-  std::vector<double> out_;
   std::vector<double> z_;
   std::vector<int> v_;
 };

@@ -19,7 +19,55 @@ int FloorMod(int a, int n) {
 
 }  // namespace
 
-void OccupancyGridParams::Validate() const {
+/// The storage index of the cell of a CellWalk, kept up to date one step at a time (-1 while
+/// the cell is outside the window), so a ray pays no index arithmetic per cell.
+class OccupancyGrid::WindowCursor {
+ public:
+  WindowCursor(const OccupancyGrid& grid, const Eigen::Vector3i& cell) {
+    const Eigen::Vector3i& n = grid.params_.size_cells;
+    stride_[0] = 1;
+    stride_[1] = n.x();
+    stride_[2] = n.x() * n.y();
+    for (int i = 0; i < 3; ++i) {
+      n_[i] = n[i];
+      offset_[i] = cell[i] - grid.origin_[i];
+      storage_[i] = FloorMod(offset_[i] + grid.base_[i], n[i]);
+      index_ += storage_[i] * stride_[i];
+      if (static_cast<unsigned>(offset_[i]) >= static_cast<unsigned>(n[i])) outside_ |= 1 << i;
+    }
+  }
+  int index() const { return outside_ == 0 ? index_ : -1; }
+  /// The walk moved one cell along `axis` in direction `step` (+-1).
+  void Step(int axis, int step) {
+    offset_[axis] += step;
+    storage_[axis] += step;
+    index_ += step * stride_[axis];
+    if (storage_[axis] == n_[axis]) {
+      storage_[axis] = 0;
+      index_ -= n_[axis] * stride_[axis];
+    } else if (storage_[axis] < 0) {
+      storage_[axis] = n_[axis] - 1;
+      index_ += n_[axis] * stride_[axis];
+    }
+    const int bit = 1 << axis;
+    if (static_cast<unsigned>(offset_[axis]) >= static_cast<unsigned>(n_[axis])) {
+      outside_ |= bit;
+    } else {
+      outside_ &= ~bit;
+    }
+  }
+
+ private:
+  int n_[3];
+  int stride_[3];
+  int offset_[3];
+  int storage_[3];
+  int index_ = 0;
+  int outside_ = 0;
+};
+
+void OccupancyGridParams::Validate
+() const {
   auto fail = [](const char* field, const std::string& value) {
     throw std::invalid_argument(std::string("OccupancyGridParams.") + field +
                                 " is invalid: " + value);
@@ -143,6 +191,48 @@ double OccupancyGrid::OccupancyProbability(const Eigen::Vector3d& p_W) const {
   return 1.0 / (1.0 + std::exp(-l));
 }
 
+void OccupancyGrid::OccupancyProbabilityStack(double x, double y, double z0, double dz,
+                                              int l_begin, int count, double* out) const {
+  CANOPY_REQUIRE(std::isfinite(x) && std::isfinite(y) && std::isfinite(z0) && std::isfinite(dz),
+                 "stack coordinates are not finite");
+  // The cell indices as CellIndex computes them (a division, then floor), so every value equals
+  // OccupancyProbability's at the same point; probabilities are computed only when the stored
+  // log-odds change along the stack (a stack mostly repeats one value).
+  const double res = params_.resolution;
+  const Eigen::Vector3i& n = params_.size_cells;
+  const int ox = static_cast<int>(std::floor(x / res)) - origin_.x();
+  const int oy = static_cast<int>(std::floor(y / res)) - origin_.y();
+  if (static_cast<unsigned>(ox) >= static_cast<unsigned>(n.x()) ||
+      static_cast<unsigned>(oy) >= static_cast<unsigned>(n.y())) {
+    std::fill(out, out + count, 0.5);
+    return;
+  }
+  int sx = ox + base_.x();
+  if (sx >= n.x()) sx -= n.x();
+  int sy = oy + base_.y();
+  if (sy >= n.y()) sy -= n.y();
+  const std::size_t column = static_cast<std::size_t>(sx) + static_cast<std::size_t>(n.x()) * sy;
+  const std::size_t plane = static_cast<std::size_t>(n.x()) * n.y();
+  float last_l = 0.0f;
+  double last_p = 0.5;  // 1 / (1 + exp(-0)): unknown, and outside the window
+  for (int k = 0; k < count; ++k) {
+    const double z = z0 + (l_begin + k) * dz;
+    const int oz = static_cast<int>(std::floor(z / res)) - origin_.z();
+    if (static_cast<unsigned>(oz) >= static_cast<unsigned>(n.z())) {
+      out[k] = 0.5;
+      continue;
+    }
+    int sz = oz + base_.z();
+    if (sz >= n.z()) sz -= n.z();
+    const float l = log_odds_[column + plane * static_cast<std::size_t>(sz)];
+    if (l != last_l) {
+      last_l = l;
+      last_p = 1.0 / (1.0 + std::exp(-static_cast<double>(l)));
+    }
+    out[k] = last_p;
+  }
+}
+
 bool OccupancyGrid::IsOccupied(const Eigen::Vector3d& p_W) const {
   return InMap(p_W) && CellOccupied(CellIndex(p_W));
 }
@@ -237,7 +327,6 @@ void OccupancyGrid::InsertRays(const Eigen::Vector3d& origin_W,
   const double eps = 1e-6 * res;
   const Eigen::Vector3d lo = WindowMin().array() + eps;
   const Eigen::Vector3d hi = WindowMax().array() - eps;
-  const Eigen::Vector3i& n = params_.size_cells;
   for (const Eigen::Vector3d& p : points_W) {
     if (!p.allFinite()) continue;
     Eigen::Vector3d d = p - origin_W;
@@ -268,50 +357,56 @@ void OccupancyGrid::InsertRays(const Eigen::Vector3d& origin_W,
     const Eigen::Vector3d start = origin_W + t0 * d;
     const Eigen::Vector3d end = origin_W + t1 * d;
     const Eigen::Vector3i end_cell = CellIndex(end);
-    // Storage index of a window cell, -1 outside (the clipped segment stays inside up to
-    // rounding; the thickness extension may leave it). One pass that checks and indexes:
-    // InWindow + StorageIndex here made an insert 50 % slower (mapping benchmark).
-    auto storage = [&](const Eigen::Vector3i& cell) {
-      int st[3];
-      for (int i = 0; i < 3; ++i) {
-        const int off = cell[i] - origin_[i];
-        if (static_cast<unsigned>(off) >= static_cast<unsigned>(n[i])) return -1;
-        st[i] = off + base_[i];
-        if (st[i] >= n[i]) st[i] -= n[i];
-      }
-      return st[0] + n[0] * (st[1] + n[1] * st[2]);
-    };
     const double skip2 = hit ? params_.miss_skip_distance * params_.miss_skip_distance : 0.0;
-    TraverseCells(start, end, res, [&](const Eigen::Vector3i& cell) {
-      const int idx = storage(cell);
-      if (idx < 0) return;
-      const bool is_hit = hit && cell == end_cell;
-      // The cell centre inline (as CellCenter computes it): calling CellCenter here measured
-      // 1.86 against 1.30 ms per as-flown insert (BM_OccupancyInsert_GmmMessage_Thickness).
-      if (!is_hit && skip2 > 0.0 &&
-          ((cell.cast<double>().array() + 0.5) * res - end.array()).matrix().squaredNorm() <
-              skip2) {
-        return;
+    // A cell more than `near` cells from end_cell along some axis has its centre more than
+    // (near + 0.5) res > miss_skip_distance + res from `end`: only cells within `near` need the
+    // distance test.
+    const int near = static_cast<int>(std::ceil(params_.miss_skip_distance / res)) + 1;
+    CellWalk walk(start, end, res);
+    WindowCursor cursor(*this, walk.cell());
+    while (true) {
+      const int idx = cursor.index();
+      const bool last = walk.done();
+      if (idx >= 0) {
+        const Eigen::Vector3i& cell = walk.cell();
+        const bool is_hit = hit && last;  // the walk ends in end_cell
+        bool skip = false;
+        if (!is_hit && skip2 > 0.0 && (cell - end_cell).cwiseAbs().maxCoeff() <= near) {
+          // The cell centre inline (as CellCenter computes it): calling CellCenter here
+          // measured 1.86 against 1.30 ms per as-flown insert.
+          skip = ((cell.cast<double>().array() + 0.5) * res - end.array()).matrix().squaredNorm() <
+                 skip2;
+        }
+        if (!skip) {
+          std::uint8_t& flag = update_flag_[idx];
+          if (flag == 0) touched_.push_back(idx);
+          if (is_hit) {
+            flag = 2;
+          } else if (flag == 0 || flag == 3) {
+            flag = 1;
+          }
+        }
       }
-      std::uint8_t& flag = update_flag_[idx];
-      if (flag == 0) touched_.push_back(idx);
-      if (is_hit) {
-        flag = 2;
-      } else if (flag == 0 || flag == 3) {
-        flag = 1;
-      }
-    });
+      if (last) break;
+      const int axis = walk.Step();
+      cursor.Step(axis, walk.step(axis));
+    }
     if (hit && params_.hit_thickness > 0.0) {
       const Eigen::Vector3d behind = end + d.normalized() * params_.hit_thickness;
-      TraverseCells(end, behind, res, [&](const Eigen::Vector3i& cell) {
-        const int idx = storage(cell);
-        if (idx < 0 || cell == end_cell || known_[idx] != 0) return;
+      CellWalk back(end, behind, res);
+      WindowCursor at(*this, back.cell());
+      // The first cell is end_cell (the walk starts where the ray ended): nothing to do there.
+      while (!back.done()) {
+        const int axis = back.Step();
+        at.Step(axis, back.step(axis));
+        const int idx = at.index();
+        if (idx < 0 || back.cell() == end_cell || known_[idx] != 0) continue;
         std::uint8_t& flag = update_flag_[idx];
         if (flag == 0) {
           touched_.push_back(idx);
           flag = 3;
         }
-      });
+      }
     }
   }
   for (int idx : touched_) {

@@ -67,6 +67,8 @@ class OccupancyGrid : public OccupancyQuery {
 
   // OccupancyQuery.
   double OccupancyProbability(const Eigen::Vector3d& p_W) const override;
+  void OccupancyProbabilityStack(double x, double y, double z0, double dz, int l_begin, int count,
+                                 double* out) const override;
   double resolution() const override { return params_.resolution; }
   bool InMap(const Eigen::Vector3d& p_W) const override;
 
@@ -117,6 +119,7 @@ class OccupancyGrid : public OccupancyQuery {
   double occupied_log_odds() const { return occupied_log_odds_; }
 
  private:
+  class WindowCursor;
   Eigen::Vector3i StorageToCell(int storage_index) const;
   void ClearStorageSlice(int axis, int slice);
 

@@ -227,6 +227,47 @@ TEST(OccupancyGridTest, RecenterKeepsWhatStaysInsideAndResetsWhatLeaves) {
   EXPECT_NEAR(far.LogOdds(Eigen::Vector3d(100.25, 0.05, 0.05)), Logit(0.35), 1e-6);
 }
 
+// The stack read equals the point query exactly, on a moved (wrapped) window, for stacks that
+// start below it, end above it, and columns outside it in x or y.
+TEST(OccupancyGridTest, ProbabilityStackEqualsThePointQuery) {
+  OccupancyGrid grid(SmallGrid(), Eigen::Vector3d(0.37, -0.52, 0.11));
+  grid.Recenter(Eigen::Vector3d(1.23, 0.81, -0.34));
+  Rng rng(11);
+  const Eigen::Vector3d lo = grid.WindowMin();
+  const Eigen::Vector3d hi = grid.WindowMax();
+  auto uniform = [&](double a, double b) { return rng.Uniform(a, b); };
+  for (int r = 0; r < 40; ++r) {
+    const Eigen::Vector3d origin(uniform(lo.x(), hi.x()), uniform(lo.y(), hi.y()),
+                                 uniform(lo.z(), hi.z()));
+    std::vector<Eigen::Vector3d> points;
+    for (int i = 0; i < 200; ++i) {
+      points.emplace_back(uniform(lo.x(), hi.x()), uniform(lo.y(), hi.y()), uniform(lo.z(), hi.z()));
+    }
+    grid.InsertRays(origin, points);
+  }
+  const double res = grid.resolution();
+  std::vector<double> stack(80);
+  int inside = 0;
+  int distinct = 0;
+  for (int t = 0; t < 3000; ++t) {
+    // Up to a metre beyond the window on every side.
+    const double x = uniform(lo.x() - 1.0, hi.x() + 1.0);
+    const double y = uniform(lo.y() - 1.0, hi.y() + 1.0);
+    const double z0 = uniform(lo.z() - 1.0, hi.z() + 1.0);
+    const int l_begin = static_cast<int>(rng.UniformIndex(41)) - 20;
+    const int count = 1 + static_cast<int>(rng.UniformIndex(60));
+    grid.OccupancyProbabilityStack(x, y, z0, res, l_begin, count, stack.data());
+    for (int k = 0; k < count; ++k) {
+      const Eigen::Vector3d p(x, y, z0 + (l_begin + k) * res);
+      ASSERT_EQ(stack[k], grid.OccupancyProbability(p)) << p.transpose();
+      if (grid.InMap(p)) ++inside;
+      if (stack[k] != 0.5) ++distinct;
+    }
+  }
+  EXPECT_GT(inside, 5000);   // of about 90,000 reads
+  EXPECT_GT(distinct, 1000);
+}
+
 TEST(OccupancyGridTest, TracksTheRegionWhoseOccupancyFlipped) {
   OccupancyGrid grid(SmallGrid());
   EXPECT_TRUE(grid.changed_region().empty());
