@@ -1,6 +1,8 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
+#include <span>
 
 namespace canopy::planner {
 
@@ -22,6 +24,14 @@ class DistanceField {
   virtual Eigen::Vector3d MapMax() const = 0;
 };
 
+/// A vertical stack of lattice points (i, j, l_begin .. l_begin + l_count - 1), in lattice steps.
+struct LatticeStack {
+  std::int16_t i = 0;
+  std::int16_t j = 0;
+  std::int16_t l_begin = 0;
+  std::uint16_t l_count = 0;
+};
+
 /// Read-only occupancy probabilities (unknown space = 0.5). Implemented by
 /// mapping::OccupancyGrid.
 class OccupancyQuery {
@@ -29,14 +39,21 @@ class OccupancyQuery {
   virtual ~OccupancyQuery() = default;
   /// Occupancy probability of the cell containing p_W, in [0, 1]; 0.5 when unknown or outside.
   virtual double OccupancyProbability(const Eigen::Vector3d& p_W) const = 0;
-  /// OccupancyProbability at the vertical stack of points (x, y, z0 + l dz), l = l_begin ..
-  /// l_begin + count - 1 (z computed exactly so), into out[0 .. count). The same values as the
-  /// point query; a map overrides it to read a stack without a virtual call and a window test per
-  /// cell (the perception cache reads about 340,000 cells per camera position this way).
-  virtual void OccupancyProbabilityStack(double x, double y, double z0, double dz, int l_begin,
-                                         int count, double* out) const {
-    for (int k = 0; k < count; ++k) {
-      out[k] = OccupancyProbability(Eigen::Vector3d(x, y, z0 + (l_begin + k) * dz));
+  /// OccupancyProbability on the lattice p0 + spacing (i, j, l): for each stack of `stacks` in
+  /// order, the values at l = l_begin .. l_begin + l_count - 1, written consecutively into `out`
+  /// (sum of l_count values). Point coordinates are computed exactly as p0.x() + i spacing,
+  /// p0.y() + j spacing, p0.z() + l spacing, so the values equal the point query's. A map
+  /// overrides it to resolve the lattice's planes once instead of per cell (the perception cache
+  /// reads about 340,000 cells per camera position this way).
+  virtual void OccupancyProbabilityLattice(const Eigen::Vector3d& p0, double spacing,
+                                           std::span<const LatticeStack> stacks,
+                                           double* out) const {
+    for (const LatticeStack& s : stacks) {
+      const double x = p0.x() + s.i * spacing;
+      const double y = p0.y() + s.j * spacing;
+      for (int l = s.l_begin; l < s.l_begin + s.l_count; ++l) {
+        *out++ = OccupancyProbability(Eigen::Vector3d(x, y, p0.z() + l * spacing));
+      }
     }
   }
   /// Cell edge length, m.

@@ -156,6 +156,8 @@ FrustumCellTable::FrustumCellTable(const CameraFrustum& camera, double resolutio
       }
     }
   }
+  stacks_.reserve(cells_.size());
+  for (const Cell& c : cells_) stacks_.push_back(LatticeStack{c.i, c.j, c.l_begin, c.l_count});
   cells_per_bin_.resize(static_cast<std::size_t>(num_bins));
   int running = 0;
   double sum = 0.0;
@@ -199,18 +201,29 @@ PerceptionCache BuildPerceptionCache(const FrustumCellTable& table, const Occupa
   const int num_bins = table.num_yaw_bins();
   std::vector<double> diff(static_cast<std::size_t>(num_bins) + 1, 0.0);
   EntropyMemo entropy;
-  std::vector<double> stack;
-  for (const FrustumCellTable::Cell& cell : table.cells()) {
-    // The same query points as DirectPerceptionValue: p_C + (i res, j res, l res).
-    stack.resize(cell.l_count);
-    map.OccupancyProbabilityStack(p_C_W.x() + cell.i * res, p_C_W.y() + cell.j * res, p_C_W.z(),
-                                  res, cell.l_begin, cell.l_count, stack.data());
-    double stack_entropy = 0.0;
-    for (const double p : stack) stack_entropy += entropy(p);
-    if (stack_entropy == 0.0) continue;
-    for (int r = 0; r < cell.num_runs; ++r) {
-      diff[cell.begin[r]] += stack_entropy;
-      diff[cell.end[r]] -= stack_entropy;
+  // The lattice read in chunks of stacks (a bounded buffer), each stack's entropy summed in l
+  // order and added in table order.
+  constexpr std::size_t kChunk = 2048;
+  const std::vector<FrustumCellTable::Cell>& cells = table.cells();
+  const std::vector<LatticeStack>& stacks = table.stacks();
+  std::vector<double> probabilities;
+  for (std::size_t first = 0; first < cells.size(); first += kChunk) {
+    const std::size_t count = std::min(kChunk, cells.size() - first);
+    std::size_t values = 0;
+    for (std::size_t c = first; c < first + count; ++c) values += stacks[c].l_count;
+    probabilities.resize(values);
+    map.OccupancyProbabilityLattice(p_C_W, res, std::span(stacks).subspan(first, count),
+                                    probabilities.data());
+    const double* p = probabilities.data();
+    for (std::size_t c = first; c < first + count; ++c) {
+      const FrustumCellTable::Cell& cell = cells[c];
+      double stack_entropy = 0.0;
+      for (int l = 0; l < cell.l_count; ++l) stack_entropy += entropy(*p++);
+      if (stack_entropy == 0.0) continue;
+      for (int r = 0; r < cell.num_runs; ++r) {
+        diff[cell.begin[r]] += stack_entropy;
+        diff[cell.end[r]] -= stack_entropy;
+      }
     }
   }
   std::vector<double> values(static_cast<std::size_t>(num_bins));

@@ -75,6 +75,8 @@ class FrustumCellTable {
   double bin_width() const { return bin_width_; }
   /// The stacks of offsets, columns in (i, j) order, l ascending.
   const std::vector<Cell>& cells() const { return cells_; }
+  /// The same stacks as lattice reads (for OccupancyQuery::OccupancyProbabilityLattice).
+  const std::vector<LatticeStack>& stacks() const { return stacks_; }
   /// Number of lattice offsets inside at some yaw (sum of l_count): map reads per cache.
   std::int64_t num_offsets() const { return num_offsets_; }
   /// Number of lattice cells inside the frustum at bin g (the same for every camera position).
@@ -88,6 +90,7 @@ class FrustumCellTable {
   int num_yaw_bins_;
   double bin_width_;
   std::vector<Cell> cells_;
+  std::vector<LatticeStack> stacks_;
   std::vector<int> cells_per_bin_;
   double mean_cells_per_bin_ = 0.0;
   std::int64_t num_offsets_ = 0;

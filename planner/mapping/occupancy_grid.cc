@@ -191,45 +191,68 @@ double OccupancyGrid::OccupancyProbability(const Eigen::Vector3d& p_W) const {
   return 1.0 / (1.0 + std::exp(-l));
 }
 
-void OccupancyGrid::OccupancyProbabilityStack(double x, double y, double z0, double dz,
-                                              int l_begin, int count, double* out) const {
-  CANOPY_REQUIRE(std::isfinite(x) && std::isfinite(y) && std::isfinite(z0) && std::isfinite(dz),
-                 "stack coordinates are not finite");
-  // The cell indices as CellIndex computes them (a division, then floor), so every value equals
-  // OccupancyProbability's at the same point; probabilities are computed only when the stored
-  // log-odds change along the stack (a stack mostly repeats one value).
+void OccupancyGrid::OccupancyProbabilityLattice(const Eigen::Vector3d& p0, double spacing,
+                                                std::span<const LatticeStack> stacks,
+                                                double* out) const {
+  CANOPY_REQUIRE(p0.allFinite() && std::isfinite(spacing), "lattice is not finite");
+  if (stacks.empty()) return;
+  int lo[3] = {stacks[0].i, stacks[0].j, stacks[0].l_begin};
+  int hi[3] = {lo[0], lo[1], lo[2]};
+  for (const LatticeStack& s : stacks) {
+    lo[0] = std::min<int>(lo[0], s.i);
+    hi[0] = std::max<int>(hi[0], s.i);
+    lo[1] = std::min<int>(lo[1], s.j);
+    hi[1] = std::max<int>(hi[1], s.j);
+    lo[2] = std::min<int>(lo[2], s.l_begin);
+    hi[2] = std::max<int>(hi[2], s.l_begin + s.l_count - 1);
+  }
+  // Each lattice plane's storage offset along its axis (-1 outside the window), from the cell
+  // index as CellIndex computes it (a division, then floor) at the lattice coordinate: the
+  // values equal OccupancyProbability's at the same points.
   const double res = params_.resolution;
   const Eigen::Vector3i& n = params_.size_cells;
-  const int ox = static_cast<int>(std::floor(x / res)) - origin_.x();
-  const int oy = static_cast<int>(std::floor(y / res)) - origin_.y();
-  if (static_cast<unsigned>(ox) >= static_cast<unsigned>(n.x()) ||
-      static_cast<unsigned>(oy) >= static_cast<unsigned>(n.y())) {
-    std::fill(out, out + count, 0.5);
-    return;
+  const int stride[3] = {1, n.x(), n.x() * n.y()};
+  std::vector<int> planes[3];
+  for (int a = 0; a < 3; ++a) {
+    std::vector<int>& offsets = planes[a];
+    offsets.resize(static_cast<std::size_t>(hi[a] - lo[a] + 1));
+    for (int u = lo[a]; u <= hi[a]; ++u) {
+      const double coordinate = p0[a] + u * spacing;
+      const int off = static_cast<int>(std::floor(coordinate / res)) - origin_[a];
+      int st = -1;
+      if (static_cast<unsigned>(off) < static_cast<unsigned>(n[a])) {
+        st = off + base_[a];
+        if (st >= n[a]) st -= n[a];
+        st *= stride[a];
+      }
+      offsets[static_cast<std::size_t>(u - lo[a])] = st;
+    }
   }
-  int sx = ox + base_.x();
-  if (sx >= n.x()) sx -= n.x();
-  int sy = oy + base_.y();
-  if (sy >= n.y()) sy -= n.y();
-  const std::size_t column = static_cast<std::size_t>(sx) + static_cast<std::size_t>(n.x()) * sy;
-  const std::size_t plane = static_cast<std::size_t>(n.x()) * n.y();
+  const int* zs = planes[2].data() - lo[2];
   float last_l = 0.0f;
   double last_p = 0.5;  // 1 / (1 + exp(-0)): unknown, and outside the window
-  for (int k = 0; k < count; ++k) {
-    const double z = z0 + (l_begin + k) * dz;
-    const int oz = static_cast<int>(std::floor(z / res)) - origin_.z();
-    if (static_cast<unsigned>(oz) >= static_cast<unsigned>(n.z())) {
-      out[k] = 0.5;
+  for (const LatticeStack& s : stacks) {
+    const int sx = planes[0][static_cast<std::size_t>(s.i - lo[0])];
+    const int sy = planes[1][static_cast<std::size_t>(s.j - lo[1])];
+    if (sx < 0 || sy < 0) {
+      out = std::fill_n(out, s.l_count, 0.5);
       continue;
     }
-    int sz = oz + base_.z();
-    if (sz >= n.z()) sz -= n.z();
-    const float l = log_odds_[column + plane * static_cast<std::size_t>(sz)];
-    if (l != last_l) {
-      last_l = l;
-      last_p = 1.0 / (1.0 + std::exp(-static_cast<double>(l)));
+    const float* column = log_odds_.data() + sx + sy;
+    for (int l = s.l_begin; l < s.l_begin + s.l_count; ++l) {
+      const int sz = zs[l];
+      double p = 0.5;
+      if (sz >= 0) {
+        // Probabilities only when the stored log-odds change (a stack mostly repeats one).
+        const float lo_odds = column[sz];
+        if (lo_odds != last_l) {
+          last_l = lo_odds;
+          last_p = 1.0 / (1.0 + std::exp(-static_cast<double>(lo_odds)));
+        }
+        p = last_p;
+      }
+      *out++ = p;
     }
-    out[k] = last_p;
   }
 }
 

@@ -67,8 +67,9 @@ class OccupancyGrid : public OccupancyQuery {
 
   // OccupancyQuery.
   double OccupancyProbability(const Eigen::Vector3d& p_W) const override;
-  void OccupancyProbabilityStack(double x, double y, double z0, double dz, int l_begin, int count,
-                                 double* out) const override;
+  void OccupancyProbabilityLattice(const Eigen::Vector3d& p0, double spacing,
+                                   std::span<const LatticeStack> stacks,
+                                   double* out) const override;
   double resolution() const override { return params_.resolution; }
   bool InMap(const Eigen::Vector3d& p_W) const override;
 

@@ -227,9 +227,9 @@ TEST(OccupancyGridTest, RecenterKeepsWhatStaysInsideAndResetsWhatLeaves) {
   EXPECT_NEAR(far.LogOdds(Eigen::Vector3d(100.25, 0.05, 0.05)), Logit(0.35), 1e-6);
 }
 
-// The stack read equals the point query exactly, on a moved (wrapped) window, for stacks that
+// The lattice read equals the point query exactly, on a moved (wrapped) window, for stacks that
 // start below it, end above it, and columns outside it in x or y.
-TEST(OccupancyGridTest, ProbabilityStackEqualsThePointQuery) {
+TEST(OccupancyGridTest, ProbabilityLatticeEqualsThePointQuery) {
   OccupancyGrid grid(SmallGrid(), Eigen::Vector3d(0.37, -0.52, 0.11));
   grid.Recenter(Eigen::Vector3d(1.23, 0.81, -0.34));
   Rng rng(11);
@@ -246,25 +246,37 @@ TEST(OccupancyGridTest, ProbabilityStackEqualsThePointQuery) {
     grid.InsertRays(origin, points);
   }
   const double res = grid.resolution();
-  std::vector<double> stack(80);
   int inside = 0;
   int distinct = 0;
-  for (int t = 0; t < 3000; ++t) {
-    // Up to a metre beyond the window on every side.
-    const double x = uniform(lo.x() - 1.0, hi.x() + 1.0);
-    const double y = uniform(lo.y() - 1.0, hi.y() + 1.0);
-    const double z0 = uniform(lo.z() - 1.0, hi.z() + 1.0);
-    const int l_begin = static_cast<int>(rng.UniformIndex(41)) - 20;
-    const int count = 1 + static_cast<int>(rng.UniformIndex(60));
-    grid.OccupancyProbabilityStack(x, y, z0, res, l_begin, count, stack.data());
-    for (int k = 0; k < count; ++k) {
-      const Eigen::Vector3d p(x, y, z0 + (l_begin + k) * res);
-      ASSERT_EQ(stack[k], grid.OccupancyProbability(p)) << p.transpose();
-      if (grid.InMap(p)) ++inside;
-      if (stack[k] != 0.5) ++distinct;
+  for (int t = 0; t < 60; ++t) {
+    // Lattice origins up to a metre beyond the window on every side, stacks reaching well past
+    // it (offsets up to +-40 cells, 4 m, each way).
+    const Eigen::Vector3d p0(uniform(lo.x() - 1.0, hi.x() + 1.0), uniform(lo.y() - 1.0, hi.y() + 1.0),
+                             uniform(lo.z() - 1.0, hi.z() + 1.0));
+    std::vector<LatticeStack> stacks;
+    std::size_t total = 0;
+    for (int k = 0; k < 50; ++k) {
+      LatticeStack st;
+      st.i = static_cast<std::int16_t>(static_cast<int>(rng.UniformIndex(81)) - 40);
+      st.j = static_cast<std::int16_t>(static_cast<int>(rng.UniformIndex(81)) - 40);
+      st.l_begin = static_cast<std::int16_t>(static_cast<int>(rng.UniformIndex(41)) - 20);
+      st.l_count = static_cast<std::uint16_t>(1 + rng.UniformIndex(60));
+      stacks.push_back(st);
+      total += st.l_count;
+    }
+    std::vector<double> out(total, -1.0);
+    grid.OccupancyProbabilityLattice(p0, res, stacks, out.data());
+    std::size_t v = 0;
+    for (const LatticeStack& st : stacks) {
+      for (int l = st.l_begin; l < st.l_begin + st.l_count; ++l, ++v) {
+        const Eigen::Vector3d p(p0.x() + st.i * res, p0.y() + st.j * res, p0.z() + l * res);
+        ASSERT_EQ(out[v], grid.OccupancyProbability(p)) << p.transpose();
+        if (grid.InMap(p)) ++inside;
+        if (out[v] != 0.5) ++distinct;
+      }
     }
   }
-  EXPECT_GT(inside, 5000);   // of about 90,000 reads
+  EXPECT_GT(inside, 2000);  // of about 90,000 reads
   EXPECT_GT(distinct, 1000);
 }
 
