@@ -19,52 +19,82 @@ int FloorMod(int a, int n) {
 
 }  // namespace
 
-/// The storage index of the cell of a CellWalk, kept up to date one step at a time (-1 while
-/// the cell is outside the window), so a ray pays no index arithmetic per cell.
-class OccupancyGrid::WindowCursor {
- public:
-  WindowCursor(const OccupancyGrid& grid, const Eigen::Vector3i& cell) {
-    const Eigen::Vector3i& n = grid.params_.size_cells;
-    stride_[0] = 1;
-    stride_[1] = n.x();
-    stride_[2] = n.x() * n.y();
-    for (int i = 0; i < 3; ++i) {
-      n_[i] = n[i];
-      offset_[i] = cell[i] - grid.origin_[i];
-      storage_[i] = FloorMod(offset_[i] + grid.base_[i], n[i]);
-      index_ += storage_[i] * stride_[i];
-      if (static_cast<unsigned>(offset_[i]) >= static_cast<unsigned>(n[i])) outside_ |= 1 << i;
-    }
-  }
-  int index() const { return outside_ == 0 ? index_ : -1; }
-  /// The walk moved one cell along `axis` in direction `step` (+-1).
-  void Step(int axis, int step) {
-    offset_[axis] += step;
-    storage_[axis] += step;
-    index_ += step * stride_[axis];
-    if (storage_[axis] == n_[axis]) {
-      storage_[axis] = 0;
-      index_ -= n_[axis] * stride_[axis];
-    } else if (storage_[axis] < 0) {
-      storage_[axis] = n_[axis] - 1;
-      index_ += n_[axis] * stride_[axis];
-    }
-    const int bit = 1 << axis;
-    if (static_cast<unsigned>(offset_[axis]) >= static_cast<unsigned>(n_[axis])) {
-      outside_ |= bit;
+/// The CellWalk from start to end, with each cell's storage index kept up to date as it steps:
+/// calls visit(index, x, y, z, steps_left) per cell in order (index -1 while the cell is outside
+/// the window; x, y, z its global index). The same cells as CellWalk::Step (the nearest
+/// crossing among the axes with steps left, the lowest axis on a tie; an axis without steps
+/// left crosses at +inf), with the walk's state in locals, not in arrays indexed by the axis:
+/// a ray step then costs a few cycles instead of a chain of stores and reloads.
+template <class Visit>
+void OccupancyGrid::WalkStorage(const Eigen::Vector3d& start, const Eigen::Vector3d& end,
+                                Visit&& visit) const {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const CellWalk walk(start, end, params_.resolution);
+  const Eigen::Vector3i& n = params_.size_cells;
+  const int nx = n.x(), ny = n.y(), nz = n.z();
+  const int stride_y = nx;
+  const int stride_z = nx * ny;
+  int x = walk.cell().x(), y = walk.cell().y(), z = walk.cell().z();
+  int ox = x - origin_.x(), oy = y - origin_.y(), oz = z - origin_.z();
+  int sx = FloorMod(ox + base_.x(), nx), sy = FloorMod(oy + base_.y(), ny),
+      sz = FloorMod(oz + base_.z(), nz);
+  int index = sx + stride_y * sy + stride_z * sz;
+  int rx = walk.remaining(0), ry = walk.remaining(1), rz = walk.remaining(2);
+  double tx = rx > 0 ? walk.t_max(0) : kInf;
+  double ty = ry > 0 ? walk.t_max(1) : kInf;
+  double tz = rz > 0 ? walk.t_max(2) : kInf;
+  const double dx = walk.t_delta(0), dy = walk.t_delta(1), dz = walk.t_delta(2);
+  const int step_x = walk.step(0), step_y = walk.step(1), step_z = walk.step(2);
+  int left = rx + ry + rz;
+  while (true) {
+    const bool inside = static_cast<unsigned>(ox) < static_cast<unsigned>(nx) &&
+                        static_cast<unsigned>(oy) < static_cast<unsigned>(ny) &&
+                        static_cast<unsigned>(oz) < static_cast<unsigned>(nz);
+    visit(inside ? index : -1, x, y, z, left);
+    if (left == 0) return;
+    --left;
+    if (tx <= ty && tx <= tz) {
+      x += step_x;
+      ox += step_x;
+      sx += step_x;
+      index += step_x;
+      if (sx == nx) {
+        sx = 0;
+        index -= nx;
+      } else if (sx < 0) {
+        sx = nx - 1;
+        index += nx;
+      }
+      tx = --rx > 0 ? tx + dx : kInf;
+    } else if (ty <= tz) {
+      y += step_y;
+      oy += step_y;
+      sy += step_y;
+      index += step_y * stride_y;
+      if (sy == ny) {
+        sy = 0;
+        index -= ny * stride_y;
+      } else if (sy < 0) {
+        sy = ny - 1;
+        index += ny * stride_y;
+      }
+      ty = --ry > 0 ? ty + dy : kInf;
     } else {
-      outside_ &= ~bit;
+      z += step_z;
+      oz += step_z;
+      sz += step_z;
+      index += step_z * stride_z;
+      if (sz == nz) {
+        sz = 0;
+        index -= nz * stride_z;
+      } else if (sz < 0) {
+        sz = nz - 1;
+        index += nz * stride_z;
+      }
+      tz = --rz > 0 ? tz + dz : kInf;
     }
   }
-
- private:
-  int n_[3];
-  int stride_[3];
-  int offset_[3];
-  int storage_[3];
-  int index_ = 0;
-  int outside_ = 0;
-};
+}
 
 void OccupancyGridParams::Validate
 () const {
@@ -385,51 +415,38 @@ void OccupancyGrid::InsertRays(const Eigen::Vector3d& origin_W,
     // (near + 0.5) res > miss_skip_distance + res from `end`: only cells within `near` need the
     // distance test.
     const int near = static_cast<int>(std::ceil(params_.miss_skip_distance / res)) + 1;
-    CellWalk walk(start, end, res);
-    WindowCursor cursor(*this, walk.cell());
-    while (true) {
-      const int idx = cursor.index();
-      const bool last = walk.done();
-      if (idx >= 0) {
-        const Eigen::Vector3i& cell = walk.cell();
-        const bool is_hit = hit && last;  // the walk ends in end_cell
-        bool skip = false;
-        if (!is_hit && skip2 > 0.0 && (cell - end_cell).cwiseAbs().maxCoeff() <= near) {
-          // The cell centre inline (as CellCenter computes it): calling CellCenter here
-          // measured 1.86 against 1.30 ms per as-flown insert.
-          skip = ((cell.cast<double>().array() + 0.5) * res - end.array()).matrix().squaredNorm() <
-                 skip2;
-        }
-        if (!skip) {
-          std::uint8_t& flag = update_flag_[idx];
-          if (flag == 0) touched_.push_back(idx);
-          if (is_hit) {
-            flag = 2;
-          } else if (flag == 0 || flag == 3) {
-            flag = 1;
-          }
+    const int ex = end_cell.x(), ey = end_cell.y(), ez = end_cell.z();
+    WalkStorage(start, end, [&](int idx, int x, int y, int z, int steps_left) {
+      if (idx < 0) return;
+      const bool is_hit = hit && steps_left == 0;  // the walk ends in end_cell
+      if (!is_hit && skip2 > 0.0 && std::abs(x - ex) <= near && std::abs(y - ey) <= near &&
+          std::abs(z - ez) <= near) {
+        // The cell centre inline (as CellCenter computes it).
+        const Eigen::Vector3i cell(x, y, z);
+        if (((cell.cast<double>().array() + 0.5) * res - end.array()).matrix().squaredNorm() <
+            skip2) {
+          return;
         }
       }
-      if (last) break;
-      const int axis = walk.Step();
-      cursor.Step(axis, walk.step(axis));
-    }
+      std::uint8_t& flag = update_flag_[idx];
+      if (flag == 0) touched_.push_back(idx);
+      if (is_hit) {
+        flag = 2;
+      } else if (flag == 0 || flag == 3) {
+        flag = 1;
+      }
+    });
     if (hit && params_.hit_thickness > 0.0) {
       const Eigen::Vector3d behind = end + d.normalized() * params_.hit_thickness;
-      CellWalk back(end, behind, res);
-      WindowCursor at(*this, back.cell());
-      // The first cell is end_cell (the walk starts where the ray ended): nothing to do there.
-      while (!back.done()) {
-        const int axis = back.Step();
-        at.Step(axis, back.step(axis));
-        const int idx = at.index();
-        if (idx < 0 || back.cell() == end_cell || known_[idx] != 0) continue;
+      // The walk starts in end_cell, where the ray ended: nothing to do there.
+      WalkStorage(end, behind, [&](int idx, int x, int y, int z, int) {
+        if (idx < 0 || (x == ex && y == ey && z == ez) || known_[idx] != 0) return;
         std::uint8_t& flag = update_flag_[idx];
         if (flag == 0) {
           touched_.push_back(idx);
           flag = 3;
         }
-      }
+      });
     }
   }
   for (int idx : touched_) {

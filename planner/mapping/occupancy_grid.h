@@ -120,7 +120,8 @@ class OccupancyGrid : public OccupancyQuery {
   double occupied_log_odds() const { return occupied_log_odds_; }
 
  private:
-  class WindowCursor;
+  template <class Visit>
+  void WalkStorage(const Eigen::Vector3d& start, const Eigen::Vector3d& end, Visit&& visit) const;
   Eigen::Vector3i StorageToCell(int storage_index) const;
   void ClearStorageSlice(int axis, int slice);
 

@@ -47,6 +47,11 @@ class CellWalk {
   /// +1 or -1: the direction of every step along `axis` (0 when the segment has no extent there).
   int step(int axis) const { return step_[axis]; }
   bool done() const { return steps_left_ == 0; }
+  /// Steps left along `axis`; the parameter (along start -> end, in [0, 1]) of the next
+  /// crossing along it, and the parameter between two crossings.
+  int remaining(int axis) const { return remaining_[axis]; }
+  double t_max(int axis) const { return t_max_[axis]; }
+  double t_delta(int axis) const { return t_delta_[axis]; }
 
   /// Moves to the next cell (done() must be false); returns the axis it stepped along.
   int Step() {
