@@ -130,7 +130,7 @@ double EStep(const Points3& x, const std::vector<Factor>& factors, RowMatrix* lo
     for (int k = 0; k < num_k; ++k) {
       const double d = terms[k * n + i] - max_term;
       if (d > kCut) {
-        const double e = std::exp(d);
+        const double e = d == 0.0 ? 1.0 : std::exp(d);  // exp(0) = 1 exactly: no call for the max
         r[num_active] = e;
         act[num_active++] = k;
         sum += e;
