@@ -4,6 +4,7 @@
 // mapping::OccupancyGrid lives in planner/mapping).
 
 #include <Eigen/Core>
+#include <span>
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -47,6 +48,28 @@ class DenseOccupancy final : public OccupancyQuery {
     const int z = static_cast<int>(w);
     if (x >= size_[0] || y >= size_[1] || z >= size_[2]) return 0.5;
     return p_[Index(x, y, z)];
+  }
+  // The point query's arithmetic, with the stack's column resolved once (the layout is
+  // z-contiguous).
+  void OccupancyProbabilityLattice(const Eigen::Vector3d& p0, double spacing,
+                                   std::span<const LatticeStack> stacks,
+                                   double* out) const override {
+    for (const LatticeStack& s : stacks) {
+      const double u = (p0.x() + s.i * spacing - min_W_.x()) * inv_resolution_;
+      const double v = (p0.y() + s.j * spacing - min_W_.y()) * inv_resolution_;
+      const int x = static_cast<int>(u);
+      const int y = static_cast<int>(v);
+      if (!(u >= 0.0 && v >= 0.0) || x >= size_[0] || y >= size_[1]) {
+        out = std::fill_n(out, s.l_count, 0.5);
+        continue;
+      }
+      const float* column = p_.data() + Index(x, y, 0);
+      for (int l = s.l_begin; l < s.l_begin + s.l_count; ++l) {
+        const double w = (p0.z() + l * spacing - min_W_.z()) * inv_resolution_;
+        const int z = static_cast<int>(w);
+        *out++ = w >= 0.0 && z < size_[2] ? column[z] : 0.5;
+      }
+    }
   }
   double resolution() const override { return resolution_; }
   bool InMap(const Eigen::Vector3d& p_W) const override {
