@@ -144,6 +144,26 @@ void Esdf::Transform1d(std::int32_t* f, int n, std::ptrdiff_t stride) {
   }
 }
 
+// On the negative field a free cell holds 0 (it is its own nearest free cell) and an occupied
+// one a positive value or kAbsent. For a cell of a run of occupied cells [a, b] the free cells
+// a - 1 and b + 1 (where they exist) are nearer than anything beyond them and the values there
+// are >= 0, so nothing outside [a - 1, b + 1] can win: each run's transform over that span
+// equals the whole column's, at a fraction of the parabolas.
+void Esdf::TransformNegative(std::int32_t* f, int n, std::ptrdiff_t stride) {
+  int q = 0;
+  while (q < n) {
+    if (f[q * stride] == 0) {
+      ++q;
+      continue;
+    }
+    const int a = q;
+    while (q < n && f[q * stride] != 0) ++q;
+    const int lo = std::max(a - 1, 0);
+    const int hi = std::min(q, n - 1);  // q = b + 1
+    Transform1d(f + lo * stride, hi - lo + 1, stride);
+  }
+}
+
 void Esdf::DistanceRows(const OccupancyGrid& grid, const CellBox& compute, int z) {
   const Eigen::Vector3i m = compute.max - compute.min + Eigen::Vector3i::Ones();
   const int nx = m.x();
@@ -220,7 +240,7 @@ void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const Cell
     const std::uint8_t* flag = column_y_.data() + static_cast<std::size_t>(z) * m.x();
     for (int x = w0.x(); x <= w1.x(); ++x) {
       Transform1d(pos + z * sz + x, m.y(), sy);
-      if (flag[x] != 0) Transform1d(neg + z * sz + x, m.y(), sy);
+      if (flag[x] != 0) TransformNegative(neg + z * sz + x, m.y(), sy);
     }
   }
   const double dmax = params_.max_distance;
@@ -238,7 +258,7 @@ void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const Cell
     const std::uint8_t* flag = column_z_.data() + static_cast<std::size_t>(y) * m.x();
     for (int x = w0.x(); x <= w1.x(); ++x) {
       Transform1d(pos + y * sy + x, m.z(), sz);
-      if (flag[x] != 0) Transform1d(neg + y * sy + x, m.z(), sz);
+      if (flag[x] != 0) TransformNegative(neg + y * sy + x, m.z(), sz);
     }
     const int gy = compute.min.y() + y;
     for (int gz = write.min.z(); gz <= write.max.z(); ++gz) {

@@ -69,6 +69,8 @@ class Esdf : public DistanceField {
   /// The x pass over plane z (0-based in `compute`) into positive_ and negative_, read straight
   /// from the grid; marks the columns holding occupied cells in column_y_ and column_z_.
   void DistanceRows(const OccupancyGrid& grid, const CellBox& compute, int z);
+  /// Transform1d of a negative-field column, run of occupied cells by run.
+  void TransformNegative(std::int32_t* f, int n, std::ptrdiff_t stride);
   /// 1-D lower envelope of parabolas on f (n values, stride), in place.
   void Transform1d(std::int32_t* f, int n, std::ptrdiff_t stride);
 
