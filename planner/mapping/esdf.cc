@@ -189,17 +189,23 @@ void Esdf::DistanceRows(const OccupancyGrid& grid, const CellBox& compute, int z
   scratch_.resize(nx);
   const int n0 = size_.x();
   const int sx0 = FloorMod(compute.min.x() - origin_.x() + base_.x(), n0);
+  const float* log_odds = grid.log_odds_storage().data();
+  const float threshold = grid.occupied_threshold();  // OccupiedAt: log-odds > threshold
   {
     for (int y = 0; y < m.y(); ++y, i += nx) {
       const int row_start = StorageIndex(Eigen::Vector3i(compute.min.x(), compute.min.y() + y,
                                                          compute.min.z() + z)) - sx0;
-      int sx = sx0;
+      // The row in at most two contiguous pieces of storage (it may wrap once).
       std::uint8_t any = 0;
-      for (int x = 0; x < nx; ++x) {
-        const std::uint8_t occupied = grid.OccupiedAt(row_start + sx) ? 1 : 0;
-        occupied_[x] = occupied;
-        any |= occupied;
-        if (++sx == n0) sx = 0;
+      for (int x = 0, sx = sx0; x < nx; sx = 0) {
+        const int piece = std::min(nx - x, n0 - sx);
+        const float* l = log_odds + row_start + sx;
+        std::uint8_t* occupied = occupied_.data() + x;
+        for (int k = 0; k < piece; ++k) {
+          occupied[k] = l[k] > threshold ? 1 : 0;
+          any |= occupied[k];
+        }
+        x += piece;
       }
       if (any == 0) {  // all free: no occupied source, every free cell its own
         std::fill(positive_.data() + i, positive_.data() + i + nx, kAbsent);
@@ -253,6 +259,8 @@ void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const Cell
   };
   const int n0 = size_.x();
   const int sx0 = FloorMod(write.min.x() - origin_.x() + base_.x(), n0);
+  const float* log_odds = grid.log_odds_storage().data();
+  const float threshold = grid.occupied_threshold();
   // The z pass and the signed distances, slab by slab of constant y (in cache together).
   for (int y = w0.y(); y <= w1.y(); ++y) {
     const std::uint8_t* flag = column_z_.data() + static_cast<std::size_t>(y) * m.x();
@@ -266,12 +274,16 @@ void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const Cell
                                  static_cast<std::size_t>(y) * sy +
                                  static_cast<std::size_t>(gz - compute.min.z()) * sz;
       const int row_start = StorageIndex(Eigen::Vector3i(write.min.x(), gy, gz)) - sx0;
-      int sx = sx0;
-      for (int x = 0; x <= w1.x() - w0.x(); ++x) {
-        const std::size_t local = local0 + x;
-        const int idx = row_start + sx;
-        distance_[idx] = grid.OccupiedAt(idx) ? -distance(neg[local]) : distance(pos[local]);
-        if (++sx == n0) sx = 0;
+      const int width = w1.x() - w0.x() + 1;
+      for (int x = 0, sx = sx0; x < width; sx = 0) {  // at most two contiguous pieces
+        const int piece = std::min(width - x, n0 - sx);
+        const int idx0 = row_start + sx;
+        for (int k = 0; k < piece; ++k) {
+          const std::size_t local = local0 + x + k;
+          const int idx = idx0 + k;
+          distance_[idx] = log_odds[idx] > threshold ? -distance(neg[local]) : distance(pos[local]);
+        }
+        x += piece;
       }
     }
   }

@@ -118,6 +118,8 @@ class OccupancyGrid : public OccupancyQuery {
   double min_log_odds() const { return min_log_odds_; }
   double max_log_odds() const { return max_log_odds_; }
   double occupied_log_odds() const { return occupied_log_odds_; }
+  /// OccupiedAt(i) is log_odds_storage()[i] > occupied_threshold().
+  float occupied_threshold() const { return occupied_log_odds_; }
 
  private:
   template <class Visit>
