@@ -111,35 +111,41 @@ void BM_Dpso(benchmark::State& state, bool use_boost) {
 void BM_Dpso_Clip(benchmark::State& state) { BM_Dpso(state, false); }
 void BM_Dpso_Boost(benchmark::State& state) { BM_Dpso(state, true); }
 
-// The perception caches alone (n UAVs at one t_k).
-void BM_Dpso_PerceptionCache(benchmark::State& state) {
+// Builds the caches of `cameras` on `map` per iteration; counters ms, cpu_ms and value.
+void TimeCaches(benchmark::State& state, const OccupancyQuery& map,
+                const std::vector<Eigen::Vector3d>& cameras) {
   const Scene& scene = GetScene();
-  const int n = static_cast<int>(state.range(0));
-  const YawPlanRequest request = Request(n, 1, scene.map.get());
   double total_ms = 0.0;
   double cpu_ms = 0.0;
   double value = 0.0;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
     const double c0 = ThreadCpuMs();
-    for (const Eigen::Vector3d& p : request.p_W[0]) {
-      value += BuildPerceptionCache(*scene.table, *scene.map, p).BinValue(0);
+    for (const Eigen::Vector3d& p : cameras) {
+      value += BuildPerceptionCache(*scene.table, map, p).BinValue(0);
     }
     total_ms += Ms(std::chrono::steady_clock::now() - t0);
     cpu_ms += ThreadCpuMs() - c0;
   }
   state.counters["ms"] = total_ms / static_cast<double>(state.iterations());
   state.counters["cpu_ms"] = cpu_ms / static_cast<double>(state.iterations());
+  state.counters["value"] = value / static_cast<double>(state.iterations());
+}
+
+// The perception caches alone (n UAVs at one t_k).
+void BM_Dpso_PerceptionCache(benchmark::State& state) {
+  const Scene& scene = GetScene();
+  const int n = static_cast<int>(state.range(0));
+  const YawPlanRequest request = Request(n, 1, scene.map.get());
+  TimeCaches(state, *scene.map, request.p_W[0]);
   state.counters["cells_per_uav"] = static_cast<double>(scene.table->num_offsets());
   state.counters["stacks_per_uav"] = static_cast<double>(scene.table->cells().size());
-  state.counters["value"] = value / static_cast<double>(state.iterations());
 }
 
 // The same caches on the map a flight reads: the OccupancyGrid ring buffer (20 x 20 x 4 m at
 // 0.1 m, as the scenarios fly) after 26 camera frames of a forest flight went in, the four
 // cameras around the middle of the path.
 void BM_Dpso_PerceptionCache_Grid(benchmark::State& state) {
-  const Scene& scene = GetScene();
   static const auto built = [] {
     const mapping::testing::ForestFlight flight = mapping::testing::MakeForestFlight(1, 26);
     auto builder = std::make_unique<mapping::MapBuilder>(mapping::MapBuilderParams{},
@@ -148,27 +154,12 @@ void BM_Dpso_PerceptionCache_Grid(benchmark::State& state) {
     for (const auto& f : flight.frames) builder->OnOwnFrame(0.0, f.origin_W, f.points_W, &rng);
     return std::make_pair(std::move(builder), flight.center_W);
   }();
-  const mapping::OccupancyGrid& grid = built.first->grid();
   const int n = static_cast<int>(state.range(0));
   std::vector<Eigen::Vector3d> cameras;
   for (int i = 0; i < n; ++i) {
     cameras.push_back(built.second + Eigen::Vector3d(-1.0 + 0.7 * (i % 2), -2.25 + 1.5 * i, 0.0));
   }
-  double total_ms = 0.0;
-  double cpu_ms = 0.0;
-  double value = 0.0;
-  for (auto _ : state) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const double c0 = ThreadCpuMs();
-    for (const Eigen::Vector3d& p : cameras) {
-      value += BuildPerceptionCache(*scene.table, grid, p).BinValue(0);
-    }
-    total_ms += Ms(std::chrono::steady_clock::now() - t0);
-    cpu_ms += ThreadCpuMs() - c0;
-  }
-  state.counters["ms"] = total_ms / static_cast<double>(state.iterations());
-  state.counters["cpu_ms"] = cpu_ms / static_cast<double>(state.iterations());
-  state.counters["value"] = value / static_cast<double>(state.iterations());
+  TimeCaches(state, built.first->grid(), cameras);
 }
 
 // The one-off frustum table (per camera and map resolution).

@@ -17,6 +17,23 @@ int FloorMod(int a, int n) {
   return m < 0 ? m + n : m;
 }
 
+/// One step of +-1 along an axis of the ring buffer (n cells, storage stride `stride`): the
+/// global index g, the window offset, the storage coordinate and the storage index.
+[[gnu::always_inline]] inline void RingStep(int step, int n, int stride, int* g, int* offset,
+                                            int* storage, int* index) {
+  *g += step;
+  *offset += step;
+  *storage += step;
+  *index += step * stride;
+  if (*storage == n) {
+    *storage = 0;
+    *index -= n * stride;
+  } else if (*storage < 0) {
+    *storage = n - 1;
+    *index += n * stride;
+  }
+}
+
 }  // namespace
 
 /// The CellWalk from start to end, with each cell's storage index kept up to date as it steps:
@@ -54,43 +71,13 @@ void OccupancyGrid::WalkStorage(const Eigen::Vector3d& start, const Eigen::Vecto
     if (left == 0) return;
     --left;
     if (tx <= ty && tx <= tz) {
-      x += step_x;
-      ox += step_x;
-      sx += step_x;
-      index += step_x;
-      if (sx == nx) {
-        sx = 0;
-        index -= nx;
-      } else if (sx < 0) {
-        sx = nx - 1;
-        index += nx;
-      }
+      RingStep(step_x, nx, 1, &x, &ox, &sx, &index);
       tx = --rx > 0 ? tx + dx : kInf;
     } else if (ty <= tz) {
-      y += step_y;
-      oy += step_y;
-      sy += step_y;
-      index += step_y * stride_y;
-      if (sy == ny) {
-        sy = 0;
-        index -= ny * stride_y;
-      } else if (sy < 0) {
-        sy = ny - 1;
-        index += ny * stride_y;
-      }
+      RingStep(step_y, ny, stride_y, &y, &oy, &sy, &index);
       ty = --ry > 0 ? ty + dy : kInf;
     } else {
-      z += step_z;
-      oz += step_z;
-      sz += step_z;
-      index += step_z * stride_z;
-      if (sz == nz) {
-        sz = 0;
-        index -= nz * stride_z;
-      } else if (sz < 0) {
-        sz = nz - 1;
-        index += nz * stride_z;
-      }
+      RingStep(step_z, nz, stride_z, &z, &oz, &sz, &index);
       tz = --rz > 0 ? tz + dz : kInf;
     }
   }
