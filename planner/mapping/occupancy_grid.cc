@@ -83,8 +83,7 @@ void OccupancyGrid::WalkStorage(const Eigen::Vector3d& start, const Eigen::Vecto
   }
 }
 
-void OccupancyGridParams::Validate
-() const {
+void OccupancyGridParams::Validate() const {
   auto fail = [](const char* field, const std::string& value) {
     throw std::invalid_argument(std::string("OccupancyGridParams.") + field +
                                 " is invalid: " + value);
