@@ -3,9 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <set>
+#include <tuple>
 #include <stdexcept>
 
 #include "common/random.h"
+#include "planner/mapping/raycast.h"
 
 namespace canopy::planner::mapping {
 namespace {
@@ -278,6 +281,54 @@ TEST(OccupancyGridTest, ProbabilityLatticeEqualsThePointQuery) {
   }
   EXPECT_GT(inside, 2000);  // of about 90,000 reads
   EXPECT_GT(distinct, 1000);
+}
+
+// One ray on a moved (wrapped) window updates exactly the cells of TraverseCells: the miss
+// cells and the hit cell at its end, each once; the walk that keeps the storage index as it
+// steps must visit the same cells in every direction, across the storage wrap.
+TEST(OccupancyGridTest, ARayUpdatesExactlyTheCellsOfTraverseCells) {
+  OccupancyGrid moved(SmallGrid(), Eigen::Vector3d(0.37, -0.52, 0.11));
+  moved.Recenter(Eigen::Vector3d(1.23, 0.81, -0.34));
+  const Eigen::Vector3d lo = moved.WindowMin().array() + 1e-3;
+  const Eigen::Vector3d hi = moved.WindowMax().array() - 1e-3;
+  Rng rng(5);
+  const double hit = Logit(0.65);
+  const double miss = Logit(0.35);
+  for (int r = 0; r < 200; ++r) {
+    Eigen::Vector3d a;
+    Eigen::Vector3d b;
+    for (int k = 0; k < 3; ++k) {
+      a[k] = rng.Uniform(lo[k], hi[k]);
+      b[k] = rng.Uniform(lo[k], hi[k]);
+    }
+    if (r % 4 == 0) b.z() = a.z();  // also level and axis-aligned rays
+    if (r % 8 == 0) b.y() = a.y();
+    if ((b - a).norm() > moved.params().max_range) continue;
+    OccupancyGrid grid = moved;
+    grid.InsertRays(a, std::vector<Eigen::Vector3d>{b});
+    // The segment InsertRays walks: clipped to [0, 1] inside the window, i.e. a + 1 (b - a).
+    const Eigen::Vector3d end = a + 1.0 * (b - a);
+    std::set<std::tuple<int, int, int>> expected;
+    Eigen::Vector3i last;
+    TraverseCells(a, end, grid.resolution(), [&](const Eigen::Vector3i& c) {
+      expected.insert({c.x(), c.y(), c.z()});
+      last = c;
+    });
+    std::set<std::tuple<int, int, int>> updated;
+    const Eigen::Vector3i o = grid.window_origin();
+    const Eigen::Vector3i n = grid.size_cells();
+    for (int z = 0; z < n.z(); ++z) {
+      for (int y = 0; y < n.y(); ++y) {
+        for (int x = 0; x < n.x(); ++x) {
+          const Eigen::Vector3i c = o + Eigen::Vector3i(x, y, z);
+          if (!grid.CellKnown(c)) continue;
+          updated.insert({c.x(), c.y(), c.z()});
+          ASSERT_NEAR(grid.CellLogOdds(c), c == last ? hit : miss, 1e-6) << c.transpose();
+        }
+      }
+    }
+    ASSERT_EQ(updated, expected) << "ray " << r;
+  }
 }
 
 TEST(OccupancyGridTest, TracksTheRegionWhoseOccupancyFlipped) {
