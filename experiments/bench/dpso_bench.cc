@@ -148,8 +148,8 @@ void BM_Dpso_PerceptionCache(benchmark::State& state) {
 void BM_Dpso_PerceptionCache_Grid(benchmark::State& state) {
   static const auto built = [] {
     const mapping::testing::ForestFlight flight = mapping::testing::MakeForestFlight(1, 26);
-    auto builder = std::make_unique<mapping::MapBuilder>(mapping::MapBuilderParams{},
-                                                         flight.center_W);
+    auto builder =
+        std::make_unique<mapping::MapBuilder>(mapping::MapBuilderParams{}, flight.center_W);
     Rng rng(7);
     for (const auto& f : flight.frames) builder->OnOwnFrame(0.0, f.origin_W, f.points_W, &rng);
     return std::make_pair(std::move(builder), flight.center_W);

@@ -193,8 +193,8 @@ void Esdf::DistanceRows(const OccupancyGrid& grid, const CellBox& compute, int z
   const float threshold = grid.occupied_threshold();  // OccupiedAt: log-odds > threshold
   {
     for (int y = 0; y < m.y(); ++y, i += nx) {
-      const int row_start = StorageIndex(Eigen::Vector3i(compute.min.x(), compute.min.y() + y,
-                                                         compute.min.z() + z)) - sx0;
+      const Eigen::Vector3i first(compute.min.x(), compute.min.y() + y, compute.min.z() + z);
+      const int row_start = StorageIndex(first) - sx0;
       // The row in at most two contiguous pieces of storage (it may wrap once).
       std::uint8_t any = 0;
       for (int x = 0, sx = sx0; x < nx; sx = 0) {

@@ -92,8 +92,9 @@ class Esdf : public DistanceField {
   std::vector<std::int32_t> positive_;
   std::vector<std::int32_t> negative_;
   std::vector<std::uint8_t> occupied_;
-  std::vector<std::uint8_t> column_y_;  ///< (z, x) of the compute box: the y column holds an occupied cell
-  std::vector<std::uint8_t> column_z_;  ///< (y, x): the z column holds an occupied cell
+  /// Per (z, x) of the compute box: the y column holds an occupied cell; per (y, x): the z one.
+  std::vector<std::uint8_t> column_y_;
+  std::vector<std::uint8_t> column_z_;
   std::vector<int> scratch_;
   std::vector<double> row_;
   std::vector<double> z_;

@@ -4,9 +4,9 @@
 // mapping::OccupancyGrid lives in planner/mapping).
 
 #include <Eigen/Core>
-#include <span>
 #include <algorithm>
 #include <cmath>
+#include <span>
 #include <vector>
 
 #include "planner/map_interfaces.h"

@@ -4,8 +4,8 @@
 
 #include <cmath>
 #include <set>
-#include <tuple>
 #include <stdexcept>
+#include <tuple>
 
 #include "common/random.h"
 #include "planner/mapping/raycast.h"
@@ -244,7 +244,8 @@ TEST(OccupancyGridTest, ProbabilityLatticeEqualsThePointQuery) {
                                  uniform(lo.z(), hi.z()));
     std::vector<Eigen::Vector3d> points;
     for (int i = 0; i < 200; ++i) {
-      points.emplace_back(uniform(lo.x(), hi.x()), uniform(lo.y(), hi.y()), uniform(lo.z(), hi.z()));
+      points.emplace_back(uniform(lo.x(), hi.x()), uniform(lo.y(), hi.y()),
+                          uniform(lo.z(), hi.z()));
     }
     grid.InsertRays(origin, points);
   }
@@ -254,7 +255,8 @@ TEST(OccupancyGridTest, ProbabilityLatticeEqualsThePointQuery) {
   for (int t = 0; t < 60; ++t) {
     // Lattice origins up to a metre beyond the window on every side, stacks reaching well past
     // it (offsets up to +-40 cells, 4 m, each way).
-    const Eigen::Vector3d p0(uniform(lo.x() - 1.0, hi.x() + 1.0), uniform(lo.y() - 1.0, hi.y() + 1.0),
+    const Eigen::Vector3d p0(uniform(lo.x() - 1.0, hi.x() + 1.0),
+                             uniform(lo.y() - 1.0, hi.y() + 1.0),
                              uniform(lo.z() - 1.0, hi.z() + 1.0));
     std::vector<LatticeStack> stacks;
     std::size_t total = 0;
