@@ -244,7 +244,7 @@ void OccupancyGrid::OccupancyProbabilityLattice(const Eigen::Vector3d& p0, doubl
       offsets[static_cast<std::size_t>(u - lo[a])] = st;
     }
   }
-  const int* zs = planes[2].data() - lo[2];
+  const int* zs = planes[2].data();
   float last_l = 0.0f;
   double last_p = 0.5;  // 1 / (1 + exp(-0)): unknown, and outside the window
   for (const LatticeStack& s : stacks) {
@@ -256,7 +256,7 @@ void OccupancyGrid::OccupancyProbabilityLattice(const Eigen::Vector3d& p0, doubl
     }
     const float* column = log_odds_.data() + sx + sy;
     for (int l = s.l_begin; l < s.l_begin + s.l_count; ++l) {
-      const int sz = zs[l];
+      const int sz = zs[l - lo[2]];
       double p = 0.5;
       if (sz >= 0) {
         // Probabilities only when the stored log-odds change (a stack mostly repeats one).
