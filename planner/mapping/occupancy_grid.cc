@@ -18,11 +18,8 @@ int FloorMod(int a, int n) {
 }
 
 /// One step of +-1 along an axis of the ring buffer (n cells, storage stride `stride`): the
-/// global index g, the window offset, the storage coordinate and the storage index.
-[[gnu::always_inline]] inline void RingStep(int step, int n, int stride, int* g, int* offset,
-                                            int* storage, int* index) {
-  *g += step;
-  *offset += step;
+/// storage coordinate and the storage index.
+[[gnu::always_inline]] inline void RingStep(int step, int n, int stride, int* storage, int* index) {
   *storage += step;
   *index += step * stride;
   if (*storage == n) {
@@ -36,51 +33,38 @@ int FloorMod(int a, int n) {
 
 }  // namespace
 
-/// The CellWalk from start to end, with each cell's storage index kept up to date as it steps:
+/// WalkCells from start to end with each cell's storage index kept up to date as it steps:
 /// calls visit(index, x, y, z, steps_left) per cell in order (index -1 while the cell is outside
-/// the window; x, y, z its global index). The same cells as CellWalk::Step (the nearest
-/// crossing among the axes with steps left, the lowest axis on a tie; an axis without steps
-/// left crosses at +inf), with the walk's state in locals, not in arrays indexed by the axis:
-/// a ray step then costs a few cycles instead of a chain of stores and reloads.
+/// the window; x, y, z its global index).
 template <class Visit>
 void OccupancyGrid::WalkStorage(const Eigen::Vector3d& start, const Eigen::Vector3d& end,
                                 Visit&& visit) const {
-  constexpr double kInf = std::numeric_limits<double>::infinity();
-  const CellWalk walk(start, end, params_.resolution);
   const Eigen::Vector3i& n = params_.size_cells;
   const int nx = n.x(), ny = n.y(), nz = n.z();
   const int stride_y = nx;
   const int stride_z = nx * ny;
-  int x = walk.cell().x(), y = walk.cell().y(), z = walk.cell().z();
-  int ox = x - origin_.x(), oy = y - origin_.y(), oz = z - origin_.z();
-  int sx = FloorMod(ox + base_.x(), nx), sy = FloorMod(oy + base_.y(), ny),
-      sz = FloorMod(oz + base_.z(), nz);
-  int index = sx + stride_y * sy + stride_z * sz;
-  int rx = walk.remaining(0), ry = walk.remaining(1), rz = walk.remaining(2);
-  double tx = rx > 0 ? walk.t_max(0) : kInf;
-  double ty = ry > 0 ? walk.t_max(1) : kInf;
-  double tz = rz > 0 ? walk.t_max(2) : kInf;
-  const double dx = walk.t_delta(0), dy = walk.t_delta(1), dz = walk.t_delta(2);
-  const int step_x = walk.step(0), step_y = walk.step(1), step_z = walk.step(2);
-  int left = rx + ry + rz;
-  while (true) {
-    const bool inside = static_cast<unsigned>(ox) < static_cast<unsigned>(nx) &&
-                        static_cast<unsigned>(oy) < static_cast<unsigned>(ny) &&
-                        static_cast<unsigned>(oz) < static_cast<unsigned>(nz);
-    visit(inside ? index : -1, x, y, z, left);
-    if (left == 0) return;
-    --left;
-    if (tx <= ty && tx <= tz) {
-      RingStep(step_x, nx, 1, &x, &ox, &sx, &index);
-      tx = --rx > 0 ? tx + dx : kInf;
-    } else if (ty <= tz) {
-      RingStep(step_y, ny, stride_y, &y, &oy, &sy, &index);
-      ty = --ry > 0 ? ty + dy : kInf;
-    } else {
-      RingStep(step_z, nz, stride_z, &z, &oz, &sz, &index);
-      tz = --rz > 0 ? tz + dz : kInf;
-    }
-  }
+  const int x0 = origin_.x(), y0 = origin_.y(), z0 = origin_.z();
+  int sx = 0, sy = 0, sz = 0;  // storage coordinates
+  int index = 0;
+  WalkCells(start, end, params_.resolution,
+            [&](int x, int y, int z, int steps_left, int axis, int step) {
+              if (axis == 0) {
+                RingStep(step, nx, 1, &sx, &index);
+              } else if (axis == 1) {
+                RingStep(step, ny, stride_y, &sy, &index);
+              } else if (axis == 2) {
+                RingStep(step, nz, stride_z, &sz, &index);
+              } else {  // the start cell
+                sx = FloorMod(x - x0 + base_.x(), nx);
+                sy = FloorMod(y - y0 + base_.y(), ny);
+                sz = FloorMod(z - z0 + base_.z(), nz);
+                index = sx + stride_y * sy + stride_z * sz;
+              }
+              const bool inside = static_cast<unsigned>(x - x0) < static_cast<unsigned>(nx) &&
+                                  static_cast<unsigned>(y - y0) < static_cast<unsigned>(ny) &&
+                                  static_cast<unsigned>(z - z0) < static_cast<unsigned>(nz);
+              visit(inside ? index : -1, x, y, z, steps_left);
+            });
 }
 
 void OccupancyGridParams::Validate() const {
