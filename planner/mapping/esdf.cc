@@ -17,6 +17,83 @@ int FloorMod(int a, int n) {
   return m < 0 ? m + n : m;
 }
 
+constexpr int kLanes = 16;  // columns of a row taken together by MinPlusRows
+
+// The windowed pass of a capped squared distance transform, over rows of `width` columns:
+// out row q = min over d of (in row q + d) + d^2, for q in [q_begin, q_end), elementwise; values
+// at or above cap2 come out as `absent`. Only |d| with d^2 < cap2 can bring a value below the
+// cap, and once d^2 reaches the largest value held by every column of a chunk no further row can
+// lower it: the loop stops there. `in_present[q]`: row q of `in` holds a value below the cap (a
+// row without one is all `absent` and is skipped); `out_present[q]` likewise for the
+// result. Integer arithmetic: the result equals the lower envelope's (Transform1d) exactly.
+// Compiled for AVX2 too, where the CPU has it (the same integers either way).
+__attribute__((target_clones("avx2", "default"))) void MinPlusRows(
+    const std::int32_t* in, std::ptrdiff_t in_stride, const std::uint8_t* in_present, int n,
+    std::int32_t* out, std::ptrdiff_t out_stride, std::uint8_t* out_present, int q_begin,
+    int q_end, int width, std::int32_t cap2, std::int32_t absent) {
+  int r = 0;
+  while ((r + 1) * (r + 1) < cap2) ++r;  // the largest d with d^2 < cap2
+  // Rows in [q - r, q + r] holding a value below the cap, kept as q advances.
+  int near = 0;
+  for (int k = std::max(0, q_begin - r); k <= std::min(n - 1, q_begin + r); ++k) {
+    near += in_present[k];
+  }
+  for (int q = q_begin; q < q_end; ++q) {
+    if (q > q_begin) {
+      if (q - r - 1 >= 0) near -= in_present[q - r - 1];
+      if (q + r < n) near += in_present[q + r];
+    }
+    std::int32_t* o = out + q * out_stride;
+    if (near == 0) {
+      std::fill(o, o + width, absent);
+      out_present[q] = 0;
+      continue;
+    }
+    const std::int32_t* centre = in + q * in_stride;
+    std::int32_t any_below = 0;
+    if (width < kLanes) {  // too narrow for a chunk: column by column
+      for (int x = 0; x < width; ++x) {
+        std::int32_t best = centre[x];
+        for (int d = 1; d * d < cap2 && d * d < best; ++d) {
+          if (q - d >= 0) best = std::min(best, centre[x - d * in_stride] + d * d);
+          if (q + d < n) best = std::min(best, centre[x + d * in_stride] + d * d);
+        }
+        o[x] = best < cap2 ? best : absent;
+        any_below |= best < cap2 ? 1 : 0;
+      }
+      out_present[q] = any_below != 0 ? 1 : 0;
+      continue;
+    }
+    for (int c0 = 0; c0 < width; c0 += kLanes) {
+      // The last chunk overlaps the one before it (the same values are written twice).
+      const int c = std::min(c0, width - kLanes);
+      std::int32_t acc[kLanes];
+      for (int l = 0; l < kLanes; ++l) acc[l] = centre[c + l];
+      std::int32_t worst = 0;
+      for (int l = 0; l < kLanes; ++l) worst = std::max(worst, acc[l]);
+      for (int d = 1; d * d < cap2 && d * d < worst; ++d) {
+        const std::int32_t dd = d * d;
+        if (q - d >= 0 && in_present[q - d] != 0) {
+          const std::int32_t* a = centre + c - d * in_stride;
+          for (int l = 0; l < kLanes; ++l) acc[l] = std::min(acc[l], a[l] + dd);
+        }
+        if (q + d < n && in_present[q + d] != 0) {
+          const std::int32_t* b = centre + c + d * in_stride;
+          for (int l = 0; l < kLanes; ++l) acc[l] = std::min(acc[l], b[l] + dd);
+        }
+        worst = 0;
+        for (int l = 0; l < kLanes; ++l) worst = std::max(worst, acc[l]);
+      }
+      for (int l = 0; l < kLanes; ++l) {
+        const bool below = acc[l] < cap2;
+        o[c + l] = below ? acc[l] : absent;
+        any_below |= below ? 1 : 0;
+      }
+    }
+    out_present[q] = any_below != 0 ? 1 : 0;
+  }
+}
+
 }  // namespace
 
 void EsdfParams::Validate() const {
@@ -207,6 +284,7 @@ void Esdf::DistanceRows(const OccupancyGrid& grid, const CellBox& compute, int z
         }
         x += piece;
       }
+      row_present_x_[static_cast<std::size_t>(z) * m.y() + y] = any;
       if (any == 0) {  // all free: no occupied source, every free cell its own
         std::fill(positive_.data() + i, positive_.data() + i + nx, kAbsent);
         std::fill(negative_.data() + i, negative_.data() + i + nx, 0);
@@ -234,8 +312,18 @@ void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const Cell
   // Only the written cells need the final pass, and only their x range the y pass.
   const Eigen::Vector3i w0 = write.min - compute.min;
   const Eigen::Vector3i w1 = write.max - compute.min;
+  const int width = w1.x() - w0.x() + 1;
   column_y_.assign(static_cast<std::size_t>(m.z()) * m.x(), 0);
   column_z_.assign(static_cast<std::size_t>(m.y()) * m.x(), 0);
+  // Values below the cap: squared distances < cap2 (integers), < ceil(cap2_) as an integer.
+  const auto cap2 = static_cast<std::int32_t>(std::ceil(cap2_));
+  row_present_x_.resize(static_cast<std::size_t>(m.z()) * m.y());  // DistanceRows writes it
+  const bool windowed = cap2_ <= static_cast<double>(kMaxWindowedRadius) * kMaxWindowedRadius;
+  if (windowed) {
+    positive_y_.resize(total);
+    slab_.resize(static_cast<std::size_t>(m.z()) * width);
+    row_present_y_.resize(static_cast<std::size_t>(m.z()) * m.y());
+  }
   std::int32_t* pos = positive_.data();
   std::int32_t* neg = negative_.data();
   // The x and y passes plane by plane, while the plane is in cache. The negative field is 0 at
@@ -244,8 +332,15 @@ void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const Cell
   for (int z = 0; z < m.z(); ++z) {
     DistanceRows(grid, compute, z);  // the x pass, straight from the grid
     const std::uint8_t* flag = column_y_.data() + static_cast<std::size_t>(z) * m.x();
+    if (windowed) {
+      const std::size_t plane = static_cast<std::size_t>(z) * sz + w0.x();
+      const std::size_t rows = static_cast<std::size_t>(z) * m.y();
+      MinPlusRows(pos + plane, sy, row_present_x_.data() + rows, m.y(),
+                  positive_y_.data() + plane, sy, row_present_y_.data() + rows, w0.y(),
+                  w1.y() + 1, width, cap2, kAbsent);
+    }
     for (int x = w0.x(); x <= w1.x(); ++x) {
-      Transform1d(pos + z * sz + x, m.y(), sy);
+      if (!windowed) Transform1d(pos + z * sz + x, m.y(), sy);
       if (flag[x] != 0) TransformNegative(neg + z * sz + x, m.y(), sy);
     }
   }
@@ -264,8 +359,18 @@ void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const Cell
   // The z pass and the signed distances, slab by slab of constant y (in cache together).
   for (int y = w0.y(); y <= w1.y(); ++y) {
     const std::uint8_t* flag = column_z_.data() + static_cast<std::size_t>(y) * m.x();
+    if (windowed) {
+      slab_in_present_.resize(m.z());
+      slab_out_present_.resize(m.z());
+      for (int z = 0; z < m.z(); ++z) {
+        slab_in_present_[z] = row_present_y_[static_cast<std::size_t>(z) * m.y() + y];
+      }
+      MinPlusRows(positive_y_.data() + y * sy + w0.x(), sz, slab_in_present_.data(), m.z(),
+                  slab_.data(), width, slab_out_present_.data(), w0.z(), w1.z() + 1, width, cap2,
+                  kAbsent);
+    }
     for (int x = w0.x(); x <= w1.x(); ++x) {
-      Transform1d(pos + y * sy + x, m.z(), sz);
+      if (!windowed) Transform1d(pos + y * sy + x, m.z(), sz);
       if (flag[x] != 0) TransformNegative(neg + y * sy + x, m.z(), sz);
     }
     const int gy = compute.min.y() + y;
@@ -273,15 +378,19 @@ void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const Cell
       const std::size_t local0 = static_cast<std::size_t>(w0.x()) +
                                  static_cast<std::size_t>(y) * sy +
                                  static_cast<std::size_t>(gz - compute.min.z()) * sz;
+      // The positive field of this row: the slab's when windowed, else the z pass's in place.
+      const std::int32_t* prow =
+          windowed ? slab_.data() + static_cast<std::size_t>(gz - compute.min.z()) * width
+                   : pos + local0;
+      const std::int32_t* nrow = neg + local0;
       const int row_start = StorageIndex(Eigen::Vector3i(write.min.x(), gy, gz)) - sx0;
-      const int width = w1.x() - w0.x() + 1;
       for (int x = 0, sx = sx0; x < width; sx = 0) {  // at most two contiguous pieces
         const int piece = std::min(width - x, n0 - sx);
         const int idx0 = row_start + sx;
         for (int k = 0; k < piece; ++k) {
-          const std::size_t local = local0 + x + k;
           const int idx = idx0 + k;
-          distance_[idx] = log_odds[idx] > threshold ? -distance(neg[local]) : distance(pos[local]);
+          distance_[idx] =
+              log_odds[idx] > threshold ? -distance(nrow[x + k]) : distance(prow[x + k]);
         }
         x += piece;
       }

@@ -74,8 +74,12 @@ class Esdf : public DistanceField {
   /// 1-D lower envelope of parabolas on f (n values, stride), in place.
   void Transform1d(std::int32_t* f, int n, std::ptrdiff_t stride);
 
-  /// A squared distance at or beyond the cap (no parabola).
-  static constexpr std::int32_t kAbsent = std::numeric_limits<std::int32_t>::max();
+  /// A squared distance at or beyond the cap (no parabola). Small enough that adding a squared
+  /// offset below the cap cannot overflow (MinPlusRows).
+  static constexpr std::int32_t kAbsent = 1 << 30;
+  /// Up to this cap in cells the positive field's y and z passes are the windowed minimum
+  /// (MinPlusRows), above it the lower envelope (Transform1d), whose cost does not grow with it.
+  static constexpr int kMaxWindowedRadius = 40;
 
   EsdfParams params_;
   double resolution_ = 0.1;
@@ -91,6 +95,14 @@ class Esdf : public DistanceField {
   // below the cap, so 32 bits suffice and halve the memory traffic of doubles) or kAbsent.
   std::vector<std::int32_t> positive_;
   std::vector<std::int32_t> negative_;
+  /// The positive field after the y pass (windowed path) and one slab after the z pass.
+  std::vector<std::int32_t> positive_y_;
+  std::vector<std::int32_t> slab_;
+  /// Per (z, y): the row of the x pass holds a value below the cap; the same after the y pass.
+  std::vector<std::uint8_t> row_present_x_;
+  std::vector<std::uint8_t> row_present_y_;
+  std::vector<std::uint8_t> slab_in_present_;  ///< Per z, of the slab's z pass.
+  std::vector<std::uint8_t> slab_out_present_;
   std::vector<std::uint8_t> occupied_;
   /// Per (z, x) of the compute box: the y column holds an occupied cell; per (y, x): the z one.
   std::vector<std::uint8_t> column_y_;

@@ -89,7 +89,12 @@ INSTANTIATE_TEST_SUITE_P(
     RandomGrids, EsdfBruteForceTest,
     ::testing::Values(EdtCase{{24, 20, 12}, 0.01, 100.0, 1}, EdtCase{{24, 20, 12}, 0.2, 100.0, 2},
                       EdtCase{{17, 23, 9}, 0.5, 100.0, 3}, EdtCase{{30, 16, 10}, 0.002, 100.0, 4},
-                      EdtCase{{24, 20, 12}, 0.03, 0.45, 5}, EdtCase{{20, 20, 20}, 0.6, 0.3, 6}));
+                      EdtCase{{24, 20, 12}, 0.03, 0.45, 5}, EdtCase{{20, 20, 20}, 0.6, 0.3, 6},
+                      // Caps of the windowed passes (<= 40 cells): rows narrower than a chunk
+                      // of 16 columns, a last chunk overlapping the one before, the flights' cap
+                      // (20 cells) with far cells, and the largest windowed cap (40 cells).
+                      EdtCase{{9, 13, 11}, 0.02, 0.55, 7}, EdtCase{{37, 21, 14}, 0.004, 2.0, 8},
+                      EdtCase{{42, 40, 6}, 0.001, 4.0, 9}, EdtCase{{40, 42, 6}, 0.001, 4.01, 10}));
 
 TEST(EsdfTest, EmptyGridIsCappedFreeSpace) {
   OccupancyGrid grid(GridParams({10, 10, 10}));
