@@ -207,6 +207,7 @@ void VisitFields(V& v, planner::mapping::OccupancyGridParams& p) {
   v.Field("max_range", p.max_range, kPositive);
   v.Field("hit_thickness", p.hit_thickness, Range{0.0, 2.0});
   v.Field("miss_skip_distance", p.miss_skip_distance, Range{0.0, 1.0});
+  v.Field("stop_at_cleared", p.stop_at_cleared);
 }
 
 template <class V>

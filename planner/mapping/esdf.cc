@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <string>
 
@@ -18,6 +19,21 @@ int FloorMod(int a, int n) {
 }
 
 constexpr int kLanes = 16;  // columns of a row taken together by MinPlusRows
+
+// Eight int32 lanes (GCC vector extension: AVX2 registers where compiled for it, else pairs of
+// SSE2 ones), loaded and stored unaligned. The helpers are internal and inlined, so the ABI of
+// passing them by value (-Wpsabi's concern, which GCC reports at the end of the file) never
+// applies.
+#pragma GCC diagnostic ignored "-Wpsabi"
+using V8 = std::int32_t __attribute__((vector_size(32)));
+inline V8 Load(const std::int32_t* p) {
+  V8 v;
+  std::memcpy(&v, p, sizeof(v));
+  return v;
+}
+inline void Store(std::int32_t* p, const V8& v) { std::memcpy(p, &v, sizeof(v)); }
+inline V8 Min(const V8& a, const V8& b) { return a < b ? a : b; }
+inline V8 Max(const V8& a, const V8& b) { return a > b ? a : b; }
 
 // The windowed pass of a capped squared distance transform, over rows of `width` columns:
 // out row q = min over d of (in row q + d) + d^2, for q in [q_begin, q_end), elementwise; values
@@ -64,32 +80,38 @@ __attribute__((target_clones("avx2", "default"))) void MinPlusRows(
       out_present[q] = any_below != 0 ? 1 : 0;
       continue;
     }
+    const V8 cap_v = V8{} + cap2;
+    const V8 absent_v = V8{} + absent;
+    V8 below_any = V8{};
     for (int c0 = 0; c0 < width; c0 += kLanes) {
       // The last chunk overlaps the one before it (the same values are written twice).
       const int c = std::min(c0, width - kLanes);
-      std::int32_t acc[kLanes];
-      for (int l = 0; l < kLanes; ++l) acc[l] = centre[c + l];
-      std::int32_t worst = 0;
-      for (int l = 0; l < kLanes; ++l) worst = std::max(worst, acc[l]);
-      for (int d = 1; d * d < cap2 && d * d < worst; ++d) {
-        const std::int32_t dd = d * d;
+      V8 lo = Load(centre + c);
+      V8 hi = Load(centre + c + 8);
+      for (int d = 1; d * d < cap2; ++d) {
+        const V8 top = Max(lo, hi);
+        std::int32_t worst = top[0];
+        for (int l = 1; l < 8; ++l) worst = std::max(worst, top[l]);
+        if (d * d >= worst) break;
+        const V8 dd = V8{} + d * d;
         if (q - d >= 0 && in_present[q - d] != 0) {
           const std::int32_t* a = centre + c - d * in_stride;
-          for (int l = 0; l < kLanes; ++l) acc[l] = std::min(acc[l], a[l] + dd);
+          lo = Min(lo, Load(a) + dd);
+          hi = Min(hi, Load(a + 8) + dd);
         }
         if (q + d < n && in_present[q + d] != 0) {
           const std::int32_t* b = centre + c + d * in_stride;
-          for (int l = 0; l < kLanes; ++l) acc[l] = std::min(acc[l], b[l] + dd);
+          lo = Min(lo, Load(b) + dd);
+          hi = Min(hi, Load(b + 8) + dd);
         }
-        worst = 0;
-        for (int l = 0; l < kLanes; ++l) worst = std::max(worst, acc[l]);
       }
-      for (int l = 0; l < kLanes; ++l) {
-        const bool below = acc[l] < cap2;
-        o[c + l] = below ? acc[l] : absent;
-        any_below |= below ? 1 : 0;
-      }
+      const V8 lo_below = lo < cap_v;
+      const V8 hi_below = hi < cap_v;
+      Store(o + c, lo_below ? lo : absent_v);
+      Store(o + c + 8, hi_below ? hi : absent_v);
+      below_any |= lo_below | hi_below;
     }
+    for (int l = 0; l < 8; ++l) any_below |= below_any[l];
     out_present[q] = any_below != 0 ? 1 : 0;
   }
 }

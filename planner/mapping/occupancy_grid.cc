@@ -37,8 +37,9 @@ int FloorMod(int a, int n) {
 /// calls visit(index, x, y, z, steps_left) per cell in order (index -1 while the cell is outside
 /// the window; x, y, z its global index).
 template <class Visit>
-void OccupancyGrid::WalkStorage(const Eigen::Vector3d& start, const Eigen::Vector3d& end,
-                                Visit&& visit) const {
+[[gnu::always_inline]] inline void OccupancyGrid::WalkStorage(const Eigen::Vector3d& start,
+                                                              const Eigen::Vector3d& end,
+                                                              Visit&& visit) const {
   const Eigen::Vector3i& n = params_.size_cells;
   const int nx = n.x(), ny = n.y(), nz = n.z();
   const int stride_y = nx;
@@ -63,7 +64,7 @@ void OccupancyGrid::WalkStorage(const Eigen::Vector3d& start, const Eigen::Vecto
               const bool inside = static_cast<unsigned>(x - x0) < static_cast<unsigned>(nx) &&
                                   static_cast<unsigned>(y - y0) < static_cast<unsigned>(ny) &&
                                   static_cast<unsigned>(z - z0) < static_cast<unsigned>(nz);
-              visit(inside ? index : -1, x, y, z, steps_left);
+              return visit(inside ? index : -1, x, y, z, steps_left);
             });
 }
 
@@ -346,6 +347,17 @@ void OccupancyGrid::Recenter(const Eigen::Vector3d& center_W) {
 void OccupancyGrid::InsertRays(const Eigen::Vector3d& origin_W,
                                std::span<const Eigen::Vector3d> points_W) {
   CANOPY_REQUIRE(origin_W.allFinite(), "origin_W is not finite");
+  // One loop compiled per mode (the walks differ in direction and in their stop test).
+  if (params_.stop_at_cleared) {
+    InsertScan<true>(origin_W, points_W);
+  } else {
+    InsertScan<false>(origin_W, points_W);
+  }
+}
+
+template <bool kStopAtCleared>
+void OccupancyGrid::InsertScan(const Eigen::Vector3d& origin_W,
+                               std::span<const Eigen::Vector3d> points_W) {
   const double res = params_.resolution;
   const double eps = 1e-6 * res;
   const Eigen::Vector3d lo = WindowMin().array() + eps;
@@ -386,16 +398,16 @@ void OccupancyGrid::InsertRays(const Eigen::Vector3d& origin_W,
     // distance test.
     const int near = static_cast<int>(std::ceil(params_.miss_skip_distance / res)) + 1;
     const int ex = end_cell.x(), ey = end_cell.y(), ez = end_cell.z();
-    WalkStorage(start, end, [&](int idx, int x, int y, int z, int steps_left) {
-      if (idx < 0) return;
-      const bool is_hit = hit && steps_left == 0;  // the walk ends in end_cell
+    // Marks a cell of the ray; true when an earlier ray of the scan had cleared it.
+    auto mark = [&](int idx, int x, int y, int z, bool is_hit) __attribute__((always_inline)) {
+      if (idx < 0) return false;
       if (!is_hit && skip2 > 0.0 && std::abs(x - ex) <= near && std::abs(y - ey) <= near &&
           std::abs(z - ez) <= near) {
         // The cell centre inline (as CellCenter computes it).
         const Eigen::Vector3i cell(x, y, z);
         if (((cell.cast<double>().array() + 0.5) * res - end.array()).matrix().squaredNorm() <
             skip2) {
-          return;
+          return false;
         }
       }
       std::uint8_t& flag = update_flag_[idx];
@@ -404,8 +416,21 @@ void OccupancyGrid::InsertRays(const Eigen::Vector3d& origin_W,
         flag = 2;
       } else if (flag == 0 || flag == 3) {
         flag = 1;
+      } else {
+        return flag == 1;
       }
-    });
+      return false;
+    };
+    if constexpr (kStopAtCleared) {
+      // From the end cell back to the sensor (or the window's edge), up to a cleared cell.
+      WalkStorage(end, start, [&](int idx, int x, int y, int z, int) {
+        return !mark(idx, x, y, z, hit && x == ex && y == ey && z == ez);
+      });
+    } else {
+      WalkStorage(start, end, [&](int idx, int x, int y, int z, int steps_left) {
+        mark(idx, x, y, z, hit && steps_left == 0);  // the walk ends in end_cell
+      });
+    }
     if (hit && params_.hit_thickness > 0.0) {
       const Eigen::Vector3d behind = end + d.normalized() * params_.hit_thickness;
       // The walk starts in end_cell, where the ray ended: nothing to do there.

@@ -33,6 +33,12 @@ struct OccupancyGridParams {
   /// surface, or ends on a point resampled from a Gaussian a little behind it, does not carve
   /// the surface away. 0 disables, m, in [0, 1].
   double miss_skip_distance = 0.0;
+  /// Rays are walked from their end back towards the sensor and stop at the first cell that an
+  /// earlier ray of the same scan already cleared, as ego-planner's raycastProcess does: the
+  /// rays of a scan converge on the sensor, so the cells beyond are nearly all cleared already
+  /// (a cell crossed only by the part of a ray past that point keeps its state). false: every
+  /// ray is walked whole.
+  bool stop_at_cleared = false;
   void Validate() const;            ///< Throws std::invalid_argument naming the bad field.
 };
 
@@ -60,9 +66,9 @@ class OccupancyGrid : public OccupancyQuery {
 
   /// Inserts one scan: for each point a ray from origin_W, by 3-D DDA. Cells along the ray get
   /// a miss, the cell containing the point a hit; each cell is updated at most once per call
-  /// (a hit wins over a miss). Rays are clipped to the window; a ray longer than max_range is
-  /// cut there and only misses; a point outside the window gives no hit. Non-finite points are
-  /// skipped. W, m.
+  /// (a hit wins over a miss); with stop_at_cleared a ray ends at a cell already cleared. Rays are
+  /// clipped to the window; a ray longer than max_range is cut there and only misses; a point
+  /// outside the window gives no hit. Non-finite points are skipped. W, m.
   void InsertRays(const Eigen::Vector3d& origin_W, std::span<const Eigen::Vector3d> points_W);
 
   // OccupancyQuery.
@@ -122,6 +128,8 @@ class OccupancyGrid : public OccupancyQuery {
   float occupied_threshold() const { return occupied_log_odds_; }
 
  private:
+  template <bool kStopAtCleared>
+  void InsertScan(const Eigen::Vector3d& origin_W, std::span<const Eigen::Vector3d> points_W);
   template <class Visit>
   void WalkStorage(const Eigen::Vector3d& start, const Eigen::Vector3d& end, Visit&& visit) const;
   Eigen::Vector3i StorageToCell(int storage_index) const;

@@ -4,8 +4,23 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <type_traits>
 
 namespace canopy::planner::mapping {
+
+namespace internal {
+/// Calls visit(x, y, z, steps_left, axis, step); false when a bool-returning visit said stop.
+template <class Visit>
+[[gnu::always_inline]] inline bool VisitCell(Visit& visit, int x, int y, int z, int steps_left,
+                                             int axis, int step) {
+  if constexpr (std::is_same_v<decltype(visit(x, y, z, steps_left, axis, step)), bool>) {
+    return visit(x, y, z, steps_left, axis, step);
+  } else {
+    visit(x, y, z, steps_left, axis, step);
+    return true;
+  }
+}
+}  // namespace internal
 
 /// 3-D DDA (Amanatides & Woo 1987) over the cells of edge `resolution` (m) that the segment
 /// start -> end crosses, in order, from the cell containing `start` to the one containing `end`
@@ -17,10 +32,12 @@ namespace canopy::planner::mapping {
 /// between the two end cells and always terminates in the end cell, even when rounding makes
 /// two crossings tie. The state is in locals (the step is a few cycles; an array indexed by the
 /// axis cost a chain of stores and reloads per cell), and `visit` is expanded at each of the
-/// three step sites with a constant axis.
+/// three step sites with a constant axis. A `visit` that returns bool stops the walk by
+/// returning false.
 template <class Visit>
-void WalkCells(const Eigen::Vector3d& start, const Eigen::Vector3d& end, double resolution,
-               Visit&& visit) {
+[[gnu::always_inline]] inline void WalkCells(const Eigen::Vector3d& start,
+                                             const Eigen::Vector3d& end, double resolution,
+                                             Visit&& visit) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   const Eigen::Vector3d a = start / resolution;
   const Eigen::Vector3d b = end / resolution;
@@ -56,21 +73,23 @@ void WalkCells(const Eigen::Vector3d& start, const Eigen::Vector3d& end, double 
   const double dx = t_delta[0], dy = t_delta[1], dz = t_delta[2];
   const int step_x = step[0], step_y = step[1], step_z = step[2];
   int left = rx + ry + rz;
-  visit(x, y, z, left, -1, 0);
+  // The walk's state goes by value (a lambda capturing it by reference, if not inlined, would
+  // keep it in memory).
+  if (!internal::VisitCell(visit, x, y, z, left, -1, 0)) return;
   while (left > 0) {
     --left;
     if (tx <= ty && tx <= tz) {
       x += step_x;
       tx = --rx > 0 ? tx + dx : kInf;
-      visit(x, y, z, left, 0, step_x);
+      if (!internal::VisitCell(visit, x, y, z, left, 0, step_x)) return;
     } else if (ty <= tz) {
       y += step_y;
       ty = --ry > 0 ? ty + dy : kInf;
-      visit(x, y, z, left, 1, step_y);
+      if (!internal::VisitCell(visit, x, y, z, left, 1, step_y)) return;
     } else {
       z += step_z;
       tz = --rz > 0 ? tz + dz : kInf;
-      visit(x, y, z, left, 2, step_z);
+      if (!internal::VisitCell(visit, x, y, z, left, 2, step_z)) return;
     }
   }
 }

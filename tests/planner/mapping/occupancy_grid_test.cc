@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <set>
 #include <stdexcept>
 #include <tuple>
@@ -331,6 +332,79 @@ TEST(OccupancyGridTest, ARayUpdatesExactlyTheCellsOfTraverseCells) {
     }
     ASSERT_EQ(updated, expected) << "ray " << r;
   }
+}
+
+// stop_at_cleared: each ray is walked from its end back to the sensor and stops at the first
+// cell an earlier ray of the scan cleared (a hit cell of another ray is crossed). Checked
+// against that rule applied to TraverseCells, on fans of rays from one origin on a wrapped
+// window; the fans are dense enough that rays do stop early.
+TEST(OccupancyGridTest, StopAtClearedEndsEachRayAtTheFirstCellAnEarlierRayCleared) {
+  OccupancyGridParams params = SmallGrid();
+  params.stop_at_cleared = true;
+  OccupancyGrid moved(params, Eigen::Vector3d(0.37, -0.52, 0.11));
+  moved.Recenter(Eigen::Vector3d(1.23, 0.81, -0.34));
+  const double hit = Logit(0.65);
+  const double miss = Logit(0.35);
+  Rng rng(11);
+  int stopped_early = 0;
+  for (int scan = 0; scan < 20; ++scan) {
+    const Eigen::Vector3d origin =
+        moved.WindowMin() + Eigen::Vector3d(2.0, 1.5, 1.0) +
+        Eigen::Vector3d(rng.Uniform(-0.3, 0.3), rng.Uniform(-0.3, 0.3), rng.Uniform(-0.3, 0.3));
+    std::vector<Eigen::Vector3d> points;
+    for (int r = 0; r < 60; ++r) {
+      const double yaw = rng.Uniform(-0.4, 0.4);
+      const double pitch = rng.Uniform(-0.3, 0.3);
+      const double range = rng.Uniform(0.5, 1.4);
+      points.push_back(origin + range * Eigen::Vector3d(std::cos(pitch) * std::cos(yaw),
+                                                        std::cos(pitch) * std::sin(yaw),
+                                                        std::sin(pitch)));
+    }
+    OccupancyGrid grid = moved;
+    grid.InsertRays(origin, points);
+    // The rule, on global cells: 1 cleared, 2 hit.
+    std::map<std::tuple<int, int, int>, int> flag;
+    for (const Eigen::Vector3d& p : points) {
+      bool first = true;
+      bool stop = false;
+      TraverseCells(p, origin, grid.resolution(), [&](const Eigen::Vector3i& c) {
+        if (stop) return;
+        int& f = flag[{c.x(), c.y(), c.z()}];
+        if (first) {
+          f = 2;
+          first = false;
+        } else if (f == 1) {
+          stop = true;
+        } else if (f == 0) {
+          f = 1;
+        }
+      });
+      // A ray that stopped left cells of its own walk untouched.
+      bool all_walked = true;
+      TraverseCells(p, origin, grid.resolution(), [&](const Eigen::Vector3i& c) {
+        all_walked = all_walked && flag.count({c.x(), c.y(), c.z()}) > 0;
+      });
+      if (!all_walked) ++stopped_early;
+    }
+    const Eigen::Vector3i o = grid.window_origin();
+    const Eigen::Vector3i n = grid.size_cells();
+    std::size_t known = 0;
+    for (int z = 0; z < n.z(); ++z) {
+      for (int y = 0; y < n.y(); ++y) {
+        for (int x = 0; x < n.x(); ++x) {
+          const Eigen::Vector3i c = o + Eigen::Vector3i(x, y, z);
+          const auto it = flag.find({c.x(), c.y(), c.z()});
+          const int f = it == flag.end() ? 0 : it->second;
+          ASSERT_EQ(grid.CellKnown(c), f != 0) << "scan " << scan << " cell " << c.transpose();
+          if (f == 0) continue;
+          ++known;
+          ASSERT_NEAR(grid.CellLogOdds(c), f == 2 ? hit : miss, 1e-6) << c.transpose();
+        }
+      }
+    }
+    ASSERT_EQ(known, flag.size());
+  }
+  EXPECT_GT(stopped_early, 100);  // of 1200 rays
 }
 
 TEST(OccupancyGridTest, TracksTheRegionWhoseOccupancyFlipped) {
