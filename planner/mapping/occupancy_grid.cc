@@ -444,15 +444,28 @@ void OccupancyGrid::InsertScan(const Eigen::Vector3d& origin_W,
       });
     }
   }
-  for (int idx : touched_) {
-    const bool was_occupied = OccupiedAt(idx);
-    const std::uint8_t flag = update_flag_[idx];
-    float l = log_odds_[idx] + (flag == 2 || flag == 3 ? hit_log_odds_ : miss_log_odds_);
-    l = std::clamp(l, min_log_odds_, max_log_odds_);
-    log_odds_[idx] = l;
-    if (flag != 3) known_[idx] = 1;  // an inferred (thickness) hit leaves the cell unknown
-    update_flag_[idx] = 0;
-    if (OccupiedAt(idx) != was_occupied) changed_.Extend(StorageToCell(idx));
+  // The update, with the arrays and constants in locals (the byte stores would otherwise make
+  // the compiler reload them per cell) and each cell's log-odds fetched a few cells ahead: the
+  // touched cells are scattered over the window, and that load was the loop's cost.
+  float* log_odds = log_odds_.data();
+  std::uint8_t* known = known_.data();
+  std::uint8_t* update_flag = update_flag_.data();
+  const float occupied = occupied_log_odds_;
+  const float hit_step = hit_log_odds_, miss_step = miss_log_odds_;
+  const float lo_clamp = min_log_odds_, hi_clamp = max_log_odds_;
+  const std::size_t count = touched_.size();
+  constexpr std::size_t kAhead = 16;
+  for (std::size_t i = 0; i < count; ++i) {
+    if (i + kAhead < count) __builtin_prefetch(log_odds + touched_[i + kAhead], 1);
+    const int idx = touched_[i];
+    const float before = log_odds[idx];
+    const std::uint8_t flag = update_flag[idx];
+    const float l =
+        std::clamp(before + (flag == 2 || flag == 3 ? hit_step : miss_step), lo_clamp, hi_clamp);
+    log_odds[idx] = l;
+    if (flag != 3) known[idx] = 1;  // an inferred (thickness) hit leaves the cell unknown
+    update_flag[idx] = 0;
+    if ((l > occupied) != (before > occupied)) changed_.Extend(StorageToCell(idx));
   }
   touched_.clear();
 }
