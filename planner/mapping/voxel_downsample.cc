@@ -13,6 +13,34 @@ namespace {
 constexpr std::int64_t kKeyBits = 21;
 constexpr std::int64_t kKeyOffset = std::int64_t{1} << (kKeyBits - 1);
 
+using Keyed = std::pair<std::uint64_t, std::uint32_t>;
+
+// Sorts (key, index) pairs that arrive in index order, as std::sort would order them: a stable
+// LSD radix sort on the key, 11 bits a pass, skipping the passes whose digit every key shares
+// (a frame spans a few metres, so most of the 63 key bits are the same in all its keys).
+void SortByKey(std::vector<Keyed>* keyed) {
+  constexpr int kDigitBits = 11;
+  constexpr std::size_t kBuckets = std::size_t{1} << kDigitBits;
+  std::vector<Keyed>& a = *keyed;
+  const std::size_t n = a.size();
+  if (n < 2) return;
+  std::vector<Keyed> b(n);
+  std::vector<std::size_t> count(kBuckets);
+  for (int shift = 0; shift < 3 * kKeyBits; shift += kDigitBits) {
+    std::fill(count.begin(), count.end(), 0);
+    for (const Keyed& k : a) ++count[(k.first >> shift) & (kBuckets - 1)];
+    if (count[(a.front().first >> shift) & (kBuckets - 1)] == n) continue;  // one digit for all
+    std::size_t sum = 0;
+    for (std::size_t& c : count) {
+      const std::size_t here = c;
+      c = sum;
+      sum += here;
+    }
+    for (const Keyed& k : a) b[count[(k.first >> shift) & (kBuckets - 1)]++] = k;
+    a.swap(b);
+  }
+}
+
 }  // namespace
 
 std::vector<Eigen::Vector3d> VoxelDownsample(std::span<const Eigen::Vector3d> points,
@@ -35,7 +63,7 @@ std::vector<Eigen::Vector3d> VoxelDownsample(std::span<const Eigen::Vector3d> po
     }
     keyed[i] = {key, static_cast<std::uint32_t>(i)};
   }
-  std::sort(keyed.begin(), keyed.end());
+  SortByKey(&keyed);
   std::vector<Eigen::Vector3d> out;
   std::size_t begin = 0;
   while (begin < keyed.size()) {

@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <map>
 #include <stdexcept>
+#include <tuple>
 
 #include "common/random.h"
 
@@ -45,6 +48,40 @@ TEST(VoxelDownsampleTest, OneOutputPerOccupiedVoxelWhateverTheInputOrder) {
   for (std::size_t i = 0; i < out.size(); ++i) EXPECT_LT((out[i] - out2[i]).norm(), 1e-12);
   // Same input twice: bit-identical.
   EXPECT_EQ(VoxelDownsample(points, voxel), out);
+}
+
+// The output is one centroid per voxel in the order of the packed key (z, then y, then x), the
+// points of a voxel summed in input order: a reference built with std::map on the voxel index,
+// over clouds spanning negative and positive coordinates, a wide one and a narrow one.
+TEST(VoxelDownsampleTest, CentroidsInKeyOrderAsAnOrderedMapGivesThem) {
+  Rng rng(3);
+  for (const double extent : {0.3, 40.0}) {
+    std::vector<Eigen::Vector3d> points;
+    for (int i = 0; i < 5000; ++i) {
+      points.emplace_back(rng.Uniform(-extent, extent), rng.Uniform(-extent, 2.0 * extent),
+                          rng.Uniform(-0.5 * extent, extent));
+    }
+    const double voxel = 0.05;
+    const double inv = 1.0 / voxel;  // as VoxelDownsample scales
+    std::map<std::tuple<long, long, long>, std::pair<Eigen::Vector3d, int>> cells;
+    for (const Eigen::Vector3d& p : points) {
+      const auto key = std::make_tuple(static_cast<long>(std::floor(p.z() * inv)),
+                                       static_cast<long>(std::floor(p.y() * inv)),
+                                       static_cast<long>(std::floor(p.x() * inv)));
+      auto& [sum, count] = cells[key];
+      if (count == 0) sum.setZero();
+      sum += p;
+      ++count;
+    }
+    const std::vector<Eigen::Vector3d> out = VoxelDownsample(points, voxel);
+    ASSERT_EQ(out.size(), cells.size());
+    std::size_t i = 0;
+    for (const auto& [key, cell] : cells) {
+      const Eigen::Vector3d expected = cell.first / static_cast<double>(cell.second);
+      ASSERT_EQ(out[i], expected) << "extent " << extent << " voxel " << i;  // bit for bit
+      ++i;
+    }
+  }
 }
 
 TEST(VoxelDownsampleTest, RejectsBadArguments) {
