@@ -269,23 +269,39 @@ void Esdf::DistanceRows(const OccupancyGrid& grid, const CellBox& compute, int z
   occupied_.resize(nx);
   std::size_t i = static_cast<std::size_t>(z) * nx * m.y();
   // Squared distance in a row to the nearest source cell (occupied for the positive field, free
-  // for the negative one), or kAbsent at or beyond the cap: two sweeps.
-  const int far = std::numeric_limits<int>::max() / 4;
+  // for the negative one), or kAbsent at or beyond the cap: sources in runs are written as they
+  // come, the gap to the next source (found by memchr) in one loop of the distance to the nearer
+  // end.
+  const auto cap2 = static_cast<std::int64_t>(std::ceil(cap2_));  // v < cap2_ <=> v < ceil
+  auto value = [cap2](int d) {
+    const std::int64_t d2 = static_cast<std::int64_t>(d) * d;
+    return d2 < cap2 ? static_cast<std::int32_t>(d2) : kAbsent;
+  };
   auto sweep = [&](std::int32_t* out, std::uint8_t source) {
-    int last = -far;
-    for (int x = 0; x < nx; ++x) {
-      if (occupied_[x] == source) last = x;
-      scratch_[x] = x - last;
-    }
-    int next = far;
-    for (int x = nx - 1; x >= 0; --x) {
-      if (occupied_[x] == source) next = x;
-      const int d = std::min(scratch_[x], next - x);  // >= nx: no source in the row
-      const double d2 = static_cast<double>(d) * d;
-      out[x] = d < nx && d2 < cap2_ ? static_cast<std::int32_t>(d2) : kAbsent;
+    const std::uint8_t* src = occupied_.data();
+    int prev = -1;  // the last source, -1 while none
+    int x = 0;
+    while (x < nx) {
+      if (src[x] == source) {
+        out[x] = 0;
+        prev = x++;
+        continue;
+      }
+      const void* found = std::memchr(src + x, source, static_cast<std::size_t>(nx - x));
+      const int next =
+          found != nullptr ? static_cast<int>(static_cast<const std::uint8_t*>(found) - src) : nx;
+      if (prev < 0 && next == nx) {
+        std::fill(out + x, out + nx, kAbsent);  // no source in the row
+      } else if (prev < 0) {
+        for (int g = x; g < next; ++g) out[g] = value(next - g);
+      } else if (next == nx) {
+        for (int g = x; g < next; ++g) out[g] = value(g - prev);
+      } else {
+        for (int g = x; g < next; ++g) out[g] = value(std::min(g - prev, next - g));
+      }
+      x = next;
     }
   };
-  scratch_.resize(nx);
   const int n0 = size_.x();
   const int sx0 = FloorMod(compute.min.x() - origin_.x() + base_.x(), n0);
   const float* log_odds = grid.log_odds_storage().data();

@@ -107,7 +107,6 @@ class Esdf : public DistanceField {
   /// Per (z, x) of the compute box: the y column holds an occupied cell; per (y, x): the z one.
   std::vector<std::uint8_t> column_y_;
   std::vector<std::uint8_t> column_z_;
-  std::vector<int> scratch_;
   std::vector<double> row_;
   std::vector<double> z_;
   std::vector<int> v_;
