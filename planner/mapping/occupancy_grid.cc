@@ -35,8 +35,9 @@ int FloorMod(int a, int n) {
 
 /// WalkCells from start to end with each cell's storage index kept up to date as it steps:
 /// calls visit(index, x, y, z, steps_left) per cell in order (index -1 while the cell is outside
-/// the window; x, y, z its global index).
-template <class Visit>
+/// the window; x, y, z its global index). kAllInside: the caller guarantees that both ends lie
+/// in the window, so every cell between does and the test is skipped.
+template <bool kAllInside, class Visit>
 [[gnu::always_inline]] inline void OccupancyGrid::WalkStorage(const Eigen::Vector3d& start,
                                                               const Eigen::Vector3d& end,
                                                               Visit&& visit) const {
@@ -61,6 +62,7 @@ template <class Visit>
                 sz = FloorMod(z - z0 + base_.z(), nz);
                 index = sx + stride_y * sy + stride_z * sz;
               }
+              if constexpr (kAllInside) return visit(index, x, y, z, steps_left);
               const bool inside = static_cast<unsigned>(x - x0) < static_cast<unsigned>(nx) &&
                                   static_cast<unsigned>(y - y0) < static_cast<unsigned>(ny) &&
                                   static_cast<unsigned>(z - z0) < static_cast<unsigned>(nz);
@@ -392,17 +394,21 @@ void OccupancyGrid::InsertScan(const Eigen::Vector3d& origin_W,
     const Eigen::Vector3d start = origin_W + t0 * d;
     const Eigen::Vector3d end = origin_W + t1 * d;
     const Eigen::Vector3i end_cell = CellIndex(end);
+    // The clip keeps both ends eps inside the window, so the walk between them never leaves it.
+    CANOPY_CHECK(InWindow(end_cell) && InWindow(CellIndex(start)));
     const double skip2 = hit ? params_.miss_skip_distance * params_.miss_skip_distance : 0.0;
     // A cell more than `near` cells from end_cell along some axis has its centre more than
     // (near + 0.5) res > miss_skip_distance + res from `end`: only cells within `near` need the
     // distance test.
     const int near = static_cast<int>(std::ceil(params_.miss_skip_distance / res)) + 1;
     const int ex = end_cell.x(), ey = end_cell.y(), ez = end_cell.z();
-    // Marks a cell of the ray; true when an earlier ray of the scan had cleared it.
-    auto mark = [&](int idx, int x, int y, int z, bool is_hit) __attribute__((always_inline)) {
-      if (idx < 0) return false;
-      if (!is_hit && skip2 > 0.0 && std::abs(x - ex) <= near && std::abs(y - ey) <= near &&
-          std::abs(z - ez) <= near) {
+    // Marks a cell of the ray (inside the window: start and end are); true when an earlier ray
+    // of the scan had cleared it. `may_be_near`: false only where the cell is known to be more
+    // than `near` cells from end_cell along some axis.
+    auto mark = [&](int idx, int x, int y, int z, bool is_hit, bool may_be_near)
+        __attribute__((always_inline)) {
+      if (!is_hit && skip2 > 0.0 && may_be_near && std::abs(x - ex) <= near &&
+          std::abs(y - ey) <= near && std::abs(z - ez) <= near) {
         // The cell centre inline (as CellCenter computes it).
         const Eigen::Vector3i cell(x, y, z);
         if (((cell.cast<double>().array() + 0.5) * res - end.array()).matrix().squaredNorm() <
@@ -423,18 +429,21 @@ void OccupancyGrid::InsertScan(const Eigen::Vector3d& origin_W,
     };
     if constexpr (kStopAtCleared) {
       // From the end cell back to the sensor (or the window's edge), up to a cleared cell.
-      WalkStorage(end, start, [&](int idx, int x, int y, int z, int) {
-        return !mark(idx, x, y, z, hit && x == ex && y == ey && z == ez);
+      WalkStorage<true>(end, start, [&](int idx, int x, int y, int z, int) {
+        return !mark(idx, x, y, z, hit && x == ex && y == ey && z == ez, true);
       });
     } else {
-      WalkStorage(start, end, [&](int idx, int x, int y, int z, int steps_left) {
-        mark(idx, x, y, z, hit && steps_left == 0);  // the walk ends in end_cell
+      // The walk ends in end_cell, and steps_left is the L1 distance to it, at most three times
+      // the largest per-axis one: beyond 3 near steps no axis is within near.
+      const int near_steps = 3 * near;
+      WalkStorage<true>(start, end, [&](int idx, int x, int y, int z, int steps_left) {
+        mark(idx, x, y, z, hit && steps_left == 0, steps_left <= near_steps);
       });
     }
     if (hit && params_.hit_thickness > 0.0) {
       const Eigen::Vector3d behind = end + d.normalized() * params_.hit_thickness;
       // The walk starts in end_cell, where the ray ended: nothing to do there.
-      WalkStorage(end, behind, [&](int idx, int x, int y, int z, int) {
+      WalkStorage<false>(end, behind, [&](int idx, int x, int y, int z, int) {
         if (idx < 0 || (x == ex && y == ey && z == ez) || known_[idx] != 0) return;
         std::uint8_t& flag = update_flag_[idx];
         if (flag == 0) {

@@ -130,7 +130,7 @@ class OccupancyGrid : public OccupancyQuery {
  private:
   template <bool kStopAtCleared>
   void InsertScan(const Eigen::Vector3d& origin_W, std::span<const Eigen::Vector3d> points_W);
-  template <class Visit>
+  template <bool kAllInside, class Visit>
   void WalkStorage(const Eigen::Vector3d& start, const Eigen::Vector3d& end, Visit&& visit) const;
   Eigen::Vector3i StorageToCell(int storage_index) const;
   void ClearStorageSlice(int axis, int slice);
