@@ -104,10 +104,15 @@ FrustumCellTable::FrustumCellTable(const CameraFrustum& camera, double resolutio
       if (i == 0 && j == 0) continue;
       const double dx = i * resolution;
       const double dy = j * resolution;
+      // No yaw sees this column beyond |dz| <= f tan_v, f = dx cos + dy sin <= |(dx, dy)|
+      // (a relative margin covers the rounding of f): those offsets are skipped, as InFrustum
+      // would reject them at every bin.
+      const double dz_max = std::hypot(dx, dy) * tan_v * (1.0 + 1e-9);
       const double bearing = std::atan2(dy, dx);
       const int centre = static_cast<int>(std::floor((bearing + std::numbers::pi) / bin_width_));
       for (int l = -nv; l <= nv; ++l) {
         const double dz = l * resolution;
+        if (std::abs(dz) > dz_max) continue;
         Cell cell;
         cell.i = static_cast<std::int16_t>(i);
         cell.j = static_cast<std::int16_t>(j);
