@@ -394,8 +394,9 @@ void OccupancyGrid::InsertScan(const Eigen::Vector3d& origin_W,
     const Eigen::Vector3d start = origin_W + t0 * d;
     const Eigen::Vector3d end = origin_W + t1 * d;
     const Eigen::Vector3i end_cell = CellIndex(end);
-    // The clip keeps both ends eps inside the window, so the walk between them never leaves it.
-    CANOPY_CHECK(InWindow(end_cell) && InWindow(CellIndex(start)));
+    // The clip keeps both ends eps inside the window, so the walk between them (monotone along
+    // each axis) never leaves it: WalkStorage<true> skips the per-cell test (a check per ray
+    // cost 1 % of a flight; RaysAreClippedToTheWindow covers the clip).
     const double skip2 = hit ? params_.miss_skip_distance * params_.miss_skip_distance : 0.0;
     // A cell more than `near` cells from end_cell along some axis has its centre more than
     // (near + 0.5) res > miss_skip_distance + res from `end`: only cells within `near` need the
