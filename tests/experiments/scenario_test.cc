@@ -60,6 +60,14 @@ TEST(ScenarioTest, RejectsBadInputWithKeyAndLine) {
   ExpectRejected("name: [unclosed\n", "s.yaml:");
 }
 
+TEST(ScenarioTest, RayStopIsOffByDefaultAndParsedAsABool) {
+  EXPECT_FALSE(ParseScenario("name: x\n", "s.yaml").autopilot.map.grid.stop_at_cleared);
+  EXPECT_TRUE(ParseScenario("mapping:\n  grid:\n    stop_at_cleared: true\n", "s.yaml")
+                  .autopilot.map.grid.stop_at_cleared);
+  ExpectRejected("mapping:\n  grid:\n    stop_at_cleared: 3\n",
+                 "s.yaml:3: mapping.grid.stop_at_cleared: expected");
+}
+
 TEST(ScenarioTest, PresetThenOverrides) {
   const Scenario s =
       ParseScenario("vehicle:\n  preset: crazyflie2x\n  overrides:\n    mass: 0.03\n", "s.yaml");
