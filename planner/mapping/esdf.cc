@@ -20,33 +20,43 @@ int FloorMod(int a, int n) {
 
 constexpr int kLanes = 16;  // columns of a row taken together by MinPlusRows
 
-// Eight int32 lanes (GCC vector extension: AVX2 registers where compiled for it, else pairs of
+// Sixteen int16 lanes (GCC vector extension: one AVX2 register where compiled for it, else two
 // SSE2 ones), loaded and stored unaligned. The helpers are internal and inlined, so the ABI of
 // passing them by value (-Wpsabi's concern, which GCC reports at the end of the file) never
 // applies.
 #pragma GCC diagnostic ignored "-Wpsabi"
-using V8 = std::int32_t __attribute__((vector_size(32)));
-inline V8 Load(const std::int32_t* p) {
-  V8 v;
+using V16 = std::int16_t __attribute__((vector_size(kLanes * sizeof(std::int16_t))));
+inline V16 Load(const std::int16_t* p) {
+  V16 v;
   std::memcpy(&v, p, sizeof(v));
   return v;
 }
-inline void Store(std::int32_t* p, const V8& v) { std::memcpy(p, &v, sizeof(v)); }
-inline V8 Min(const V8& a, const V8& b) { return a < b ? a : b; }
-inline V8 Max(const V8& a, const V8& b) { return a > b ? a : b; }
+inline void Store(std::int16_t* p, const V16& v) { std::memcpy(p, &v, sizeof(v)); }
+inline V16 Min(const V16& a, const V16& b) { return a < b ? a : b; }
+inline V16 Max(const V16& a, const V16& b) { return a > b ? a : b; }
+// The largest lane, by halving shuffles.
+inline std::int16_t LargestLane(V16 v) {
+  v = Max(v, __builtin_shuffle(v, V16{8, 9, 10, 11, 12, 13, 14, 15, 0, 1, 2, 3, 4, 5, 6, 7}));
+  v = Max(v, __builtin_shuffle(v, V16{4, 5, 6, 7, 0, 1, 2, 3, 4, 5, 6, 7, 0, 1, 2, 3}));
+  v = Max(v, __builtin_shuffle(v, V16{2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1}));
+  v = Max(v, __builtin_shuffle(v, V16{1, 0, 1, 0, 1, 0, 1, 0, 1, 0, 1, 0, 1, 0, 1, 0}));
+  return v[0];
+}
 
 // The windowed pass of a capped squared distance transform, over rows of `width` columns:
 // out row q = min over d of (in row q + d) + d^2, for q in [q_begin, q_end), elementwise; values
 // at or above cap2 come out as `absent`. Only |d| with d^2 < cap2 can bring a value below the
 // cap, and once d^2 reaches the largest value held by every column of a chunk no further row can
-// lower it: the loop stops there. `in_present[q]`: row q of `in` holds a value below the cap (a
-// row without one is all `absent` and is skipped); `out_present[q]` likewise for the
-// result. Integer arithmetic: the result equals the lower envelope's (Transform1d) exactly.
-// Compiled for AVX2 too, where the CPU has it (the same integers either way).
+// lower it: the loop stops there (the largest value is taken every 4 offsets; a stale one is
+// larger, so the loop only runs longer). `in_present[q]`: row q of `in` holds a value below the
+// cap (a row without one is all `absent` and is skipped); `out_present[q]` likewise for out row
+// q. Integer arithmetic (absent + cap2 stays below 2^15): the result equals the lower
+// envelope's (Transform1d) exactly. Compiled for AVX2 too, where the CPU has it (the same
+// integers either way).
 __attribute__((target_clones("avx2", "default"))) void MinPlusRows(
-    const std::int32_t* in, std::ptrdiff_t in_stride, const std::uint8_t* in_present, int n,
-    std::int32_t* out, std::ptrdiff_t out_stride, std::uint8_t* out_present, int q_begin,
-    int q_end, int width, std::int32_t cap2, std::int32_t absent) {
+    const std::int16_t* in, std::ptrdiff_t in_stride, const std::uint8_t* in_present, int n,
+    std::int16_t* out, std::ptrdiff_t out_stride, std::uint8_t* out_present, int q_begin, int q_end,
+    int width, std::int16_t cap2, std::int16_t absent) {
   int r = 0;
   while ((r + 1) * (r + 1) < cap2) ++r;  // the largest d with d^2 < cap2
   // Rows in [q - r, q + r] holding a value below the cap, kept as q advances.
@@ -59,60 +69,53 @@ __attribute__((target_clones("avx2", "default"))) void MinPlusRows(
       if (q - r - 1 >= 0) near -= in_present[q - r - 1];
       if (q + r < n) near += in_present[q + r];
     }
-    std::int32_t* o = out + q * out_stride;
+    std::int16_t* o = out + q * out_stride;
     if (near == 0) {
       std::fill(o, o + width, absent);
       out_present[q] = 0;
       continue;
     }
-    const std::int32_t* centre = in + q * in_stride;
-    std::int32_t any_below = 0;
+    const std::int16_t* centre = in + q * in_stride;
+    bool any_below = false;
     if (width < kLanes) {  // too narrow for a chunk: column by column
       for (int x = 0; x < width; ++x) {
-        std::int32_t best = centre[x];
+        std::int16_t best = centre[x];
         for (int d = 1; d * d < cap2 && d * d < best; ++d) {
-          if (q - d >= 0) best = std::min(best, centre[x - d * in_stride] + d * d);
-          if (q + d < n) best = std::min(best, centre[x + d * in_stride] + d * d);
+          const std::int16_t dd = static_cast<std::int16_t>(d * d);
+          if (q - d >= 0) best = std::min<std::int16_t>(best, centre[x - d * in_stride] + dd);
+          if (q + d < n) best = std::min<std::int16_t>(best, centre[x + d * in_stride] + dd);
         }
         o[x] = best < cap2 ? best : absent;
-        any_below |= best < cap2 ? 1 : 0;
+        any_below = any_below || best < cap2;
       }
-      out_present[q] = any_below != 0 ? 1 : 0;
+      out_present[q] = any_below ? 1 : 0;
       continue;
     }
-    const V8 cap_v = V8{} + cap2;
-    const V8 absent_v = V8{} + absent;
-    V8 below_any = V8{};
+    const V16 cap_v = V16{} + cap2;
+    const V16 absent_v = V16{} + absent;
+    V16 below_any = V16{};
     for (int c0 = 0; c0 < width; c0 += kLanes) {
       // The last chunk overlaps the one before it (the same values are written twice).
       const int c = std::min(c0, width - kLanes);
-      V8 lo = Load(centre + c);
-      V8 hi = Load(centre + c + 8);
+      V16 acc = Load(centre + c);
+      std::int16_t worst = 0;
       for (int d = 1; d * d < cap2; ++d) {
-        const V8 top = Max(lo, hi);
-        std::int32_t worst = top[0];
-        for (int l = 1; l < 8; ++l) worst = std::max(worst, top[l]);
-        if (d * d >= worst) break;
-        const V8 dd = V8{} + d * d;
-        if (q - d >= 0 && in_present[q - d] != 0) {
-          const std::int32_t* a = centre + c - d * in_stride;
-          lo = Min(lo, Load(a) + dd);
-          hi = Min(hi, Load(a + 8) + dd);
+        if ((d & 3) == 1) {
+          worst = LargestLane(acc);
+          if (d * d >= worst) break;
         }
-        if (q + d < n && in_present[q + d] != 0) {
-          const std::int32_t* b = centre + c + d * in_stride;
-          lo = Min(lo, Load(b) + dd);
-          hi = Min(hi, Load(b + 8) + dd);
-        }
+        const V16 dd = V16{} + static_cast<std::int16_t>(d * d);
+        if (q - d >= 0 && in_present[q - d] != 0)
+          acc = Min(acc, Load(centre + c - d * in_stride) + dd);
+        if (q + d < n && in_present[q + d] != 0)
+          acc = Min(acc, Load(centre + c + d * in_stride) + dd);
       }
-      const V8 lo_below = lo < cap_v;
-      const V8 hi_below = hi < cap_v;
-      Store(o + c, lo_below ? lo : absent_v);
-      Store(o + c + 8, hi_below ? hi : absent_v);
-      below_any |= lo_below | hi_below;
+      const V16 below = acc < cap_v;
+      Store(o + c, below ? acc : absent_v);
+      below_any |= below;
     }
-    for (int l = 0; l < 8; ++l) any_below |= below_any[l];
-    out_present[q] = any_below != 0 ? 1 : 0;
+    for (int l = 0; l < kLanes; ++l) any_below = any_below || below_any[l] != 0;
+    out_present[q] = any_below ? 1 : 0;
   }
 }
 
@@ -273,11 +276,12 @@ void Esdf::DistanceRows(const OccupancyGrid& grid, const CellBox& compute, int z
   // come, the gap to the next source (found by memchr) in one loop of the distance to the nearer
   // end.
   const auto cap2 = static_cast<std::int64_t>(std::ceil(cap2_));  // v < cap2_ <=> v < ceil
-  auto value = [cap2](int d) {
-    const std::int64_t d2 = static_cast<std::int64_t>(d) * d;
-    return d2 < cap2 ? static_cast<std::int32_t>(d2) : kAbsent;
-  };
-  auto sweep = [&](std::int32_t* out, std::uint8_t source) {
+  // T: int32 with kAbsent, or int16 with kAbsent16 (the windowed path).
+  auto sweep = [&]<class T>(T* out, std::uint8_t source, T absent) {
+    auto value = [cap2, absent](int d) {
+      const std::int64_t d2 = static_cast<std::int64_t>(d) * d;
+      return d2 < cap2 ? static_cast<T>(d2) : absent;
+    };
     const std::uint8_t* src = occupied_.data();
     int prev = -1;  // the last source, -1 while none
     int x = 0;
@@ -291,7 +295,7 @@ void Esdf::DistanceRows(const OccupancyGrid& grid, const CellBox& compute, int z
       const int next =
           found != nullptr ? static_cast<int>(static_cast<const std::uint8_t*>(found) - src) : nx;
       if (prev < 0 && next == nx) {
-        std::fill(out + x, out + nx, kAbsent);  // no source in the row
+        std::fill(out + x, out + nx, absent);  // no source in the row
       } else if (prev < 0) {
         for (int g = x; g < next; ++g) out[g] = value(next - g);
       } else if (next == nx) {
@@ -324,7 +328,11 @@ void Esdf::DistanceRows(const OccupancyGrid& grid, const CellBox& compute, int z
       }
       row_present_x_[static_cast<std::size_t>(z) * m.y() + y] = any;
       if (any == 0) {  // all free: no occupied source, every free cell its own
-        std::fill(positive_.data() + i, positive_.data() + i + nx, kAbsent);
+        if (windowed_) {
+          std::fill(positive16_.data() + i, positive16_.data() + i + nx, kAbsent16);
+        } else {
+          std::fill(positive_.data() + i, positive_.data() + i + nx, kAbsent);
+        }
         std::fill(negative_.data() + i, negative_.data() + i + nx, 0);
         continue;
       }
@@ -334,8 +342,12 @@ void Esdf::DistanceRows(const OccupancyGrid& grid, const CellBox& compute, int z
         flag_y[x] |= occupied_[x];
         flag_z[x] |= occupied_[x];
       }
-      sweep(positive_.data() + i, 1);
-      sweep(negative_.data() + i, 0);
+      if (windowed_) {
+        sweep(positive16_.data() + i, 1, kAbsent16);
+      } else {
+        sweep(positive_.data() + i, 1, kAbsent);
+      }
+      sweep(negative_.data() + i, 0, kAbsent);
     }
   }
 }
@@ -343,7 +355,6 @@ void Esdf::DistanceRows(const OccupancyGrid& grid, const CellBox& compute, int z
 void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const CellBox& write) {
   const Eigen::Vector3i m = compute.max - compute.min + Eigen::Vector3i::Ones();
   const std::size_t total = static_cast<std::size_t>(m.prod());
-  positive_.resize(total);
   negative_.resize(total);
   const std::ptrdiff_t sy = m.x();
   const std::ptrdiff_t sz = static_cast<std::ptrdiff_t>(m.x()) * m.y();
@@ -354,13 +365,17 @@ void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const Cell
   column_y_.assign(static_cast<std::size_t>(m.z()) * m.x(), 0);
   column_z_.assign(static_cast<std::size_t>(m.y()) * m.x(), 0);
   // Values below the cap: squared distances < cap2 (integers), < ceil(cap2_) as an integer.
-  const auto cap2 = static_cast<std::int32_t>(std::ceil(cap2_));
+  const auto cap2_16 = static_cast<std::int16_t>(std::ceil(cap2_));  // used when windowed
   row_present_x_.resize(static_cast<std::size_t>(m.z()) * m.y());  // DistanceRows writes it
   const bool windowed = cap2_ <= static_cast<double>(kMaxWindowedRadius) * kMaxWindowedRadius;
+  windowed_ = windowed;
   if (windowed) {
-    positive_y_.resize(total);
-    slab_.resize(static_cast<std::size_t>(m.z()) * width);
+    positive16_.resize(total);
+    positive16_y_.resize(total);
+    slab16_.resize(static_cast<std::size_t>(m.z()) * width);
     row_present_y_.resize(static_cast<std::size_t>(m.z()) * m.y());
+  } else {
+    positive_.resize(total);
   }
   std::int32_t* pos = positive_.data();
   std::int32_t* neg = negative_.data();
@@ -373,9 +388,9 @@ void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const Cell
     if (windowed) {
       const std::size_t plane = static_cast<std::size_t>(z) * sz + w0.x();
       const std::size_t rows = static_cast<std::size_t>(z) * m.y();
-      MinPlusRows(pos + plane, sy, row_present_x_.data() + rows, m.y(),
-                  positive_y_.data() + plane, sy, row_present_y_.data() + rows, w0.y(),
-                  w1.y() + 1, width, cap2, kAbsent);
+      MinPlusRows(positive16_.data() + plane, sy, row_present_x_.data() + rows, m.y(),
+                  positive16_y_.data() + plane, sy, row_present_y_.data() + rows, w0.y(),
+                  w1.y() + 1, width, cap2_16, kAbsent16);
     }
     for (int x = w0.x(); x <= w1.x(); ++x) {
       if (!windowed) Transform1d(pos + z * sz + x, m.y(), sy);
@@ -403,9 +418,9 @@ void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const Cell
       for (int z = 0; z < m.z(); ++z) {
         slab_in_present_[z] = row_present_y_[static_cast<std::size_t>(z) * m.y() + y];
       }
-      MinPlusRows(positive_y_.data() + y * sy + w0.x(), sz, slab_in_present_.data(), m.z(),
-                  slab_.data(), width, slab_out_present_.data(), w0.z(), w1.z() + 1, width, cap2,
-                  kAbsent);
+      MinPlusRows(positive16_y_.data() + y * sy + w0.x(), sz, slab_in_present_.data(), m.z(),
+                  slab16_.data(), width, slab_out_present_.data(), w0.z(), w1.z() + 1, width,
+                  cap2_16, kAbsent16);
     }
     for (int x = w0.x(); x <= w1.x(); ++x) {
       if (!windowed) Transform1d(pos + y * sy + x, m.z(), sz);
@@ -416,21 +431,28 @@ void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const Cell
       const std::size_t local0 = static_cast<std::size_t>(w0.x()) +
                                  static_cast<std::size_t>(y) * sy +
                                  static_cast<std::size_t>(gz - compute.min.z()) * sz;
-      // The positive field of this row: the slab's when windowed, else the z pass's in place.
-      const std::int32_t* prow =
-          windowed ? slab_.data() + static_cast<std::size_t>(gz - compute.min.z()) * width
-                   : pos + local0;
       const std::int32_t* nrow = neg + local0;
       const int row_start = StorageIndex(Eigen::Vector3i(write.min.x(), gy, gz)) - sx0;
-      for (int x = 0, sx = sx0; x < width; sx = 0) {  // at most two contiguous pieces
-        const int piece = std::min(width - x, n0 - sx);
-        const int idx0 = row_start + sx;
-        for (int k = 0; k < piece; ++k) {
-          const int idx = idx0 + k;
-          distance_[idx] =
-              log_odds[idx] > threshold ? -distance(nrow[x + k]) : distance(prow[x + k]);
+      // prow: the positive field of this row (T, with `absent` for none below the cap).
+      auto write_row = [&]<class T>(const T* prow, T absent) {
+        for (int x = 0, sx = sx0; x < width; sx = 0) {  // at most two contiguous pieces
+          const int piece = std::min(width - x, n0 - sx);
+          const int idx0 = row_start + sx;
+          for (int k = 0; k < piece; ++k) {
+            const int idx = idx0 + k;
+            const T p = prow[x + k];
+            distance_[idx] = log_odds[idx] > threshold ? -distance(nrow[x + k])
+                             : p == absent             ? capped
+                                                       : distance(p);
+          }
+          x += piece;
         }
-        x += piece;
+      };
+      if (windowed) {  // the slab's
+        write_row(slab16_.data() + static_cast<std::size_t>(gz - compute.min.z()) * width,
+                  kAbsent16);
+      } else {  // the z pass's, in place
+        write_row(pos + local0, kAbsent);
       }
     }
   }

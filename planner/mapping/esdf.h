@@ -78,8 +78,12 @@ class Esdf : public DistanceField {
   /// offset below the cap cannot overflow (MinPlusRows).
   static constexpr std::int32_t kAbsent = 1 << 30;
   /// Up to this cap in cells the positive field's y and z passes are the windowed minimum
-  /// (MinPlusRows), above it the lower envelope (Transform1d), whose cost does not grow with it.
+  /// (MinPlusRows), on int16 values, above it the lower envelope (Transform1d) on int32 ones,
+  /// whose cost does not grow with the cap.
   static constexpr int kMaxWindowedRadius = 40;
+  /// kAbsent of the int16 fields: a squared distance below the cap (< 40^2) added to it stays
+  /// below 2^15.
+  static constexpr std::int16_t kAbsent16 = 1 << 14;
 
   EsdfParams params_;
   double resolution_ = 0.1;
@@ -95,9 +99,12 @@ class Esdf : public DistanceField {
   // below the cap, so 32 bits suffice and halve the memory traffic of doubles) or kAbsent.
   std::vector<std::int32_t> positive_;
   std::vector<std::int32_t> negative_;
-  /// The positive field after the y pass (windowed path) and one slab after the z pass.
-  std::vector<std::int32_t> positive_y_;
-  std::vector<std::int32_t> slab_;
+  /// The windowed path's positive field after the x pass and after the y pass (int16: half
+  /// the memory traffic, twice the lanes), and one slab after the z pass.
+  bool windowed_ = false;
+  std::vector<std::int16_t> positive16_;
+  std::vector<std::int16_t> positive16_y_;
+  std::vector<std::int16_t> slab16_;
   /// Per (z, y): the row of the x pass holds a value below the cap; the same after the y pass.
   std::vector<std::uint8_t> row_present_x_;
   std::vector<std::uint8_t> row_present_y_;
