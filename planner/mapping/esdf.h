@@ -21,8 +21,12 @@ struct EsdfParams {
   void Validate() const;  ///< Throws std::invalid_argument naming the bad field.
 };
 
-/// Signed Euclidean distance field over an OccupancyGrid's window, by the exact linear-time
-/// distance transform of Felzenszwalb & Huttenlocher (2012), separable along x, y, z.
+/// Signed Euclidean distance field over an OccupancyGrid's window, by an exact distance
+/// transform separable along x, y, z: Felzenszwalb & Huttenlocher's (2012) linear-time lower
+/// envelope, or, for the positive field's y and z passes under a cap of at most
+/// kMaxWindowedRadius cells, the minimum over the offsets below the cap (O(cap) per cell, but
+/// 16 cells at a time on vector registers and stopping early; faster at the flights' 20 cells).
+/// Both give the same integers.
 /// Cell values (m, between cell centres): a free cell holds +distance to the nearest occupied
 /// cell, an occupied cell -distance to the nearest free cell; both capped at max_distance.
 /// Unknown cells count as free (the grid's occupied test decides). Queries interpolate the
