@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <limits>
+#include <ostream>
 #include <vector>
 
 #include "common/random.h"
@@ -71,6 +72,13 @@ struct EdtCase {
   double max_distance;
   std::uint64_t seed;
 };
+
+// Named in test output by its fields (gtest would otherwise print its bytes, padding included,
+// which valgrind reports as uninitialised reads).
+void PrintTo(const EdtCase& c, std::ostream* os) {
+  *os << c.size.transpose() << " cells, fraction " << c.fraction << ", cap " << c.max_distance
+      << " m, seed " << c.seed;
+}
 
 class EsdfBruteForceTest : public ::testing::TestWithParam<EdtCase> {};
 
