@@ -138,14 +138,18 @@ bool OccupancyGrid::InWindow(const Eigen::Vector3i& cell) const {
          ((cell - origin_).array() < params_.size_cells.array()).all();
 }
 
+int OccupancyGrid::StorageCoordinate(int axis, int g) const {
+  const int n = params_.size_cells[axis];
+  const int offset = g - origin_[axis];
+  if (static_cast<unsigned>(offset) >= static_cast<unsigned>(n)) return -1;
+  const int s = offset + base_[axis];
+  return s >= n ? s - n : s;
+}
+
 int OccupancyGrid::StorageIndex(const Eigen::Vector3i& cell) const {
   const Eigen::Vector3i& n = params_.size_cells;
-  int s[3];
-  for (int i = 0; i < 3; ++i) {
-    s[i] = cell[i] - origin_[i] + base_[i];
-    if (s[i] >= n[i]) s[i] -= n[i];
-  }
-  return s[0] + n[0] * (s[1] + n[1] * s[2]);
+  return StorageCoordinate(0, cell.x()) +
+         n.x() * (StorageCoordinate(1, cell.y()) + n.y() * StorageCoordinate(2, cell.z()));
 }
 
 Eigen::Vector3i OccupancyGrid::StorageToCell(int storage_index) const {
@@ -221,14 +225,8 @@ void OccupancyGrid::OccupancyProbabilityLattice(const Eigen::Vector3d& p0, doubl
     offsets.resize(static_cast<std::size_t>(hi[a] - lo[a] + 1));
     for (int u = lo[a]; u <= hi[a]; ++u) {
       const double coordinate = p0[a] + u * spacing;
-      const int off = static_cast<int>(std::floor(coordinate / res)) - origin_[a];
-      int st = -1;
-      if (static_cast<unsigned>(off) < static_cast<unsigned>(n[a])) {
-        st = off + base_[a];
-        if (st >= n[a]) st -= n[a];
-        st *= stride[a];
-      }
-      offsets[static_cast<std::size_t>(u - lo[a])] = st;
+      const int st = StorageCoordinate(a, static_cast<int>(std::floor(coordinate / res)));
+      offsets[static_cast<std::size_t>(u - lo[a])] = st < 0 ? -1 : st * stride[a];
     }
   }
   const int* zs = planes[2].data();

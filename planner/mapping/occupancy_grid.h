@@ -93,6 +93,8 @@ class OccupancyGrid : public OccupancyQuery {
   bool InWindow(const Eigen::Vector3i& cell) const;
   /// Position of a window cell in the storage arrays (requires InWindow(cell)).
   int StorageIndex(const Eigen::Vector3i& cell) const;
+  /// Storage coordinate along `axis` of the global cell index `g` on it, -1 outside the window.
+  int StorageCoordinate(int axis, int g) const;
   bool CellOccupied(const Eigen::Vector3i& cell) const;
   bool CellKnown(const Eigen::Vector3i& cell) const;
   double CellLogOdds(const Eigen::Vector3i& cell) const;
