@@ -88,17 +88,42 @@ void AutopilotParams::Validate() const {
   }
 }
 
+namespace {
+
+// Both messages start with magic (3 bytes), version, sender u32, tick u32, t f64.
+void PutHeader(std::vector<std::uint8_t>* out, const std::uint8_t (&magic)[3], std::uint8_t version,
+               std::uint32_t sender, std::uint32_t tick, double t) {
+  out->insert(out->end(), magic, magic + 3);
+  out->push_back(version);
+  Put(out, sender);
+  Put(out, tick);
+  Put(out, t);
+}
+
+// The header of a message of exactly `size` bytes; false when the size, magic or version is
+// not this message's or t is not finite. `off` is left after the header.
+bool GetHeader(std::span<const std::uint8_t> bytes, std::size_t size,
+               const std::uint8_t (&magic)[3], std::uint8_t version, std::uint32_t* sender,
+               std::uint32_t* tick, double* t, std::size_t* off) {
+  if (bytes.size() != size || std::memcmp(bytes.data(), magic, 3) != 0 || bytes[3] != version) {
+    return false;
+  }
+  *off = 4;
+  *sender = Get<std::uint32_t>(bytes, off);
+  *tick = Get<std::uint32_t>(bytes, off);
+  *t = Get<double>(bytes, off);
+  return std::isfinite(*t);
+}
+
+}  // namespace
+
 std::vector<std::uint8_t> SerializeStateMessage(std::uint32_t sender, std::uint32_t tick,
                                                 double t, const Eigen::Vector3d& p_W,
                                                 const Eigen::Vector3d& v_W,
                                                 const Eigen::Vector3d& a_W) {
   std::vector<std::uint8_t> out;
   out.reserve(kStateSize);
-  out.insert(out.end(), kStateMagic, kStateMagic + 3);
-  out.push_back(kStateVersion);
-  Put(&out, sender);
-  Put(&out, tick);
-  Put(&out, t);
+  PutHeader(&out, kStateMagic, kStateVersion, sender, tick, t);
   for (const Eigen::Vector3d* v : {&p_W, &v_W, &a_W}) {
     for (int k = 0; k < 3; ++k) Put(&out, (*v)[k]);
   }
@@ -106,21 +131,15 @@ std::vector<std::uint8_t> SerializeStateMessage(std::uint32_t sender, std::uint3
 }
 
 std::optional<StateMessage> ParseStateMessage(std::span<const std::uint8_t> bytes) {
-  if (bytes.size() != kStateSize) return std::nullopt;
-  if (std::memcmp(bytes.data(), kStateMagic, 3) != 0 || bytes[3] != kStateVersion) {
+  StateMessage m;
+  std::size_t off = 0;
+  if (!GetHeader(bytes, kStateSize, kStateMagic, kStateVersion, &m.sender, &m.tick, &m.t, &off)) {
     return std::nullopt;
   }
-  size_t off = 4;
-  StateMessage m;
-  m.sender = Get<std::uint32_t>(bytes, &off);
-  m.tick = Get<std::uint32_t>(bytes, &off);
-  m.t = Get<double>(bytes, &off);
   for (Eigen::Vector3d* v : {&m.p_W, &m.v_W, &m.a_W}) {
     for (int k = 0; k < 3; ++k) (*v)[k] = Get<double>(bytes, &off);
   }
-  if (!std::isfinite(m.t) || !m.p_W.allFinite() || !m.v_W.allFinite() || !m.a_W.allFinite()) {
-    return std::nullopt;
-  }
+  if (!m.p_W.allFinite() || !m.v_W.allFinite() || !m.a_W.allFinite()) return std::nullopt;
   return m;
 }
 
@@ -132,11 +151,7 @@ constexpr size_t kStopSize = 4 + 4 + 4 + 8;
 std::vector<std::uint8_t> SerializeStopMessage(std::uint32_t sender, std::uint32_t tick, double t) {
   std::vector<std::uint8_t> out;
   out.reserve(kStopSize);
-  out.insert(out.end(), kStopMagic, kStopMagic + 3);
-  out.push_back(kStopVersion);
-  Put(&out, sender);
-  Put(&out, tick);
-  Put(&out, t);
+  PutHeader(&out, kStopMagic, kStopVersion, sender, tick, t);
   return out;
 }
 
@@ -145,15 +160,11 @@ bool IsStopMessage(std::span<const std::uint8_t> bytes) {
 }
 
 std::optional<StopMessage> ParseStopMessage(std::span<const std::uint8_t> bytes) {
-  if (bytes.size() != kStopSize || !IsStopMessage(bytes) || bytes[3] != kStopVersion) {
+  StopMessage m;
+  std::size_t off = 0;
+  if (!GetHeader(bytes, kStopSize, kStopMagic, kStopVersion, &m.sender, &m.tick, &m.t, &off)) {
     return std::nullopt;
   }
-  size_t off = 4;
-  StopMessage m;
-  m.sender = Get<std::uint32_t>(bytes, &off);
-  m.tick = Get<std::uint32_t>(bytes, &off);
-  m.t = Get<double>(bytes, &off);
-  if (!std::isfinite(m.t)) return std::nullopt;
   return m;
 }
 

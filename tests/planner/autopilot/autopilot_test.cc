@@ -148,6 +148,9 @@ TEST(StopMessageTest, RoundTripsAndRejectsMalformedBytes) {
   const double nan = std::nan("");
   std::memcpy(bad.data() + 12, &nan, sizeof(nan));
   EXPECT_FALSE(ParseStopMessage(bad).has_value());
+  auto other_version = bytes;
+  other_version[3] = 2;
+  EXPECT_FALSE(ParseStopMessage(other_version).has_value());
   // State messages (and candidates, which have their own magic) are not stop messages.
   EXPECT_FALSE(IsStopMessage(SerializeStateMessage(0, 0, 0.0, {}, {}, {})));
 }
