@@ -266,6 +266,18 @@ void Esdf::TransformNegative(std::int32_t* f, int n, std::ptrdiff_t stride) {
   }
 }
 
+template <class F>
+void Esdf::ForEachRowPiece(const Eigen::Vector3i& first, int width, F&& f) const {
+  const int n0 = size_.x();
+  const int sx0 = FloorMod(first.x() - origin_.x() + base_.x(), n0);
+  const int row_start = StorageIndex(first) - sx0;
+  for (int x = 0, sx = sx0; x < width; sx = 0) {
+    const int piece = std::min(width - x, n0 - sx);
+    f(x, row_start + sx, piece);
+    x += piece;
+  }
+}
+
 void Esdf::DistanceRows(const OccupancyGrid& grid, const CellBox& compute, int z) {
   const Eigen::Vector3i m = compute.max - compute.min + Eigen::Vector3i::Ones();
   const int nx = m.x();
@@ -306,29 +318,24 @@ void Esdf::DistanceRows(const OccupancyGrid& grid, const CellBox& compute, int z
       x = next;
     }
   };
-  const int n0 = size_.x();
-  const int sx0 = FloorMod(compute.min.x() - origin_.x() + base_.x(), n0);
   const float* log_odds = grid.log_odds_storage().data();
   const float threshold = grid.occupied_threshold();  // OccupiedAt: log-odds > threshold
+  const bool windowed = Windowed();
   {
     for (int y = 0; y < m.y(); ++y, i += nx) {
       const Eigen::Vector3i first(compute.min.x(), compute.min.y() + y, compute.min.z() + z);
-      const int row_start = StorageIndex(first) - sx0;
-      // The row in at most two contiguous pieces of storage (it may wrap once).
       std::uint8_t any = 0;
-      for (int x = 0, sx = sx0; x < nx; sx = 0) {
-        const int piece = std::min(nx - x, n0 - sx);
-        const float* l = log_odds + row_start + sx;
+      ForEachRowPiece(first, nx, [&](int x, int index, int piece) {
+        const float* l = log_odds + index;
         std::uint8_t* occupied = occupied_.data() + x;
         for (int k = 0; k < piece; ++k) {
           occupied[k] = l[k] > threshold ? 1 : 0;
           any |= occupied[k];
         }
-        x += piece;
-      }
+      });
       row_present_x_[static_cast<std::size_t>(z) * m.y() + y] = any;
       if (any == 0) {  // all free: no occupied source, every free cell its own
-        if (windowed_) {
+        if (windowed) {
           std::fill(positive16_.data() + i, positive16_.data() + i + nx, kAbsent16);
         } else {
           std::fill(positive_.data() + i, positive_.data() + i + nx, kAbsent);
@@ -342,7 +349,7 @@ void Esdf::DistanceRows(const OccupancyGrid& grid, const CellBox& compute, int z
         flag_y[x] |= occupied_[x];
         flag_z[x] |= occupied_[x];
       }
-      if (windowed_) {
+      if (windowed) {
         sweep(positive16_.data() + i, 1, kAbsent16);
       } else {
         sweep(positive_.data() + i, 1, kAbsent);
@@ -367,8 +374,7 @@ void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const Cell
   // Values below the cap: squared distances < cap2 (integers), < ceil(cap2_) as an integer.
   const auto cap2_16 = static_cast<std::int16_t>(std::ceil(cap2_));  // used when windowed
   row_present_x_.resize(static_cast<std::size_t>(m.z()) * m.y());  // DistanceRows writes it
-  const bool windowed = cap2_ <= static_cast<double>(kMaxWindowedRadius) * kMaxWindowedRadius;
-  windowed_ = windowed;
+  const bool windowed = Windowed();
   if (windowed) {
     positive16_.resize(total);
     positive16_y_.resize(total);
@@ -405,8 +411,6 @@ void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const Cell
     return table != nullptr ? table[v]
                             : std::min(std::sqrt(static_cast<double>(v)) * resolution_, dmax);
   };
-  const int n0 = size_.x();
-  const int sx0 = FloorMod(write.min.x() - origin_.x() + base_.x(), n0);
   const float* log_odds = grid.log_odds_storage().data();
   const float threshold = grid.occupied_threshold();
   // The z pass and the signed distances, slab by slab of constant y (in cache together).
@@ -432,21 +436,18 @@ void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const Cell
                                  static_cast<std::size_t>(y) * sy +
                                  static_cast<std::size_t>(gz - compute.min.z()) * sz;
       const std::int32_t* nrow = neg + local0;
-      const int row_start = StorageIndex(Eigen::Vector3i(write.min.x(), gy, gz)) - sx0;
       // prow: the positive field of this row (T, with `absent` for none below the cap).
       auto write_row = [&]<class T>(const T* prow, T absent) {
-        for (int x = 0, sx = sx0; x < width; sx = 0) {  // at most two contiguous pieces
-          const int piece = std::min(width - x, n0 - sx);
-          const int idx0 = row_start + sx;
-          for (int k = 0; k < piece; ++k) {
-            const int idx = idx0 + k;
-            const T p = prow[x + k];
-            distance_[idx] = log_odds[idx] > threshold ? -distance(nrow[x + k])
-                             : p == absent             ? capped
-                                                       : distance(p);
-          }
-          x += piece;
-        }
+        ForEachRowPiece(Eigen::Vector3i(write.min.x(), gy, gz), width,
+                        [&](int x, int idx0, int piece) {
+                          for (int k = 0; k < piece; ++k) {
+                            const int idx = idx0 + k;
+                            const T p = prow[x + k];
+                            distance_[idx] = log_odds[idx] > threshold ? -distance(nrow[x + k])
+                                             : p == absent             ? capped
+                                                                       : distance(p);
+                          }
+                        });
       };
       if (windowed) {  // the slab's
         write_row(slab16_.data() + static_cast<std::size_t>(gz - compute.min.z()) * width,

@@ -2,7 +2,6 @@
 
 #include <Eigen/Core>
 #include <cstdint>
-#include <limits>
 #include <vector>
 
 #include "planner/map_interfaces.h"
@@ -70,8 +69,19 @@ class Esdf : public DistanceField {
   }
   /// Transforms over `compute` (global cells, inside the window) and writes `write` (a subset).
   void Compute(const OccupancyGrid& grid, const CellBox& compute, const CellBox& write);
-  /// The x pass over plane z (0-based in `compute`) into positive_ and negative_, read straight
-  /// from the grid; marks the columns holding occupied cells in column_y_ and column_z_.
+  /// The x pass over plane z (0-based in `compute`) into the positive field (positive16_ when
+  /// Windowed(), else positive_) and negative_, read straight from the grid; marks the columns
+  /// holding occupied cells in column_y_ and column_z_ and the rows holding one in
+  /// row_present_x_.
+  /// The positive field's y and z passes are MinPlusRows' (int16) at this cap.
+  bool Windowed() const {
+    return cap2_ <= static_cast<double>(kMaxWindowedRadius) * kMaxWindowedRadius;
+  }
+  /// Calls f(x, storage_index) for the `width` cells of a window row from global cell `first`
+  /// along +x, a contiguous piece of storage at a time (the row wraps at most once), so that f
+  /// is a loop over `piece` consecutive indices: f(x, index, piece).
+  template <class F>
+  void ForEachRowPiece(const Eigen::Vector3i& first, int width, F&& f) const;
   void DistanceRows(const OccupancyGrid& grid, const CellBox& compute, int z);
   /// Transform1d of a negative-field column, run of occupied cells by run.
   void TransformNegative(std::int32_t* f, int n, std::ptrdiff_t stride);
@@ -105,7 +115,6 @@ class Esdf : public DistanceField {
   std::vector<std::int32_t> negative_;
   /// The windowed path's positive field after the x pass and after the y pass (int16: half
   /// the memory traffic, twice the lanes), and one slab after the z pass.
-  bool windowed_ = false;
   std::vector<std::int16_t> positive16_;
   std::vector<std::int16_t> positive16_y_;
   std::vector<std::int16_t> slab16_;
