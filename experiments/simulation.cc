@@ -150,6 +150,12 @@ Simulation::Simulation(const Scenario& scenario) : scenario_(scenario) {
     uav->last_recorded_p_W = initial.p_W;
     uavs_.push_back(std::move(uav));
   }
+  if (formation_mode()) {
+    // Every UAV receives the same messages and (nearly always) holds its window at the same
+    // place: one walk per message and window serves all receivers (exact; see ScanMemo).
+    auto memo = std::make_shared<planner::mapping::ScanMemo>(autopilot_params.map.grid);
+    for (auto& u : uavs_) u->autopilot->mutable_map().ShareScans(memo);
+  }
   network_ = std::make_unique<vehicles::Network>(num_uavs(), scenario_.network, scenario_.seed);
   trails_.resize(uavs_.size());
 

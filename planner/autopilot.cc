@@ -212,14 +212,15 @@ std::vector<std::uint8_t> Autopilot::OnDepthFrame(double t, const Eigen::Vector3
     if (!on_agent) kept.push_back(p);
   }
   std::vector<std::uint8_t> bytes = map_.OnOwnFrame(t, origin_W, kept, &map_rng_);
-  last_map_ms_ = NowMs() - t0;
+  last_map_ms_ = NowMs() - t0 + map_.last_reused_ms();
   return bytes;
 }
 
 void Autopilot::OnMapMessage(std::span<const std::uint8_t> bytes) {
   const double t0 = NowMs();
   map_.OnMessage(bytes);
-  last_map_ms_ = NowMs() - t0;
+  // A walk taken from a shared memo counts as if done here: the figure is this UAV's cost.
+  last_map_ms_ = NowMs() - t0 + map_.last_reused_ms();
 }
 
 namespace {

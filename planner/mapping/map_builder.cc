@@ -1,5 +1,7 @@
 #include "planner/mapping/map_builder.h"
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <string>
 
@@ -40,6 +42,7 @@ std::vector<std::uint8_t> MapBuilder::OnOwnFrame(double t, const Eigen::Vector3d
   CANOPY_REQUIRE(std::isfinite(t), "t is not finite: " << t);
   CANOPY_REQUIRE(origin_W.allFinite(), "origin_W is not finite");
   ++stats_.own_frames;
+  last_reused_ms_ = 0.0;
   const std::vector<Eigen::Vector3d> points = VoxelDownsample(points_W, params_.voxel_size);
   stats_.last_num_points = static_cast<std::int64_t>(points.size());
   stats_.last_num_components = 0;
@@ -81,18 +84,74 @@ std::vector<std::uint8_t> MapBuilder::OnOwnFrame(double t, const Eigen::Vector3d
   return bytes;
 }
 
+ScanMemo::ScanMemo(const OccupancyGridParams& grid, int capacity)
+    : grid_(grid), capacity_(static_cast<std::size_t>(capacity)) {
+  grid_.Validate();
+  CANOPY_REQUIRE(capacity >= 1, "capacity = " << capacity);
+  entries_.reserve(capacity_);
+}
+
+const ScanMemo::Entry* ScanMemo::Find(std::span<const std::uint8_t> bytes,
+                                      const Eigen::Vector3i& window_origin) {
+  for (const Entry& e : entries_) {
+    if (e.marks.window_origin == window_origin && e.bytes.size() == bytes.size() &&
+        std::equal(e.bytes.begin(), e.bytes.end(), bytes.begin())) {
+      ++hits_;
+      return &e;
+    }
+  }
+  ++misses_;
+  return nullptr;
+}
+
+void ScanMemo::Add(Entry entry) {
+  if (entries_.size() < capacity_) {
+    entries_.push_back(std::move(entry));
+  } else {
+    entries_[next_] = std::move(entry);
+    next_ = (next_ + 1) % capacity_;
+  }
+}
+
+void MapBuilder::ShareScans(std::shared_ptr<ScanMemo> memo) {
+  CANOPY_REQUIRE(memo == nullptr || memo->grid_params() == params_.grid,
+                 "the memo's grid params are not this map's");
+  memo_ = std::move(memo);
+}
+
 void MapBuilder::InsertParsed(std::span<const std::uint8_t> bytes) {
+  last_reused_ms_ = 0.0;
+  if (memo_ != nullptr) {
+    if (const ScanMemo::Entry* e = memo_->Find(bytes, grid_.window_origin())) {
+      grid_.ApplyScan(e->marks);  // same window origin: applies
+      last_reused_ms_ = e->walk_ms;
+      return;
+    }
+  }
+  const auto start = std::chrono::steady_clock::now();
+  Eigen::Vector3d origin_W;
+  std::vector<Eigen::Vector3d> points;
   if (PeekMessageType(bytes) == MessageType::kGmm) {
     const MapMessage message = ParseMapMessage(bytes);
-    const std::vector<Eigen::Vector3d> samples = ResampleMessage(message);
-    grid_.InsertRays(message.sensor_origin.cast<double>(), samples);
+    origin_W = message.sensor_origin.cast<double>();
+    points = ResampleMessage(message);
   } else {
     const RawCloudMessage message = ParseRawCloudMessage(bytes);
-    std::vector<Eigen::Vector3d> points;
+    origin_W = message.sensor_origin.cast<double>();
     points.reserve(message.points.size());
     for (const Eigen::Vector3f& p : message.points) points.push_back(p.cast<double>());
-    grid_.InsertRays(message.sensor_origin.cast<double>(), points);
   }
+  if (memo_ == nullptr) {
+    grid_.InsertRays(origin_W, points);
+    return;
+  }
+  ScanMemo::Entry entry;
+  entry.marks = grid_.MarkRays(origin_W, points);
+  entry.walk_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  entry.bytes.assign(bytes.begin(), bytes.end());
+  grid_.ApplyScan(entry.marks);
+  memo_->Add(std::move(entry));
 }
 
 bool MapBuilder::OnMessage(std::span<const std::uint8_t> bytes) {

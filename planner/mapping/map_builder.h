@@ -49,6 +49,39 @@ struct MapBuilderStats {
   std::int64_t last_num_points = 0;    ///< Points after downsampling of the last own frame.
 };
 
+/// Marks of received scans shared by the map builders of UAVs that run in one process (a
+/// simulator): the first receiver of a message walks its rays (ScanMarks), and every other
+/// receiver whose window is at the same place applies those marks instead of parsing,
+/// resampling and walking the message again. Exact: the marks depend only on the message bytes,
+/// the grid params and the window origin, all three compared in full. On a real UAV there is
+/// nobody to share with, and a map builder without a memo walks every message itself.
+class ScanMemo {
+ public:
+  struct Entry {
+    std::vector<std::uint8_t> bytes;  ///< The message, as received.
+    ScanMarks marks;
+    double walk_ms = 0.0;  ///< Wall time to parse, resample and mark it, ms.
+  };
+  /// Holds the last `capacity` (>= 1) scans made for grids with these params.
+  explicit ScanMemo(const OccupancyGridParams& grid, int capacity = 32);
+
+  /// The entry for these bytes made in a window at window_origin, or null.
+  const Entry* Find(std::span<const std::uint8_t> bytes, const Eigen::Vector3i& window_origin);
+  /// Stores an entry, replacing the oldest when full.
+  void Add(Entry entry);
+
+  const OccupancyGridParams& grid_params() const { return grid_; }
+  std::int64_t hits() const { return hits_; }
+  std::int64_t misses() const { return misses_; }
+
+ private:
+  OccupancyGridParams grid_;
+  std::vector<Entry> entries_;
+  std::size_t capacity_;
+  std::size_t next_ = 0;  ///< Entry Add replaces next once full.
+  std::int64_t hits_ = 0, misses_ = 0;
+};
+
 /// One UAV's map (the mapping part of planner::Autopilot): its own frames go in as the
 /// downsampled cloud (own_frames_raw; or through its own GMM exactly as a receiver rebuilds
 /// them, and then every UAV that received the same messages in the same order holds a
@@ -74,6 +107,13 @@ class MapBuilder {
   /// ignored. Returns true when the message was inserted.
   bool OnMessage(std::span<const std::uint8_t> bytes);
 
+  /// Shares received scans with the other map builders holding `memo` (null: none). Throws
+  /// std::invalid_argument when the memo's grid params are not this map's.
+  void ShareScans(std::shared_ptr<ScanMemo> memo);
+  /// Wall time of the parse, resample and walk that the last OnMessage took from the memo
+  /// instead of doing them (0 when it did them itself), ms: what the call would have cost.
+  double last_reused_ms() const { return last_reused_ms_; }
+
   /// Moves the map window (OccupancyGrid::Recenter); the next UpdateEsdf recomputes it all.
   void Recenter(const Eigen::Vector3d& center_W);
   /// Brings the ESDF up to date; returns the number of cells written.
@@ -94,6 +134,8 @@ class MapBuilder {
   Esdf esdf_;
   MapBuilderStats stats_;
   std::uint32_t next_sequence_ = 0;
+  std::shared_ptr<ScanMemo> memo_;
+  double last_reused_ms_ = 0.0;
 };
 
 }  // namespace canopy::planner::mapping

@@ -344,20 +344,86 @@ void OccupancyGrid::Recenter(const Eigen::Vector3d& center_W) {
   ++window_version_;
 }
 
-void OccupancyGrid::InsertRays(const Eigen::Vector3d& origin_W,
-                               std::span<const Eigen::Vector3d> points_W) {
+void OccupancyGrid::MarkScan(const Eigen::Vector3d& origin_W,
+                             std::span<const Eigen::Vector3d> points_W) {
   CANOPY_REQUIRE(origin_W.allFinite(), "origin_W is not finite");
   // One loop compiled per mode (the walks differ in direction and in their stop test).
   if (params_.stop_at_cleared) {
-    InsertScan<true>(origin_W, points_W);
+    MarkScan<true>(origin_W, points_W);
   } else {
-    InsertScan<false>(origin_W, points_W);
+    MarkScan<false>(origin_W, points_W);
+  }
+}
+
+void OccupancyGrid::InsertRays(const Eigen::Vector3d& origin_W,
+                               std::span<const Eigen::Vector3d> points_W) {
+  MarkScan(origin_W, points_W);
+  std::uint8_t* update_flag = update_flag_.data();
+  UpdateCells(
+      touched_, [update_flag](std::size_t, int idx) __attribute__((always_inline)) {
+        const std::uint8_t flag = update_flag[idx];
+        update_flag[idx] = 0;
+        return flag;
+      });
+  touched_.clear();
+}
+
+ScanMarks OccupancyGrid::MarkRays(const Eigen::Vector3d& origin_W,
+                                  std::span<const Eigen::Vector3d> points_W) {
+  MarkScan(origin_W, points_W);
+  ScanMarks marks;
+  marks.window_origin = origin_;
+  marks.cells = touched_;
+  marks.flags.resize(touched_.size());
+  for (std::size_t i = 0; i < touched_.size(); ++i) {
+    marks.flags[i] = update_flag_[touched_[i]];
+    update_flag_[touched_[i]] = 0;
+  }
+  touched_.clear();
+  return marks;
+}
+
+bool OccupancyGrid::ApplyScan(const ScanMarks& marks) {
+  CANOPY_REQUIRE(marks.cells.size() == marks.flags.size(),
+                 marks.cells.size() << " cells for " << marks.flags.size() << " flags");
+  if (marks.window_origin != origin_) return false;
+  const std::uint8_t* flags = marks.flags.data();
+  UpdateCells(
+      marks.cells, [flags](std::size_t i, int) __attribute__((always_inline)) { return flags[i]; });
+  return true;
+}
+
+template <class FlagOf>
+[[gnu::always_inline]] inline void OccupancyGrid::UpdateCells(std::span<const int> cells,
+                                                              FlagOf&& flag_of) {
+  // The arrays and constants in locals (the byte stores would otherwise make the compiler reload
+  // them per cell) and each cell's log-odds fetched a few cells ahead: the touched cells are
+  // scattered over the window, and that load was the loop's cost.
+  float* log_odds = log_odds_.data();
+  std::uint8_t* known = known_.data();
+  const float occupied = occupied_log_odds_;
+  const float hit_step = hit_log_odds_, miss_step = miss_log_odds_;
+  const float lo_clamp = min_log_odds_, hi_clamp = max_log_odds_;
+  const std::size_t count = cells.size();
+  constexpr std::size_t kAhead = 16;
+  for (std::size_t i = 0; i < count; ++i) {
+    if (i + kAhead < count) __builtin_prefetch(log_odds + cells[i + kAhead], 1);
+    const int idx = cells[i];
+    const std::uint8_t flag = flag_of(i, idx);
+    // An inferred hit is for never-observed cells only, and leaves them unknown.
+    if (flag == 3 && known[idx] != 0) continue;
+    const float before = log_odds[idx];
+    const float l =
+        std::clamp(before + (flag == 2 || flag == 3 ? hit_step : miss_step), lo_clamp, hi_clamp);
+    log_odds[idx] = l;
+    if (flag != 3) known[idx] = 1;
+    if ((l > occupied) != (before > occupied)) changed_.Extend(StorageToCell(idx));
   }
 }
 
 template <bool kStopAtCleared>
-void OccupancyGrid::InsertScan(const Eigen::Vector3d& origin_W,
-                               std::span<const Eigen::Vector3d> points_W) {
+void OccupancyGrid::MarkScan(const Eigen::Vector3d& origin_W,
+                             std::span<const Eigen::Vector3d> points_W) {
   const double res = params_.resolution;
   const double eps = 1e-6 * res;
   const Eigen::Vector3d lo = WindowMin().array() + eps;
@@ -443,7 +509,9 @@ void OccupancyGrid::InsertScan(const Eigen::Vector3d& origin_W,
       const Eigen::Vector3d behind = end + d.normalized() * params_.hit_thickness;
       // The walk starts in end_cell, where the ray ended: nothing to do there.
       WalkStorage<false>(end, behind, [&](int idx, int x, int y, int z, int) {
-        if (idx < 0 || (x == ex && y == ey && z == ez) || known_[idx] != 0) return;
+        // Observed cells too: whether the mark applies is UpdateCells' test, so that the marks
+        // do not depend on the cells' state.
+        if (idx < 0 || (x == ex && y == ey && z == ez)) return;
         std::uint8_t& flag = update_flag_[idx];
         if (flag == 0) {
           touched_.push_back(idx);
@@ -452,30 +520,6 @@ void OccupancyGrid::InsertScan(const Eigen::Vector3d& origin_W,
       });
     }
   }
-  // The update, with the arrays and constants in locals (the byte stores would otherwise make
-  // the compiler reload them per cell) and each cell's log-odds fetched a few cells ahead: the
-  // touched cells are scattered over the window, and that load was the loop's cost.
-  float* log_odds = log_odds_.data();
-  std::uint8_t* known = known_.data();
-  std::uint8_t* update_flag = update_flag_.data();
-  const float occupied = occupied_log_odds_;
-  const float hit_step = hit_log_odds_, miss_step = miss_log_odds_;
-  const float lo_clamp = min_log_odds_, hi_clamp = max_log_odds_;
-  const std::size_t count = touched_.size();
-  constexpr std::size_t kAhead = 16;
-  for (std::size_t i = 0; i < count; ++i) {
-    if (i + kAhead < count) __builtin_prefetch(log_odds + touched_[i + kAhead], 1);
-    const int idx = touched_[i];
-    const float before = log_odds[idx];
-    const std::uint8_t flag = update_flag[idx];
-    const float l =
-        std::clamp(before + (flag == 2 || flag == 3 ? hit_step : miss_step), lo_clamp, hi_clamp);
-    log_odds[idx] = l;
-    if (flag != 3) known[idx] = 1;  // an inferred (thickness) hit leaves the cell unknown
-    update_flag[idx] = 0;
-    if ((l > occupied) != (before > occupied)) changed_.Extend(StorageToCell(idx));
-  }
-  touched_.clear();
 }
 
 }  // namespace canopy::planner::mapping

@@ -39,6 +39,7 @@ struct OccupancyGridParams {
   /// (a cell crossed only by the part of a ray past that point keeps its state). false: every
   /// ray is walked whole.
   bool stop_at_cleared = false;
+  bool operator==(const OccupancyGridParams&) const = default;
   void Validate() const;            ///< Throws std::invalid_argument naming the bad field.
 };
 
@@ -48,6 +49,18 @@ struct CellBox {
   Eigen::Vector3i max = Eigen::Vector3i::Constant(-1);
   bool empty() const { return (max.array() < min.array()).any(); }
   void Extend(const Eigen::Vector3i& cell);
+};
+
+/// What one scan does to a grid, before any cell is updated: the cells its rays mark and how,
+/// by storage index in the window at `window_origin`. It depends on the grid's params and window
+/// origin only, not on what the cells hold, so a grid with the same params and window origin gets
+/// exactly InsertRays' result from ApplyScan (simulated UAVs that receive the same message share
+/// one walk; see ScanMemo).
+struct ScanMarks {
+  Eigen::Vector3i window_origin = Eigen::Vector3i::Zero();
+  std::vector<int> cells;  ///< Storage indices, each once.
+  /// Per cell: 1 miss, 2 hit, 3 inferred hit (hit_thickness; applies to unknown cells only).
+  std::vector<std::uint8_t> flags;
 };
 
 /// Log-odds occupancy grid in a ring buffer that moves with a given centre (Usenko et al. 2017).
@@ -70,6 +83,11 @@ class OccupancyGrid : public OccupancyQuery {
   /// clipped to the window; a ray longer than max_range is cut there and only misses; a point
   /// outside the window gives no hit. Non-finite points are skipped. W, m.
   void InsertRays(const Eigen::Vector3d& origin_W, std::span<const Eigen::Vector3d> points_W);
+  /// The marks InsertRays(origin_W, points_W) would apply, without applying them.
+  ScanMarks MarkRays(const Eigen::Vector3d& origin_W, std::span<const Eigen::Vector3d> points_W);
+  /// Applies marks made by a grid with the same params (the caller's to ensure) and returns
+  /// true, or returns false and changes nothing when marks.window_origin is not this window's.
+  bool ApplyScan(const ScanMarks& marks);
 
   // OccupancyQuery.
   double OccupancyProbability(const Eigen::Vector3d& p_W) const override;
@@ -130,8 +148,13 @@ class OccupancyGrid : public OccupancyQuery {
   float occupied_threshold() const { return occupied_log_odds_; }
 
  private:
+  /// Marks the scan's cells in update_flag_ and touched_.
   template <bool kStopAtCleared>
-  void InsertScan(const Eigen::Vector3d& origin_W, std::span<const Eigen::Vector3d> points_W);
+  void MarkScan(const Eigen::Vector3d& origin_W, std::span<const Eigen::Vector3d> points_W);
+  void MarkScan(const Eigen::Vector3d& origin_W, std::span<const Eigen::Vector3d> points_W);
+  /// Updates cells[i] by the flag flag_of(i, cells[i]) returns.
+  template <class FlagOf>
+  void UpdateCells(std::span<const int> cells, FlagOf&& flag_of);
   template <bool kAllInside, class Visit>
   void WalkStorage(const Eigen::Vector3d& start, const Eigen::Vector3d& end, Visit&& visit) const;
   Eigen::Vector3i StorageToCell(int storage_index) const;
@@ -147,7 +170,7 @@ class OccupancyGrid : public OccupancyQuery {
   Eigen::Vector3i base_;  ///< Storage coordinate of window_origin (origin mod size).
   std::vector<float> log_odds_;
   std::vector<std::uint8_t> known_;
-  std::vector<std::uint8_t> update_flag_;  ///< Per-insert scratch: 0 none, 1 miss, 2 hit.
+  std::vector<std::uint8_t> update_flag_;  ///< Per-scan scratch: 0 none, else ScanMarks' flags.
   std::vector<int> touched_;
   CellBox changed_;
   std::uint64_t window_version_ = 0;

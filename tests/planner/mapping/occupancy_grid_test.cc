@@ -96,6 +96,87 @@ TEST(OccupancyGridTest, HitThicknessFillsUnseenCellsBehindAHitOnly) {
   EXPECT_NEAR(fresh.LogOdds(C(11, 0, 0)), 3 * hit + miss, 1e-6);
 }
 
+bool SameCells(const OccupancyGrid& a, const OccupancyGrid& b) {
+  return std::equal(a.log_odds_storage().begin(), a.log_odds_storage().end(),
+                    b.log_odds_storage().begin(), b.log_odds_storage().end()) &&
+         std::equal(a.known_storage().begin(), a.known_storage().end(), b.known_storage().begin(),
+                    b.known_storage().end());
+}
+
+// Marks made by one grid and applied to another with the same window are that grid's own
+// InsertRays, bit for bit, whatever either grid holds: they have seen different scans first, so
+// some cells behind the new hits are observed in one and not in the other (an inferred hit
+// applies to unknown cells only).
+TEST(OccupancyGridTest, MarksMadeByOneGridApplyToAnotherExactlyAsItsOwnInsert) {
+  for (const bool stop_at_cleared : {false, true}) {
+    OccupancyGridParams params = SmallGrid();
+    params.hit_thickness = 0.3;
+    params.miss_skip_distance = 0.2;
+    params.stop_at_cleared = stop_at_cleared;
+    const Eigen::Vector3d centre(2.0, 1.5, 1.0);
+    canopy::Rng rng(77);
+    auto scan = [&rng](int n) {
+      std::vector<Eigen::Vector3d> points;
+      for (int i = 0; i < n; ++i) {
+        // Some points beyond the window (clipped rays) and beyond max_range.
+        points.emplace_back(rng.Uniform(-2.0, 7.0), rng.Uniform(-2.0, 5.0), rng.Uniform(0.0, 2.5));
+      }
+      return points;
+    };
+    const Eigen::Vector3d o1(1.0, 1.2, 0.9), o2(3.1, 0.4, 1.3), o3(0.2, 2.5, 0.6);
+    const std::vector<Eigen::Vector3d> seen_by_maker = scan(300), seen_by_others = scan(300);
+    const std::vector<Eigen::Vector3d> shared = scan(400), later = scan(200);
+    OccupancyGrid maker(params, centre), direct(params, centre), applied(params, centre);
+    maker.InsertRays(o2, seen_by_maker);
+    direct.InsertRays(o3, seen_by_others);
+    applied.InsertRays(o3, seen_by_others);
+    OccupancyGrid maker_before = maker;
+    const ScanMarks marks = maker.MarkRays(o1, shared);
+    EXPECT_TRUE(SameCells(maker, maker_before));  // MarkRays changes no cell
+    ASSERT_EQ(marks.window_origin, applied.window_origin());
+    ASSERT_TRUE(applied.ApplyScan(marks));
+    direct.InsertRays(o1, shared);
+    EXPECT_TRUE(SameCells(direct, applied)) << stop_at_cleared;
+    EXPECT_EQ(direct.changed_region().min, applied.changed_region().min);
+    EXPECT_EQ(direct.changed_region().max, applied.changed_region().max);
+    // The grid that made them, too; and its scratch is clean for the next insert.
+    maker_before.InsertRays(o1, shared);
+    ASSERT_TRUE(maker.ApplyScan(marks));
+    EXPECT_TRUE(SameCells(maker_before, maker));
+    maker_before.InsertRays(o2, later);
+    maker.InsertRays(o2, later);
+    EXPECT_TRUE(SameCells(maker_before, maker));
+    // Inferred hits fell on cells observed by one grid and not by the other, both ways: the
+    // cases the marks must not decide by the maker's state.
+    OccupancyGrid only_maker(params, centre), only_others(params, centre);
+    only_maker.InsertRays(o2, seen_by_maker);
+    only_others.InsertRays(o3, seen_by_others);
+    int maker_observed = 0, others_observed = 0;
+    for (std::size_t i = 0; i < marks.cells.size(); ++i) {
+      if (marks.flags[i] != 3) continue;
+      const bool a = only_maker.known_storage()[marks.cells[i]] != 0;
+      const bool b = only_others.known_storage()[marks.cells[i]] != 0;
+      maker_observed += a && !b;
+      others_observed += b && !a;
+    }
+    EXPECT_GT(maker_observed, 0);
+    EXPECT_GT(others_observed, 0);
+  }
+}
+
+TEST(OccupancyGridTest, MarksOfAnotherWindowAreNotApplied) {
+  const OccupancyGridParams params = SmallGrid();
+  OccupancyGrid maker(params, Eigen::Vector3d(2.0, 1.5, 1.0));
+  OccupancyGrid other(params, Eigen::Vector3d(2.15, 1.5, 1.0));  // one cell along x
+  ASSERT_NE(maker.window_origin(), other.window_origin());
+  const ScanMarks marks =
+      maker.MarkRays(Eigen::Vector3d(1.0, 1.0, 1.0), std::vector<Eigen::Vector3d>{{3.0, 2.0, 1.2}});
+  ASSERT_FALSE(marks.cells.empty());
+  EXPECT_FALSE(other.ApplyScan(marks));
+  EXPECT_TRUE(SameCells(other, OccupancyGrid(params, Eigen::Vector3d(2.15, 1.5, 1.0))));
+  EXPECT_TRUE(other.changed_region().empty());
+}
+
 // A surface seen at cell 10, then rays that end a little behind it (a point resampled from a
 // Gaussian, a grazing ray): without miss_skip_distance they carve the surface away, with it the
 // cells within that distance of each ray's end keep their state.
