@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "common/huge_pages.h"
 #include "planner/map_interfaces.h"
 #include "planner/mapping/occupancy_grid.h"
 
@@ -106,24 +107,24 @@ class Esdf : public DistanceField {
   Eigen::Vector3i base_ = Eigen::Vector3i::Zero();
   std::uint64_t grid_version_ = 0;
   double cap2_ = 0.0;  ///< (max_distance / resolution)^2, cell units.
-  std::vector<double> distance_;  ///< Signed, m, in the grid's storage order.
+  canopy::HugeVector<double> distance_;  ///< Signed, m, in the grid's storage order.
   std::vector<double> distance_of_;  ///< min(sqrt(v) resolution, max_distance), v < cap2_
   CellBox last_region_;
   // Scratch, reused between updates. The fields hold squared cell distances (exact integers
   // below the cap, so 32 bits suffice and halve the memory traffic of doubles) or kAbsent.
-  std::vector<std::int32_t> positive_;
-  std::vector<std::int32_t> negative_;
+  canopy::HugeVector<std::int32_t> positive_;
+  canopy::HugeVector<std::int32_t> negative_;
   /// The windowed path's positive field after the x pass and after the y pass (int16: half
   /// the memory traffic, twice the lanes), and one slab after the z pass.
-  std::vector<std::int16_t> positive16_;
-  std::vector<std::int16_t> positive16_y_;
+  canopy::HugeVector<std::int16_t> positive16_;
+  canopy::HugeVector<std::int16_t> positive16_y_;
   std::vector<std::int16_t> slab16_;
   /// Per (z, y): the row of the x pass holds a value below the cap; the same after the y pass.
   std::vector<std::uint8_t> row_present_x_;
   std::vector<std::uint8_t> row_present_y_;
   std::vector<std::uint8_t> slab_in_present_;  ///< Per z, of the slab's z pass.
   std::vector<std::uint8_t> slab_out_present_;
-  std::vector<std::uint8_t> occupied_;
+  canopy::HugeVector<std::uint8_t> occupied_;
   /// Per (z, x) of the compute box: the y column holds an occupied cell; per (y, x): the z one.
   std::vector<std::uint8_t> column_y_;
   std::vector<std::uint8_t> column_z_;

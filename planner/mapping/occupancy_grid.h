@@ -5,6 +5,7 @@
 #include <span>
 #include <vector>
 
+#include "common/huge_pages.h"
 #include "planner/map_interfaces.h"
 
 namespace canopy::planner::mapping {
@@ -168,9 +169,10 @@ class OccupancyGrid : public OccupancyQuery {
   float occupied_log_odds_;
   Eigen::Vector3i origin_;
   Eigen::Vector3i base_;  ///< Storage coordinate of window_origin (origin mod size).
-  std::vector<float> log_odds_;
-  std::vector<std::uint8_t> known_;
-  std::vector<std::uint8_t> update_flag_;  ///< Per-scan scratch: 0 none, else ScanMarks' flags.
+  canopy::HugeVector<float> log_odds_;
+  canopy::HugeVector<std::uint8_t> known_;
+  canopy::HugeVector<std::uint8_t>
+      update_flag_;  ///< Per-scan scratch: 0 none, else ScanMarks' flags.
   std::vector<int> touched_;
   CellBox changed_;
   std::uint64_t window_version_ = 0;
