@@ -99,6 +99,16 @@ FrustumCellTable::FrustumCellTable(const CameraFrustum& camera, double resolutio
   // outside the frustum, so a run never starts before the first candidate or ends after the last.
   const int half_candidates = static_cast<int>(std::ceil(half_fov / bin_width_)) + 2;
   std::vector<int> per_bin_diff(static_cast<std::size_t>(num_bins) + 1, 0);
+  // Per column, InFrustum's terms at each candidate bin: the horizontal tests and the bound
+  // f tan_v on |dz| do not depend on the level, and the levels l and -l (the same |dz|) are
+  // inside at the same bins, so each |l|'s runs are found once and the tests are InFrustum's,
+  // term for term.
+  const int num_candidates = 2 * half_candidates + 1;
+  std::vector<int> candidate_bin(static_cast<std::size_t>(num_candidates));
+  std::vector<std::uint8_t> horizontal(static_cast<std::size_t>(num_candidates));
+  std::vector<double> dz_bound(static_cast<std::size_t>(num_candidates));
+  std::vector<Cell> runs_of_level(static_cast<std::size_t>(nv) + 1);  // by |l|: runs only
+  std::vector<std::uint8_t> level_done(static_cast<std::size_t>(nv) + 1);
   for (int i = -nh; i <= nh; ++i) {
     for (int j = -nh; j <= nh; ++j) {
       if (i == 0 && j == 0) continue;
@@ -110,34 +120,52 @@ FrustumCellTable::FrustumCellTable(const CameraFrustum& camera, double resolutio
       const double dz_max = std::hypot(dx, dy) * tan_v * (1.0 + 1e-9);
       const double bearing = std::atan2(dy, dx);
       const int centre = static_cast<int>(std::floor((bearing + std::numbers::pi) / bin_width_));
+      for (int k = 0; k < num_candidates; ++k) {
+        const int g = ((centre + k - half_candidates) % num_bins + num_bins) % num_bins;
+        const double c = cos_bin[static_cast<std::size_t>(g)];
+        const double s = sin_bin[static_cast<std::size_t>(g)];
+        const double f = dx * c + dy * s;
+        const double lateral = -dx * s + dy * c;
+        candidate_bin[static_cast<std::size_t>(k)] = g;
+        horizontal[static_cast<std::size_t>(k)] =
+            f > 0.0 && !(f > camera.max_depth) && (lateral < 0.0 ? -lateral : lateral) <= f * tan_h;
+        dz_bound[static_cast<std::size_t>(k)] = f * tan_v;
+      }
+      std::fill(level_done.begin(), level_done.end(), 0);
       for (int l = -nv; l <= nv; ++l) {
         const double dz = l * resolution;
         if (std::abs(dz) > dz_max) continue;
-        Cell cell;
+        Cell& runs = runs_of_level[static_cast<std::size_t>(std::abs(l))];
+        if (level_done[static_cast<std::size_t>(std::abs(l))] == 0) {
+          level_done[static_cast<std::size_t>(std::abs(l))] = 1;
+          const double abs_dz = dz < 0.0 ? -dz : dz;
+          runs = Cell();
+          bool in_run = false;
+          int previous_g = -1;
+          for (int k = 0; k < num_candidates; ++k) {
+            const int g = candidate_bin[static_cast<std::size_t>(k)];
+            const bool inside = horizontal[static_cast<std::size_t>(k)] != 0 &&
+                                abs_dz <= dz_bound[static_cast<std::size_t>(k)];
+            // A run is split where the bin index wraps from num_bins - 1 to 0.
+            if (in_run && (!inside || g != previous_g + 1)) {
+              runs.end[runs.num_runs - 1] = static_cast<std::uint16_t>(previous_g + 1);
+              in_run = false;
+            }
+            if (inside && !in_run) {
+              CANOPY_CHECK(runs.num_runs < kMaxRuns);
+              runs.begin[runs.num_runs++] = static_cast<std::uint16_t>(g);
+              in_run = true;
+            }
+            previous_g = g;
+          }
+          CANOPY_CHECK(!in_run);  // The last candidate bin is outside the frustum.
+        }
+        if (runs.num_runs == 0) continue;
+        Cell cell = runs;
         cell.i = static_cast<std::int16_t>(i);
         cell.j = static_cast<std::int16_t>(j);
         cell.l_begin = static_cast<std::int16_t>(l);
-        bool in_run = false;
-        int previous_g = -1;
-        for (int k = -half_candidates; k <= half_candidates; ++k) {
-          const int g = ((centre + k) % num_bins + num_bins) % num_bins;
-          const bool inside =
-              InFrustum(dx, dy, dz, cos_bin[static_cast<std::size_t>(g)],
-                        sin_bin[static_cast<std::size_t>(g)], camera.max_depth, tan_h, tan_v);
-          // A run is split where the bin index wraps from num_bins - 1 to 0.
-          if (in_run && (!inside || g != previous_g + 1)) {
-            cell.end[cell.num_runs - 1] = static_cast<std::uint16_t>(previous_g + 1);
-            in_run = false;
-          }
-          if (inside && !in_run) {
-            CANOPY_CHECK(cell.num_runs < kMaxRuns);
-            cell.begin[cell.num_runs++] = static_cast<std::uint16_t>(g);
-            in_run = true;
-          }
-          previous_g = g;
-        }
-        CANOPY_CHECK(!in_run);  // The last candidate bin is outside the frustum.
-        if (cell.num_runs == 0) continue;
+        cell.l_count = 1;
         for (int r = 0; r < cell.num_runs; ++r) {
           ++per_bin_diff[cell.begin[r]];
           --per_bin_diff[cell.end[r]];
