@@ -130,7 +130,23 @@ void EsdfParams::Validate() const {
 
 Esdf::Esdf(const EsdfParams& params, const OccupancyGrid& grid) : params_(params) {
   params_.Validate();
-  UpdateAll(grid);
+  const std::span<const float> log_odds = grid.log_odds_storage();
+  const float threshold = grid.occupied_threshold();
+  if (std::any_of(log_odds.begin(), log_odds.end(),
+                  [threshold](float l) { return l > threshold; })) {
+    UpdateAll(grid);
+    return;
+  }
+  // A grid without an occupied cell (a new map): every cell is at the cap, which is what
+  // Compute would write, without its passes over the window (four UAVs' maps at start-up).
+  TakeGeometry(grid);
+  std::fill(distance_.begin(), distance_.end(), CappedDistance());
+  last_region_.min = origin_;
+  last_region_.max = origin_ + size_ - Eigen::Vector3i::Ones();
+}
+
+double Esdf::CappedDistance() const {
+  return std::min(std::sqrt(cap2_) * resolution_, params_.max_distance);
 }
 
 void Esdf::TakeGeometry(const OccupancyGrid& grid) {
@@ -404,7 +420,7 @@ void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const Cell
     }
   }
   const double dmax = params_.max_distance;
-  const double capped = std::min(std::sqrt(cap2_) * resolution_, dmax);
+  const double capped = CappedDistance();
   const double* table = distance_of_.empty() ? nullptr : distance_of_.data();
   auto distance = [&](std::int32_t v) {
     if (v == kAbsent) return capped;

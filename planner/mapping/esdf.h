@@ -60,6 +60,8 @@ class Esdf : public DistanceField {
 
  private:
   void TakeGeometry(const OccupancyGrid& grid);
+  /// The distance of a cell with no occupied cell within the cap, m.
+  double CappedDistance() const;
   int StorageIndex(const Eigen::Vector3i& cell) const {
     int s[3];
     for (int i = 0; i < 3; ++i) {

@@ -112,6 +112,29 @@ TEST(EsdfTest, EmptyGridIsCappedFreeSpace) {
   EXPECT_EQ(esdf.Distance(Eigen::Vector3d(0.0, 0.1, 0.2)), 0.7);
 }
 
+// A new map's field is written without the passes; it equals what they write (windowed caps and
+// the lower envelope's, one not a whole number of cells).
+TEST(EsdfTest, AnEmptyGridsFieldIsWhatTheFullComputeWrites) {
+  for (const double cap : {0.7, 0.66, 4.5}) {
+    OccupancyGrid grid(GridParams({12, 9, 7}));
+    EsdfParams params;
+    params.max_distance = cap;
+    Esdf updated(params, grid);
+    grid.Recenter(Eigen::Vector3d(0.35, 0.2, -0.1));
+    ASSERT_EQ(updated.Update(&grid), grid.size_cells().prod());  // the passes, over it all
+    const Esdf fresh(params, grid);
+    const Eigen::Vector3i n = grid.size_cells();
+    for (int z = 0; z < n.z(); ++z)
+      for (int y = 0; y < n.y(); ++y)
+        for (int x = 0; x < n.x(); ++x) {
+          const Eigen::Vector3i c = grid.window_origin() + Eigen::Vector3i(x, y, z);
+          ASSERT_EQ(fresh.CellDistance(c), updated.CellDistance(c)) << cap;
+        }
+    EXPECT_EQ(fresh.last_update_region().min, updated.last_update_region().min);
+    EXPECT_EQ(fresh.last_update_region().max, updated.last_update_region().max);
+  }
+}
+
 TEST(EsdfTest, IncrementalUpdateEqualsFullRecompute) {
   OccupancyGridParams gp = GridParams({60, 50, 20});
   OccupancyGrid grid(gp);
