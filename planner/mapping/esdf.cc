@@ -278,7 +278,29 @@ void Esdf::TransformNegative(std::int32_t* f, int n, std::ptrdiff_t stride) {
     while (q < n && f[q * stride] != 0) ++q;
     const int lo = std::max(a - 1, 0);
     const int hi = std::min(q, n - 1);  // q = b + 1
-    Transform1d(f + lo * stride, hi - lo + 1, stride);
+    if (hi - lo + 1 <= kShortSpan) {
+      MinPlusShort(f + lo * stride, hi - lo + 1, stride);
+    } else {
+      Transform1d(f + lo * stride, hi - lo + 1, stride);
+    }
+  }
+}
+
+// Transform1d's result by the minimum over every pair: the envelope is exact, so the integers
+// are the same, and for a trunk's few cells the n^2 adds cost less than the envelope's
+// divisions.
+void Esdf::MinPlusShort(std::int32_t* f, int n, std::ptrdiff_t stride) const {
+  CANOPY_CHECK(n <= kShortSpan);
+  std::int64_t in[kShortSpan];
+  for (int p = 0; p < n; ++p) in[p] = f[p * stride];
+  for (int q = 0; q < n; ++q) {
+    std::int64_t best = std::numeric_limits<std::int64_t>::max();
+    for (int p = 0; p < n; ++p) {
+      if (in[p] == kAbsent) continue;
+      const std::int64_t d = q - p;
+      best = std::min(best, in[p] + d * d);
+    }
+    f[q * stride] = static_cast<double>(best) < cap2_ ? static_cast<std::int32_t>(best) : kAbsent;
   }
 }
 

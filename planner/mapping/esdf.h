@@ -88,6 +88,9 @@ class Esdf : public DistanceField {
   void DistanceRows(const OccupancyGrid& grid, const CellBox& compute, int z);
   /// Transform1d of a negative-field column, run of occupied cells by run.
   void TransformNegative(std::int32_t* f, int n, std::ptrdiff_t stride);
+  /// Transform1d over a span of at most kShortSpan cells, by brute force.
+  void MinPlusShort(std::int32_t* f, int n, std::ptrdiff_t stride) const;
+  static constexpr int kShortSpan = 16;
   /// 1-D lower envelope of parabolas on f (n values, stride), in place.
   void Transform1d(std::int32_t* f, int n, std::ptrdiff_t stride);
 
