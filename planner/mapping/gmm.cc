@@ -76,17 +76,17 @@ struct Stats {
 /// per-point sum, and most point-component pairs of a surface cloud fall there.
 constexpr double kCut = -40.0;
 
-/// E-step, Eq. (2), fused with the M-step's sums: responsibilities of every point by
-/// log-sum-exp over components, accumulated into `stats`. Returns the mean log-likelihood.
-/// `log_terms` (K x N, row-major) is scratch.
-double EStep(const Points3& x, const std::vector<Factor>& factors, RowMatrix* log_terms,
-             std::vector<Stats>* stats) {
+/// log w_k N(x_i | mu_k, Sigma_k) for all pairs into `log_terms` (K x N, row-major):
+/// contiguous rows, vectorised by the compiler, also for AVX2 where the CPU has it (no FMA in
+/// either clone, so the same values).
+__attribute__((target_clones("avx2", "default"))) void LogTerms(const Points3& x,
+                                                                const std::vector<Factor>& factors,
+                                                                RowMatrix* log_terms) {
   const Eigen::Index n = x.cols();
   const int num_k = static_cast<int>(factors.size());
   const double* x0 = x.row(0).data();
   const double* x1 = x.row(1).data();
   const double* x2 = x.row(2).data();
-  // log w_k N(x_i | mu_k, Sigma_k) for all pairs: contiguous rows, vectorised by the compiler.
   for (int k = 0; k < num_k; ++k) {
     const Factor& f = factors[k];
     const double m0 = f.mean.x(), m1 = f.mean.y(), m2 = f.mean.z();
@@ -104,6 +104,19 @@ double EStep(const Points3& x, const std::vector<Factor>& factors, RowMatrix* lo
       out[i] = c - 0.5 * (y0 * y0 + y1 * y1 + y2 * y2);
     }
   }
+}
+
+/// E-step, Eq. (2), fused with the M-step's sums: responsibilities of every point by
+/// log-sum-exp over components, accumulated into `stats`. Returns the mean log-likelihood.
+/// `log_terms` (K x N, row-major) is scratch.
+double EStep(const Points3& x, const std::vector<Factor>& factors, RowMatrix* log_terms,
+             std::vector<Stats>* stats) {
+  const Eigen::Index n = x.cols();
+  const int num_k = static_cast<int>(factors.size());
+  const double* x0 = x.row(0).data();
+  const double* x1 = x.row(1).data();
+  const double* x2 = x.row(2).data();
+  LogTerms(x, factors, log_terms);
   for (Stats& st : *stats) st = Stats();
   const double* terms = log_terms->data();
   double ll_sum = 0.0;
