@@ -247,11 +247,16 @@ PerceptionCache BuildPerceptionCache(const FrustumCellTable& table, const Occupa
     probabilities.resize(values);
     map.OccupancyProbabilityLattice(p_C_W, res, std::span(stacks).subspan(first, count),
                                     probabilities.data());
+    // The entropies in place of the probabilities, then each stack's sum in l order: a loop
+    // of adds without the memo's call, whose chain stays in a register (with the call in it,
+    // the sum went through memory, twice the latency per cell).
+    double* h = probabilities.data();
+    for (std::size_t v = 0; v < values; ++v) h[v] = entropy(h[v]);
     const double* p = probabilities.data();
     for (std::size_t c = first; c < first + count; ++c) {
       const FrustumCellTable::Cell& cell = cells[c];
       double stack_entropy = 0.0;
-      for (int l = 0; l < cell.l_count; ++l) stack_entropy += entropy(*p++);
+      for (int l = 0; l < cell.l_count; ++l) stack_entropy += *p++;
       if (stack_entropy == 0.0) continue;
       for (int r = 0; r < cell.num_runs; ++r) {
         diff[cell.begin[r]] += stack_entropy;
