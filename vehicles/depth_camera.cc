@@ -93,42 +93,60 @@ void DepthCamera::Capture(const physics::World& world, const physics::BodyState&
   frame.width = params_.width_px;
   frame.height = params_.height_px;
 
-  // Blocks of pixels with stack buffers: no per-frame heap traffic besides the outputs. Each
-  // block is one culling chunk of World::CastRays.
-  constexpr std::size_t kBlock = 256;
+  // Rays are cast in tiles of 16 x 16 pixels, each one culling chunk of World::CastRays: a
+  // tile's rays span a narrow wedge, so few trunks are candidates (a block of 256 pixels in row
+  // order spans the whole FOV). A ray's hit does not depend on its chunk. The outputs then go in
+  // row order, as the pixels are.
+  constexpr int kTile = 16;
+  constexpr std::size_t kBlock = kTile * kTile;
   std::array<Eigen::Vector3d, kBlock> origins;
   origins.fill(frame.origin_W);
   std::array<Eigen::Vector3d, kBlock> dirs_W;
-  std::array<physics::RayHit, kBlock> hits;
+  std::array<physics::RayHit, kBlock> tile_hits;
   const std::size_t n = dirs_C_.size();
+  thread_local std::vector<physics::RayHit> hits;  // per frame, reused
+  hits.resize(n);
+  const int width = params_.width_px, height = params_.height_px;
+  for (int v0 = 0; v0 < height; v0 += kTile) {
+    for (int u0 = 0; u0 < width; u0 += kTile) {
+      const int tile_w = std::min(kTile, width - u0), tile_h = std::min(kTile, height - v0);
+      std::size_t m = 0;
+      for (int v = v0; v < v0 + tile_h; ++v) {
+        for (int u = u0; u < u0 + tile_w; ++u) {
+          dirs_W[m++] = R_WC * dirs_C_[static_cast<std::size_t>(v) * width + u];
+        }
+      }
+      world.CastRays(std::span(origins.data(), m), std::span(dirs_W.data(), m), params_.max_range,
+                     std::span(tile_hits.data(), m), own_body);
+      m = 0;
+      for (int v = v0; v < v0 + tile_h; ++v) {
+        for (int u = u0; u < u0 + tile_w; ++u)
+          hits[static_cast<std::size_t>(v) * width + u] = tile_hits[m++];
+      }
+    }
+  }
   frame.depth.assign(n, 0.0f);
   frame.points_W.clear();
   const double min_z = world.ground_z() + params_.ground_clearance;
-  for (std::size_t start = 0; start < n; start += kBlock) {
-    const std::size_t m = std::min(kBlock, n - start);
-    for (std::size_t j = 0; j < m; ++j) dirs_W[j] = R_WC * dirs_C_[start + j];
-    world.CastRays(std::span(origins.data(), m), std::span(dirs_W.data(), m), params_.max_range,
-                   std::span(hits.data(), m), own_body);
-    for (std::size_t j = 0; j < m; ++j) {
-      const std::size_t i = start + j;
-      if (!std::isfinite(hits[j].distance)) continue;
-      double z = hits[j].distance * dirs_C_[i].z();
-      if (noisy) {
-        if (params_.dropout_probability > 0.0 && rng->Bernoulli(params_.dropout_probability)) {
-          continue;
-        }
-        if (params_.noise_stddev_per_m2 > 0.0) {
-          z += rng->Normal(0.0, params_.noise_stddev_per_m2 * z * z);
-          if (!(z > 0.0)) continue;
-        }
-      }
-      frame.depth[i] = static_cast<float>(z);
-      const Eigen::Vector3d p_W = frame.origin_W + dirs_W[j] * (z / dirs_C_[i].z());
-      if (params_.remove_ground && (hits[j].hit_id == world_gen::kGroundId || p_W.z() < min_z)) {
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(hits[i].distance)) continue;
+    const Eigen::Vector3d dir_W = R_WC * dirs_C_[i];
+    double z = hits[i].distance * dirs_C_[i].z();
+    if (noisy) {
+      if (params_.dropout_probability > 0.0 && rng->Bernoulli(params_.dropout_probability)) {
         continue;
       }
-      frame.points_W.push_back(p_W);
+      if (params_.noise_stddev_per_m2 > 0.0) {
+        z += rng->Normal(0.0, params_.noise_stddev_per_m2 * z * z);
+        if (!(z > 0.0)) continue;
+      }
     }
+    frame.depth[i] = static_cast<float>(z);
+    const Eigen::Vector3d p_W = frame.origin_W + dir_W * (z / dirs_C_[i].z());
+    if (params_.remove_ground && (hits[i].hit_id == world_gen::kGroundId || p_W.z() < min_z)) {
+      continue;
+    }
+    frame.points_W.push_back(p_W);
   }
 }
 
