@@ -316,7 +316,13 @@ void Esdf::ForEachRowPiece(const Eigen::Vector3i& first, int width, F&& f) const
   }
 }
 
+Esdf::Fields& Esdf::ScratchFields() {
+  thread_local Fields fields;
+  return fields;
+}
+
 void Esdf::DistanceRows(const OccupancyGrid& grid, const CellBox& compute, int z) {
+  Fields& fields = ScratchFields();
   const Eigen::Vector3i m = compute.max - compute.min + Eigen::Vector3i::Ones();
   const int nx = m.x();
   occupied_.resize(nx);
@@ -374,11 +380,11 @@ void Esdf::DistanceRows(const OccupancyGrid& grid, const CellBox& compute, int z
       row_present_x_[static_cast<std::size_t>(z) * m.y() + y] = any;
       if (any == 0) {  // all free: no occupied source, every free cell its own
         if (windowed) {
-          std::fill(positive16_.data() + i, positive16_.data() + i + nx, kAbsent16);
+          std::fill(fields.positive16.data() + i, fields.positive16.data() + i + nx, kAbsent16);
         } else {
-          std::fill(positive_.data() + i, positive_.data() + i + nx, kAbsent);
+          std::fill(fields.positive.data() + i, fields.positive.data() + i + nx, kAbsent);
         }
-        std::fill(negative_.data() + i, negative_.data() + i + nx, 0);
+        std::fill(fields.negative.data() + i, fields.negative.data() + i + nx, 0);
         continue;
       }
       std::uint8_t* flag_y = column_y_.data() + static_cast<std::size_t>(z) * nx;
@@ -388,19 +394,20 @@ void Esdf::DistanceRows(const OccupancyGrid& grid, const CellBox& compute, int z
         flag_z[x] |= occupied_[x];
       }
       if (windowed) {
-        sweep(positive16_.data() + i, 1, kAbsent16);
+        sweep(fields.positive16.data() + i, 1, kAbsent16);
       } else {
-        sweep(positive_.data() + i, 1, kAbsent);
+        sweep(fields.positive.data() + i, 1, kAbsent);
       }
-      sweep(negative_.data() + i, 0, kAbsent);
+      sweep(fields.negative.data() + i, 0, kAbsent);
     }
   }
 }
 
 void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const CellBox& write) {
+  Fields& fields = ScratchFields();
   const Eigen::Vector3i m = compute.max - compute.min + Eigen::Vector3i::Ones();
   const std::size_t total = static_cast<std::size_t>(m.prod());
-  negative_.resize(total);
+  fields.negative.resize(total);
   const std::ptrdiff_t sy = m.x();
   const std::ptrdiff_t sz = static_cast<std::ptrdiff_t>(m.x()) * m.y();
   // Only the written cells need the final pass, and only their x range the y pass.
@@ -414,15 +421,15 @@ void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const Cell
   row_present_x_.resize(static_cast<std::size_t>(m.z()) * m.y());  // DistanceRows writes it
   const bool windowed = Windowed();
   if (windowed) {
-    positive16_.resize(total);
-    positive16_y_.resize(total);
+    fields.positive16.resize(total);
+    fields.positive16_y.resize(total);
     slab16_.resize(static_cast<std::size_t>(m.z()) * width);
     row_present_y_.resize(static_cast<std::size_t>(m.z()) * m.y());
   } else {
-    positive_.resize(total);
+    fields.positive.resize(total);
   }
-  std::int32_t* pos = positive_.data();
-  std::int32_t* neg = negative_.data();
+  std::int32_t* pos = fields.positive.data();
+  std::int32_t* neg = fields.negative.data();
   // The x and y passes plane by plane, while the plane is in cache. The negative field is 0 at
   // every free cell after every pass (a free cell is its own nearest free cell), so only
   // columns holding an occupied cell can change there.
@@ -432,8 +439,8 @@ void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const Cell
     if (windowed) {
       const std::size_t plane = static_cast<std::size_t>(z) * sz + w0.x();
       const std::size_t rows = static_cast<std::size_t>(z) * m.y();
-      MinPlusRows(positive16_.data() + plane, sy, row_present_x_.data() + rows, m.y(),
-                  positive16_y_.data() + plane, sy, row_present_y_.data() + rows, w0.y(),
+      MinPlusRows(fields.positive16.data() + plane, sy, row_present_x_.data() + rows, m.y(),
+                  fields.positive16_y.data() + plane, sy, row_present_y_.data() + rows, w0.y(),
                   w1.y() + 1, width, cap2_16, kAbsent16);
     }
     for (int x = w0.x(); x <= w1.x(); ++x) {
@@ -460,7 +467,7 @@ void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const Cell
       for (int z = 0; z < m.z(); ++z) {
         slab_in_present_[z] = row_present_y_[static_cast<std::size_t>(z) * m.y() + y];
       }
-      MinPlusRows(positive16_y_.data() + y * sy + w0.x(), sz, slab_in_present_.data(), m.z(),
+      MinPlusRows(fields.positive16_y.data() + y * sy + w0.x(), sz, slab_in_present_.data(), m.z(),
                   slab16_.data(), width, slab_out_present_.data(), w0.z(), w1.z() + 1, width,
                   cap2_16, kAbsent16);
     }

@@ -72,8 +72,8 @@ class Esdf : public DistanceField {
   }
   /// Transforms over `compute` (global cells, inside the window) and writes `write` (a subset).
   void Compute(const OccupancyGrid& grid, const CellBox& compute, const CellBox& write);
-  /// The x pass over plane z (0-based in `compute`) into the positive field (positive16_ when
-  /// Windowed(), else positive_) and negative_, read straight from the grid; marks the columns
+  /// The x pass over plane z (0-based in `compute`) into the positive field (positive16 when
+  /// Windowed(), else positive) and negative, read straight from the grid; marks the columns
   /// holding occupied cells in column_y_ and column_z_ and the rows holding one in
   /// row_present_x_.
   /// The positive field's y and z passes are MinPlusRows' (int16) at this cap.
@@ -115,15 +115,21 @@ class Esdf : public DistanceField {
   canopy::HugeVector<double> distance_;  ///< Signed, m, in the grid's storage order.
   std::vector<double> distance_of_;  ///< min(sqrt(v) resolution, max_distance), v < cap2_
   CellBox last_region_;
-  // Scratch, reused between updates. The fields hold squared cell distances (exact integers
-  // below the cap, so 32 bits suffice and halve the memory traffic of doubles) or kAbsent.
-  canopy::HugeVector<std::int32_t> positive_;
-  canopy::HugeVector<std::int32_t> negative_;
-  /// The windowed path's positive field after the x pass and after the y pass (int16: half
-  /// the memory traffic, twice the lanes), and one slab after the z pass.
-  canopy::HugeVector<std::int16_t> positive16_;
-  canopy::HugeVector<std::int16_t> positive16_y_;
-  std::vector<std::int16_t> slab16_;
+  /// The fields of one Compute: squared cell distances (exact integers below the cap, so 32
+  /// bits suffice and halve the memory traffic of doubles) or kAbsent. They hold nothing from
+  /// one Compute to the next, so every Esdf of a thread shares one set (the ScratchFields()):
+  /// four UAVs' maps touch 38 MB less fresh memory, and the pages are warm for the next map.
+  struct Fields {
+    canopy::HugeVector<std::int32_t> positive;
+    canopy::HugeVector<std::int32_t> negative;
+    /// The windowed path's positive field after the x pass and after the y pass (int16: half
+    /// the memory traffic, twice the lanes).
+    canopy::HugeVector<std::int16_t> positive16;
+    canopy::HugeVector<std::int16_t> positive16_y;
+  };
+  static Fields& ScratchFields();
+  // Scratch, reused between updates.
+  std::vector<std::int16_t> slab16_;  ///< One slab after the z pass.
   /// Per (z, y): the row of the x pass holds a value below the cap; the same after the y pass.
   std::vector<std::uint8_t> row_present_x_;
   std::vector<std::uint8_t> row_present_y_;
