@@ -269,11 +269,30 @@ double OccupancyGrid::OccupiedDistance(const Eigen::Vector3d& p_W, double cap) c
   const int reach = static_cast<int>(std::ceil(cap / params_.resolution));
   const Eigen::Vector3i c = CellIndex(p_W);
   double best2 = cap * cap;
-  for (int dz = -reach; dz <= reach; ++dz) {
-    for (int dy = -reach; dy <= reach; ++dy) {
-      for (int dx = -reach; dx <= reach; ++dx) {
-        const Eigen::Vector3i cell = c + Eigen::Vector3i(dx, dy, dz);
-        if (!InWindow(cell) || !CellOccupied(cell)) continue;
+  // The storage offset of each plane of the cube along each axis (-1 outside the window), so
+  // the cells are read by index (the cube is 9^3 cells for the stop check's cap).
+  const int side = 2 * reach + 1;
+  thread_local std::vector<int> offsets;
+  offsets.resize(3 * static_cast<std::size_t>(side));
+  const int stride[3] = {1, params_.size_cells.x(),
+                         params_.size_cells.x() * params_.size_cells.y()};
+  for (int a = 0; a < 3; ++a) {
+    for (int k = 0; k < side; ++k) {
+      const int s = StorageCoordinate(a, c[a] - reach + k);
+      offsets[static_cast<std::size_t>(a * side + k)] = s < 0 ? -1 : s * stride[a];
+    }
+  }
+  const int* ox = offsets.data();
+  const int* oy = ox + side;
+  const int* oz = oy + side;
+  for (int kz = 0; kz < side; ++kz) {
+    if (oz[kz] < 0) continue;
+    for (int ky = 0; ky < side; ++ky) {
+      if (oy[ky] < 0) continue;
+      const float* row = log_odds_.data() + oz[kz] + oy[ky];
+      for (int kx = 0; kx < side; ++kx) {
+        if (ox[kx] < 0 || !(row[ox[kx]] > occupied_log_odds_)) continue;
+        const Eigen::Vector3i cell = c + Eigen::Vector3i(kx - reach, ky - reach, kz - reach);
         best2 = std::min(best2, (CellCenter(cell) - p_W).squaredNorm());
       }
     }

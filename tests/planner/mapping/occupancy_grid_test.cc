@@ -209,6 +209,30 @@ TEST(OccupancyGridTest, OccupiedDistanceToTheNearestOccupiedCellCentreCapped) {
   EXPECT_NEAR(grid.OccupiedDistance(Eigen::Vector3d(-50, -50, -50), 0.3), 0.3, 1e-12);
 }
 
+// Against the nearest of all occupied cells, on a wrapped window (moved after the inserts) and
+// at points near and beyond its faces.
+TEST(OccupancyGridTest, OccupiedDistanceEqualsTheNearestOfAllOccupiedCells) {
+  OccupancyGrid grid(SmallGrid(), Eigen::Vector3d(2.0, 1.5, 1.0));
+  canopy::Rng rng(31);
+  std::vector<Eigen::Vector3d> points;
+  for (int i = 0; i < 400; ++i) {
+    points.emplace_back(rng.Uniform(0.0, 4.0), rng.Uniform(0.0, 3.0), rng.Uniform(0.0, 2.0));
+  }
+  for (int k = 0; k < 3; ++k) grid.InsertRays(Eigen::Vector3d(2.0, 1.5, 1.0), points);
+  grid.Recenter(Eigen::Vector3d(2.73, 1.18, 1.31));
+  const std::vector<Eigen::Vector3i> occupied = grid.OccupiedCells();
+  ASSERT_GT(occupied.size(), 50u);
+  for (int i = 0; i < 3000; ++i) {
+    const Eigen::Vector3d p(rng.Uniform(-0.5, 5.5), rng.Uniform(-0.5, 4.0), rng.Uniform(-0.5, 3.0));
+    const double cap = rng.Uniform(0.05, 0.6);
+    double best2 = cap * cap;
+    for (const Eigen::Vector3i& cell : occupied) {
+      best2 = std::min(best2, (grid.CellCenter(cell) - p).squaredNorm());
+    }
+    ASSERT_EQ(grid.OccupiedDistance(p, cap), std::sqrt(best2)) << p.transpose() << " cap " << cap;
+  }
+}
+
 TEST(OccupancyGridTest, EachCellOnceAndHitsWinWithinOneInsert) {
   OccupancyGrid grid(SmallGrid());
   const Eigen::Vector3d origin = C(0, 5, 5);
