@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstdint>
 #include <span>
 
@@ -32,6 +33,9 @@ struct LatticeStack {
   std::uint16_t l_count = 0;
 };
 
+/// The occupancy probability of log-odds l: 1 / (1 + exp(-l)) (0.5 at l = 0, unknown space).
+inline double ProbabilityOfLogOdds(double l) { return 1.0 / (1.0 + std::exp(-l)); }
+
 /// Read-only occupancy probabilities (unknown space = 0.5). Implemented by
 /// mapping::OccupancyGrid.
 class OccupancyQuery {
@@ -55,6 +59,18 @@ class OccupancyQuery {
         *out++ = OccupancyProbability(Eigen::Vector3d(x, y, p0.z() + l * spacing));
       }
     }
+  }
+  /// The same lattice as log-odds, for a map that holds log-odds l with OccupancyProbability
+  /// = ProbabilityOfLogOdds(l) exactly (0 for unknown space and outside): writes them (float)
+  /// and returns true. The default returns false and writes nothing: read
+  /// OccupancyProbabilityLattice instead.
+  virtual bool OccupancyLogOddsLattice(const Eigen::Vector3d& p0, double spacing,
+                                       std::span<const LatticeStack> stacks, float* out) const {
+    (void)p0;
+    (void)spacing;
+    (void)stacks;
+    (void)out;
+    return false;
   }
   /// Cell edge length, m.
   virtual double resolution() const = 0;

@@ -49,6 +49,31 @@ class EntropyMemo {
   int next_ = 0;
 };
 
+// The same for log-odds: the entropy of the probability ProbabilityOfLogOdds(l), for maps that
+// read their lattice as log-odds (one memo for both steps).
+class LogOddsEntropyMemo {
+ public:
+  double operator()(float l) {
+    if (l == l_[next_]) return h_[next_];
+    for (int k = 0; k < kSize; ++k) {
+      if (l_[k] == l) {
+        next_ = k;
+        return h_[k];
+      }
+    }
+    next_ = (next_ + 1) % kSize;
+    l_[next_] = l;
+    h_[next_] = CellEntropy(ProbabilityOfLogOdds(l));
+    return h_[next_];
+  }
+
+ private:
+  static constexpr int kSize = 4;
+  float l_[kSize] = {0.0f, 0.0f, 0.0f, 0.0f};  // l = 0: unknown, entropy ln 2
+  double h_[kSize] = {CellEntropy(0.5), CellEntropy(0.5), CellEntropy(0.5), CellEntropy(0.5)};
+  int next_ = 0;
+};
+
 }  // namespace
 
 double CameraFrustum::VerticalFov() const {
@@ -234,25 +259,33 @@ PerceptionCache BuildPerceptionCache(const FrustumCellTable& table, const Occupa
   const int num_bins = table.num_yaw_bins();
   std::vector<double> diff(static_cast<std::size_t>(num_bins) + 1, 0.0);
   EntropyMemo entropy;
+  LogOddsEntropyMemo log_odds_entropy;
   // The lattice read in chunks of stacks (a bounded buffer), each stack's entropy summed in l
   // order and added in table order.
   constexpr std::size_t kChunk = 2048;
   const std::vector<FrustumCellTable::Cell>& cells = table.cells();
   const std::vector<LatticeStack>& stacks = table.stacks();
-  std::vector<double> probabilities;
+  std::vector<double> entropies;
+  std::vector<float> log_odds;
   for (std::size_t first = 0; first < cells.size(); first += kChunk) {
     const std::size_t count = std::min(kChunk, cells.size() - first);
     std::size_t values = 0;
     for (std::size_t c = first; c < first + count; ++c) values += stacks[c].l_count;
-    probabilities.resize(values);
-    map.OccupancyProbabilityLattice(p_C_W, res, std::span(stacks).subspan(first, count),
-                                    probabilities.data());
-    // The entropies in place of the probabilities, then each stack's sum in l order: a loop
-    // of adds without the memo's call, whose chain stays in a register (with the call in it,
-    // the sum went through memory, twice the latency per cell).
-    double* h = probabilities.data();
-    for (std::size_t v = 0; v < values; ++v) h[v] = entropy(h[v]);
-    const double* p = probabilities.data();
+    entropies.resize(values);
+    log_odds.resize(values);
+    // The cells' entropies (from the log-odds where the map has them: the same probabilities,
+    // one memo instead of two), then each stack's sum in l order: a loop of adds without the
+    // memo's call, whose chain stays in a register (with the call in it, the sum went through
+    // memory, twice the latency per cell).
+    const std::span<const LatticeStack> chunk = std::span(stacks).subspan(first, count);
+    double* h = entropies.data();
+    if (map.OccupancyLogOddsLattice(p_C_W, res, chunk, log_odds.data())) {
+      for (std::size_t v = 0; v < values; ++v) h[v] = log_odds_entropy(log_odds[v]);
+    } else {
+      map.OccupancyProbabilityLattice(p_C_W, res, chunk, h);
+      for (std::size_t v = 0; v < values; ++v) h[v] = entropy(h[v]);
+    }
+    const double* p = entropies.data();
     for (std::size_t c = first; c < first + count; ++c) {
       const FrustumCellTable::Cell& cell = cells[c];
       double stack_entropy = 0.0;

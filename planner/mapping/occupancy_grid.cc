@@ -194,15 +194,37 @@ double OccupancyGrid::LogOdds(const Eigen::Vector3d& p_W) const {
 }
 
 double OccupancyGrid::OccupancyProbability(const Eigen::Vector3d& p_W) const {
-  const double l = LogOdds(p_W);
-  return 1.0 / (1.0 + std::exp(-l));
+  return ProbabilityOfLogOdds(LogOdds(p_W));
 }
 
 void OccupancyGrid::OccupancyProbabilityLattice(const Eigen::Vector3d& p0, double spacing,
                                                 std::span<const LatticeStack> stacks,
                                                 double* out) const {
+  // The log-odds of every point first (loads with no branch on their values between them, so
+  // they overlap), then the probabilities, only where the log-odds change (a stack mostly
+  // repeats one).
+  std::size_t total = 0;
+  for (const LatticeStack& s : stacks) total += s.l_count;
+  thread_local std::vector<float> values;
+  values.resize(total);
+  OccupancyLogOddsLattice(p0, spacing, stacks, values.data());
+  float last_l = 0.0f;
+  double last_p = ProbabilityOfLogOdds(0.0);
+  for (std::size_t k = 0; k < total; ++k) {
+    const float lo_odds = values[k];
+    if (lo_odds != last_l) {
+      last_l = lo_odds;
+      last_p = ProbabilityOfLogOdds(lo_odds);
+    }
+    out[k] = last_p;
+  }
+}
+
+bool OccupancyGrid::OccupancyLogOddsLattice(const Eigen::Vector3d& p0, double spacing,
+                                            std::span<const LatticeStack> stacks,
+                                            float* out) const {
   CANOPY_REQUIRE(p0.allFinite() && std::isfinite(spacing), "lattice is not finite");
-  if (stacks.empty()) return;
+  if (stacks.empty()) return true;
   int lo[3] = {stacks[0].i, stacks[0].j, stacks[0].l_begin};
   int hi[3] = {lo[0], lo[1], lo[2]};
   for (const LatticeStack& s : stacks) {
@@ -229,38 +251,22 @@ void OccupancyGrid::OccupancyProbabilityLattice(const Eigen::Vector3d& p0, doubl
       offsets[static_cast<std::size_t>(u - lo[a])] = st < 0 ? -1 : st * stride[a];
     }
   }
-  // First the log-odds of every point (0 outside the window, as for an unknown cell): loads
-  // scattered along z with no branch on their values between them, so they overlap; then the
-  // probabilities, only where the log-odds change (a stack mostly repeats one).
+  // Each point's log-odds (0 outside the window, as for an unknown cell).
   const int* zs = planes[2].data();
-  thread_local std::vector<float> values;
-  std::size_t total = 0;
-  for (const LatticeStack& s : stacks) total += s.l_count;
-  values.resize(total);
-  float* v = values.data();
   for (const LatticeStack& s : stacks) {
     const int sx = planes[0][static_cast<std::size_t>(s.i - lo[0])];
     const int sy = planes[1][static_cast<std::size_t>(s.j - lo[1])];
     if (sx < 0 || sy < 0) {
-      v = std::fill_n(v, s.l_count, 0.0f);
+      out = std::fill_n(out, s.l_count, 0.0f);
       continue;
     }
     const float* column = log_odds_.data() + sx + sy;
     for (int l = s.l_begin; l < s.l_begin + s.l_count; ++l) {
       const int sz = zs[l - lo[2]];
-      *v++ = sz >= 0 ? column[sz] : 0.0f;
+      *out++ = sz >= 0 ? column[sz] : 0.0f;
     }
   }
-  float last_l = 0.0f;
-  double last_p = 0.5;  // 1 / (1 + exp(-0)): unknown, and outside the window
-  for (std::size_t k = 0; k < total; ++k) {
-    const float lo_odds = values[k];
-    if (lo_odds != last_l) {
-      last_l = lo_odds;
-      last_p = 1.0 / (1.0 + std::exp(-static_cast<double>(lo_odds)));
-    }
-    out[k] = last_p;
-  }
+  return true;
 }
 
 bool OccupancyGrid::IsOccupied(const Eigen::Vector3d& p_W) const {

@@ -95,6 +95,8 @@ class OccupancyGrid : public OccupancyQuery {
   void OccupancyProbabilityLattice(const Eigen::Vector3d& p0, double spacing,
                                    std::span<const LatticeStack> stacks,
                                    double* out) const override;
+  bool OccupancyLogOddsLattice(const Eigen::Vector3d& p0, double spacing,
+                               std::span<const LatticeStack> stacks, float* out) const override;
   double resolution() const override { return params_.resolution; }
   bool InMap(const Eigen::Vector3d& p_W) const override;
 
