@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "common/random.h"
+#include "planner/mapping/occupancy_grid.h"
 #include "tests/planner/active_sensing/test_maps.h"
 #include "world_gen/generators.h"
 
@@ -112,6 +113,50 @@ TEST(PerceptionTest, CacheEqualsDirectComputationAtBinYaws) {
   // Looking back at the seen half (x < 0.5) has clearly less entropy than looking ahead.
   EXPECT_LT(lowest, 0.6 * highest);
   EXPECT_GT(cache.Value(0.0), cache.Value(kPi - 0.01));
+}
+
+// The grid's map as probabilities only (no log-odds lattice): the cache's other path.
+class ProbabilitiesOnly : public OccupancyQuery {
+ public:
+  explicit ProbabilitiesOnly(const mapping::OccupancyGrid& grid) : grid_(grid) {}
+  double OccupancyProbability(const Eigen::Vector3d& p_W) const override {
+    return grid_.OccupancyProbability(p_W);
+  }
+  void OccupancyProbabilityLattice(const Eigen::Vector3d& p0, double spacing,
+                                   std::span<const LatticeStack> stacks,
+                                   double* out) const override {
+    grid_.OccupancyProbabilityLattice(p0, spacing, stacks, out);
+  }
+  double resolution() const override { return grid_.resolution(); }
+  bool InMap(const Eigen::Vector3d& p_W) const override { return grid_.InMap(p_W); }
+
+ private:
+  const mapping::OccupancyGrid& grid_;
+};
+
+// A grid's cache, read as log-odds, equals the one read as probabilities bit for bit.
+TEST(PerceptionTest, CacheFromLogOddsEqualsTheCacheFromProbabilities) {
+  mapping::OccupancyGridParams params;
+  params.size_cells = Eigen::Vector3i(120, 110, 40);
+  mapping::OccupancyGrid grid(params, Eigen::Vector3d(0.3, -0.2, 1.0));
+  Rng rng(23);
+  for (int r = 0; r < 30; ++r) {
+    const Eigen::Vector3d origin(rng.Uniform(-2.0, 2.0), rng.Uniform(-2.0, 2.0), 1.0);
+    std::vector<Eigen::Vector3d> points;
+    for (int i = 0; i < 300; ++i) {
+      points.emplace_back(rng.Uniform(-6.0, 6.0), rng.Uniform(-6.0, 6.0), rng.Uniform(0.0, 3.0));
+    }
+    grid.InsertRays(origin, points);
+  }
+  const FrustumCellTable table(CameraFrustum{}, params.resolution, 360);
+  const ProbabilitiesOnly probabilities(grid);
+  for (const Eigen::Vector3d& p :
+       {Eigen::Vector3d(0.43, 0.18, 1.02), Eigen::Vector3d(-4.0, 3.0, 1.5)}) {
+    const PerceptionCache a = BuildPerceptionCache(table, grid, p);
+    const PerceptionCache b = BuildPerceptionCache(table, probabilities, p);
+    ASSERT_EQ(a.bin_values(), b.bin_values());
+    EXPECT_NE(a.BinValue(0), a.BinValue(180));  // the map is not uniform
+  }
 }
 
 TEST(PerceptionTest, CacheInterpolatesPeriodically) {

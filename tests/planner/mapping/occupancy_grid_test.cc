@@ -377,11 +377,15 @@ TEST(OccupancyGridTest, ProbabilityLatticeEqualsThePointQuery) {
     }
     std::vector<double> out(total, -1.0);
     grid.OccupancyProbabilityLattice(p0, res, stacks, out.data());
+    std::vector<float> log_odds(total, -1.0f);
+    ASSERT_TRUE(grid.OccupancyLogOddsLattice(p0, res, stacks, log_odds.data()));
     std::size_t v = 0;
     for (const LatticeStack& st : stacks) {
       for (int l = st.l_begin; l < st.l_begin + st.l_count; ++l, ++v) {
         const Eigen::Vector3d p(p0.x() + st.i * res, p0.y() + st.j * res, p0.z() + l * res);
         ASSERT_EQ(out[v], grid.OccupancyProbability(p)) << p.transpose();
+        ASSERT_EQ(log_odds[v], grid.LogOdds(p)) << p.transpose();
+        ASSERT_EQ(ProbabilityOfLogOdds(log_odds[v]), out[v]) << p.transpose();
         if (grid.InMap(p)) ++inside;
         if (out[v] != 0.5) ++distinct;
       }
