@@ -192,6 +192,36 @@ double ObstacleCost(const DistanceField& map, const ControlPoints& q, double saf
   return cost;
 }
 
+namespace {
+// The basis weights at the reciprocal cost's samples depend on the spline's size, dt and the
+// sampling only, which stay the same through an optimisation: computed once per such set (per
+// thread) instead of per evaluation. The same weights either way.
+struct SampleWeights {
+  int num_control_points = -1;
+  double dt = 0.0;
+  int samples_per_interval = 0;
+  std::vector<int> first;
+  std::vector<Eigen::Vector4d> w;
+};
+
+const SampleWeights& WeightsAtSamples(int n, double dt, int samples_per_interval) {
+  thread_local SampleWeights cache;
+  if (cache.num_control_points != n || cache.dt != dt ||
+      cache.samples_per_interval != samples_per_interval) {
+    const int num_samples = (n - 3) * samples_per_interval + 1;
+    cache.first.resize(static_cast<std::size_t>(num_samples));
+    cache.w.resize(static_cast<std::size_t>(num_samples));
+    for (int k = 0; k < num_samples; ++k) {
+      BasisWeights(n, dt, dt * k / samples_per_interval, 0, &cache.first[k], &cache.w[k]);
+    }
+    cache.num_control_points = n;
+    cache.dt = dt;
+    cache.samples_per_interval = samples_per_interval;
+  }
+  return cache;
+}
+}  // namespace
+
 // Eq. (13), Peng et al.
 double ReciprocalCost(const ControlPoints& q, double dt, double reciprocal_distance,
                       int samples_per_interval, double scale, ControlPoints* gradient) {
@@ -204,10 +234,10 @@ double ReciprocalCost(const ControlPoints& q, double dt, double reciprocal_dista
   const double d_r2 = reciprocal_distance * reciprocal_distance;
   std::vector<Eigen::Vector3d> p(num_agents);
   double cost = 0.0;
+  const SampleWeights& weights = WeightsAtSamples(n, dt, samples_per_interval);
   for (int k = 0; k < num_samples; ++k) {
-    int first = 0;
-    Eigen::Vector4d w;
-    BasisWeights(n, dt, dt * k / samples_per_interval, 0, &first, &w);
+    const int first = weights.first[static_cast<std::size_t>(k)];
+    const Eigen::Vector4d& w = weights.w[static_cast<std::size_t>(k)];
     for (int i = 0; i < num_agents; ++i) p[i] = q[i].middleCols<4>(first) * w;
     for (int a = 0; a < num_agents; ++a) {
       for (int b = a + 1; b < num_agents; ++b) {
