@@ -24,55 +24,38 @@ int VerticalSteps(const CameraFrustum& camera, double resolution) {
          1;
 }
 
-// Remembers the entropy of the last few distinct probabilities: a map holds few distinct values
-// (unknown, clamped free, clamped occupied), so most cells skip the two logarithms.
+// Remembers the entropy of the last few distinct keys (probabilities, or log-odds read as
+// ProbabilityOfLogOdds): a map holds few distinct values (unknown, clamped free, clamped
+// occupied), so most cells skip the logarithms. `entropy(key)` gives a key's entropy.
+template <class Key, double (*entropy)(Key)>
 class EntropyMemo {
  public:
-  double operator()(double p) {
-    if (p == p_[next_]) return h_[next_];  // Most cells repeat the previous one's value.
+  explicit EntropyMemo(Key first) {
+    std::fill(key_, key_ + kSize, first);
+    std::fill(h_, h_ + kSize, entropy(first));
+  }
+  double operator()(Key key) {
+    if (key == key_[next_]) return h_[next_];  // Most cells repeat the previous one's value.
     for (int k = 0; k < kSize; ++k) {
-      if (p_[k] == p) {
+      if (key_[k] == key) {
         next_ = k;
         return h_[k];
       }
     }
     next_ = (next_ + 1) % kSize;
-    p_[next_] = p;
-    h_[next_] = CellEntropy(p);
+    key_[next_] = key;
+    h_[next_] = entropy(key);
     return h_[next_];
   }
 
  private:
   static constexpr int kSize = 4;
-  double p_[kSize] = {-1.0, -1.0, -1.0, -1.0};  // No probability equals -1.
-  double h_[kSize] = {0.0, 0.0, 0.0, 0.0};
+  Key key_[kSize];
+  double h_[kSize];
   int next_ = 0;
 };
 
-// The same for log-odds: the entropy of the probability ProbabilityOfLogOdds(l), for maps that
-// read their lattice as log-odds (one memo for both steps).
-class LogOddsEntropyMemo {
- public:
-  double operator()(float l) {
-    if (l == l_[next_]) return h_[next_];
-    for (int k = 0; k < kSize; ++k) {
-      if (l_[k] == l) {
-        next_ = k;
-        return h_[k];
-      }
-    }
-    next_ = (next_ + 1) % kSize;
-    l_[next_] = l;
-    h_[next_] = CellEntropy(ProbabilityOfLogOdds(l));
-    return h_[next_];
-  }
-
- private:
-  static constexpr int kSize = 4;
-  float l_[kSize] = {0.0f, 0.0f, 0.0f, 0.0f};  // l = 0: unknown, entropy ln 2
-  double h_[kSize] = {CellEntropy(0.5), CellEntropy(0.5), CellEntropy(0.5), CellEntropy(0.5)};
-  int next_ = 0;
-};
+double EntropyOfLogOdds(float l) { return CellEntropy(ProbabilityOfLogOdds(l)); }
 
 }  // namespace
 
@@ -258,8 +241,8 @@ PerceptionCache BuildPerceptionCache(const FrustumCellTable& table, const Occupa
                  "map resolution " << map.resolution() << " m differs from the table's " << res);
   const int num_bins = table.num_yaw_bins();
   std::vector<double> diff(static_cast<std::size_t>(num_bins) + 1, 0.0);
-  EntropyMemo entropy;
-  LogOddsEntropyMemo log_odds_entropy;
+  EntropyMemo<double, CellEntropy> entropy(0.5);  // unknown
+  EntropyMemo<float, EntropyOfLogOdds> log_odds_entropy(0.0f);
   // The lattice read in chunks of stacks (a bounded buffer), each stack's entropy summed in l
   // order and added in table order.
   constexpr std::size_t kChunk = 2048;
