@@ -64,12 +64,9 @@ class OccupancyQuery {
   /// = ProbabilityOfLogOdds(l) exactly (0 for unknown space and outside): writes them (float)
   /// and returns true. The default returns false and writes nothing: read
   /// OccupancyProbabilityLattice instead.
-  virtual bool OccupancyLogOddsLattice(const Eigen::Vector3d& p0, double spacing,
-                                       std::span<const LatticeStack> stacks, float* out) const {
-    (void)p0;
-    (void)spacing;
-    (void)stacks;
-    (void)out;
+  virtual bool OccupancyLogOddsLattice(const Eigen::Vector3d& /*p0*/, double /*spacing*/,
+                                       std::span<const LatticeStack> /*stacks*/,
+                                       float* /*out*/) const {
     return false;
   }
   /// Cell edge length, m.

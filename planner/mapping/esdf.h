@@ -135,7 +135,7 @@ class Esdf : public DistanceField {
   std::vector<std::uint8_t> row_present_y_;
   std::vector<std::uint8_t> slab_in_present_;  ///< Per z, of the slab's z pass.
   std::vector<std::uint8_t> slab_out_present_;
-  canopy::HugeVector<std::uint8_t> occupied_;
+  std::vector<std::uint8_t> occupied_;
   /// Per (z, x) of the compute box: the y column holds an occupied cell; per (y, x): the z one.
   std::vector<std::uint8_t> column_y_;
   std::vector<std::uint8_t> column_z_;

@@ -54,7 +54,8 @@ struct MapBuilderStats {
 /// receiver whose window is at the same place applies those marks instead of parsing,
 /// resampling and walking the message again. Exact: the marks depend only on the message bytes,
 /// the grid params and the window origin, all three compared in full. On a real UAV there is
-/// nobody to share with, and a map builder without a memo walks every message itself.
+/// nobody to share with, and a map builder without a memo walks every message itself. Not
+/// synchronised: the map builders sharing one memo run on one thread (a trial does).
 class ScanMemo {
  public:
   struct Entry {
