@@ -130,7 +130,6 @@ void DepthCamera::Capture(const physics::World& world, const physics::BodyState&
   const double min_z = world.ground_z() + params_.ground_clearance;
   for (std::size_t i = 0; i < n; ++i) {
     if (!std::isfinite(hits[i].distance)) continue;
-    const Eigen::Vector3d dir_W = R_WC * dirs_C_[i];
     double z = hits[i].distance * dirs_C_[i].z();
     if (noisy) {
       if (params_.dropout_probability > 0.0 && rng->Bernoulli(params_.dropout_probability)) {
@@ -142,6 +141,7 @@ void DepthCamera::Capture(const physics::World& world, const physics::BodyState&
       }
     }
     frame.depth[i] = static_cast<float>(z);
+    const Eigen::Vector3d dir_W = R_WC * dirs_C_[i];  // as the tile's ray was cast
     const Eigen::Vector3d p_W = frame.origin_W + dir_W * (z / dirs_C_[i].z());
     if (params_.remove_ground && (hits[i].hit_id == world_gen::kGroundId || p_W.z() < min_z)) {
       continue;

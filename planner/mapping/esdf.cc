@@ -132,17 +132,8 @@ Esdf::Esdf(const EsdfParams& params, const OccupancyGrid& grid) : params_(params
   params_.Validate();
   const std::span<const float> log_odds = grid.log_odds_storage();
   const float threshold = grid.occupied_threshold();
-  if (std::any_of(log_odds.begin(), log_odds.end(),
-                  [threshold](float l) { return l > threshold; })) {
-    UpdateAll(grid);
-    return;
-  }
-  // A grid without an occupied cell (a new map): every cell is at the cap, which is what
-  // Compute would write, without its passes over the window (four UAVs' maps at start-up).
-  TakeGeometry(grid);
-  std::fill(distance_.begin(), distance_.end(), CappedDistance());
-  last_region_.min = origin_;
-  last_region_.max = origin_ + size_ - Eigen::Vector3i::Ones();
+  UpdateWhole(grid, std::none_of(log_odds.begin(), log_odds.end(),
+                                 [threshold](float l) { return l > threshold; }));
 }
 
 double Esdf::CappedDistance() const {
@@ -174,12 +165,20 @@ void Esdf::TakeGeometry(const OccupancyGrid& grid) {
   z_.resize(longest + 1);
 }
 
-void Esdf::UpdateAll(const OccupancyGrid& grid) {
+void Esdf::UpdateAll(const OccupancyGrid& grid) { UpdateWhole(grid, false); }
+
+void Esdf::UpdateWhole(const OccupancyGrid& grid, bool none_occupied) {
   TakeGeometry(grid);
   CellBox all;
   all.min = origin_;
   all.max = origin_ + size_ - Eigen::Vector3i::Ones();
-  Compute(grid, all, all);
+  if (none_occupied) {
+    // Every cell is at the cap, which is what Compute would write, without its passes over the
+    // window (a new map: four UAVs' at start-up).
+    std::fill(distance_.begin(), distance_.end(), CappedDistance());
+  } else {
+    Compute(grid, all, all);
+  }
   last_region_ = all;
 }
 

@@ -60,6 +60,9 @@ class Esdf : public DistanceField {
 
  private:
   void TakeGeometry(const OccupancyGrid& grid);
+  /// UpdateAll; `none_occupied`: the grid is known to hold no occupied cell (the constructor
+  /// checked), so every cell is written as the cap without the passes.
+  void UpdateWhole(const OccupancyGrid& grid, bool none_occupied);
   /// The distance of a cell with no occupied cell within the cap, m.
   double CappedDistance() const;
   int StorageIndex(const Eigen::Vector3i& cell) const {
@@ -72,19 +75,19 @@ class Esdf : public DistanceField {
   }
   /// Transforms over `compute` (global cells, inside the window) and writes `write` (a subset).
   void Compute(const OccupancyGrid& grid, const CellBox& compute, const CellBox& write);
-  /// The x pass over plane z (0-based in `compute`) into the positive field (positive16 when
-  /// Windowed(), else positive) and negative, read straight from the grid; marks the columns
-  /// holding occupied cells in column_y_ and column_z_ and the rows holding one in
-  /// row_present_x_.
   /// The positive field's y and z passes are MinPlusRows' (int16) at this cap.
   bool Windowed() const {
     return cap2_ <= static_cast<double>(kMaxWindowedRadius) * kMaxWindowedRadius;
   }
-  /// Calls f(x, storage_index) for the `width` cells of a window row from global cell `first`
-  /// along +x, a contiguous piece of storage at a time (the row wraps at most once), so that f
-  /// is a loop over `piece` consecutive indices: f(x, index, piece).
+  /// Walks the `width` cells of a window row from global cell `first` along +x a contiguous
+  /// piece of storage at a time (the row wraps at most once): f(x, index, piece) for the cells
+  /// x .. x + piece - 1 of the row, at storage indices index .. index + piece - 1.
   template <class F>
   void ForEachRowPiece(const Eigen::Vector3i& first, int width, F&& f) const;
+  /// The x pass over plane z (0-based in `compute`) into the positive field (positive16 when
+  /// Windowed(), else positive) and negative, read straight from the grid; marks the columns
+  /// holding occupied cells in column_y_ and column_z_ and the rows holding one in
+  /// row_present_x_.
   void DistanceRows(const OccupancyGrid& grid, const CellBox& compute, int z);
   /// Transform1d of a negative-field column, run of occupied cells by run.
   void TransformNegative(std::int32_t* f, int n, std::ptrdiff_t stride);

@@ -138,18 +138,17 @@ bool OccupancyGrid::InWindow(const Eigen::Vector3i& cell) const {
          ((cell - origin_).array() < params_.size_cells.array()).all();
 }
 
-int OccupancyGrid::StorageCoordinate(int axis, int g) const {
-  const int n = params_.size_cells[axis];
+int OccupancyGrid::StorageOffset(int axis, int g) const {
+  const Eigen::Vector3i& n = params_.size_cells;
   const int offset = g - origin_[axis];
-  if (static_cast<unsigned>(offset) >= static_cast<unsigned>(n)) return -1;
-  const int s = offset + base_[axis];
-  return s >= n ? s - n : s;
+  if (static_cast<unsigned>(offset) >= static_cast<unsigned>(n[axis])) return -1;
+  int s = offset + base_[axis];
+  if (s >= n[axis]) s -= n[axis];
+  return axis == 0 ? s : axis == 1 ? s * n.x() : s * n.x() * n.y();
 }
 
 int OccupancyGrid::StorageIndex(const Eigen::Vector3i& cell) const {
-  const Eigen::Vector3i& n = params_.size_cells;
-  return StorageCoordinate(0, cell.x()) +
-         n.x() * (StorageCoordinate(1, cell.y()) + n.y() * StorageCoordinate(2, cell.z()));
+  return StorageOffset(0, cell.x()) + StorageOffset(1, cell.y()) + StorageOffset(2, cell.z());
 }
 
 Eigen::Vector3i OccupancyGrid::StorageToCell(int storage_index) const {
@@ -239,16 +238,14 @@ bool OccupancyGrid::OccupancyLogOddsLattice(const Eigen::Vector3d& p0, double sp
   // index as CellIndex computes it (a division, then floor) at the lattice coordinate: the
   // values equal OccupancyProbability's at the same points.
   const double res = params_.resolution;
-  const Eigen::Vector3i& n = params_.size_cells;
-  const int stride[3] = {1, n.x(), n.x() * n.y()};
   std::vector<int> planes[3];
   for (int a = 0; a < 3; ++a) {
     std::vector<int>& offsets = planes[a];
     offsets.resize(static_cast<std::size_t>(hi[a] - lo[a] + 1));
     for (int u = lo[a]; u <= hi[a]; ++u) {
       const double coordinate = p0[a] + u * spacing;
-      const int st = StorageCoordinate(a, static_cast<int>(std::floor(coordinate / res)));
-      offsets[static_cast<std::size_t>(u - lo[a])] = st < 0 ? -1 : st * stride[a];
+      offsets[static_cast<std::size_t>(u - lo[a])] =
+          StorageOffset(a, static_cast<int>(std::floor(coordinate / res)));
     }
   }
   // Each point's log-odds (0 outside the window, as for an unknown cell).
@@ -286,12 +283,9 @@ double OccupancyGrid::OccupiedDistance(const Eigen::Vector3d& p_W, double cap) c
   const int side = 2 * reach + 1;
   thread_local std::vector<int> offsets;
   offsets.resize(3 * static_cast<std::size_t>(side));
-  const int stride[3] = {1, params_.size_cells.x(),
-                         params_.size_cells.x() * params_.size_cells.y()};
   for (int a = 0; a < 3; ++a) {
     for (int k = 0; k < side; ++k) {
-      const int s = StorageCoordinate(a, c[a] - reach + k);
-      offsets[static_cast<std::size_t>(a * side + k)] = s < 0 ? -1 : s * stride[a];
+      offsets[static_cast<std::size_t>(a * side + k)] = StorageOffset(a, c[a] - reach + k);
     }
   }
   const int* ox = offsets.data();

@@ -114,8 +114,10 @@ class OccupancyGrid : public OccupancyQuery {
   bool InWindow(const Eigen::Vector3i& cell) const;
   /// Position of a window cell in the storage arrays (requires InWindow(cell)).
   int StorageIndex(const Eigen::Vector3i& cell) const;
-  /// Storage coordinate along `axis` of the global cell index `g` on it, -1 outside the window.
-  int StorageCoordinate(int axis, int g) const;
+  /// Offset in the storage arrays of the plane through global cell index `g` on `axis` (its
+  /// storage coordinate times the axis' stride), -1 outside the window; a window cell's
+  /// storage index is the sum of its three offsets.
+  int StorageOffset(int axis, int g) const;
   bool CellOccupied(const Eigen::Vector3i& cell) const;
   bool CellKnown(const Eigen::Vector3i& cell) const;
   double CellLogOdds(const Eigen::Vector3i& cell) const;

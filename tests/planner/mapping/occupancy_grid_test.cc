@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <set>
@@ -231,6 +232,32 @@ TEST(OccupancyGridTest, OccupiedDistanceEqualsTheNearestOfAllOccupiedCells) {
     }
     ASSERT_EQ(grid.OccupiedDistance(p, cap), std::sqrt(best2)) << p.transpose() << " cap " << cap;
   }
+}
+
+// On a wrapped window, the per-axis storage offsets put every window cell at its own storage
+// index (a bijection onto the storage) and are -1 just outside on each side.
+TEST(OccupancyGridTest, StorageOffsetsMapTheWindowOntoTheStorage) {
+  OccupancyGrid grid(SmallGrid(), Eigen::Vector3d(0.37, -0.52, 0.11));
+  grid.Recenter(Eigen::Vector3d(1.23, 0.81, -0.34));
+  const Eigen::Vector3i n = grid.size_cells();
+  const Eigen::Vector3i o = grid.window_origin();
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_EQ(grid.StorageOffset(a, o[a] - 1), -1);
+    EXPECT_EQ(grid.StorageOffset(a, o[a] + n[a]), -1);
+  }
+  std::vector<int> seen(static_cast<std::size_t>(n.prod()), 0);
+  for (int z = 0; z < n.z(); ++z)
+    for (int y = 0; y < n.y(); ++y)
+      for (int x = 0; x < n.x(); ++x) {
+        const Eigen::Vector3i c = o + Eigen::Vector3i(x, y, z);
+        const int index = grid.StorageOffset(0, c.x()) + grid.StorageOffset(1, c.y()) +
+                          grid.StorageOffset(2, c.z());
+        ASSERT_EQ(index, grid.StorageIndex(c));
+        ASSERT_GE(index, 0);
+        ASSERT_LT(index, n.prod());
+        ++seen[static_cast<std::size_t>(index)];
+      }
+  EXPECT_TRUE(std::all_of(seen.begin(), seen.end(), [](int k) { return k == 1; }));
 }
 
 TEST(OccupancyGridTest, EachCellOnceAndHitsWinWithinOneInsert) {
