@@ -10,21 +10,21 @@
 #include <vector>
 
 #include "planner/mapping/gmm.h"
-#include "planner/mapping/map_builder.h"
 #include "planner/mapping/voxel_downsample.h"
 #include "tests/planner/mapping/forest_frames.h"
 
 namespace canopy::planner::mapping {
 namespace {
 
-/// Downsampled frames of the default camera on a straight forest flight (as in the tests).
+/// Frames of the default camera on a straight forest flight (as in the tests), downsampled at
+/// 0.05 m (about 2,100 points each), the frames of every figure in docs/benchmarks.md; the
+/// default voxel (MapBuilderParams, 0.1 m) leaves about 620, a third of the fit's work.
 const std::vector<std::vector<Eigen::Vector3d>>& Frames() {
   static const std::vector<std::vector<Eigen::Vector3d>> frames = [] {
+    constexpr double kVoxel = 0.05;
     const testing::ForestFlight flight = testing::MakeForestFlight(1, 26);
     std::vector<std::vector<Eigen::Vector3d>> out;
-    for (const auto& f : flight.frames) {
-      out.push_back(VoxelDownsample(f.points_W, MapBuilderParams{}.voxel_size));
-    }
+    for (const auto& f : flight.frames) out.push_back(VoxelDownsample(f.points_W, kVoxel));
     return out;
   }();
   return frames;

@@ -25,10 +25,13 @@ enum class ShareMode {
 struct MapBuilderParams {
   std::uint32_t sender_id = 0;         ///< This UAV's id, written into its messages.
   ShareMode share_mode = ShareMode::kGmm;  ///< See ShareMode.
-  /// Downsampling voxel edge before the fit (and of the raw baseline), m, > 0. 0.05 m (half a
-  /// grid cell) keeps enough points per frame (~2,100) for the GMM to beat the raw cloud by
-  /// the paper's 40x; 0.1 m leaves ~600, where the raw cloud is only ~14x a faithful GMM.
-  double voxel_size = 0.05;
+  /// Downsampling voxel edge before the fit (and of the raw baseline), m, > 0. 0.1 m, the
+  /// grid's cell (the voxels are aligned with the cells): one point per cell the frame hits, so
+  /// the own grid gets the hits of the full cloud from a third of the rays, and the raw cloud
+  /// is the paper's 200 kbps (about 240 kbps at 5 frames/s). 0.05 m (~2,100 points per frame
+  /// against ~600) gives the paper's 40x ratio of raw cloud to GMM (823 vs 18.6 kbps; 0.1 m:
+  /// about 14x) at 1.4x the CPU per trial.
+  double voxel_size = 0.1;
   EmParams em;                         ///< GMM fit.
   /// Own frames go into the own grid as the downsampled cloud itself (the UAV holds it; the
   /// GMM is lossy on thin, far trunks); false: through the own message exactly as a receiver

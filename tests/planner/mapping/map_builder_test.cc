@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <iostream>
 #include <set>
 #include <tuple>
 
@@ -42,41 +43,64 @@ class ForestFlightTest : public ::testing::Test {
 };
 testing::ForestFlight* ForestFlightTest::flight_ = nullptr;
 
-TEST_F(ForestFlightTest, MapRebuiltFromGmmsMatchesTheRawCloudMap) {
+// The map one UAV rebuilds from its GMM messages alone (its own frames through its own
+// message, as a receiver rebuilds them) against the map of the raw clouds, and the bytes each
+// kind of message takes, at a downsampling voxel edge.
+struct RebuiltMap {
+  double recall = 0.0;     // raw map's cells with a GMM map cell within 0.2 m
+  double precision = 0.0;  // and the converse
+  double raw_to_gmm_bytes = 0.0;
+  double points_per_frame = 0.0;
+};
+
+RebuiltMap RebuildFromGmms(const testing::ForestFlight& flight, double voxel_size) {
   MapBuilderParams gmm_params;
+  gmm_params.voxel_size = voxel_size;
+  gmm_params.own_frames_raw = false;
   MapBuilderParams raw_params;
+  raw_params.voxel_size = voxel_size;
   raw_params.share_mode = ShareMode::kRawCloud;
-  MapBuilder gmm_map(gmm_params, flight_->center_W);
-  MapBuilder raw_map(raw_params, flight_->center_W);
+  MapBuilder gmm_map(gmm_params, flight.center_W);
+  MapBuilder raw_map(raw_params, flight.center_W);
   Rng rng(2024);
   std::size_t gmm_bytes = 0;
   std::size_t raw_bytes = 0;
   std::int64_t points = 0;
-  for (const testing::CameraFrame& frame : flight_->frames) {
-    ASSERT_GT(frame.points_W.size(), 100u);
+  for (const testing::CameraFrame& frame : flight.frames) {
+    EXPECT_GT(frame.points_W.size(), 100u);
     gmm_bytes += gmm_map.OnOwnFrame(0.0, frame.origin_W, frame.points_W, &rng).size();
     raw_bytes += raw_map.OnOwnFrame(0.0, frame.origin_W, frame.points_W, nullptr).size();
     points += gmm_map.stats().last_num_points;
   }
   const std::vector<Eigen::Vector3i> raw_cells = raw_map.grid().OccupiedCells();
   const std::vector<Eigen::Vector3i> gmm_cells = gmm_map.grid().OccupiedCells();
-  ASSERT_GT(raw_cells.size(), 500u);
-  const double recall = CoveredFraction(raw_cells, gmm_cells, 2);
-  const double precision = CoveredFraction(gmm_cells, raw_cells, 2);
-  const double frames = static_cast<double>(flight_->frames.size());
-  RecordProperty("raw_occupied_cells", static_cast<int>(raw_cells.size()));
-  RecordProperty("gmm_occupied_cells", static_cast<int>(gmm_cells.size()));
-  RecordProperty("mean_points_per_frame", static_cast<int>(points / flight_->frames.size()));
-  RecordProperty("mean_gmm_bytes", static_cast<int>(gmm_bytes / frames));
-  RecordProperty("mean_raw_bytes", static_cast<int>(raw_bytes / frames));
-  std::cout << "raw cells " << raw_cells.size() << " gmm cells " << gmm_cells.size()
-            << " recall " << recall << " precision " << precision << " points/frame "
-            << points / frames << " gmm bytes/frame " << gmm_bytes / frames
-            << " raw bytes/frame " << raw_bytes / frames << "\n";
-  EXPECT_GE(recall, 0.95);
-  EXPECT_GE(precision, 0.90);
-  // Bandwidth: the raw baseline is at least 40x the GMM messages for the same frames.
-  EXPECT_GE(static_cast<double>(raw_bytes) / static_cast<double>(gmm_bytes), 40.0);
+  EXPECT_GT(raw_cells.size(), 500u);
+  RebuiltMap r;
+  r.recall = CoveredFraction(raw_cells, gmm_cells, 2);
+  r.precision = CoveredFraction(gmm_cells, raw_cells, 2);
+  r.raw_to_gmm_bytes = static_cast<double>(raw_bytes) / static_cast<double>(gmm_bytes);
+  r.points_per_frame = static_cast<double>(points) / static_cast<double>(flight.frames.size());
+  std::cout << "voxel " << voxel_size << ": raw cells " << raw_cells.size() << " gmm cells "
+            << gmm_cells.size() << " recall " << r.recall << " precision " << r.precision
+            << " points/frame " << r.points_per_frame << " raw/gmm bytes " << r.raw_to_gmm_bytes
+            << "\n";
+  return r;
+}
+
+TEST_F(ForestFlightTest, MapRebuiltFromGmmsMatchesTheRawCloudMap) {
+  // The default voxel, the grid's cell: about 600 points per frame.
+  const RebuiltMap r = RebuildFromGmms(*flight_, MapBuilderParams{}.voxel_size);
+  EXPECT_GE(r.recall, 0.95);
+  EXPECT_GE(r.precision, 0.90);
+  EXPECT_GE(r.raw_to_gmm_bytes, 12.0);
+}
+
+TEST_F(ForestFlightTest, AtHalfACellVoxelTheRawCloudIsFortyTimesTheGmm) {
+  // 0.05 m voxels: three to four times the points, the same GMM size: the paper's ratio.
+  const RebuiltMap r = RebuildFromGmms(*flight_, 0.05);
+  EXPECT_GE(r.recall, 0.95);
+  EXPECT_GE(r.precision, 0.90);
+  EXPECT_GE(r.raw_to_gmm_bytes, 40.0);
 }
 
 TEST_F(ForestFlightTest, BuildersThatReceivedTheSameMessagesHoldIdenticalGrids) {
