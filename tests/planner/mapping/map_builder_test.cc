@@ -2,11 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <iostream>
+#include <iterator>
 #include <set>
 #include <tuple>
 
 #include "planner/mapping/resample.h"
+#include "planner/mapping/voxel_downsample.h"
 #include "tests/planner/mapping/forest_frames.h"
 
 namespace canopy::planner::mapping {
@@ -101,6 +104,46 @@ TEST_F(ForestFlightTest, AtHalfACellVoxelTheRawCloudIsFortyTimesTheGmm) {
   EXPECT_GE(r.recall, 0.95);
   EXPECT_GE(r.precision, 0.90);
   EXPECT_GE(r.raw_to_gmm_bytes, 40.0);
+}
+
+// At the grid's cell the voxel filter keeps one point per cell a frame hits (its voxels are the
+// cells), so a scan's hit cells are those of the twice finer cloud, from far fewer rays.
+TEST_F(ForestFlightTest, VoxelsOfTheGridCellKeepTheHitsOfTheFinerCloud) {
+  const OccupancyGridParams params = MapBuilderParams{}.grid;
+  ASSERT_EQ(MapBuilderParams{}.voxel_size, params.resolution);
+  std::size_t fine_rays = 0;
+  std::size_t cell_rays = 0;
+  std::size_t hits = 0;
+  std::size_t coarse_hits = 0;
+  std::size_t differing = 0;
+  for (const testing::CameraFrame& frame : flight_->frames) {
+    auto hit_cells = [&](double voxel, std::size_t* rays) {
+      const std::vector<Eigen::Vector3d> points = VoxelDownsample(frame.points_W, voxel);
+      *rays += points.size();
+      OccupancyGrid grid(params, flight_->center_W);
+      const ScanMarks marks = grid.MarkRays(frame.origin_W, points);
+      std::set<int> cells;
+      for (std::size_t i = 0; i < marks.cells.size(); ++i) {
+        if (marks.flags[i] == 2) cells.insert(marks.cells[i]);
+      }
+      return cells;
+    };
+    const std::set<int> fine = hit_cells(0.5 * params.resolution, &fine_rays);
+    const std::set<int> coarse = hit_cells(params.resolution, &cell_rays);
+    std::vector<int> only_one;
+    std::set_symmetric_difference(fine.begin(), fine.end(), coarse.begin(), coarse.end(),
+                                  std::back_inserter(only_one));
+    hits += fine.size();
+    coarse_hits += coarse.size();
+    differing += only_one.size();
+  }
+  std::cout << "hit cells " << hits << ", in one cloud's scans only " << differing << ", rays "
+            << fine_rays << " -> " << cell_rays << "\n";
+  ASSERT_GT(hits, 10000u);
+  EXPECT_LE(static_cast<double>(differing), 1e-3 * static_cast<double>(hits));
+  EXPECT_LT(static_cast<double>(cell_rays), 0.4 * static_cast<double>(fine_rays));
+  // And one ray per hit cell: no two points of the coarse cloud end in the same cell.
+  EXPECT_EQ(cell_rays, coarse_hits);
 }
 
 TEST_F(ForestFlightTest, BuildersThatReceivedTheSameMessagesHoldIdenticalGrids) {
