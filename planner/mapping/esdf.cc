@@ -494,8 +494,17 @@ void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const Cell
                         });
       };
       if (windowed) {  // the slab's
-        write_row(slab16_.data() + static_cast<std::size_t>(gz - compute.min.z()) * width,
-                  kAbsent16);
+        const int z = gz - compute.min.z();
+        if (slab_out_present_[static_cast<std::size_t>(z)] == 0) {
+          // No value below the cap in the row, so no occupied cell either (an occupied cell is
+          // at 0 from itself): every cell is the cap, without reading the grid.
+          ForEachRowPiece(Eigen::Vector3i(write.min.x(), gy, gz), width,
+                          [&](int, int idx0, int piece) {
+                            std::fill_n(distance_.data() + idx0, piece, capped);
+                          });
+          continue;
+        }
+        write_row(slab16_.data() + static_cast<std::size_t>(z) * width, kAbsent16);
       } else {  // the z pass's, in place
         write_row(pos + local0, kAbsent);
       }

@@ -136,7 +136,9 @@ class Esdf : public DistanceField {
   /// Per (z, y): the row of the x pass holds a value below the cap; the same after the y pass.
   std::vector<std::uint8_t> row_present_x_;
   std::vector<std::uint8_t> row_present_y_;
-  std::vector<std::uint8_t> slab_in_present_;  ///< Per z, of the slab's z pass.
+  /// Per z, of the slab's z pass: its input row holds a value below the cap; its output row
+  /// does (a row without one is written as the cap without reading the grid).
+  std::vector<std::uint8_t> slab_in_present_;
   std::vector<std::uint8_t> slab_out_present_;
   std::vector<std::uint8_t> occupied_;
   /// Per (z, x) of the compute box: the y column holds an occupied cell; per (y, x): the z one.
