@@ -107,10 +107,10 @@ FrustumCellTable::FrustumCellTable(const CameraFrustum& camera, double resolutio
   // outside the frustum, so a run never starts before the first candidate or ends after the last.
   const int half_candidates = static_cast<int>(std::ceil(half_fov / bin_width_)) + 2;
   std::vector<int> per_bin_diff(static_cast<std::size_t>(num_bins) + 1, 0);
-  // Per column, InFrustum's terms at each candidate bin: the horizontal tests and the bound
-  // f tan_v on |dz| do not depend on the level, and the levels l and -l (the same |dz|) are
-  // inside at the same bins, so each |l|'s runs are found once and the tests are InFrustum's,
-  // term for term.
+  // Per column, InFrustum's terms at each candidate bin: the horizontal tests
+  // (InFrustumHorizontally) and the bound f tan_v on |dz| do not depend on the level, and the
+  // levels l and -l (the same |dz|) are inside at the same bins, so each |l|'s runs are found
+  // once, from InFrustum's own terms.
   const int num_candidates = 2 * half_candidates + 1;
   std::vector<int> candidate_bin(static_cast<std::size_t>(num_candidates));
   std::vector<std::uint8_t> horizontal(static_cast<std::size_t>(num_candidates));
@@ -130,13 +130,11 @@ FrustumCellTable::FrustumCellTable(const CameraFrustum& camera, double resolutio
       const int centre = static_cast<int>(std::floor((bearing + std::numbers::pi) / bin_width_));
       for (int k = 0; k < num_candidates; ++k) {
         const int g = ((centre + k - half_candidates) % num_bins + num_bins) % num_bins;
-        const double c = cos_bin[static_cast<std::size_t>(g)];
-        const double s = sin_bin[static_cast<std::size_t>(g)];
-        const double f = dx * c + dy * s;
-        const double lateral = -dx * s + dy * c;
+        double f = 0.0;
         candidate_bin[static_cast<std::size_t>(k)] = g;
-        horizontal[static_cast<std::size_t>(k)] =
-            f > 0.0 && !(f > camera.max_depth) && (lateral < 0.0 ? -lateral : lateral) <= f * tan_h;
+        horizontal[static_cast<std::size_t>(k)] = InFrustumHorizontally(
+            dx, dy, cos_bin[static_cast<std::size_t>(g)], sin_bin[static_cast<std::size_t>(g)],
+            camera.max_depth, tan_h, &f);
         dz_bound[static_cast<std::size_t>(k)] = f * tan_v;
       }
       std::fill(level_done.begin(), level_done.end(), 0);

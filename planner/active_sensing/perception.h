@@ -23,16 +23,26 @@ struct CameraFrustum {
   void Validate() const;  ///< Throws std::invalid_argument naming the bad field.
 };
 
+/// InFrustum's terms that do not depend on dz: 0 < f <= max_depth and |l| <= f tan_half_h
+/// (see InFrustum); writes the forward distance f to *forward either way.
+inline bool InFrustumHorizontally(double dx, double dy, double cos_yaw, double sin_yaw,
+                                  double max_depth, double tan_half_h, double* forward) {
+  const double f = dx * cos_yaw + dy * sin_yaw;
+  *forward = f;
+  if (!(f > 0.0) || f > max_depth) return false;
+  const double l = -dx * sin_yaw + dy * cos_yaw;
+  return (l < 0.0 ? -l : l) <= f * tan_half_h;
+}
+
 /// True when the offset (dx, dy, dz) (m, W axes, from the camera) lies inside the frustum of a
 /// camera with yaw whose cosine and sine are `cos_yaw`, `sin_yaw`: forward f = dx c + dy s,
 /// lateral l = -dx s + dy c; inside iff 0 < f <= max_depth, |l| <= f tan(hfov/2) and
 /// |dz| <= f tan(vfov/2). `tan_half_h`, `tan_half_v` are those tangents.
 inline bool InFrustum(double dx, double dy, double dz, double cos_yaw, double sin_yaw,
                       double max_depth, double tan_half_h, double tan_half_v) {
-  const double f = dx * cos_yaw + dy * sin_yaw;
-  if (!(f > 0.0) || f > max_depth) return false;
-  const double l = -dx * sin_yaw + dy * cos_yaw;
-  return (l < 0.0 ? -l : l) <= f * tan_half_h && (dz < 0.0 ? -dz : dz) <= f * tan_half_v;
+  double f = 0.0;
+  return InFrustumHorizontally(dx, dy, cos_yaw, sin_yaw, max_depth, tan_half_h, &f) &&
+         (dz < 0.0 ? -dz : dz) <= f * tan_half_v;
 }
 
 /// Entropy of one occupancy cell, nats: H(p) = -p ln p - (1 - p) ln(1 - p), the paper's

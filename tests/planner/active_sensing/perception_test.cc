@@ -54,6 +54,38 @@ TEST(PerceptionTest, InFrustumMatchesGeometry) {
   EXPECT_FALSE(InFrustum(2.0, 0.0, 0.0, 0.0, 1.0, 5.0, tan_h, tan_v));
 }
 
+TEST(PerceptionTest, InFrustumHorizontallyIsInFrustumWithoutTheHeightTest) {
+  const double tan_h = std::tan(kPi / 6.0);
+  const double c = std::cos(0.4), s = std::sin(0.4);
+  double f = -1.0;
+  // Ahead and level: inside, f the forward distance.
+  EXPECT_TRUE(InFrustumHorizontally(2.0, 0.5, c, s, 5.0, tan_h, &f));
+  EXPECT_DOUBLE_EQ(f, 2.0 * c + 0.5 * s);
+  // Behind: outside, f still written (negative).
+  EXPECT_FALSE(InFrustumHorizontally(-2.0, 0.0, c, s, 5.0, tan_h, &f));
+  EXPECT_DOUBLE_EQ(f, -2.0 * c);
+  // Beyond the depth and outside a side face: outside.
+  EXPECT_FALSE(InFrustumHorizontally(5.5, 2.0, c, s, 5.0, tan_h, &f));
+  EXPECT_FALSE(InFrustumHorizontally(0.0, 2.0, c, s, 5.0, tan_h, &f));
+  // Over a lattice of offsets and heights: InFrustum is these terms and |dz| <= f tan_v.
+  const double tan_v = 0.75 * tan_h;
+  int inside = 0;
+  for (int i = -60; i <= 60; ++i) {
+    for (int j = -60; j <= 60; ++j) {
+      const double dx = 0.1 * i, dy = 0.1 * j;
+      const bool horizontal = InFrustumHorizontally(dx, dy, c, s, 5.0, tan_h, &f);
+      for (int l = -30; l <= 30; l += 3) {
+        const double dz = 0.1 * l;
+        const bool expected = horizontal && std::abs(dz) <= f * tan_v;
+        ASSERT_EQ(InFrustum(dx, dy, dz, c, s, 5.0, tan_h, tan_v), expected)
+            << i << " " << j << " " << l;
+        inside += expected ? 1 : 0;
+      }
+    }
+  }
+  EXPECT_GT(inside, 1000);
+}
+
 TEST(PerceptionTest, AllUnknownFrustumEntropyIsCellsTimesLn2) {
   const CameraFrustum camera;
   const double res = 0.1;
