@@ -7,6 +7,7 @@ canopy_add_library(experiments
     metrics.cc
     simulation.cc
     run_directory.cc
+    process.cc
     trial.cc
     batch.cc
     flight_render.cc

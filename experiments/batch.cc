@@ -1,7 +1,5 @@
 #include "experiments/batch.h"
 
-#include <fcntl.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -16,10 +14,9 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "experiments/process.h"
 #include "experiments/run_directory.h"
 #include "experiments/scenario.h"
-
-extern char** environ;
 
 namespace canopy::experiments {
 namespace {
@@ -103,21 +100,10 @@ void RunLocal(const BatchOptions& o, const fs::path& scenario_file, const std::v
   while (next < todo.size() || !running.empty()) {
     while (next < todo.size() && static_cast<int>(running.size()) < o.jobs) {
       const Trial& t = todo[next++];
-      const std::vector<std::string> args = TrialArgs(o, scenario_file, t);
-      std::vector<char*> argv;
-      for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-      argv.push_back(nullptr);
-      const std::string log = (o.out_dir / "logs" / (TrialName(t.index) + ".log")).string();
-      posix_spawn_file_actions_t actions;
-      posix_spawn_file_actions_init(&actions);
-      posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(),
-                                       O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
-      pid_t pid = 0;
-      const int rc = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
-      posix_spawn_file_actions_destroy(&actions);
-      if (rc != 0) throw std::runtime_error("batch: cannot start " + args[0]);
-      running.emplace(pid, t);
+      ProcessIo io;
+      io.stdout_path = (o.out_dir / "logs" / (TrialName(t.index) + ".log")).string();
+      io.stderr_to_stdout = true;
+      running.emplace(SpawnProcess(TrialArgs(o, scenario_file, t), io), t);
     }
     int status = 0;
     const pid_t pid = waitpid(-1, &status, 0);
@@ -130,10 +116,11 @@ void RunLocal(const BatchOptions& o, const fs::path& scenario_file, const std::v
   }
 }
 
-int RunShell(const std::string& command) {
-  const int rc = std::system(command.c_str());
-  if (rc == -1) return -1;
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+// The command line as a user would type it (for the progress log only; nothing runs it).
+std::string Printable(const std::vector<std::string>& argv) {
+  std::string line;
+  for (const std::string& a : argv) line += (line.empty() ? "" : " ") + ShellQuote(a);
+  return line;
 }
 
 void RunParallel(const BatchOptions& o, const fs::path& scenario_file,
@@ -147,12 +134,14 @@ void RunParallel(const BatchOptions& o, const fs::path& scenario_file,
     jobs += line + "\n";
   }
   WriteFileAtomic(o.out_dir / "parallel_jobs.txt", jobs);
-  std::string cmd = "parallel --will-cite --jobs " + std::to_string(o.jobs) + " --joblog " +
-                    ShellQuote((o.out_dir / "parallel_joblog.txt").string());
-  if (!o.sshloginfile.empty()) cmd += " --sshloginfile " + ShellQuote(o.sshloginfile);
-  cmd += " < " + ShellQuote((o.out_dir / "parallel_jobs.txt").string());
-  if (!o.quiet) std::cerr << "batch: " << cmd << "\n";
-  RunShell(cmd);  // failed trials are found below by their missing run directory
+  // GNU parallel runs each line of the jobs file through a shell: every word in it is quoted.
+  std::vector<std::string> cmd = {"parallel", "--will-cite", "--jobs", std::to_string(o.jobs),
+                                  "--joblog", (o.out_dir / "parallel_joblog.txt").string()};
+  if (!o.sshloginfile.empty()) cmd.insert(cmd.end(), {"--sshloginfile", o.sshloginfile});
+  ProcessIo io;
+  io.stdin_path = (o.out_dir / "parallel_jobs.txt").string();
+  if (!o.quiet) std::cerr << "batch: " << Printable(cmd) << " < " << ShellQuote(io.stdin_path) << "\n";
+  RunProcess(cmd, io);  // failed trials are found below by their missing run directory
 }
 
 void RunSlurm(const BatchOptions& o, const fs::path& scenario_file,
@@ -176,9 +165,9 @@ void RunSlurm(const BatchOptions& o, const fs::path& scenario_file,
   const fs::path script_path = o.out_dir / "slurm_array.sh";
   WriteFileAtomic(script_path, script.str());
   fs::permissions(script_path, fs::perms::owner_all, fs::perm_options::add);
-  const std::string cmd = "sbatch --wait --parsable " + ShellQuote(script_path.string());
-  if (!o.quiet) std::cerr << "batch: " << cmd << "\n";
-  RunShell(cmd);
+  const std::vector<std::string> cmd = {"sbatch", "--wait", "--parsable", script_path.string()};
+  if (!o.quiet) std::cerr << "batch: " << Printable(cmd) << "\n";
+  RunProcess(cmd);
 }
 
 std::string Cell(const json& j) {

@@ -22,6 +22,41 @@ std::string FormatRange(Range r) {
 
 }  // namespace
 
+bool IsPrintableUtf8(const std::string& text) {
+  size_t i = 0;
+  while (i < text.size()) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    int extra = 0;
+    std::uint32_t code = 0;
+    if (c < 0x80) {
+      if (c < 0x20 || c == 0x7f) return false;
+      ++i;
+      continue;
+    } else if ((c & 0xe0) == 0xc0) {
+      extra = 1, code = c & 0x1f;
+    } else if ((c & 0xf0) == 0xe0) {
+      extra = 2, code = c & 0x0f;
+    } else if ((c & 0xf8) == 0xf0) {
+      extra = 3, code = c & 0x07;
+    } else {
+      return false;
+    }
+    if (i + static_cast<size_t>(extra) >= text.size()) return false;
+    for (int k = 1; k <= extra; ++k) {
+      const auto d = static_cast<unsigned char>(text[i + k]);
+      if ((d & 0xc0) != 0x80) return false;
+      code = (code << 6) | (d & 0x3f);
+    }
+    // Overlong forms, surrogates and code points past U+10FFFF are not UTF-8.
+    static constexpr std::uint32_t kMinOfLength[4] = {0, 0x80, 0x800, 0x10000};
+    if (code < kMinOfLength[extra] || (code >= 0xd800 && code <= 0xdfff) || code > 0x10ffff) {
+      return false;
+    }
+    i += static_cast<size_t>(extra) + 1;
+  }
+  return true;
+}
+
 YamlReader::YamlReader(const YAML::Node& node, std::string file, std::string path)
     : node_(node), file_(std::move(file)), path_(std::move(path)) {}
 
@@ -94,6 +129,9 @@ void YamlReader::Field(const char* key, std::string& value) {
   const YAML::Node n = Take(key);
   if (!n) return;
   if (!n.IsScalar()) Fail(n, key, "expected a string, got " + Describe(n));
+  if (!IsPrintableUtf8(n.Scalar())) {
+    Fail(n, key, "expected printable UTF-8 text (no control characters)");
+  }
   value = n.Scalar();
 }
 

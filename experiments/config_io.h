@@ -30,6 +30,10 @@ class ScenarioError : public std::runtime_error {
   std::string key_;
 };
 
+/// True when `text` is well-formed UTF-8 without control characters (what a name or path in a
+/// scenario, and the JSON and YAML written from it, can hold).
+bool IsPrintableUtf8(const std::string& text);
+
 /// Inclusive numeric range for a field.
 struct Range {
   double min = -std::numeric_limits<double>::infinity();

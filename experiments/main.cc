@@ -7,14 +7,14 @@
 #include <iostream>
 #include <string>
 
-#include <sys/wait.h>
-
 #include <cstdlib>
 #include <filesystem>
 
 #include "experiments/batch.h"
 #include "experiments/config_io.h"
 #include "experiments/flight_render.h"
+#include "experiments/process.h"
+#include "experiments/run_directory.h"
 #include "experiments/scenario.h"
 #include "experiments/trial.h"
 
@@ -47,7 +47,10 @@ int CmdRun(const std::string& scenario_arg, std::optional<std::uint64_t> seed, s
            bool video) {
   auto s = canopy::experiments::LoadScenario(scenario_arg);
   if (seed) s.seed = *seed;
-  if (out.empty()) out = "runs/" + s.name + "_seed" + std::to_string(s.seed);
+  if (out.empty()) {
+    out = "runs/" + canopy::experiments::SafePathComponent(s.name) + "_seed" +
+          std::to_string(s.seed);
+  }
   canopy::experiments::TrialOptions options;
   options.out_dir = out;
   if (video) options.video = true;
@@ -84,6 +87,11 @@ int CmdRender(const std::string& run_dir, const std::string& view, std::string o
     std::cerr << "canopy render: " << error << "\n";
     return kExitFailed;
   }
+  // Written into the run directory: a later run that replaces the directory removes it too.
+  const std::filesystem::path out_path = std::filesystem::absolute(out).lexically_normal();
+  if (out_path.parent_path() == std::filesystem::absolute(run_dir).lexically_normal()) {
+    canopy::experiments::AddToRunManifest(out_path.parent_path(), out_path.filename().string());
+  }
   std::cerr << "canopy: wrote " << out << "\n";
   return kExitOk;
 }
@@ -95,11 +103,9 @@ int CmdReport(const std::string& dir) {
   }
   const char* env = std::getenv("CANOPY_REPORT_SCRIPT");
   const std::string script = env ? env : CANOPY_REPORT_SCRIPT_PATH;
-  // Debian's own python3, which sees Debian's python3-matplotlib.
-  const std::string cmd = "/usr/bin/python3 '" + script + "' '" + dir + "'";
-  const int rc = std::system(cmd.c_str());
-  if (rc == -1 || !WIFEXITED(rc)) return kExitFailed;
-  return WEXITSTATUS(rc);
+  // Debian's own python3, which sees Debian's python3-matplotlib; an argument vector, no shell.
+  const int rc = canopy::experiments::RunProcess({"/usr/bin/python3", script, dir});
+  return rc < 0 ? kExitFailed : rc;
 }
 
 }  // namespace

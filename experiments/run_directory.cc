@@ -2,7 +2,12 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <array>
+#include <cstdlib>
 #include <fstream>
+#include <set>
+#include <sstream>
 #include <stdexcept>
 
 namespace canopy::experiments {
@@ -10,14 +15,60 @@ namespace canopy::experiments {
 namespace fs = std::filesystem;
 
 namespace {
-// ".<name><suffix><pid>", built by appending (GCC 12 warns falsely on "." + std::string).
-std::string HiddenSibling(const fs::path& dir, const char* suffix) {
-  std::string name(".");
-  name.append(dir.filename().string());
-  name.append(suffix);
-  name.append(std::to_string(::getpid()));
-  return name;
+
+constexpr const char* kManifestMagic = "canopy run directory 1";
+
+// The files a run wrote before run directories carried a manifest.
+constexpr std::array<const char*, 9> kLegacyRunFiles = {
+    "scenario.yaml", "world.json",  "trajectory.csv",   "events.csv",        "metrics.json",
+    "topdown.png",   "video.mp4",   "map_occupied.csv", "map_esdf_slice.png"};
+
+bool IsPlainName(const std::string& name) {
+  return !name.empty() && name != "." && name != ".." && name.find('/') == std::string::npos;
 }
+
+// A fresh directory "<parent>/.<name><tag>XXXXXX" that nobody else can have made.
+fs::path MakeUniqueDirectory(const fs::path& parent, const std::string& name, const char* tag) {
+  std::string pattern = (parent / ("." + name + tag + "XXXXXX")).string();
+  if (::mkdtemp(pattern.data()) == nullptr) {
+    throw std::runtime_error("cannot create a temporary directory in " + parent.string());
+  }
+  return pattern;
+}
+
+// Reads the manifest of `dir` into *files; false when it has none. *damaged: the manifest is
+// not one Canopy wrote.
+bool ReadManifest(const fs::path& dir, std::set<std::string>* files, bool* damaged) {
+  const fs::path manifest = dir / kRunManifestName;
+  std::error_code ec;
+  if (!fs::is_regular_file(fs::symlink_status(manifest, ec))) return false;
+  std::ifstream in(manifest);
+  std::string line;
+  *damaged = !std::getline(in, line) || line != kManifestMagic;
+  while (!*damaged && std::getline(in, line)) {
+    if (!IsPlainName(line)) {
+      *damaged = true;
+    } else {
+      files->insert(line);
+    }
+  }
+  return true;
+}
+
+// Removes the files of a run directory that was moved aside, then the directory if it is
+// empty; what it does not know stays.
+void RemoveRunFiles(const fs::path& dir) {
+  std::set<std::string> files;
+  bool damaged = false;
+  if (!ReadManifest(dir, &files, &damaged)) {
+    files.insert(kLegacyRunFiles.begin(), kLegacyRunFiles.end());
+  }
+  std::error_code ec;
+  for (const std::string& f : files) fs::remove(dir / f, ec);
+  fs::remove(dir / kRunManifestName, ec);
+  fs::remove(dir, ec);  // fails, harmlessly, unless empty
+}
+
 }  // namespace
 
 void WriteFileAtomic(const fs::path& path, const std::string& contents) {
@@ -37,39 +88,120 @@ void WriteFileAtomic(const fs::path& path, const std::string& contents) {
   }
 }
 
-RunDirectoryWriter::RunDirectoryWriter(fs::path final_dir) : final_dir_(std::move(final_dir)) {
+std::string WhyNotReplaceable(const fs::path& dir) {
+  std::error_code ec;
+  const fs::file_status status = fs::symlink_status(dir, ec);
+  if (status.type() == fs::file_type::not_found) return "";
+  if (ec) return "cannot be inspected: " + ec.message();
+  if (fs::is_symlink(status)) return "is a symbolic link, not a run directory of Canopy";
+  if (!fs::is_directory(status)) return "exists and is not a run directory of Canopy";
+  std::set<std::string> listed;
+  bool damaged = false;
+  const bool has_manifest = ReadManifest(dir, &listed, &damaged);
+  if (damaged) return "has a damaged " + std::string(kRunManifestName) + " manifest";
+  if (!has_manifest) listed.insert(kLegacyRunFiles.begin(), kLegacyRunFiles.end());
+  bool has_metrics = false;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name == kRunManifestName) continue;
+    if (!listed.count(name) || !fs::is_regular_file(it->symlink_status())) {
+      return "exists and is not a run directory of Canopy (it holds '" + name +
+             "', which no run wrote there)";
+    }
+    has_metrics = has_metrics || name == "metrics.json";
+  }
+  if (ec) return "cannot be listed: " + ec.message();
+  if (!has_manifest && !has_metrics) return "exists and is not a run directory of Canopy";
+  return "";
+}
+
+std::string SafePathComponent(const std::string& name) {
+  std::string out;
+  for (char c : name) {
+    const bool plain = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                       c == '.' || c == '_' || c == '-';
+    out.push_back(plain ? c : '_');
+  }
+  out.erase(0, out.find_first_not_of('.'));
+  if (out.size() > 100) out.resize(100);
+  return out.empty() ? "unnamed" : out;
+}
+
+RunDirectoryWriter::RunDirectoryWriter(fs::path final_dir)
+    : final_dir_(fs::absolute(final_dir).lexically_normal()) {
   if (final_dir_.filename().empty()) final_dir_ = final_dir_.parent_path();
-  const fs::path parent = final_dir_.has_parent_path() ? final_dir_.parent_path() : fs::path(".");
+  const std::string why = WhyNotReplaceable(final_dir_);
+  if (!why.empty()) {
+    throw std::runtime_error(final_dir.string() + ": " + why +
+                             "; nothing was written. Choose another output directory.");
+  }
+  if (final_dir_ == final_dir_.root_path()) {
+    throw std::runtime_error(final_dir.string() + ": not a usable run directory");
+  }
+  const fs::path parent = final_dir_.parent_path();
   fs::create_directories(parent);
-  temp_dir_ = parent / HiddenSibling(final_dir_, ".partial");
-  fs::remove_all(temp_dir_);
-  fs::create_directories(temp_dir_);
+  temp_dir_ = MakeUniqueDirectory(parent, final_dir_.filename().string(), ".partial-");
 }
 
 RunDirectoryWriter::~RunDirectoryWriter() {
   if (!committed_) {
     std::error_code ec;
-    fs::remove_all(temp_dir_, ec);
+    fs::remove_all(temp_dir_, ec);  // made by this writer, holds only what it wrote
   }
+}
+
+fs::path RunDirectoryWriter::TempPath(const std::string& name) const {
+  if (!IsPlainName(name) || name == kRunManifestName) {
+    throw std::invalid_argument("RunDirectoryWriter::TempPath: '" + name +
+                                "' is not a plain file name");
+  }
+  return temp_dir_ / name;
 }
 
 void RunDirectoryWriter::Write(const std::string& name, const std::string& contents) {
-  WriteFileAtomic(temp_dir_ / name, contents);
+  WriteFileAtomic(TempPath(name), contents);
+}
+
+void AddToRunManifest(const fs::path& dir, const std::string& name) {
+  std::set<std::string> files;
+  bool damaged = false;
+  if (!IsPlainName(name) || !ReadManifest(dir, &files, &damaged) || damaged) return;
+  files.insert(name);
+  std::string text = std::string(kManifestMagic) + "\n";
+  for (const std::string& f : files) text += f + "\n";
+  WriteFileAtomic(dir / kRunManifestName, text);
 }
 
 void RunDirectoryWriter::Commit() {
+  std::vector<std::string> names;
+  for (const fs::directory_entry& e : fs::directory_iterator(temp_dir_)) {
+    if (e.is_regular_file()) names.push_back(e.path().filename().string());
+  }
+  std::sort(names.begin(), names.end());
+  std::ostringstream manifest;
+  manifest << kManifestMagic << "\n";
+  for (const std::string& n : names) manifest << n << "\n";
+  WriteFileAtomic(temp_dir_ / kRunManifestName, manifest.str());
+
+  const std::string why = WhyNotReplaceable(final_dir_);
+  if (!why.empty()) throw std::runtime_error(final_dir_.string() + ": " + why);
   std::error_code ec;
   fs::path old;
-  if (fs::exists(final_dir_)) {
-    old = final_dir_.parent_path() / HiddenSibling(final_dir_, ".old");
-    fs::remove_all(old);
-    fs::rename(final_dir_, old, ec);
-    if (ec) throw std::runtime_error("cannot move aside " + final_dir_.string() + ": " + ec.message());
+  if (fs::symlink_status(final_dir_).type() != fs::file_type::not_found) {
+    old = MakeUniqueDirectory(final_dir_.parent_path(), final_dir_.filename().string(), ".old-");
+    fs::rename(final_dir_, old, ec);  // onto the empty directory just made
+    if (ec) {
+      fs::remove(old);
+      throw std::runtime_error("cannot move aside " + final_dir_.string() + ": " + ec.message());
+    }
   }
   fs::rename(temp_dir_, final_dir_, ec);
-  if (ec) throw std::runtime_error("cannot create " + final_dir_.string() + ": " + ec.message());
+  if (ec) {
+    if (!old.empty()) fs::rename(old, final_dir_);
+    throw std::runtime_error("cannot create " + final_dir_.string() + ": " + ec.message());
+  }
   committed_ = true;
-  if (!old.empty()) fs::remove_all(old);
+  if (!old.empty()) RemoveRunFiles(old);
 }
 
 }  // namespace canopy::experiments

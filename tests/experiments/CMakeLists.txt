@@ -12,3 +12,8 @@ canopy_add_test(experiments_test
 add_test(NAME experiments_batch_engines
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/engines_test.sh $<TARGET_FILE:canopy>)
 set_tests_properties(experiments_batch_engines PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+
+# The CLI keeps users' files and never passes a path to a shell (issue: reliability).
+add_test(NAME experiments_cli_safety
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_safety_test.sh $<TARGET_FILE:canopy>)
+set_tests_properties(experiments_cli_safety PROPERTIES TIMEOUT 300)

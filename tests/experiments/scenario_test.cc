@@ -60,6 +60,27 @@ TEST(ScenarioTest, RejectsBadInputWithKeyAndLine) {
   ExpectRejected("name: [unclosed\n", "s.yaml:");
 }
 
+TEST(ScenarioTest, StringsMustBePrintableUtf8) {
+  // Invalid UTF-8 used to fail only after the whole flight, when metrics.json was written.
+  ExpectRejected("seed: 1\nname: bad \xff byte\n", "s.yaml:2: name: expected printable UTF-8");
+  ExpectRejected("name: \"tab\\there\"\n", "s.yaml:1: name: expected printable UTF-8");
+  ExpectRejected("world:\n  file: \"a\\x01b\"\n", "s.yaml:2: world.file: expected printable UTF-8");
+  EXPECT_EQ(ParseScenario("name: \"f\u00f6rest \u6797\"\n", "s.yaml").name, "f\u00f6rest \u6797");
+}
+
+TEST(IsPrintableUtf8Test, AcceptsWellFormedTextOnly) {
+  EXPECT_TRUE(IsPrintableUtf8("plain ascii"));
+  EXPECT_TRUE(IsPrintableUtf8("\xc3\xa9\xe6\x9e\x97\xf0\x9f\x8c\xb2"));  // é, 林, 🌲
+  EXPECT_TRUE(IsPrintableUtf8(""));
+  EXPECT_FALSE(IsPrintableUtf8("\xff"));
+  EXPECT_FALSE(IsPrintableUtf8("\xc3"));              // truncated sequence
+  EXPECT_FALSE(IsPrintableUtf8("\xc0\xaf"));          // overlong '/'
+  EXPECT_FALSE(IsPrintableUtf8("\xed\xa0\x80"));      // surrogate
+  EXPECT_FALSE(IsPrintableUtf8("\xf4\x90\x80\x80"));  // past U+10FFFF
+  EXPECT_FALSE(IsPrintableUtf8("new\nline"));
+  EXPECT_FALSE(IsPrintableUtf8(std::string("nul\0byte", 8)));
+}
+
 TEST(ScenarioTest, RayStopIsOffByDefaultAndParsedAsABool) {
   EXPECT_FALSE(ParseScenario("name: x\n", "s.yaml").autopilot.map.grid.stop_at_cleared);
   EXPECT_TRUE(ParseScenario("mapping:\n  grid:\n    stop_at_cleared: true\n", "s.yaml")

@@ -1,0 +1,62 @@
+#!/usr/bin/env bash
+# The CLI never removes what it did not write, and never hands a path to a shell.
+#   cli_safety_test.sh CANOPY_EXE
+set -euo pipefail
+canopy="$(realpath "$1")"
+work="$(mktemp -d /tmp/canopy_cli_safety.XXXXXX)"
+log="$(mktemp /tmp/canopy_cli_safety_log.XXXXXX)"
+trap 'rm -rf "$work" "$log"' EXIT
+cd "$work"
+fail() { echo "cli_safety_test: FAIL: $*" >&2; exit 1; }
+# Exit status of a command that is expected to fail, without tripping set -e.
+status() { local rc=0; "$@" >"$log" 2>&1 || rc=$?; echo "$rc"; }
+# Every path under the work folder, and every file's checksum.
+snapshot() { (cd "$work" && find . | sort && find . -type f -print0 | sort -z | xargs -0 md5sum); }
+
+cat > short.yaml <<YAML
+name: cli_short
+world: {generator: empty}
+mission: {mode: reference, num_uavs: 1, time_limit_s: 0.2, reference: {type: hover}}
+outputs: {topdown: false}
+YAML
+
+# 1. --out at a folder of user files: refused, exit 1, every file kept.
+mkdir -p v/sub
+echo thesis > v/notes.txt
+echo data > v/sub/data.csv
+echo text > file.txt
+mkdir -p deep/er
+before="$(snapshot)"
+[[ $(status "$canopy" run short.yaml --out v) == 1 ]] || fail "--out v: expected exit 1"
+grep -q "not a run directory" "$log" || fail "--out v: no clear message: $(cat "$log")"
+[[ $(status "$canopy" run short.yaml --out file.txt) == 1 ]] || fail "--out file.txt: expected exit 1"
+[[ $(cd deep/er && status "$canopy" run ../../short.yaml --out ../..) == 1 ]] ||
+  fail "--out at an ancestor of the working directory: expected exit 1"
+[[ $(status "$canopy" run short.yaml --out .) == 1 ]] || fail "--out .: expected exit 1"
+[[ "$(snapshot)" == "$before" ]] || fail "a refused run changed the user's files"
+
+# 2. A previous run is replaced; a run directory holding a user file is not.
+"$canopy" run short.yaml --out r 2>/dev/null
+[[ -f r/metrics.json ]] || fail "no run written to r"
+"$canopy" run short.yaml --out r 2>/dev/null || fail "rerun into a previous run directory failed"
+echo mine > r/analysis.txt
+[[ $(status "$canopy" run short.yaml --out r) == 1 ]] || fail "run over a user file: expected exit 1"
+[[ $(cat r/analysis.txt) == mine ]] || fail "the user's file in r was touched"
+
+# 3. The default output path is built from a sanitised name.
+mkdir -p a/b
+sed 's/^name: .*/name: ..\/..\/escaped/' short.yaml > a/b/escape.yaml
+(cd a/b && "$canopy" run escape.yaml 2>/dev/null)
+[[ -f "a/b/runs/_.._escaped_seed1/metrics.json" ]] || fail "sanitised default path not used"
+[[ -z "$(find "$work" -maxdepth 2 -name '*escaped*' -not -path "$work/a/*")" ]] ||
+  fail "the name escaped runs/"
+
+# 4. canopy report and batch with directory names a shell would interpret.
+for name in "x';touch INJECTED;'" "it's" 'a "b" $(touch INJECTED2)'; do
+  "$canopy" batch short.yaml --trials 1 --out "$name" 2>/dev/null || fail "batch into '$name'"
+  rc=$(status "$canopy" report "$name")
+  [[ $rc == 0 ]] || fail "report of '$name' exited $rc: $(cat "$log")"
+  [[ -s "$name/report.md" ]] || fail "report of '$name' wrote no report.md"
+done
+[[ ! -e INJECTED && ! -e INJECTED2 ]] || fail "a directory name was run as a command"
+echo "cli_safety_test: passed"
