@@ -203,7 +203,7 @@ int RunBatch(const BatchOptions& o) {
   }
   Scenario s = LoadScenario(o.scenario);  // bad input surfaces here, before anything is written
   BuildWorld(s);
-  if (s.world.generator == "file") {
+  if (s.world.generator == WorldGenerator::kFile) {
     fs::path p(s.world.file);
     if (p.is_relative() && !s.source_dir.empty()) p = fs::path(s.source_dir) / p;
     s.world.file = fs::absolute(p).string();

@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Core>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -11,6 +12,8 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "experiments/enum_names.h"
 
 namespace canopy::experiments {
 
@@ -63,6 +66,17 @@ class YamlReader {
   void Field(const char* key, std::vector<Eigen::Vector3d>& value, Range range = kAny);
   /// A string restricted to `choices`.
   void Choice(const char* key, std::string& value, const std::vector<std::string>& choices);
+  /// An enum, written by its name in `names`.
+  template <class E, std::size_t N>
+  void Enum(const char* key, E& value, const std::array<EnumName<E>, N>& names) {
+    std::vector<std::string> choices;
+    for (const EnumName<E>& n : names) choices.emplace_back(n.name);
+    std::string name = NameOf(value, names);
+    Choice(key, name, choices);
+    for (const EnumName<E>& n : names) {
+      if (name == n.name) value = n.value;
+    }
+  }
 
   /// Nested map: calls VisitFields(reader, config) on the sub-node when present.
   template <class T>
@@ -123,6 +137,10 @@ class YamlWriter {
   void Field(const char* key, const std::vector<Eigen::Vector3d>& value, Range = kAny);
   void Choice(const char* key, const std::string& value, const std::vector<std::string>&) {
     Field(key, value);
+  }
+  template <class E, std::size_t N>
+  void Enum(const char* key, const E& value, const std::array<EnumName<E>, N>& names) {
+    Field(key, std::string(NameOf(value, names)));
   }
   template <class T>
   void Section(const char* key, T& config) {

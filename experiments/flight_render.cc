@@ -15,6 +15,7 @@ namespace canopy::experiments {
 namespace {
 
 constexpr double kPlannedHorizon = 4.0;  // s of reference path drawn ahead of a UAV
+constexpr double kTopViewHalfWidth = 12.0;  // m of the world around the formation, top view
 
 double VerticalFov(const Scenario& s) { return CameraFrustumOf(s.camera).VerticalFov(); }
 
@@ -103,7 +104,7 @@ render::SceneFrame SceneFromLog(const LoggedFlight& flight, size_t k, const Scen
     pose.colour_index = s.agent;
     pose.crashed = s.crashed;
     frame.uavs.push_back(pose);
-    if (!s.crashed && scenario.mission.mode == "formation") {
+    if (!s.crashed && scenario.mission.mode == MissionMode::kFormation) {
       frame.fovs.push_back(render::MakeFovTriangle(s.agent, s.p_W, HeadingOf(s.q_WB), fov,
                                                    scenario.camera.max_range, vfov));
     }
@@ -146,7 +147,7 @@ render::SceneFrame SceneFromSimulation(const Simulation& sim) {
     pose.colour_index = i;
     pose.crashed = s.crashed;
     frame.uavs.push_back(pose);
-    if (!s.crashed && scenario.mission.mode == "formation") {
+    if (!s.crashed && scenario.mission.mode == MissionMode::kFormation) {
       frame.fovs.push_back(
           render::MakeFovTriangle(i, s.state.p_W, s.yaw, fov, scenario.camera.max_range, vfov));
     }
@@ -158,7 +159,7 @@ render::SceneFrame SceneFromSimulation(const Simulation& sim) {
   }
   frame.hud.sim_time = frame.t;
   frame.hud.speed = (mean_v / static_cast<double>(sim.num_uavs())).norm();
-  if (scenario.mission.mode == "formation") frame.hud.overlap_rate = sim.CurrentFovOverlapRate();
+  if (scenario.mission.mode == MissionMode::kFormation) frame.hud.overlap_rate = sim.CurrentFovOverlapRate();
   frame.hud.state = any_crash ? "crash" : (all_arrived ? "arrived" : "flying");
   return frame;
 }
@@ -174,7 +175,7 @@ render::Image TopDownFromLog(const world_gen::WorldDescription& world, const Log
   // FOV triangles and formation markers at five instants spread over the flight.
   const double fov = DegToRad(scenario.camera.fov_deg);
   const size_t n = flight.times.size();
-  for (int q = 1; q <= 5 && scenario.mission.mode == "formation"; ++q) {
+  for (int q = 1; q <= 5 && scenario.mission.mode == MissionMode::kFormation; ++q) {
     const size_t k = std::min(n - 1, static_cast<size_t>(q * (n - 1) / 6.0));
     for (const LoggedSample& s : flight.samples[k]) {
       if (s.crashed) continue;
@@ -188,26 +189,26 @@ render::Image TopDownFromLog(const world_gen::WorldDescription& world, const Log
   return render::DrawTopDownFigure(world, data, render::TopDownFigureOptions{});
 }
 
-render::FlightVideoOptions VideoOptions(const Scenario& scenario, const std::string& view) {
+render::FlightVideoOptions VideoOptions(const Scenario& scenario, VideoView view) {
   render::FlightVideoOptions options;
   options.render.width = scenario.outputs.video_width;
   options.render.height = scenario.outputs.video_height;
   options.video.fps = scenario.outputs.video_fps;
-  if (view == "side_by_side") {
-    render::ViewSpec top;
-    top.kind = render::ViewKind::kTopDown;
-    top.top_half_width = 12.0;
-    options.views = {render::ViewSpec{}, top};
-  } else {
-    render::ViewSpec v;
-    v.kind = render::ParseViewKind(view);
-    if (v.kind == render::ViewKind::kTopDown) v.top_half_width = 12.0;
-    options.views = {v};
+  render::ViewSpec top;
+  top.kind = render::ViewKind::kTopDown;
+  top.top_half_width = kTopViewHalfWidth;
+  render::ViewSpec fixed;
+  fixed.kind = render::ViewKind::kFixed;
+  switch (view) {
+    case VideoView::kChase: options.views = {render::ViewSpec{}}; break;
+    case VideoView::kTop: options.views = {top}; break;
+    case VideoView::kFixed: options.views = {fixed}; break;
+    case VideoView::kSideBySide: options.views = {render::ViewSpec{}, top}; break;
   }
   return options;
 }
 
-std::string RenderRunDirectory(const std::filesystem::path& run_dir, const std::string& view,
+std::string RenderRunDirectory(const std::filesystem::path& run_dir, VideoView view,
                                const std::filesystem::path& out, double png_time) {
   const Scenario scenario =
       ParseScenario(Slurp(run_dir / "scenario.yaml"), (run_dir / "scenario.yaml").string());

@@ -50,12 +50,12 @@ render::Image TopDownFromLog(const world_gen::WorldDescription& world, const Log
                              const Eigen::Vector3d& goal_W);
 
 /// Video options of a scenario's outputs section (size, fps, view).
-render::FlightVideoOptions VideoOptions(const Scenario& scenario, const std::string& view);
+render::FlightVideoOptions VideoOptions(const Scenario& scenario, VideoView view);
 
 /// `canopy render`: renders a run directory's logs into a video, or a PNG when `out` ends in
 /// .png (the frame at `png_time` s, or mid-flight when negative). Returns an empty string on
 /// success, else what went wrong.
-std::string RenderRunDirectory(const std::filesystem::path& run_dir, const std::string& view,
+std::string RenderRunDirectory(const std::filesystem::path& run_dir, VideoView view,
                                const std::filesystem::path& out, double png_time = -1.0);
 
 }  // namespace canopy::experiments

@@ -77,12 +77,16 @@ int CmdRender(const std::string& run_dir, const std::string& view, std::string o
     std::cerr << "canopy render: " << run_dir << ": not a run directory\n";
     return kExitBadInput;
   }
-  if (view != "chase" && view != "top" && view != "fixed" && view != "side_by_side") {
+  std::optional<canopy::experiments::VideoView> kind;
+  for (const auto& n : canopy::experiments::kVideoViewNames) {
+    if (view == n.name) kind = n.value;
+  }
+  if (!kind) {
     std::cerr << "canopy render: --view: '" << view << "' is not one of chase, top, fixed, side_by_side\n";
     return kExitBadInput;
   }
   if (out.empty()) out = (std::filesystem::path(run_dir) / ("render_" + view + ".mp4")).string();
-  const std::string error = canopy::experiments::RenderRunDirectory(run_dir, view, out, png_time);
+  const std::string error = canopy::experiments::RenderRunDirectory(run_dir, *kind, out, png_time);
   if (!error.empty()) {
     std::cerr << "canopy render: " << error << "\n";
     return kExitFailed;

@@ -28,14 +28,16 @@ ReferenceTrajectory::ReferenceTrajectory(const ReferenceSpec& spec, const Eigen:
                                          double start_yaw)
     : spec_(spec), start_W_(start_W), start_yaw_(start_yaw) {
   spec_.Validate();
-  if (spec_.type == "circle") {
+  if (spec_.type == ReferenceType::kCircle) {
     omega_ = spec_.peak_speed / spec_.radius;
-  } else if (spec_.type == "figure_eight") {
+  } else if (spec_.type == ReferenceType::kFigureEight) {
     // p = A (sin w tau, sin(2 w tau) / 2): the speed A w sqrt(cos^2 + cos^2 2) peaks at A w sqrt 2.
     omega_ = spec_.peak_speed / (spec_.radius * std::numbers::sqrt2);
   }
   // Reach full speed in about two seconds, gently for the airframe.
-  ramp_time_ = (spec_.type == "circle" || spec_.type == "figure_eight") ? 2.0 : 0.0;
+  ramp_time_ = (spec_.type == ReferenceType::kCircle || spec_.type == ReferenceType::kFigureEight)
+                   ? 2.0
+                   : 0.0;
 }
 
 vehicles::FlatOutput ReferenceTrajectory::Evaluate(double t) const {
@@ -46,8 +48,8 @@ vehicles::FlatOutput ReferenceTrajectory::Evaluate(double t) const {
   out.j_W.setZero();
   out.yaw = start_yaw_ + spec_.yaw_rate * t;
   out.yaw_rate = spec_.yaw_rate;
-  if (spec_.type == "hover") return out;
-  if (spec_.type == "step") {
+  if (spec_.type == ReferenceType::kHover) return out;
+  if (spec_.type == ReferenceType::kStep) {
     if (t >= spec_.step_time) out.p_W.x() += spec_.step_size;
     return out;
   }
@@ -58,7 +60,7 @@ vehicles::FlatOutput ReferenceTrajectory::Evaluate(double t) const {
   const double a = spec_.radius;
   const double om = omega_;
   const double th = om * tau;
-  if (spec_.type == "circle") {
+  if (spec_.type == ReferenceType::kCircle) {
     f = Eigen::Vector3d(a * (std::cos(th) - 1.0), a * std::sin(th), 0.0);
     f1 = Eigen::Vector3d(-a * om * std::sin(th), a * om * std::cos(th), 0.0);
     f2 = Eigen::Vector3d(-a * om * om * std::cos(th), -a * om * om * std::sin(th), 0.0);

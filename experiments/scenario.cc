@@ -70,7 +70,7 @@ void VisitFields(V& v, world_gen::EmptyParams& p) {
 
 template <class V>
 void VisitFields(V& v, WorldSpec& w) {
-  v.Choice("generator", w.generator, {"forest", "sharp_corner", "narrow_corridor", "empty", "file"});
+  v.Enum("generator", w.generator, kWorldGeneratorNames);
   v.Field("file", w.file);
   v.Section("forest", w.forest);
   v.Section("sharp_corner", w.sharp_corner);
@@ -95,11 +95,11 @@ void VisitFields(V& v, vehicles::QuadrotorParams& p) {
 
 template <class V>
 void VisitFields(V& v, VehicleSpec& s) {
-  v.Choice("preset", s.preset, {"default_980g", "crazyflie2x"});
+  v.Enum("preset", s.preset, kVehiclePresetNames);
   if constexpr (V::kReading) {
     if (v.Has("preset")) {
-      s.params = s.preset == "crazyflie2x" ? vehicles::QuadrotorParams::Crazyflie2x()
-                                           : vehicles::QuadrotorParams::Default980g();
+      s.params = s.preset == VehiclePreset::kCrazyflie2x ? vehicles::QuadrotorParams::Crazyflie2x()
+                                                         : vehicles::QuadrotorParams::Default980g();
     }
   }
   v.Section("overrides", s.params);
@@ -107,7 +107,7 @@ void VisitFields(V& v, VehicleSpec& s) {
 
 template <class V>
 void VisitFields(V& v, ReferenceSpec& r) {
-  v.Choice("type", r.type, {"hover", "step", "circle", "figure_eight"});
+  v.Enum("type", r.type, kReferenceTypeNames);
   v.Field("step_size", r.step_size);
   v.Field("step_time", r.step_time, kNonNegative);
   v.Field("radius", r.radius, kPositive);
@@ -117,14 +117,14 @@ void VisitFields(V& v, ReferenceSpec& r) {
 
 template <class V>
 void VisitFields(V& v, FormationSpec& f) {
-  v.Choice("shape", f.shape, {"diamond", "line", "rectangle", "triangle", "points"});
+  v.Enum("shape", f.shape, kFormationShapeNames);
   v.Field("points", f.points);
   v.Field("scale", f.scale, kPositive);
 }
 
 template <class V>
 void VisitFields(V& v, MissionSpec& m) {
-  v.Choice("mode", m.mode, {"formation", "reference"});
+  v.Enum("mode", m.mode, kMissionModeNames);
   v.Field("num_uavs", m.num_uavs, Range{1, 64});
   v.Field("spacing", m.spacing, kPositive);
   v.Section("reference", m.reference);
@@ -167,20 +167,25 @@ void VisitFields(V& v, OutputsSpec& o) {
   v.Field("video_fps", o.video_fps, Range{1, 240});
   v.Field("video_width", o.video_width, Range{64, 3840});
   v.Field("video_height", o.video_height, Range{64, 2160});
-  v.Choice("view", o.view, {"chase", "top", "side_by_side"});
+  v.Enum("view", o.view, kVideoViewNames);
   v.Field("topdown", o.topdown);
   v.Field("dump_map", o.dump_map);
 }
 
-// Enum <-> name helpers for the onboard switches.
-const char* ShareName(planner::mapping::ShareMode m) {
-  switch (m) {
-    case planner::mapping::ShareMode::kGmm: return "gmm";
-    case planner::mapping::ShareMode::kRawCloud: return "raw";
-    case planner::mapping::ShareMode::kNone: return "none";
-  }
-  return "gmm";
-}
+// Names of the onboard switches.
+inline constexpr std::array<EnumName<planner::mapping::ShareMode>, 3> kShareModeNames = {{
+    {"gmm", planner::mapping::ShareMode::kGmm},
+    {"raw", planner::mapping::ShareMode::kRawCloud},
+    {"none", planner::mapping::ShareMode::kNone},
+}};
+inline constexpr std::array<EnumName<planner::ConsensusMode>, 2> kConsensusModeNames = {{
+    {"stgo", planner::ConsensusMode::kStgo},
+    {"own", planner::ConsensusMode::kOwnResult},
+}};
+inline constexpr std::array<EnumName<planner::YawPolicy>, 2> kYawPolicyNames = {{
+    {"dpso", planner::YawPolicy::kDpso},
+    {"velocity", planner::YawPolicy::kVelocity},
+}};
 
 template <class V>
 void VisitFields(V& v, planner::mapping::EmParams& p) {
@@ -249,13 +254,7 @@ void VisitFields(V& v, planner::active_sensing::YawCostWeights& w) {
 // "mapping": sharing switches and the map parameters.
 template <class V>
 void VisitMapping(V& v, MappingSpec& spec, planner::mapping::MapBuilderParams& p) {
-  std::string share = ShareName(p.share_mode);
-  v.Choice("share", share, {"gmm", "raw", "none"});
-  if constexpr (V::kReading) {
-    p.share_mode = share == "raw"    ? planner::mapping::ShareMode::kRawCloud
-                   : share == "none" ? planner::mapping::ShareMode::kNone
-                                     : planner::mapping::ShareMode::kGmm;
-  }
+  v.Enum("share", p.share_mode, kShareModeNames);
   v.Field("share_rate_hz", spec.share_rate_hz, Range{0.01, 1000});
   v.Field("voxel_size", p.voxel_size, Range{0.005, 2.0});
   v.Field("own_frames_raw", p.own_frames_raw);
@@ -296,7 +295,7 @@ void VisitFields(V& v, PlannerSection& s) {
   v.Field("first_tick_s", sp.first_tick_s, kNonNegative);
   v.Field("state_wait_s", sp.state_wait_s, kNonNegative);
   v.Field("consensus_wait_s", sp.consensus_wait_s, kPositive);
-  v.Choice("consensus", sp.consensus, {"stgo", "own"});
+  v.Enum("consensus", a.consensus, kConsensusModeNames);
   v.Field("lead_time", a.lead_time, kPositive);
   v.Field("goal_reached_distance", a.goal_reached_distance, kPositive);
   v.Field("brake_clearance", a.brake_clearance, kNonNegative);
@@ -329,11 +328,7 @@ struct ActiveSensingSection {
 template <class V>
 void VisitFields(V& v, ActiveSensingSection& s) {
   planner::AutopilotParams& a = *s.autopilot;
-  std::string policy = a.yaw_policy == planner::YawPolicy::kDpso ? "dpso" : "velocity";
-  v.Choice("policy", policy, {"dpso", "velocity"});
-  if constexpr (V::kReading) {
-    a.yaw_policy = policy == "dpso" ? planner::YawPolicy::kDpso : planner::YawPolicy::kVelocity;
-  }
+  v.Enum("policy", a.yaw_policy, kYawPolicyNames);
   planner::active_sensing::DpsoParams& d = a.yaw.dpso;
   v.Field("particles", d.num_particles, Range{1, 10000});
   v.Field("iterations", d.num_iterations, Range{1, 10000});
@@ -431,7 +426,7 @@ planner::AutopilotParams DefaultAutopilotParams() {
 }
 
 void ReferenceSpec::Validate() const {
-  if (type == "circle" || type == "figure_eight") {
+  if (type == ReferenceType::kCircle || type == ReferenceType::kFigureEight) {
     if (!(radius > 0.0)) throw std::invalid_argument("radius: must be > 0");
   }
 }
@@ -447,10 +442,10 @@ void RatesSpec::Validate() const {
 namespace {
 
 void CheckScenario(const Scenario& s, const YamlReader& root) {
-  if (s.world.generator == "file" && s.world.file.empty()) {
+  if (s.world.generator == WorldGenerator::kFile && s.world.file.empty()) {
     root.Fail(YAML::Node(), "world.file", "required when world.generator is 'file'");
   }
-  if (s.formation.shape == "points" && s.formation.points.size() < 2) {
+  if (s.formation.shape == FormationShape::kPoints && s.formation.points.size() < 2) {
     root.Fail(YAML::Node(), "formation.points", "shape 'points' needs at least 2 points");
   }
 }
@@ -507,22 +502,29 @@ std::string ScenarioToYaml(const Scenario& scenario) {
 world_gen::GeneratedWorld BuildWorld(const Scenario& s) {
   world_gen::GeneratedWorld g;
   const std::uint64_t seed = s.seed;
-  if (s.world.generator == "forest") {
-    g = world_gen::GenerateForest(s.world.forest, seed);
-  } else if (s.world.generator == "sharp_corner") {
-    g = world_gen::GenerateSharpCorner(s.world.sharp_corner, seed);
-  } else if (s.world.generator == "narrow_corridor") {
-    g = world_gen::GenerateNarrowCorridor(s.world.narrow_corridor, seed);
-  } else if (s.world.generator == "empty") {
-    g = world_gen::GenerateEmpty(s.world.empty);
-  } else {
-    std::filesystem::path p(s.world.file);
-    if (p.is_relative() && !s.source_dir.empty()) p = std::filesystem::path(s.source_dir) / p;
-    g.world = world_gen::LoadWorld(p.string());
-    g.start_W = Eigen::Vector3d::Zero();
-    g.goal_W = Eigen::Vector3d::Zero();
-    if (!s.start_W || !s.goal_W) {
-      throw ScenarioError(s.source_file, 0, "start/goal", "required with world.generator 'file'");
+  switch (s.world.generator) {
+    case WorldGenerator::kForest:
+      g = world_gen::GenerateForest(s.world.forest, seed);
+      break;
+    case WorldGenerator::kSharpCorner:
+      g = world_gen::GenerateSharpCorner(s.world.sharp_corner, seed);
+      break;
+    case WorldGenerator::kNarrowCorridor:
+      g = world_gen::GenerateNarrowCorridor(s.world.narrow_corridor, seed);
+      break;
+    case WorldGenerator::kEmpty:
+      g = world_gen::GenerateEmpty(s.world.empty);
+      break;
+    case WorldGenerator::kFile: {
+      std::filesystem::path p(s.world.file);
+      if (p.is_relative() && !s.source_dir.empty()) p = std::filesystem::path(s.source_dir) / p;
+      g.world = world_gen::LoadWorld(p.string());
+      g.start_W = Eigen::Vector3d::Zero();
+      g.goal_W = Eigen::Vector3d::Zero();
+      if (!s.start_W || !s.goal_W) {
+        throw ScenarioError(s.source_file, 0, "start/goal", "required with world.generator 'file'");
+      }
+      break;
     }
   }
   if (s.start_W) g.start_W = *s.start_W;

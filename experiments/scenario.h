@@ -1,11 +1,13 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "experiments/enum_names.h"
 #include "planner/autopilot.h"
 #include "vehicles/depth_camera.h"
 #include "vehicles/network.h"
@@ -14,26 +16,52 @@
 
 namespace canopy::experiments {
 
+/// The world generator of a scenario.
+enum class WorldGenerator { kForest, kSharpCorner, kNarrowCorridor, kEmpty, kFile };
+inline constexpr std::array<EnumName<WorldGenerator>, 5> kWorldGeneratorNames = {{
+    {"forest", WorldGenerator::kForest},
+    {"sharp_corner", WorldGenerator::kSharpCorner},
+    {"narrow_corridor", WorldGenerator::kNarrowCorridor},
+    {"empty", WorldGenerator::kEmpty},
+    {"file", WorldGenerator::kFile},
+}};
+
 /// Which world a scenario flies in.
 struct WorldSpec {
-  std::string generator = "forest";  ///< forest | sharp_corner | narrow_corridor | empty | file.
-  std::string file;                  ///< World JSON, for generator "file" (relative to the scenario).
+  WorldGenerator generator = WorldGenerator::kForest;  ///< See kWorldGeneratorNames.
+  std::string file;  ///< World JSON, for generator "file" (relative to the scenario).
   world_gen::ForestParams forest;
   world_gen::SharpCornerParams sharp_corner;
   world_gen::NarrowCorridorParams narrow_corridor;
   world_gen::EmptyParams empty;
 };
 
+/// Airframe presets.
+enum class VehiclePreset { kDefault980g, kCrazyflie2x };
+inline constexpr std::array<EnumName<VehiclePreset>, 2> kVehiclePresetNames = {{
+    {"default_980g", VehiclePreset::kDefault980g},
+    {"crazyflie2x", VehiclePreset::kCrazyflie2x},
+}};
+
 /// Airframe: a preset, then any field overridden.
 struct VehicleSpec {
-  std::string preset = "default_980g";  ///< default_980g | crazyflie2x.
+  VehiclePreset preset = VehiclePreset::kDefault980g;  ///< See kVehiclePresetNames.
   vehicles::QuadrotorParams params = vehicles::QuadrotorParams::Default980g();
 };
+
+/// Shapes of the reference missions.
+enum class ReferenceType { kHover, kStep, kCircle, kFigureEight };
+inline constexpr std::array<EnumName<ReferenceType>, 4> kReferenceTypeNames = {{
+    {"hover", ReferenceType::kHover},
+    {"step", ReferenceType::kStep},
+    {"circle", ReferenceType::kCircle},
+    {"figure_eight", ReferenceType::kFigureEight},
+}};
 
 /// Reference trajectory for "reference" missions (no planner): every UAV flies the same shape
 /// offset by its start position.
 struct ReferenceSpec {
-  std::string type = "hover";  ///< hover | step | circle | figure_eight.
+  ReferenceType type = ReferenceType::kHover;  ///< See kReferenceTypeNames.
   double step_size = 1.0;      ///< Position step along W x, m (step).
   double step_time = 1.0;      ///< Time of the step, s (step).
   double radius = 2.0;         ///< Circle radius or figure-eight half-width, m, > 0.
@@ -42,16 +70,33 @@ struct ReferenceSpec {
   void Validate() const;
 };
 
+/// Built-in formation shapes, or explicit points.
+enum class FormationShape { kDiamond, kLine, kRectangle, kTriangle, kPoints };
+inline constexpr std::array<EnumName<FormationShape>, 5> kFormationShapeNames = {{
+    {"diamond", FormationShape::kDiamond},
+    {"line", FormationShape::kLine},
+    {"rectangle", FormationShape::kRectangle},
+    {"triangle", FormationShape::kTriangle},
+    {"points", FormationShape::kPoints},
+}};
+
 /// Reference formation.
 struct FormationSpec {
-  std::string shape = "diamond";        ///< diamond | line | rectangle | triangle | points.
+  FormationShape shape = FormationShape::kDiamond;  ///< See kFormationShapeNames.
   std::vector<Eigen::Vector3d> points;  ///< Reference positions for shape "points", m.
   double scale = 1.0;                   ///< Multiplies the reference formation, > 0.
 };
 
+/// What the UAVs do: fly the paper's system to a goal, or track analytic references.
+enum class MissionMode { kFormation, kReference };
+inline constexpr std::array<EnumName<MissionMode>, 2> kMissionModeNames = {{
+    {"formation", MissionMode::kFormation},
+    {"reference", MissionMode::kReference},
+}};
+
 /// What the UAVs do.
 struct MissionSpec {
-  std::string mode = "formation";  ///< formation | reference.
+  MissionMode mode = MissionMode::kFormation;  ///< See kMissionModeNames.
   int num_uavs = 4;                ///< UAVs of a reference mission (formation: from the shape).
   double spacing = 2.0;            ///< Start spacing of a reference mission along y, m.
   ReferenceSpec reference;
@@ -68,13 +113,22 @@ struct RatesSpec {
   void Validate() const;
 };
 
+/// Camera layout of a video.
+enum class VideoView { kChase, kTop, kFixed, kSideBySide };
+inline constexpr std::array<EnumName<VideoView>, 4> kVideoViewNames = {{
+    {"chase", VideoView::kChase},
+    {"top", VideoView::kTop},
+    {"fixed", VideoView::kFixed},
+    {"side_by_side", VideoView::kSideBySide},
+}};
+
 /// What a run writes besides metrics and logs.
 struct OutputsSpec {
   bool video = false;          ///< Render video.mp4 live (needs EGL).
   double video_fps = 30.0;     ///< Frames per sim second.
   int video_width = 960;       ///< px.
   int video_height = 540;      ///< px.
-  std::string view = "chase";  ///< chase | top | side_by_side.
+  VideoView view = VideoView::kChase;  ///< See kVideoViewNames (fixed is for canopy render).
   bool topdown = true;         ///< topdown.png figure at the end.
   bool dump_map = false;       ///< Map dump (occupancy points + ESDF slice PNG) at the end.
 };
@@ -83,7 +137,7 @@ struct OutputsSpec {
 /// wall time) and a map window that holds the formation's horizon.
 planner::AutopilotParams DefaultAutopilotParams();
 
-/// Formation planning schedule and switches (the parameters of the solve live in
+/// Formation planning schedule (the parameters of the solve and the consensus mode live in
 /// AutopilotParams).
 struct PlanningSpec {
   double rate_hz = 1.0;             ///< Synchronous planning ticks per second, Hz, > 0 (1 Hz: a
@@ -92,7 +146,6 @@ struct PlanningSpec {
   double state_wait_s = 0.02;       ///< After a tick: start states exchanged, then solve, s.
   double consensus_wait_s = 0.06;   ///< After a tick: the candidates' deadline (adopt), s;
                                     ///< > state_wait_s and < lead_time.
-  std::string consensus = "stgo";   ///< stgo (adopt the lowest cost) | own ("GMM only").
   void Validate() const;
 };
 

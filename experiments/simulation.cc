@@ -41,8 +41,9 @@ vehicles::FlatOutput ToFlat(const planner::TrackingReference& r) {
 
 planner::formation::Formation MakeFormation(const FormationSpec& spec) {
   planner::formation::Formation f =
-      spec.shape == "points" ? planner::formation::FromPoints("points", spec.points)
-                             : planner::formation::FormationByName(spec.shape);
+      spec.shape == FormationShape::kPoints
+          ? planner::formation::FromPoints("points", spec.points)
+          : planner::formation::FormationByName(NameOf(spec.shape, kFormationShapeNames));
   for (Eigen::Vector3d& p : f.points_ref) p *= spec.scale;
   f.Validate();
   return f;
@@ -73,7 +74,7 @@ struct Simulation::Uav {
 std::vector<Eigen::Vector3d> StartPositions(const Scenario& s, const Eigen::Vector3d& start_W,
                                             const Eigen::Vector3d& goal_W) {
   std::vector<Eigen::Vector3d> out;
-  if (s.mission.mode == "reference") {
+  if (s.mission.mode == MissionMode::kReference) {
     const int n = s.mission.num_uavs;
     for (int i = 0; i < n; ++i) {
       const double offset = (i - 0.5 * (n - 1)) * s.mission.spacing;
@@ -119,7 +120,6 @@ Simulation::Simulation(const Scenario& scenario) : scenario_(scenario) {
   autopilot_params.camera = CameraFrustumOf(scenario_.camera);
   autopilot_params.area_min = world_.world.bounds_min;
   autopilot_params.area_max = world_.world.bounds_max;
-  if (scenario_.planning.consensus == "own") autopilot_params.consensus = planner::ConsensusMode::kOwnResult;
   if (formation_mode() && autopilot_params.yaw_policy == planner::YawPolicy::kDpso) {
     frustum_table_ = std::make_unique<planner::active_sensing::FrustumCellTable>(
         autopilot_params.camera, autopilot_params.map.grid.resolution);

@@ -84,7 +84,7 @@ class Simulation {
   void DeliverMessages();
   void PlanningStep();
   void PlanYaws(std::uint32_t tick);
-  bool formation_mode() const { return scenario_.mission.mode == "formation"; }
+  bool formation_mode() const { return scenario_.mission.mode == MissionMode::kFormation; }
   /// UAV positions for the network's range limit (empty when the range is unlimited).
   std::vector<Eigen::Vector3d> RangePositions() const;
 

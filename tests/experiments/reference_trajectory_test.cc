@@ -5,7 +5,7 @@
 namespace canopy::experiments {
 namespace {
 
-class ReferenceDerivativeTest : public ::testing::TestWithParam<std::string> {};
+class ReferenceDerivativeTest : public ::testing::TestWithParam<ReferenceType> {};
 
 // Velocity, acceleration and jerk are the derivatives of position (central differences),
 // including inside the start-up warp.
@@ -29,10 +29,10 @@ TEST_P(ReferenceDerivativeTest, DerivativesMatchFiniteDifferences) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Shapes, ReferenceDerivativeTest,
-                         ::testing::Values("circle", "figure_eight"));
+                         ::testing::Values(ReferenceType::kCircle, ReferenceType::kFigureEight));
 
 TEST(ReferenceTrajectoryTest, PeakSpeedIsReached) {
-  for (const std::string type : {"circle", "figure_eight"}) {
+  for (const ReferenceType type : {ReferenceType::kCircle, ReferenceType::kFigureEight}) {
     ReferenceSpec spec;
     spec.type = type;
     spec.radius = 2.5;
@@ -40,13 +40,13 @@ TEST(ReferenceTrajectoryTest, PeakSpeedIsReached) {
     const ReferenceTrajectory ref(spec, Eigen::Vector3d::Zero(), 0.0);
     double vmax = 0.0;
     for (double t = 0.0; t < 20.0; t += 0.001) vmax = std::max(vmax, ref.Evaluate(t).v_W.norm());
-    EXPECT_NEAR(vmax, 2.0, 1e-3) << type;
+    EXPECT_NEAR(vmax, 2.0, 1e-3) << NameOf(type, kReferenceTypeNames);
   }
 }
 
 TEST(ReferenceTrajectoryTest, StepAndYawRamp) {
   ReferenceSpec spec;
-  spec.type = "step";
+  spec.type = ReferenceType::kStep;
   spec.step_size = 1.0;
   spec.step_time = 1.0;
   spec.yaw_rate = 0.5;
