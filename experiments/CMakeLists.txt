@@ -5,6 +5,13 @@ canopy_add_library(experiments
     builtin_scenarios.cc
     reference_trajectory.cc
     metrics.cc
+    event_log.cc
+    flight_recorder.cc
+    crash_monitor.cc
+    swarm_comms.cc
+    reference_mission.cc
+    formation_mission.cc
+    trial_builder.cc
     simulation.cc
     run_directory.cc
     process.cc

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "planner/formation/formation_distortion.h"
+
 namespace canopy::experiments {
 namespace {
 
@@ -43,6 +45,83 @@ std::optional<double> TimingStats::Median() const {
 std::optional<double> TimingStats::Max() const {
   if (samples_ms.empty()) return std::nullopt;
   return *std::max_element(samples_ms.begin(), samples_ms.end());
+}
+
+Metrics ComputeMetrics(const TrialRecord& r) {
+  Metrics m;
+  m.scenario = r.scenario;
+  m.seed = r.seed;
+  m.collisions = r.collisions;
+  m.crashed_agents = r.crashed_agents;
+  m.sim_time_s = r.sim_time_s;
+  m.wall_time_s = r.wall_time_s;
+  const size_t n = r.arrival_time_s.size();
+  std::vector<double> path(n, 0.0);
+  std::vector<Eigen::Vector3d> last(n, Eigen::Vector3d::Zero());
+  double sq_tracking = 0.0;
+  std::int64_t tracking_samples = 0;
+  double min_clearance = 1e300;
+  planner::formation::FormationDistortionStats e_dist;
+  double overlap_sum = 0.0;
+  std::int64_t overlap_samples = 0;
+  bool first = true;
+  for (const RecordStep& step : *r.steps) {
+    if (r.has_goal) {
+      e_dist.Add(step.e_dist);
+      overlap_sum += step.fov_overlap;
+      overlap_samples += 1;
+    }
+    for (const UavSample& s : step.uavs) {
+      const size_t a = static_cast<size_t>(s.agent);
+      if (first) last[a] = s.state.p_W;  // the path starts at the first record
+      if (s.crashed) continue;
+      path[a] += (s.state.p_W - last[a]).norm();
+      last[a] = s.state.p_W;
+      sq_tracking += (s.state.p_W - s.reference.p_W).squaredNorm();
+      tracking_samples += 1;
+      min_clearance = std::min(min_clearance, world_gen::DistanceToObstacles(*r.world, s.state.p_W) -
+                                                  r.collision_radius);
+    }
+    first = false;
+  }
+  double total_path = 0.0;
+  for (double p : path) total_path += p;
+  m.path_length_m = total_path / static_cast<double>(n);
+  if (tracking_samples > 0) {
+    m.tracking_rms_m = std::sqrt(sq_tracking / static_cast<double>(tracking_samples));
+  }
+  if (min_clearance < 1e299) m.min_clearance_m = min_clearance;
+  const bool no_crash = m.crashed_agents.empty() && m.collisions == 0;
+  const double t = r.sim_time_s;
+  if (r.has_goal) {
+    bool all_arrived = true;
+    double last_arrival = 0.0;
+    for (const std::optional<double>& at : r.arrival_time_s) {
+      all_arrived &= at.has_value();
+      last_arrival = std::max(last_arrival, at.value_or(0.0));
+    }
+    m.reached_goal = all_arrived;
+    m.success = all_arrived && no_crash;
+    m.flight_time_s = all_arrived ? last_arrival : t;
+    m.mean_speed_mps = *m.path_length_m / *m.flight_time_s;
+    if (e_dist.count() > 0) {
+      m.e_dist_mean = e_dist.mean();
+      m.e_dist_max = e_dist.max();
+    }
+    if (overlap_samples > 0) m.fov_overlap_rate_mean = overlap_sum / overlap_samples;
+    if (!no_crash) {
+      m.failure_reason = "crash";
+    } else if (!all_arrived) {
+      m.failure_reason = "time limit before all UAVs reached the goal";
+    }
+  } else {
+    // Reference missions have no goal: success means no crash over the whole time limit.
+    m.flight_time_s = t;
+    m.mean_speed_mps = t > 0.0 ? total_path / static_cast<double>(n) / t : 0.0;
+    m.success = no_crash;
+    if (!no_crash) m.failure_reason = "crash";
+  }
+  return m;
 }
 
 std::string MetricsToJson(const Metrics& m, bool include_wall_time) {

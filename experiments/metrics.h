@@ -1,8 +1,12 @@
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "experiments/flight_recorder.h"
+#include "world_gen/world_description.h"
 
 namespace canopy::experiments {
 
@@ -42,6 +46,25 @@ struct Metrics {
   double wall_time_s = 0.0;
   std::string failure_reason;  ///< Empty on success.
 };
+
+/// What a trial's figures are computed from: its record and how it ended.
+struct TrialRecord {
+  std::string scenario;
+  std::uint64_t seed = 0;
+  bool has_goal = false;                        ///< Formation missions: every UAV must arrive.
+  const std::vector<RecordStep>* steps = nullptr;  ///< The flight record, at the record rate.
+  std::vector<std::optional<double>> arrival_time_s;  ///< Per UAV; empty when it never arrived.
+  int collisions = 0;
+  std::vector<int> crashed_agents;              ///< In the order they crashed.
+  double sim_time_s = 0.0;
+  double wall_time_s = 0.0;
+  const world_gen::WorldDescription* world = nullptr;  ///< For the true clearance.
+  double collision_radius = 0.0;                ///< m.
+};
+
+/// The trial's figures as a pure function of its record (bandwidth and onboard timings come
+/// from the mission, Mission::AddFigures).
+Metrics ComputeMetrics(const TrialRecord& record);
 
 /// metrics.json text. `include_wall_time` false drops wall-clock figures (for bit-identical
 /// comparisons).

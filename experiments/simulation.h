@@ -5,22 +5,21 @@
 #include <string>
 #include <vector>
 
+#include "experiments/crash_monitor.h"
+#include "experiments/event_log.h"
+#include "experiments/flight_recorder.h"
 #include "experiments/metrics.h"
+#include "experiments/mission.h"
 #include "experiments/scenario.h"
+#include "experiments/sim_uav.h"
 #include "physics/world.h"
-#include "planner/active_sensing/perception.h"
 #include "planner/autopilot.h"
 #include "planner/formation/formation.h"
-#include "planner/formation/formation_distortion.h"
-#include "vehicles/depth_camera.h"
-#include "vehicles/network.h"
 #include "vehicles/quadrotor.h"
 #include "vehicles/se3_controller.h"
 #include "world_gen/generators.h"
 
 namespace canopy::experiments {
-
-class ReferenceTrajectory;
 
 /// Plain snapshot of one UAV for recorders and renderers.
 struct UavSnapshot {
@@ -33,12 +32,13 @@ struct UavSnapshot {
   std::vector<Eigen::Vector3d> planned;  ///< Remaining planned path (formation missions), W.
 };
 
-/// One trial: the multi-rate loop wiring physics, vehicles, sensing, network and planning.
-/// Deterministic: a pure function of (scenario, seed). Single-threaded.
+/// One trial: the multi-rate loop over its parts. Deterministic: a pure function of
+/// (scenario, seed). Single-threaded.
 ///
-/// Per physics step (rates.physics_hz): motors and rotor forces, World::Step, contacts -> crashes.
-/// Per control step (rates.control_hz): SE(3) controller on the current reference.
-/// Per record step (rates.record_hz): trajectory.csv rows, clearance, tracking error.
+/// Per physics step (rates.physics_hz): the mission's work (FormationMission: messages, depth
+/// frames, planning ticks), the SE(3) controllers at rates.control_hz, motors and rotor forces,
+/// World::Step, the crash monitor; at rates.record_hz the flight recorder. Metrics are computed
+/// from the record at the end (ComputeMetrics).
 class Simulation {
  public:
   explicit Simulation(const Scenario& scenario);
@@ -62,76 +62,44 @@ class Simulation {
   /// Final figures; complete after Run (or after Finish when stepping by hand).
   const Metrics& metrics() const { return metrics_; }
   void Finish();
-  const std::string& trajectory_csv() const { return trajectory_csv_; }
-  const std::string& events_csv() const { return events_csv_; }
+  const std::string& trajectory_csv() const { return recorder_.csv(); }
+  const std::string& events_csv() const { return log_.csv(); }
+  const EventLog& events() const { return log_; }
+  const FlightRecorder& record() const { return recorder_; }
   /// Executed path of each UAV at the record rate (for figures).
-  const std::vector<std::vector<Eigen::Vector3d>>& trails() const { return trails_; }
+  const std::vector<std::vector<Eigen::Vector3d>>& trails() const { return recorder_.trails(); }
   /// The reference formation (formation missions; empty name otherwise).
-  const planner::formation::Formation& formation() const { return formation_; }
+  const planner::formation::Formation& formation() const;
   /// UAV i's onboard stack (formation missions only; null otherwise).
-  const planner::Autopilot* autopilot(int i) const;
+  const planner::Autopilot* autopilot(int i) const { return mission_->autopilot(i); }
   /// FOV overlap rate of the UAVs' current cameras projected on the ground plane, [0, 1].
   double CurrentFovOverlapRate() const;
 
  private:
-  struct Uav;
   void ControlStep();
-  void DetectCrashes();
   void Record();
-  void LogEvent(const std::string& type, int agent, int other, const std::string& detail);
-  void Crash(int uav, const std::string& reason, int other);
-  void PerceptionStep();
-  void DeliverMessages();
-  void PlanningStep();
-  void PlanYaws(std::uint32_t tick);
-  bool formation_mode() const { return scenario_.mission.mode == MissionMode::kFormation; }
-  /// UAV positions for the network's range limit (empty when the range is unlimited).
-  std::vector<Eigen::Vector3d> RangePositions() const;
 
   Scenario scenario_;
+  double wall_start_ = 0.0;
   world_gen::GeneratedWorld world_;
   std::unique_ptr<physics::World> physics_;
   std::shared_ptr<const vehicles::QuadrotorModel> model_;
   vehicles::Se3ControllerParams controller_;
-  std::vector<std::unique_ptr<Uav>> uavs_;
-  std::unique_ptr<vehicles::Network> network_;
-  planner::formation::Formation formation_;
-  std::unique_ptr<vehicles::DepthCamera> camera_;
-  std::unique_ptr<planner::active_sensing::FrustumCellTable> frustum_table_;
-  int camera_every_ = 1;
-  int tick_every_ = 1;
-  std::int64_t first_tick_step_ = 0;
-  int state_offset_ = 0;
-  int adopt_offset_ = 0;
-  std::uint32_t tick_ = 0;
-  std::int64_t dpso_messages_ = 0;
-  double arrived_since_ = -1.0;
-  planner::formation::FormationDistortionStats e_dist_;
-  double overlap_sum_ = 0.0;
-  std::int64_t overlap_samples_ = 0;
-  std::int64_t step_ = 0;
+  CrashMonitor crashes_;
+  std::vector<SimUav> uavs_;
+  EventLog log_;
+  std::unique_ptr<Mission> mission_;
+  FlightRecorder recorder_;
   int control_every_ = 1;
   int record_every_ = 1;
   double dt_ = 1e-3;
+  std::int64_t step_ = 0;
+  double arrived_since_ = -1.0;
   bool finished_ = false;
   Metrics metrics_;
-  std::string trajectory_csv_;
-  std::string events_csv_;
-  std::vector<std::vector<Eigen::Vector3d>> trails_;
-  double sq_tracking_error_ = 0.0;
-  std::int64_t tracking_samples_ = 0;
-  double min_clearance_ = 1e300;
-  double wall_start_ = 0.0;
-  double last_crash_time_ = 0.0;
 };
 
 /// Heading of a body's x axis in the W xy plane, rad.
 double HeadingOf(const Eigen::Quaterniond& q_WB);
-
-/// Start positions of the UAVs of a scenario (formation slots around the start, or a line for
-/// reference missions), W.
-std::vector<Eigen::Vector3d> StartPositions(const Scenario& scenario,
-                                            const Eigen::Vector3d& start_W,
-                                            const Eigen::Vector3d& goal_W);
 
 }  // namespace canopy::experiments

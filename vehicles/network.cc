@@ -5,6 +5,7 @@
 #include <string>
 
 #include "common/check.h"
+#include "common/rng_streams.h"
 
 namespace canopy::vehicles {
 
@@ -32,7 +33,7 @@ void NetworkParams::Validate() const {
 }
 
 Network::Network(int num_nodes, const NetworkParams& params, std::uint64_t seed)
-    : num_nodes_(num_nodes), params_(params), rng_(Rng::ForStream(seed, 0x4e6574ULL)) {
+    : num_nodes_(num_nodes), params_(params), rng_(Rng::ForStream(seed, rng_streams::kNetwork)) {
   CANOPY_REQUIRE(num_nodes >= 1, "num_nodes = " << num_nodes << " must be >= 1");
   params_.Validate();
   stats_.resize(static_cast<size_t>(num_nodes));

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "common/random.h"
+#include "common/rng_streams.h"
 
 namespace canopy::world_gen {
 namespace {
@@ -139,7 +140,7 @@ void EmptyParams::Validate() const {
 
 GeneratedWorld GenerateForest(const ForestParams& params, std::uint64_t seed) {
   params.Validate();
-  Rng rng = Rng::ForStream(seed, 0x466f72657374ULL);  // "Forest"
+  Rng rng = Rng::ForStream(seed, rng_streams::kForest);
   const Eigen::Vector2d extent = params.area_max - params.area_min;
   const int target = params.density > 0.0
                          ? static_cast<int>(std::lround(params.density * extent.prod()))
@@ -195,7 +196,7 @@ GeneratedWorld GenerateForest(const ForestParams& params, std::uint64_t seed) {
 
 GeneratedWorld GenerateSharpCorner(const SharpCornerParams& p, std::uint64_t seed) {
   p.Validate();
-  Rng rng = Rng::ForStream(seed, 0x436f726e6572ULL);  // "Corner"
+  Rng rng = Rng::ForStream(seed, rng_streams::kSharpCorner);
   GeneratedWorld out;
   WorldDescription& w = out.world;
   w.name = "sharp_corner";
@@ -260,7 +261,7 @@ GeneratedWorld GenerateSharpCorner(const SharpCornerParams& p, std::uint64_t see
 
 GeneratedWorld GenerateNarrowCorridor(const NarrowCorridorParams& p, std::uint64_t seed) {
   p.Validate();
-  Rng rng = Rng::ForStream(seed, 0x4e6172726f77ULL);  // "Narrow"
+  Rng rng = Rng::ForStream(seed, rng_streams::kNarrowCorridor);
   GeneratedWorld out;
   WorldDescription& w = out.world;
   w.name = "narrow_corridor";

@@ -125,6 +125,19 @@ YawPlan PlanYawsDpso(const YawPlanRequest& request, const YawPlannerConfig& conf
   return PlanYawsDpso(request, config, table, maps, plan_id, rng, delivered, rounds);
 }
 
+SwarmYawRound PlanSwarmYawsDpso(const YawPlanRequest& request, const YawPlannerConfig& config,
+                                const FrustumCellTable& table, int num_agents,
+                                std::uint64_t plan_id, Rng& rng, const DpsoDeliveryFn& delivered) {
+  std::vector<DpsoRoundResult> rounds;
+  SwarmYawRound out;
+  out.plan = PlanYawsDpso(request, config, table, num_agents, plan_id, rng, delivered, &rounds);
+  std::int64_t bytes = 0;
+  for (const DpsoRoundResult& r : rounds) bytes += r.bytes_sent;
+  // bytes_sent counts every receiver addressed: a broadcast reaches num_agents - 1 of them.
+  out.bytes_per_agent = num_agents > 1 ? bytes / (num_agents - 1) / num_agents : 0;
+  return out;
+}
+
 YawPlan VelocityYawPlan(const YawPlanRequest& request, double min_speed) {
   request.Validate();
   CANOPY_REQUIRE(std::isfinite(min_speed) && min_speed >= 0.0,

@@ -72,6 +72,19 @@ YawPlan PlanYawsDpso(const YawPlanRequest& request, const YawPlannerConfig& conf
                      const DpsoDeliveryFn& delivered,
                      std::vector<DpsoRoundResult>* rounds = nullptr);
 
+/// A planning tick's DPSO round of a swarm run together (one process, one map): every agent's
+/// particle group on `request`, group bests exchanged as `delivered` decides.
+struct SwarmYawRound {
+  YawPlan plan;                     ///< The plan every agent takes (see PlanYawsDpso).
+  std::int64_t bytes_per_agent = 0; ///< Bytes each agent broadcast (a broadcast counted once).
+};
+
+/// PlanYawsDpso over `num_agents` agents on request.map, with the bytes of the exchange per
+/// agent.
+SwarmYawRound PlanSwarmYawsDpso(const YawPlanRequest& request, const YawPlannerConfig& config,
+                                const FrustumCellTable& table, int num_agents,
+                                std::uint64_t plan_id, Rng& rng, const DpsoDeliveryFn& delivered);
+
 /// The paper's baseline "velocity-direction-consistency" policy: yaw = velocity heading at each
 /// t_k, holding the previous yaw (t_{k-1}, or the current one) while slower than `min_speed`.
 YawPlan VelocityYawPlan(const YawPlanRequest& request, double min_speed = 0.1);

@@ -1,0 +1,228 @@
+#include "experiments/formation_mission.h"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "common/rng_streams.h"
+#include "experiments/trial_builder.h"
+
+namespace canopy::experiments {
+namespace {
+
+// Sampling of the planned path drawn ahead of a UAV: step and horizon, s.
+constexpr double kPlannedPathStep = 0.1;
+constexpr double kPlannedPathHorizon = 6.0;
+
+double WallMs() {
+  return std::chrono::duration<double, std::milli>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+vehicles::FlatOutput ToFlat(const planner::TrackingReference& r) {
+  vehicles::FlatOutput f;
+  f.p_W = r.p_W;
+  f.v_W = r.v_W;
+  f.a_W = r.a_W;
+  f.j_W = r.j_W;
+  f.yaw = r.yaw;
+  f.yaw_rate = r.yaw_rate;
+  return f;
+}
+
+}  // namespace
+
+FormationSchedule MakeFormationSchedule(const Scenario& s) {
+  const double hz = s.rates.physics_hz;
+  FormationSchedule out;
+  // Frames are fitted, inserted and shared at the map share rate (at most the camera rate): a
+  // UAV inserts exactly the frames it shares, so every UAV that received them holds the same
+  // map. Frames in between would be captured for nothing, so they are not rendered.
+  const double map_rate = std::min(s.camera.rate_hz, s.mapping.share_rate_hz);
+  out.camera_every = std::max(1, static_cast<int>(std::lround(hz / map_rate)));
+  out.tick_every = std::max(1, static_cast<int>(std::lround(hz / s.planning.rate_hz)));
+  out.first_tick_step = std::lround(s.planning.first_tick_s * hz);
+  out.state_offset = static_cast<int>(std::lround(s.planning.state_wait_s * hz));
+  out.adopt_offset = static_cast<int>(std::lround(s.planning.consensus_wait_s * hz));
+  return out;
+}
+
+FormationMission::FormationMission(const Scenario& scenario,
+                                   const world_gen::GeneratedWorld& world,
+                                   const std::vector<Eigen::Vector3d>& starts, double start_yaw,
+                                   const physics::World* physics, std::vector<SimUav>* uavs,
+                                   EventLog* log)
+    : scenario_(scenario),
+      physics_(physics),
+      uavs_(uavs),
+      log_(log),
+      schedule_(MakeFormationSchedule(scenario)),
+      formation_(MakeFormation(scenario.formation)),
+      camera_(scenario.camera) {
+  const planner::AutopilotParams params = OnboardParams(scenario, world);
+  if (params.yaw_policy == planner::YawPolicy::kDpso) {
+    frustum_table_ = std::make_unique<planner::active_sensing::FrustumCellTable>(
+        params.camera, params.map.grid.resolution);
+  }
+  for (size_t i = 0; i < starts.size(); ++i) {
+    autopilots_.push_back(std::make_unique<planner::Autopilot>(
+        static_cast<int>(i), formation_, world.goal_W, starts, start_yaw, params, scenario.seed));
+    camera_rngs_.push_back(Rng::ForStream(scenario.seed, rng_streams::kCamera + i));
+  }
+  comms_ = std::make_unique<SwarmComms>(autopilots_, scenario.network, scenario.seed,
+                                        params.map.grid);
+}
+
+const planner::Autopilot* FormationMission::autopilot(int uav) const {
+  return autopilots_.at(static_cast<size_t>(uav)).get();
+}
+
+vehicles::FlatOutput FormationMission::Reference(int uav, double t) {
+  return ToFlat(autopilots_[static_cast<size_t>(uav)]->Reference(t));
+}
+
+std::vector<Eigen::Vector3d> FormationMission::PlannedPath(int uav, double t) const {
+  std::vector<Eigen::Vector3d> path;
+  if ((*uavs_)[static_cast<size_t>(uav)].crashed) return path;
+  const planner::Autopilot& a = *autopilots_[static_cast<size_t>(uav)];
+  for (double tau = 0.0; tau <= kPlannedPathHorizon; tau += kPlannedPathStep) {
+    path.push_back(a.AgentReference(uav, t + tau).p_W);
+  }
+  return path;
+}
+
+void FormationMission::BeforeControl(std::int64_t step, double t) {
+  comms_->Deliver(t, *uavs_, &occupancy_insert_);
+  if (step % schedule_.camera_every == 0) Perception(t);
+  PlanningStep(step, t);
+}
+
+void FormationMission::Perception(double t) {
+  for (SimUav& u : *uavs_) {
+    if (u.crashed) continue;
+    planner::Autopilot& a = *autopilots_[static_cast<size_t>(u.index)];
+    const vehicles::DepthFrame frame =
+        camera_.Capture(*physics_, u.vehicle->state(), u.vehicle->body(), t,
+                        &camera_rngs_[static_cast<size_t>(u.index)]);
+    std::vector<std::uint8_t> bytes = a.OnDepthFrame(t, frame.origin_W, frame.points_W);
+    gmm_fit_.Add(a.last_map_ms());
+    std::vector<std::uint8_t> stop = a.CheckFlownPlan(t);
+    if (!stop.empty()) {
+      log_->Add(t, "stop", u.index, -1, fmt::format("tick={}", tick_));
+      comms_->Broadcast(u.index, vehicles::Channel::kConsensus, t, std::move(stop), *uavs_);
+    }
+    if (bytes.empty()) continue;
+    comms_->Broadcast(u.index, vehicles::Channel::kMap, t, std::move(bytes), *uavs_);
+  }
+}
+
+void FormationMission::PlanningStep(std::int64_t step, double t) {
+  const std::int64_t since = step - schedule_.first_tick_step;
+  if (since < 0) return;
+  const std::int64_t phase = since % schedule_.tick_every;
+  if (phase == 0) {
+    tick_ = static_cast<std::uint32_t>(since / schedule_.tick_every);
+    for (const SimUav& u : *uavs_) {
+      if (u.crashed) continue;
+      comms_->Broadcast(u.index, vehicles::Channel::kState, t,
+                        autopilots_[static_cast<size_t>(u.index)]->BeginTick(tick_, t), *uavs_);
+    }
+  }
+  if (phase == schedule_.state_offset) {
+    for (const SimUav& u : *uavs_) {
+      if (u.crashed) continue;
+      planner::Autopilot& a = *autopilots_[static_cast<size_t>(u.index)];
+      std::vector<std::uint8_t> candidate = a.PlanTick(tick_);
+      if (a.goal_reached()) continue;
+      esdf_update_.Add(a.last_esdf_ms());
+      formation_plan_.Add(a.last_plan_ms());
+      const auto& plan = a.last_own_plan();
+      if (plan && plan->status != planner::formation::PlanStatus::kOk) {
+        log_->Add(t, "plan_status", u.index, -1, planner::formation::ToString(plan->status));
+      }
+      if (!candidate.empty()) {
+        comms_->Broadcast(u.index, vehicles::Channel::kConsensus, t, std::move(candidate), *uavs_);
+      }
+    }
+  }
+  if (phase == schedule_.adopt_offset) {
+    bool any = false;
+    for (const SimUav& u : *uavs_) {
+      if (u.crashed) continue;
+      planner::Autopilot& a = *autopilots_[static_cast<size_t>(u.index)];
+      const planner::AdoptResult r = a.Adopt(tick_);
+      if (r.adopted) {
+        any = true;
+        log_->Add(t, "adopt", u.index, static_cast<int>(r.sender),
+                  fmt::format("tick={} cost={:.6g} candidates={}", tick_, r.cost,
+                              r.num_candidates));
+      } else if (r.braking) {
+        log_->Add(t, "brake", u.index, -1, fmt::format("tick={}", tick_));
+      } else if (!a.goal_reached()) {
+        log_->Add(t, "no_candidate", u.index, -1, fmt::format("tick={}", tick_));
+      }
+    }
+    if (any) PlanYaws(tick_);
+  }
+}
+
+void FormationMission::PlanYaws(std::uint32_t tick) {
+  const planner::AutopilotParams& ap = autopilots_.front()->params();
+  if (ap.yaw_policy == planner::YawPolicy::kVelocity) {
+    for (const SimUav& u : *uavs_) {
+      if (u.crashed) continue;
+      planner::Autopilot& a = *autopilots_[static_cast<size_t>(u.index)];
+      const auto req = a.MakeYawRequest();
+      if (req) {
+        a.SetYawPlan(planner::active_sensing::VelocityYawPlan(*req, ap.yaw.min_speed));
+      }
+    }
+    return;
+  }
+  // DPSO (Alg. 1): every UAV's particle group runs, exchanging group bests over the network's
+  // loss model; the exchange is simulated inside the tick (its compute time is not charged in
+  // sim time). The problem is posed on the lowest-id flying UAV's plan and map: under STGO
+  // every UAV holds the same plan, and with map sharing nearly the same map (each inserts its
+  // own frames raw and the others' as resampled GMMs); the per-agent-map variant of
+  // PlanYawsDpso poses each group on its own map at four times the simulation cost.
+  const SimUav* poser = nullptr;
+  for (const SimUav& u : *uavs_) {
+    if (!u.crashed) {
+      poser = &u;
+      break;
+    }
+  }
+  if (!poser) return;
+  const auto req = autopilots_[static_cast<size_t>(poser->index)]->MakeYawRequest();
+  if (!req) return;
+  Rng rng = Rng::ForStream(scenario_.seed, rng_streams::kDpsoParticles + tick);
+  const double t0 = WallMs();
+  const planner::active_sensing::SwarmYawRound round = planner::active_sensing::PlanSwarmYawsDpso(
+      *req, ap.yaw, *frustum_table_, static_cast<int>(uavs_->size()), tick, rng,
+      comms_->DpsoLinks(tick));
+  dpso_.Add(WallMs() - t0);
+  comms_->AddDpsoTraffic(round.bytes_per_agent);
+  for (const SimUav& u : *uavs_) {
+    if (!u.crashed) autopilots_[static_cast<size_t>(u.index)]->SetYawPlan(round.plan);
+  }
+}
+
+void FormationMission::AddFigures(double duration_s, Metrics* m) const {
+  m->gmm_fit = gmm_fit_;
+  m->occupancy_insert = occupancy_insert_;
+  m->esdf_update = esdf_update_;
+  m->formation_plan = formation_plan_;
+  m->dpso = dpso_;
+  m->bandwidth_map_kbps = comms_->MeanKbps(vehicles::Channel::kMap, duration_s);
+  m->bandwidth_consensus_kbps = comms_->MeanKbps(vehicles::Channel::kConsensus, duration_s);
+  m->bandwidth_dpso_kbps = comms_->MeanKbps(vehicles::Channel::kDpso, duration_s);
+  double total = 0.0;
+  for (int c = 0; c < vehicles::kNumChannels; ++c) {
+    total += comms_->MeanKbps(static_cast<vehicles::Channel>(c), duration_s);
+  }
+  m->bandwidth_total_kbps = total;
+}
+
+}  // namespace canopy::experiments

@@ -1,0 +1,68 @@
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "common/random.h"
+#include "experiments/event_log.h"
+#include "experiments/mission.h"
+#include "experiments/scenario.h"
+#include "experiments/sim_uav.h"
+#include "experiments/swarm_comms.h"
+#include "physics/world.h"
+#include "planner/active_sensing/perception.h"
+#include "planner/autopilot.h"
+#include "planner/formation/formation.h"
+#include "vehicles/depth_camera.h"
+
+namespace canopy::experiments {
+
+/// Physics steps between the parts of a formation mission's schedule.
+struct FormationSchedule {
+  int camera_every = 1;             ///< Frames captured, fitted and shared.
+  int tick_every = 1;               ///< Synchronous planning ticks.
+  std::int64_t first_tick_step = 0; ///< Step of tick 0.
+  int state_offset = 0;             ///< Steps after a tick: solve (start states exchanged).
+  int adopt_offset = 0;             ///< Steps after a tick: adopt the lowest cost.
+};
+FormationSchedule MakeFormationSchedule(const Scenario& scenario);
+
+/// The paper's system on every UAV: depth frames -> GMM -> map sharing, synchronous planning
+/// ticks (start states, every UAV's solve for all, STGO adoption), and the yaw plan (DPSO or the
+/// velocity baseline).
+class FormationMission : public Mission {
+ public:
+  /// `uavs`, `physics` and `log` belong to the Simulation and outlive the mission.
+  FormationMission(const Scenario& scenario, const world_gen::GeneratedWorld& world,
+                   const std::vector<Eigen::Vector3d>& starts, double start_yaw,
+                   const physics::World* physics, std::vector<SimUav>* uavs, EventLog* log);
+
+  void BeforeControl(std::int64_t step, double t) override;
+  vehicles::FlatOutput Reference(int uav, double t) override;
+  bool has_goal() const override { return true; }
+  const planner::formation::Formation* formation() const override { return &formation_; }
+  const planner::Autopilot* autopilot(int uav) const override;
+  std::vector<Eigen::Vector3d> PlannedPath(int uav, double t) const override;
+  void AddFigures(double duration_s, Metrics* metrics) const override;
+
+ private:
+  void Perception(double t);
+  void PlanningStep(std::int64_t step, double t);
+  void PlanYaws(std::uint32_t tick);
+
+  const Scenario& scenario_;
+  const physics::World* physics_;
+  std::vector<SimUav>* uavs_;
+  EventLog* log_;
+  FormationSchedule schedule_;
+  planner::formation::Formation formation_;
+  vehicles::DepthCamera camera_;
+  std::unique_ptr<planner::active_sensing::FrustumCellTable> frustum_table_;
+  std::vector<std::unique_ptr<planner::Autopilot>> autopilots_;
+  std::vector<Rng> camera_rngs_;
+  std::unique_ptr<SwarmComms> comms_;
+  std::uint32_t tick_ = 0;
+  TimingStats gmm_fit_, occupancy_insert_, esdf_update_, formation_plan_, dpso_;
+};
+
+}  // namespace canopy::experiments
