@@ -6,6 +6,8 @@ canopy_add_test(experiments_test
     metrics_test.cc
     run_directory_test.cc
     simulation_test.cc
+    flight_recorder_test.cc
+    crash_monitor_test.cc
   DEPS canopy::experiments)
 
 # Batch engines end to end (local, GNU parallel, single-node Slurm on loopback) and the report.

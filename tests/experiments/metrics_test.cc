@@ -37,5 +37,92 @@ TEST(MetricsJsonTest, AbsentFiguresAreNull) {
   EXPECT_FALSE(k.contains("timing_ms"));
 }
 
+// Two UAVs along x at 1 m/s for 10 s, recorded at 10 Hz, the reference 0.1 m to the side of
+// each; one tree 2 m beside UAV 0's line.
+struct StraightFlight {
+  std::vector<RecordStep> steps;
+  world_gen::WorldDescription world;
+  TrialRecord Record(bool has_goal) const {
+    TrialRecord r;
+    r.scenario = "straight";
+    r.seed = 7;
+    r.has_goal = has_goal;
+    r.steps = &steps;
+    r.arrival_time_s = {10.0, 9.5};
+    r.sim_time_s = 10.0;
+    r.wall_time_s = 1.0;
+    r.world = &world;
+    r.collision_radius = 0.3;
+    return r;
+  }
+};
+
+StraightFlight MakeStraightFlight() {
+  StraightFlight f;
+  world_gen::Cylinder tree;
+  tree.center_W = Eigen::Vector2d(5.0, 2.0);
+  tree.radius = 0.5;
+  tree.height = 4.0;
+  f.world.cylinders.push_back(tree);
+  for (int k = 0; k <= 100; ++k) {
+    RecordStep step;
+    step.t = 0.1 * k;
+    step.e_dist = k % 2 ? 0.2 : 0.4;
+    step.fov_overlap = 0.25;
+    for (int a = 0; a < 2; ++a) {
+      UavSample s;
+      s.agent = a;
+      s.state.p_W = Eigen::Vector3d(0.1 * k, -2.0 * a, 1.0);
+      s.reference.p_W = s.state.p_W + Eigen::Vector3d(0.0, 0.1, 0.0);
+      step.uavs.push_back(s);
+    }
+    f.steps.push_back(step);
+  }
+  return f;
+}
+
+TEST(ComputeMetricsTest, FiguresOfAKnownFlight) {
+  const StraightFlight f = MakeStraightFlight();
+  const Metrics m = ComputeMetrics(f.Record(true));
+  EXPECT_TRUE(m.success);
+  EXPECT_TRUE(m.reached_goal);
+  EXPECT_NEAR(*m.path_length_m, 10.0, 1e-9);
+  EXPECT_NEAR(*m.flight_time_s, 10.0, 1e-12);  // the last arrival
+  EXPECT_NEAR(*m.mean_speed_mps, 1.0, 1e-9);
+  EXPECT_NEAR(*m.tracking_rms_m, 0.1, 1e-9);
+  // UAV 0 passes the tree's centre 2 m away: 1.5 m to its surface, 1.2 m to the disc.
+  EXPECT_NEAR(*m.min_clearance_m, 1.2, 1e-9);
+  EXPECT_NEAR(*m.e_dist_mean, (51 * 0.4 + 50 * 0.2) / 101.0, 1e-12);
+  EXPECT_NEAR(*m.e_dist_max, 0.4, 1e-12);
+  EXPECT_NEAR(*m.fov_overlap_rate_mean, 0.25, 1e-12);
+  EXPECT_TRUE(m.failure_reason.empty());
+}
+
+TEST(ComputeMetricsTest, CrashesAndMissingArrivalsFail) {
+  StraightFlight f = MakeStraightFlight();
+  // UAV 1 crashes at t = 5 s: its path stops there, and its samples leave the tracking error.
+  for (RecordStep& step : f.steps) step.uavs[1].crashed = step.t >= 5.0 - 1e-9;
+  TrialRecord r = f.Record(true);
+  r.collisions = 1;
+  r.crashed_agents = {1};
+  r.arrival_time_s[1].reset();
+  const Metrics m = ComputeMetrics(r);
+  EXPECT_FALSE(m.success);
+  EXPECT_FALSE(m.reached_goal);
+  EXPECT_EQ(m.failure_reason, "crash");
+  EXPECT_NEAR(*m.path_length_m, (10.0 + 4.9) / 2.0, 1e-9);
+  EXPECT_NEAR(*m.flight_time_s, 10.0, 1e-12);  // not all arrived: the trial's duration
+  // Without a crash but with a UAV short of the goal: the time limit.
+  for (RecordStep& step : f.steps) step.uavs[1].crashed = false;
+  TrialRecord late = f.Record(true);
+  late.arrival_time_s[1].reset();
+  EXPECT_EQ(ComputeMetrics(late).failure_reason, "time limit before all UAVs reached the goal");
+  // Reference missions have no goal: no e_dist, success means no crash.
+  const Metrics ref = ComputeMetrics(MakeStraightFlight().Record(false));
+  EXPECT_TRUE(ref.success);
+  EXPECT_FALSE(ref.e_dist_mean.has_value());
+  EXPECT_NEAR(*ref.mean_speed_mps, 1.0, 1e-9);
+}
+
 }  // namespace
 }  // namespace canopy::experiments

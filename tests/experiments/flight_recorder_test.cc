@@ -1,0 +1,82 @@
+#include "experiments/flight_recorder.h"
+
+#include <gtest/gtest.h>
+
+#include <sstream>
+
+#include "experiments/flight_render.h"
+
+namespace canopy::experiments {
+namespace {
+
+std::vector<std::string> Split(const std::string& line) {
+  std::vector<std::string> cells;
+  std::stringstream in(line);
+  std::string cell;
+  while (std::getline(in, cell, ',')) cells.push_back(cell);
+  return cells;
+}
+
+RecordStep Step(double t, int num_uavs) {
+  RecordStep step;
+  step.t = t;
+  step.e_dist = 0.125;
+  step.fov_overlap = 0.5;
+  for (int a = 0; a < num_uavs; ++a) {
+    UavSample s;
+    s.agent = a;
+    s.state.p_W = Eigen::Vector3d(1.0 + a, -2.5, 3.0 + t);
+    s.state.v_W = Eigen::Vector3d(0.5, 0.0, -0.25);
+    s.rotor_speed = Eigen::Vector4d(400, 401, 402, 403);
+    s.reference.p_W = s.state.p_W + Eigen::Vector3d(0.01, 0, 0);
+    s.reference.yaw = 0.75;
+    s.crashed = a == 1;
+    step.uavs.push_back(s);
+  }
+  return step;
+}
+
+TEST(FlightRecorderTest, HeaderAndRowsComeFromOneFieldList) {
+  FlightRecorder r;
+  r.Add(Step(0.0, 2));
+  r.Add(Step(0.02, 2));
+  std::istringstream csv(r.csv());
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line, FlightRecorder::Header());
+  const std::vector<std::string> header = Split(line);
+  ASSERT_EQ(header.size(), 26u);
+  EXPECT_EQ(header.front(), "t");
+  EXPECT_EQ(header.back(), "fov_overlap_rate");
+  int rows = 0;
+  while (std::getline(csv, line)) {
+    EXPECT_EQ(Split(line).size(), header.size()) << line;
+    ++rows;
+  }
+  EXPECT_EQ(rows, 4);
+  EXPECT_EQ(r.steps().size(), 2u);
+  ASSERT_EQ(r.trails().size(), 2u);
+  EXPECT_EQ(r.trails()[1].size(), 2u);
+}
+
+TEST(FlightRecorderTest, TheLogReadsBackToTheSamples) {
+  FlightRecorder r;
+  for (int k = 0; k < 3; ++k) r.Add(Step(0.02 * k, 3));
+  const LoggedFlight f = ParseTrajectoryCsv(r.csv(), "trajectory.csv");
+  ASSERT_EQ(f.times.size(), 3u);
+  EXPECT_EQ(f.num_agents, 3);
+  for (size_t k = 0; k < 3; ++k) {
+    ASSERT_EQ(f.samples[k].size(), 3u);
+    for (const LoggedSample& s : f.samples[k]) {
+      const UavSample& in = r.steps()[k].uavs[static_cast<size_t>(s.agent)];
+      EXPECT_LT((s.p_W - in.state.p_W).norm(), 1e-8);
+      EXPECT_LT((s.ref_p_W - in.reference.p_W).norm(), 1e-8);
+      EXPECT_EQ(s.crashed, in.crashed);
+      EXPECT_DOUBLE_EQ(s.e_dist, 0.125);
+      EXPECT_DOUBLE_EQ(s.overlap_rate, 0.5);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace canopy::experiments
