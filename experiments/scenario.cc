@@ -102,6 +102,7 @@ void VisitFields(V& v, VehicleSpec& s) {
                                                          : vehicles::QuadrotorParams::Default980g();
     }
   }
+  v.Enum("dynamics", s.dynamics, kVehicleDynamicsNames);
   v.Section("overrides", s.params);
 }
 

@@ -43,9 +43,22 @@ inline constexpr std::array<EnumName<VehiclePreset>, 2> kVehiclePresetNames = {{
     {"crazyflie2x", VehiclePreset::kCrazyflie2x},
 }};
 
+/// How a vehicle moves.
+enum class VehicleDynamics {
+  kRigidBody,  ///< Rotor forces with motor lag on a Bullet rigid body, SE(3) controller.
+  kKinematic,  ///< Exactly on its reference (position, velocity, attitude by differential
+               ///< flatness), as ego-planner-swarm's fake drone and the paper's simulator;
+               ///< collisions as for a rigid body, and a crashed one falls.
+};
+inline constexpr std::array<EnumName<VehicleDynamics>, 2> kVehicleDynamicsNames = {{
+    {"rigid_body", VehicleDynamics::kRigidBody},
+    {"kinematic", VehicleDynamics::kKinematic},
+}};
+
 /// Airframe: a preset, then any field overridden.
 struct VehicleSpec {
   VehiclePreset preset = VehiclePreset::kDefault980g;  ///< See kVehiclePresetNames.
+  VehicleDynamics dynamics = VehicleDynamics::kRigidBody;  ///< See VehicleDynamics.
   vehicles::QuadrotorParams params = vehicles::QuadrotorParams::Default980g();
 };
 

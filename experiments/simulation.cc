@@ -8,6 +8,7 @@
 #include "experiments/trial_builder.h"
 #include "planner/active_sensing/fov_geometry.h"
 #include "planner/formation/formation_distortion.h"
+#include "vehicles/flatness.h"
 
 namespace canopy::experiments {
 namespace {
@@ -39,6 +40,7 @@ Simulation::Simulation(const Scenario& scenario)
       controller_(vehicles::Se3ControllerParams::For(*model_)),
       crashes_(model_->params().collision_radius, world_.world.ground_z) {
   dt_ = 1.0 / scenario_.rates.physics_hz;
+  kinematic_ = scenario_.vehicle.dynamics == VehicleDynamics::kKinematic;
   const double hz = scenario_.rates.physics_hz;
   control_every_ = static_cast<int>(std::lround(hz / scenario_.rates.control_hz));
   record_every_ = std::max(1, static_cast<int>(std::lround(hz / scenario_.rates.record_hz)));
@@ -102,6 +104,7 @@ void Simulation::ControlStep() {
   for (SimUav& u : uavs_) {
     if (u.crashed) continue;
     u.reference = mission_->Reference(u.index, t);
+    if (kinematic_) continue;
     const vehicles::ControlOutput out =
         vehicles::ComputeControl(*model_, controller_, u.vehicle->state(), u.reference);
     u.vehicle->SetRotorCommands(out.rotor_speed_cmd);
@@ -146,13 +149,24 @@ void Simulation::Step() {
   mission_->BeforeControl(step_, time());
   if (step_ % control_every_ == 0) ControlStep();
   for (SimUav& u : uavs_) {
+    if (kinematic_ && !u.crashed) continue;
     u.vehicle->StepMotors(dt_);
     u.vehicle->ApplyForces();
   }
   physics_->Step();
   ++step_;
+  if (kinematic_) FollowReferences();
   crashes_.Update(time(), physics_->contacts(), &uavs_, &log_);
   if (step_ % record_every_ == 0) Record();
+}
+
+void Simulation::FollowReferences() {
+  const double t = time();
+  for (SimUav& u : uavs_) {
+    if (u.crashed) continue;
+    u.reference = mission_->Reference(u.index, t);
+    u.vehicle->Teleport(vehicles::StateOfFlatOutput(u.reference));
+  }
 }
 
 bool Simulation::done() const {

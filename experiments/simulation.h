@@ -77,6 +77,8 @@ class Simulation {
 
  private:
   void ControlStep();
+  /// Kinematic vehicles: every flying UAV exactly on its reference at the current time.
+  void FollowReferences();
   void Record();
 
   Scenario scenario_;
@@ -93,6 +95,7 @@ class Simulation {
   int control_every_ = 1;
   int record_every_ = 1;
   double dt_ = 1e-3;
+  bool kinematic_ = false;
   std::int64_t step_ = 0;
   double arrived_since_ = -1.0;
   bool finished_ = false;

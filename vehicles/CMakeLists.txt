@@ -3,6 +3,7 @@ canopy_add_library(vehicles
     quadrotor_model.cc
     quadrotor.cc
     se3_controller.cc
+    flatness.cc
     depth_camera.cc
     network.cc
   DEPS canopy::physics canopy::world_gen canopy::common Eigen3::Eigen)

@@ -31,6 +31,14 @@ void Quadrotor::SetRotorCommands(const Eigen::Vector4d& speed_cmd) {
   rotors_.command = speed_cmd.cwiseMax(model_->min_speed()).cwiseMin(model_->max_speed());
 }
 
+void Quadrotor::Teleport(const physics::BodyState& state) {
+  if (!physics::IsFinite(state)) {
+    throw std::invalid_argument("Quadrotor::Teleport: state must be finite");
+  }
+  if (crashed_) return;
+  world_->SetBodyState(body_, state);
+}
+
 void Quadrotor::SetRotorSpeeds(const Eigen::Vector4d& speed) {
   if (!speed.allFinite()) {
     throw std::invalid_argument("Quadrotor::SetRotorSpeeds: speed must be finite");

@@ -37,6 +37,9 @@ class Quadrotor {
   void ApplyForces();
 
   physics::BodyState state() const;
+  /// Puts the body at `state` (the kinematic vehicle mode); ignored once crashed. Throws
+  /// std::invalid_argument on a non-finite state.
+  void Teleport(const physics::BodyState& state);
   int body() const { return body_; }
   const RotorState& rotors() const { return rotors_; }
   const QuadrotorModel& model() const { return *model_; }

@@ -6,6 +6,13 @@
 #include <sstream>
 #include <string>
 
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "world_gen/world_io.h"
+
 namespace canopy::experiments {
 namespace {
 
@@ -58,6 +65,59 @@ mission: {mode: reference, num_uavs: 1, time_limit_s: 8,
   EXPECT_TRUE(u.crashed);
   EXPECT_LT(u.state.p_W.z(), 0.3);
   EXPECT_LT(u.rotor_speed.norm(), 1.0);
+}
+
+// vehicle.dynamics: kinematic puts every UAV exactly on its reference; collisions stay.
+TEST(SimulationTest, KinematicVehiclesFlyExactlyOnTheirReference) {
+  Scenario s = LoadScenario("figure_eight");
+  s.mission.time_limit_s = 3.0;
+  s.vehicle.dynamics = VehicleDynamics::kKinematic;
+  Simulation sim(s);
+  sim.Run();
+  ASSERT_TRUE(sim.metrics().tracking_rms_m.has_value());
+  EXPECT_LT(*sim.metrics().tracking_rms_m, 1e-12);
+  for (int i = 0; i < sim.num_uavs(); ++i) {
+    const UavSnapshot u = sim.Snapshot(i);
+    EXPECT_LT((u.state.p_W - u.reference.p_W).norm(), 1e-12);
+    EXPECT_LT((u.state.v_W - u.reference.v_W).norm(), 1e-12);
+    // Body y is perpendicular to the reference heading (the body tilts with the acceleration).
+    const Eigen::Vector3d heading(std::cos(u.reference.yaw), std::sin(u.reference.yaw), 0.0);
+    EXPECT_NEAR((u.state.q_WB * Eigen::Vector3d::UnitY()).dot(heading), 0.0, 1e-9);
+  }
+  // A rigid body lags its reference on the same figure-eight.
+  Scenario rigid = s;
+  rigid.vehicle.dynamics = VehicleDynamics::kRigidBody;
+  Simulation r(rigid);
+  r.Run();
+  EXPECT_GT(*r.metrics().tracking_rms_m, 1e-3);
+}
+
+TEST(SimulationTest, AKinematicVehicleStillCollidesAndFalls) {
+  // A tree on the circle a UAV flies from its start (0, 0, 1): it passes (-2, 2, 1).
+  world_gen::WorldDescription w;
+  w.bounds_min = Eigen::Vector2d(-10, -10);
+  w.bounds_max = Eigen::Vector2d(10, 10);
+  world_gen::Cylinder tree;
+  tree.id = 1;
+  tree.center_W = Eigen::Vector2d(-2.0, 2.0);
+  tree.radius = 0.3;
+  w.cylinders.push_back(tree);
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("canopy_kinematic_tree_" + std::to_string(::getpid()) + ".json");
+  world_gen::SaveWorld(w, path.string());
+  Scenario s = ParseScenario("name: kinematic_tree\nworld: {generator: file, file: " +
+                                 path.string() + "}\nstart: [0, 0, 1]\ngoal: [5, 0, 1]\n" +
+                                 "vehicle: {dynamics: kinematic}\n"
+                                 "mission: {mode: reference, num_uavs: 1, time_limit_s: 8,\n"
+                                 "          reference: {type: circle, radius: 2, peak_speed: 2}}\n",
+                             "test.yaml");
+  Simulation sim(s);
+  sim.Run();
+  std::filesystem::remove(path);
+  EXPECT_FALSE(sim.metrics().success);
+  EXPECT_EQ(sim.metrics().collisions, 1);
+  EXPECT_NE(sim.events_csv().find("obstacle=1"), std::string::npos);
+  EXPECT_LT(sim.Snapshot(0).state.p_W.z(), 0.3);  // fell once crashed
 }
 
 }  // namespace
