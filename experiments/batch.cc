@@ -273,10 +273,11 @@ int SummariseBatch(const fs::path& dir) {
   std::string csv = "trial,scenario,seed";
   for (const std::string& c : kColumns) csv += "," + c;
   for (const std::string& c : kBandwidth) csv += ",bandwidth_" + c + "_kbps";
-  csv += "\n";
+  csv += ",failure_cause\n";
   int successes = 0;
   std::map<std::string, std::vector<double>> values;
   std::vector<double> rtf;
+  std::map<std::string, int> causes;
   for (const auto& [name, m] : trials) {
     csv += name + "," + m.value("scenario", "") + "," + Cell(m.value("seed", json()));
     for (const std::string& c : kColumns) {
@@ -289,7 +290,10 @@ int SummariseBatch(const fs::path& dir) {
       csv += "," + Cell(v);
       if (v.is_number()) values["bandwidth_" + c + "_kbps"].push_back(v.get<double>());
     }
-    csv += "\n";
+    const json failure = m.value("failure", json());
+    const std::string cause = failure.is_object() ? failure.value("cause", "") : "";
+    csv += "," + cause + "\n";
+    if (!cause.empty()) causes[cause] += 1;
     successes += m.value("success", false) ? 1 : 0;
     if (m.contains("real_time_factor") && m["real_time_factor"].is_number()) {
       rtf.push_back(m["real_time_factor"].get<double>());
@@ -311,6 +315,7 @@ int SummariseBatch(const fs::path& dir) {
                          {"max", v.back()},
                          {"count", n}};
   }
+  agg["failure_causes"] = causes;
   if (!rtf.empty()) {
     std::sort(rtf.begin(), rtf.end());
     agg["real_time_factor_median"] = rtf[rtf.size() / 2];

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include "experiments/event_log.h"
@@ -24,6 +25,18 @@ struct Collision {
   int obstacle = -1;    ///< world_gen obstacle id (obstacle collisions), else -1.
   CollisionKind kind = CollisionKind::kObstacle;
   double impulse = 0.0;  ///< N s (contacts only).
+};
+
+/// What a UAV was doing when it collided (filled in by the Simulation from the mission and the
+/// true world).
+struct CollisionContext {
+  bool braking = false;  ///< Its autopilot was braking (an emergency stop, or no safe plan).
+  std::optional<double> planned_clearance_m;  ///< Its own map's distance field at its reference
+                                              ///< position: what its planner believed, m.
+  double reference_clearance_m = 0.0;  ///< True clearance of its reference position: distance to
+                                       ///< the obstacle surfaces less the collision radius, m.
+  double true_clearance_m = 0.0;       ///< The same for the vehicle itself, m.
+  double tracking_error_m = 0.0;       ///< |p - p_ref|, m.
 };
 
 /// The trial's collision rule: every Bullet contact of a flying UAV with an obstacle, another UAV

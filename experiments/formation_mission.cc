@@ -93,6 +93,16 @@ std::vector<Eigen::Vector3d> FormationMission::PlannedPath(int uav, double t) co
   return path;
 }
 
+bool FormationMission::Braking(int uav) const {
+  return autopilots_.at(static_cast<size_t>(uav))->braking();
+}
+
+std::optional<double> FormationMission::MapClearance(int uav, const Eigen::Vector3d& p_W) const {
+  const planner::mapping::Esdf& esdf = autopilots_.at(static_cast<size_t>(uav))->map().esdf();
+  if (!esdf.InMap(p_W)) return std::nullopt;
+  return esdf.Distance(p_W);
+}
+
 void FormationMission::BeforeControl(std::int64_t step, double t) {
   comms_->Deliver(t, *uavs_, &occupancy_insert_);
   if (step % schedule_.camera_every == 0) Perception(t);

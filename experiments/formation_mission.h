@@ -43,6 +43,8 @@ class FormationMission : public Mission {
   const planner::formation::Formation* formation() const override { return &formation_; }
   const planner::Autopilot* autopilot(int uav) const override;
   std::vector<Eigen::Vector3d> PlannedPath(int uav, double t) const override;
+  bool Braking(int uav) const override;
+  std::optional<double> MapClearance(int uav, const Eigen::Vector3d& p_W) const override;
   void AddFigures(double duration_s, Metrics* metrics) const override;
 
  private:

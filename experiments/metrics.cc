@@ -23,6 +23,114 @@ json Timing(const TimingStats& s) {
           {"count", s.samples_ms.size()}};
 }
 
+// A time-out is judged over the last kStallWindow of the trial: closer to the goal by less than
+// kStallProgress is a stall, more is too slow.
+constexpr double kStallWindow = 10.0;    // s
+constexpr double kStallProgress = 1.0;   // m
+
+const char* CollisionCause(const Collision& c, const CollisionContext& x) {
+  switch (c.kind) {
+    case CollisionKind::kUavContact:
+    case CollisionKind::kUavProximity:
+      return "uav_collision";
+    case CollisionKind::kGround:
+      return "ground_collision";
+    case CollisionKind::kObstacle:
+      break;
+  }
+  return x.braking ? "collision_braking" : "collision_tracking";
+}
+
+// Distance of the flying UAVs' centroid to the goal at a record step (empty when all crashed).
+std::optional<double> CentroidDistance(const RecordStep& step, const Eigen::Vector3d& goal_W) {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (const UavSample& s : step.uavs) {
+    if (s.crashed) continue;
+    c += s.state.p_W;
+    ++n;
+  }
+  if (n == 0) return std::nullopt;
+  return (c / n - goal_W).norm();
+}
+
+FailureCause TimeOutCause(const TrialRecord& r) {
+  FailureCause f;
+  f.t_s = r.sim_time_s;
+  const double from = r.sim_time_s - kStallWindow;
+  std::optional<double> start, end;
+  for (const RecordStep& step : *r.steps) {
+    if (!start && step.t >= from) start = CentroidDistance(step, r.goal_W);
+    end = CentroidDistance(step, r.goal_W);
+  }
+  f.distance_to_goal_m = end;
+  if (start && end) f.progress_m = *start - *end;
+  if (r.events) {
+    for (const Event& e : *r.events) {
+      if (e.t < from) continue;
+      f.failed_solves += e.type == "plan_status" ? 1 : 0;
+      f.held_ticks += (e.type == "no_candidate" || e.type == "brake") ? 1 : 0;
+    }
+  }
+  f.cause = f.progress_m && *f.progress_m >= kStallProgress ? "too_slow" : "stalled";
+  return f;
+}
+
+// Why an unsuccessful trial failed: its first collision, a crash without one (a non-finite
+// state), or a time-out.
+FailureCause DiagnoseFailure(const TrialRecord& r, const Metrics& m) {
+  if (r.collision_list && !r.collision_list->empty()) {
+    const Collision& c = r.collision_list->front();
+    const CollisionContext x = r.collision_context && !r.collision_context->empty()
+                                   ? r.collision_context->front()
+                                   : CollisionContext{};
+    FailureCause f;
+    f.cause = CollisionCause(c, x);
+    f.t_s = c.t;
+    f.uav = c.uav;
+    f.other_uav = c.other_uav;
+    f.obstacle = c.obstacle;
+    f.planned_clearance_m = x.planned_clearance_m;
+    f.reference_clearance_m = x.reference_clearance_m;
+    f.true_clearance_m = x.true_clearance_m;
+    f.tracking_error_m = x.tracking_error_m;
+    return f;
+  }
+  if (!m.crashed_agents.empty()) {
+    FailureCause f;
+    f.cause = "non_finite_state";
+    f.uav = m.crashed_agents.front();
+    if (r.events) {
+      for (const Event& e : *r.events) {
+        if (e.type == "crash" && e.agent == f.uav) {
+          f.t_s = e.t;
+          break;
+        }
+      }
+    }
+    return f;
+  }
+  return TimeOutCause(r);
+}
+
+json FailureJson(const std::optional<FailureCause>& f) {
+  if (!f) return nullptr;
+  json j = {{"cause", f->cause}, {"t_s", f->t_s}};
+  auto id = [](int v) { return v >= 0 ? json(v) : json(nullptr); };
+  j["uav"] = id(f->uav);
+  j["other_uav"] = id(f->other_uav);
+  j["obstacle"] = id(f->obstacle);
+  j["planned_clearance_m"] = Opt(f->planned_clearance_m);
+  j["reference_clearance_m"] = Opt(f->reference_clearance_m);
+  j["true_clearance_m"] = Opt(f->true_clearance_m);
+  j["tracking_error_m"] = Opt(f->tracking_error_m);
+  j["progress_m"] = Opt(f->progress_m);
+  j["distance_to_goal_m"] = Opt(f->distance_to_goal_m);
+  j["failed_solves"] = f->failed_solves;
+  j["held_ticks"] = f->held_ticks;
+  return j;
+}
+
 }  // namespace
 
 std::optional<double> TimingStats::Percentile(double q) const {
@@ -121,6 +229,7 @@ Metrics ComputeMetrics(const TrialRecord& r) {
     m.success = no_crash;
     if (!no_crash) m.failure_reason = "crash";
   }
+  if (!m.success) m.failure = DiagnoseFailure(r, m);
   return m;
 }
 
@@ -157,6 +266,7 @@ std::string MetricsToJson(const Metrics& m, bool include_wall_time) {
     j["real_time_factor"] = m.wall_time_s > 0.0 ? json(m.sim_time_s / m.wall_time_s) : json(nullptr);
   }
   j["failure_reason"] = m.failure_reason.empty() ? json(nullptr) : json(m.failure_reason);
+  j["failure"] = FailureJson(m.failure);
   return j.dump(2) + "\n";
 }
 

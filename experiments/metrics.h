@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "experiments/crash_monitor.h"
+#include "experiments/event_log.h"
 #include "experiments/flight_recorder.h"
 #include "world_gen/world_description.h"
 
@@ -18,6 +20,27 @@ struct TimingStats {
   std::optional<double> Median() const;
   std::optional<double> Percentile(double q) const;
   std::optional<double> Max() const;
+};
+
+/// Why a trial failed (metrics.json "failure"): the first collision, or how the swarm ran out
+/// of time.
+struct FailureCause {
+  /// uav_collision | collision_tracking | collision_braking | ground_collision |
+  /// non_finite_state | stalled (no progress over the last stall window) | too_slow.
+  std::string cause;
+  double t_s = 0.0;         ///< Time of the collision, or of the trial's end.
+  int uav = -1;             ///< The UAV that collided (-1: none).
+  int other_uav = -1;       ///< UAV collisions: the other.
+  int obstacle = -1;        ///< Obstacle collisions: its id.
+  std::optional<double> planned_clearance_m;    ///< See CollisionContext.
+  std::optional<double> reference_clearance_m;  ///< See CollisionContext.
+  std::optional<double> true_clearance_m;       ///< See CollisionContext.
+  std::optional<double> tracking_error_m;       ///< See CollisionContext.
+  std::optional<double> progress_m;  ///< Time outs: how much closer to the goal the formation
+                                     ///< centre came over the last stall window, m.
+  std::optional<double> distance_to_goal_m;  ///< Time outs: of the formation centre at the end.
+  int failed_solves = 0;  ///< Time outs: plan_status events over the stall window.
+  int held_ticks = 0;     ///< Time outs: no_candidate and brake events over the stall window.
 };
 
 /// Figures of one trial (DESIGN.md's metrics.json). Absent figures stay empty and are written as
@@ -45,6 +68,7 @@ struct Metrics {
   double sim_time_s = 0.0;
   double wall_time_s = 0.0;
   std::string failure_reason;  ///< Empty on success.
+  std::optional<FailureCause> failure;  ///< Empty on success.
 };
 
 /// What a trial's figures are computed from: its record and how it ended.
@@ -60,6 +84,10 @@ struct TrialRecord {
   double wall_time_s = 0.0;
   const world_gen::WorldDescription* world = nullptr;  ///< For the true clearance.
   double collision_radius = 0.0;                ///< m.
+  const std::vector<Collision>* collision_list = nullptr;         ///< In order (may be null).
+  const std::vector<CollisionContext>* collision_context = nullptr;  ///< One per collision.
+  const std::vector<Event>* events = nullptr;   ///< The event log (may be null).
+  Eigen::Vector3d goal_W = Eigen::Vector3d::Zero();  ///< Formation centre goal.
 };
 
 /// The trial's figures as a pure function of its record (bandwidth and onboard timings come

@@ -2,6 +2,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "experiments/metrics.h"
@@ -37,6 +38,12 @@ class Mission {
   virtual const planner::Autopilot* autopilot(int /*uav*/) const { return nullptr; }
   /// Remaining planned path of a UAV from time t, W (empty without a planner).
   virtual std::vector<Eigen::Vector3d> PlannedPath(int /*uav*/, double /*t*/) const { return {}; }
+  /// Whether a UAV's autopilot is braking now (false without one).
+  virtual bool Braking(int /*uav*/) const { return false; }
+  /// A UAV's own map distance at a point, m (empty without a map, or outside it).
+  virtual std::optional<double> MapClearance(int /*uav*/, const Eigen::Vector3d& /*p_W*/) const {
+    return std::nullopt;
+  }
   /// Adds the mission's own figures at the end of a trial of `duration_s` (bandwidth, onboard
   /// timings).
   virtual void AddFigures(double /*duration_s*/, Metrics* /*metrics*/) const {}

@@ -156,8 +156,28 @@ void Simulation::Step() {
   physics_->Step();
   ++step_;
   if (kinematic_) FollowReferences();
+  const size_t known = crashes_.collisions().size();
   crashes_.Update(time(), physics_->contacts(), &uavs_, &log_);
+  for (size_t k = known; k < crashes_.collisions().size(); ++k) {
+    collision_context_.push_back(ContextOf(crashes_.collisions()[k]));
+  }
   if (step_ % record_every_ == 0) Record();
+}
+
+CollisionContext Simulation::ContextOf(const Collision& c) const {
+  const SimUav& u = uavs_[static_cast<size_t>(c.uav)];
+  const double radius = model_->params().collision_radius;
+  CollisionContext x;
+  x.braking = mission_->Braking(c.uav);
+  x.planned_clearance_m = mission_->MapClearance(c.uav, u.reference.p_W);
+  x.reference_clearance_m = world_gen::DistanceToObstacles(world_.world, u.reference.p_W) - radius;
+  const Eigen::Vector3d p_W = u.vehicle->state().p_W;
+  x.true_clearance_m = c.other_uav >= 0
+                           ? (uavs_[static_cast<size_t>(c.other_uav)].vehicle->state().p_W - p_W)
+                                     .norm() - 2.0 * radius
+                           : world_gen::DistanceToObstacles(world_.world, p_W) - radius;
+  x.tracking_error_m = (p_W - u.reference.p_W).norm();
+  return x;
 }
 
 void Simulation::FollowReferences() {
@@ -205,6 +225,10 @@ void Simulation::Finish() {
     r.arrival_time_s.push_back(u.arrived ? std::optional<double>(u.arrival_time) : std::nullopt);
   }
   r.collisions = static_cast<int>(crashes_.collisions().size());
+  r.collision_list = &crashes_.collisions();
+  r.collision_context = &collision_context_;
+  r.events = &log_.events();
+  r.goal_W = world_.goal_W;
   r.crashed_agents = crashes_.crashed_agents();
   r.sim_time_s = time();
   r.wall_time_s = WallSeconds() - wall_start_;

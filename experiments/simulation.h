@@ -80,6 +80,7 @@ class Simulation {
   /// Kinematic vehicles: every flying UAV exactly on its reference at the current time.
   void FollowReferences();
   void Record();
+  CollisionContext ContextOf(const Collision& c) const;
 
   Scenario scenario_;
   double wall_start_ = 0.0;
@@ -92,6 +93,7 @@ class Simulation {
   EventLog log_;
   std::unique_ptr<Mission> mission_;
   FlightRecorder recorder_;
+  std::vector<CollisionContext> collision_context_;  ///< One per crashes_.collisions().
   int control_every_ = 1;
   int record_every_ = 1;
   double dt_ = 1e-3;

@@ -103,6 +103,15 @@ def main(argv):
         lines.append(row)
     lines.append("")
 
+    causes = sorted({c for n in names for c in batches[n][0].get("failure_causes", {})})
+    if causes:
+        lines += ["## Why trials failed (first collision, or how time ran out)", ""]
+        lines += ["| variant | " + " | ".join(causes) + " |", "|" + "---|" * (len(causes) + 1)]
+        for n in names:
+            got = batches[n][0].get("failure_causes", {})
+            lines.append(f"| {n} | " + " | ".join(str(got.get(c, 0)) for c in causes) + " |")
+        lines.append("")
+
     lines += ["## Metrics (mean over trials; median in brackets)", ""]
     present = [(k, label) for k, label in METRICS if any(column(batches[n][1], k) for n in names)]
     header = "| variant | " + " | ".join(label for _, label in present) + " |"

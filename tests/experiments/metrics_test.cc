@@ -124,5 +124,62 @@ TEST(ComputeMetricsTest, CrashesAndMissingArrivalsFail) {
   EXPECT_NEAR(*ref.mean_speed_mps, 1.0, 1e-9);
 }
 
+TEST(ComputeMetricsTest, FailureCauseOfTheFirstCollision) {
+  StraightFlight f = MakeStraightFlight();
+  for (RecordStep& step : f.steps) step.uavs[0].crashed = step.t >= 4.0 - 1e-9;
+  std::vector<Collision> collisions = {
+      {4.0, 0, -1, 17, CollisionKind::kObstacle, 0.2},
+      {6.0, 1, 0, -1, CollisionKind::kUavContact, 0.1}};
+  std::vector<CollisionContext> context(2);
+  context[0].braking = true;
+  context[0].planned_clearance_m = 0.25;
+  context[0].reference_clearance_m = 0.01;
+  TrialRecord r = f.Record(true);
+  r.collisions = 2;
+  r.crashed_agents = {0, 1};
+  r.collision_list = &collisions;
+  r.collision_context = &context;
+  const Metrics m = ComputeMetrics(r);
+  ASSERT_TRUE(m.failure.has_value());
+  EXPECT_EQ(m.failure->cause, "collision_braking");
+  EXPECT_EQ(m.failure->uav, 0);
+  EXPECT_EQ(m.failure->obstacle, 17);
+  EXPECT_DOUBLE_EQ(m.failure->t_s, 4.0);
+  EXPECT_DOUBLE_EQ(*m.failure->planned_clearance_m, 0.25);
+  context[0].braking = false;
+  EXPECT_EQ(ComputeMetrics(r).failure->cause, "collision_tracking");
+  std::swap(collisions[0], collisions[1]);
+  EXPECT_EQ(ComputeMetrics(r).failure->cause, "uav_collision");
+  // The success has no failure.
+  EXPECT_FALSE(ComputeMetrics(MakeStraightFlight().Record(true)).failure.has_value());
+}
+
+TEST(ComputeMetricsTest, ATimeOutIsAStallWithoutProgressElseTooSlow) {
+  // Moving at 1 m/s towards a goal 100 m ahead, none arrived: too slow.
+  StraightFlight f = MakeStraightFlight();
+  TrialRecord r = f.Record(true);
+  r.arrival_time_s = {std::nullopt, std::nullopt};
+  r.goal_W = Eigen::Vector3d(100, -1, 1);
+  r.sim_time_s = 15.0;  // the window is the last 10 s: from t = 5 s
+  std::vector<Event> events = {{9.0, "plan_status", 0, -1, "unsafe"},
+                               {9.5, "no_candidate", 0, -1, ""},
+                               {0.5, "plan_status", 0, -1, "unsafe"}};  // before the window
+  r.events = &events;
+  Metrics m = ComputeMetrics(r);
+  ASSERT_TRUE(m.failure.has_value());
+  EXPECT_EQ(m.failure->cause, "too_slow");
+  EXPECT_NEAR(*m.failure->progress_m, 5.0, 1e-9);  // from x = 5 m to x = 10 m
+  EXPECT_NEAR(*m.failure->distance_to_goal_m, 90.0, 1e-9);
+  EXPECT_EQ(m.failure->failed_solves, 1);
+  EXPECT_EQ(m.failure->held_ticks, 1);
+  // Standing still: stalled.
+  for (RecordStep& step : f.steps) {
+    for (UavSample& s : step.uavs) s.state.p_W.x() = 3.0;
+  }
+  m = ComputeMetrics(r);
+  EXPECT_EQ(m.failure->cause, "stalled");
+  EXPECT_NEAR(*m.failure->progress_m, 0.0, 1e-12);
+}
+
 }  // namespace
 }  // namespace canopy::experiments
