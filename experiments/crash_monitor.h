@@ -31,8 +31,9 @@ struct Collision {
 /// true world).
 struct CollisionContext {
   bool braking = false;  ///< Its autopilot was braking (an emergency stop, or no safe plan).
-  std::optional<double> planned_clearance_m;  ///< Its own map's distance field at its reference
-                                              ///< position: what its planner believed, m.
+  std::optional<double> planned_clearance_m;  ///< Its own map's distance at its reference position
+                                              ///< less the collision radius: what its planner
+                                              ///< believed the clearance was, m.
   double reference_clearance_m = 0.0;  ///< True clearance of its reference position: distance to
                                        ///< the obstacle surfaces less the collision radius, m.
   double true_clearance_m = 0.0;       ///< The same for the vehicle itself, m.

@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 
 #include <chrono>
+#include <nlohmann/json.hpp>
+#include <set>
 #include <cmath>
 
 #include "common/rng_streams.h"
@@ -30,6 +32,17 @@ vehicles::FlatOutput ToFlat(const planner::TrackingReference& r) {
   f.yaw = r.yaw;
   f.yaw_rate = r.yaw_rate;
   return f;
+}
+
+// "unsafe clearance=0.31 separation=0.92 speed=1.9 acceleration=2.5": what failed a solve.
+std::string PlanStatusDetail(const planner::formation::FormationPlan& plan) {
+  std::string detail = planner::formation::ToString(plan.status);
+  if (plan.status == planner::formation::PlanStatus::kUnsafe) {
+    detail += fmt::format(" clearance={:.3f} separation={:.3f} speed={:.2f} acceleration={:.2f}",
+                          plan.min_clearance, plan.min_separation, plan.peak_speed,
+                          plan.peak_acceleration);
+  }
+  return detail;
 }
 
 }  // namespace
@@ -60,7 +73,8 @@ FormationMission::FormationMission(const Scenario& scenario,
       log_(log),
       schedule_(MakeFormationSchedule(scenario)),
       formation_(MakeFormation(scenario.formation)),
-      camera_(scenario.camera) {
+      camera_(scenario.camera),
+      world_start_z_(world.start_W.z()) {
   const planner::AutopilotParams params = OnboardParams(scenario, world);
   if (params.yaw_policy == planner::YawPolicy::kDpso) {
     frustum_table_ = std::make_unique<planner::active_sensing::FrustumCellTable>(
@@ -150,8 +164,9 @@ void FormationMission::PlanningStep(std::int64_t step, double t) {
       formation_plan_.Add(a.last_plan_ms());
       const auto& plan = a.last_own_plan();
       if (plan && plan->status != planner::formation::PlanStatus::kOk) {
-        log_->Add(t, "plan_status", u.index, -1, planner::formation::ToString(plan->status));
+        log_->Add(t, "plan_status", u.index, -1, PlanStatusDetail(*plan));
       }
+      if (scenario_.outputs.plans) LogPlan(t, u.index);
       if (!candidate.empty()) {
         comms_->Broadcast(u.index, vehicles::Channel::kConsensus, t, std::move(candidate), *uavs_);
       }
@@ -176,6 +191,47 @@ void FormationMission::PlanningStep(std::int64_t step, double t) {
     }
     if (any) PlanYaws(tick_);
   }
+}
+
+void FormationMission::LogPlan(double t, int uav) {
+  const planner::Autopilot& a = *autopilots_[static_cast<size_t>(uav)];
+  const planner::formation::FormationPlan& p = *a.last_own_plan();
+  using nlohmann::json;
+  auto points = [](const std::vector<Eigen::Vector3d>& v) {
+    json out = json::array();
+    for (const Eigen::Vector3d& q : v) out.push_back({q.x(), q.y(), q.z()});
+    return out;
+  };
+  json j = {{"t", t}, {"tick", tick_}, {"uav", uav}, {"status", ToString(p.status)},
+            {"cost", std::isfinite(p.cost) ? json(p.cost) : json(nullptr)},
+            {"min_clearance", p.min_clearance}, {"min_separation", p.min_separation},
+            {"peak_speed", p.peak_speed}, {"peak_acceleration", p.peak_acceleration},
+            {"inflation", p.front_end.inflation},
+            {"center_path", points(p.front_end.center_path)},
+            {"waypoints", points(p.front_end.waypoints)}};
+  json agents = json::array();
+  for (const std::vector<Eigen::Vector3d>& path : p.front_end.agent_paths) agents.push_back(points(path));
+  j["agent_paths"] = agents;
+  json splines = json::array();
+  for (const planner::formation::UniformBspline& b : p.trajectories) {
+    std::vector<Eigen::Vector3d> q;
+    for (int k = 0; k < b.num_control_points(); ++k) q.push_back(b.control_points().col(k));
+    splines.push_back({{"dt", b.dt()}, {"control_points", points(q)}});
+  }
+  j["trajectories"] = splines;
+  // The map's occupied cells within a metre of the flight height, projected on the ground.
+  const planner::mapping::OccupancyGrid& grid = a.map().grid();
+  std::set<std::pair<int, int>> columns;
+  json cells = json::array();
+  const double z = world_start_z_;
+  for (const Eigen::Vector3i& c : grid.OccupiedCells()) {
+    const Eigen::Vector3d p_W = grid.CellCenter(c);
+    if (std::abs(p_W.z() - z) > 1.0 || !columns.insert({c.x(), c.y()}).second) continue;
+    cells.push_back({p_W.x(), p_W.y()});
+  }
+  j["occupied_xy"] = cells;
+  j["resolution"] = grid.resolution();
+  plans_jsonl_ += j.dump() + "\n";
 }
 
 void FormationMission::PlanYaws(std::uint32_t tick) {

@@ -46,11 +46,13 @@ class FormationMission : public Mission {
   bool Braking(int uav) const override;
   std::optional<double> MapClearance(int uav, const Eigen::Vector3d& p_W) const override;
   void AddFigures(double duration_s, Metrics* metrics) const override;
+  const std::string& plans_jsonl() const override { return plans_jsonl_; }
 
  private:
   void Perception(double t);
   void PlanningStep(std::int64_t step, double t);
   void PlanYaws(std::uint32_t tick);
+  void LogPlan(double t, int uav);
 
   const Scenario& scenario_;
   const physics::World* physics_;
@@ -59,11 +61,13 @@ class FormationMission : public Mission {
   FormationSchedule schedule_;
   planner::formation::Formation formation_;
   vehicles::DepthCamera camera_;
+  double world_start_z_;
   std::unique_ptr<planner::active_sensing::FrustumCellTable> frustum_table_;
   std::vector<std::unique_ptr<planner::Autopilot>> autopilots_;
   std::vector<Rng> camera_rngs_;
   std::unique_ptr<SwarmComms> comms_;
   std::uint32_t tick_ = 0;
+  std::string plans_jsonl_;
   TimingStats gmm_fit_, occupancy_insert_, esdf_update_, formation_plan_, dpso_;
 };
 

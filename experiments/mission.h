@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "experiments/metrics.h"
@@ -43,6 +44,11 @@ class Mission {
   /// A UAV's own map distance at a point, m (empty without a map, or outside it).
   virtual std::optional<double> MapClearance(int /*uav*/, const Eigen::Vector3d& /*p_W*/) const {
     return std::nullopt;
+  }
+  /// plans.jsonl text (outputs.plans; empty otherwise).
+  virtual const std::string& plans_jsonl() const {
+    static const std::string kNone;
+    return kNone;
   }
   /// Adds the mission's own figures at the end of a trial of `duration_s` (bandwidth, onboard
   /// timings).

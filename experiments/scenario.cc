@@ -171,6 +171,7 @@ void VisitFields(V& v, OutputsSpec& o) {
   v.Enum("view", o.view, kVideoViewNames);
   v.Field("topdown", o.topdown);
   v.Field("dump_map", o.dump_map);
+  v.Field("plans", o.plans);
 }
 
 // Names of the onboard switches.

@@ -144,6 +144,9 @@ struct OutputsSpec {
   VideoView view = VideoView::kChase;  ///< See kVideoViewNames (fixed is for canopy render).
   bool topdown = true;         ///< topdown.png figure at the end.
   bool dump_map = false;       ///< Map dump (occupancy points + ESDF slice PNG) at the end.
+  bool plans = false;          ///< plans.jsonl: every UAV's solve at every tick (status, figures,
+                               ///< centre path, agent paths, control points) and the occupied
+                               ///< cells of its map near the flight height.
 };
 
 /// Onboard defaults as Canopy flies them: deterministic optimiser caps (evaluation count, not

@@ -169,7 +169,9 @@ CollisionContext Simulation::ContextOf(const Collision& c) const {
   const double radius = model_->params().collision_radius;
   CollisionContext x;
   x.braking = mission_->Braking(c.uav);
-  x.planned_clearance_m = mission_->MapClearance(c.uav, u.reference.p_W);
+  if (const std::optional<double> d = mission_->MapClearance(c.uav, u.reference.p_W)) {
+    x.planned_clearance_m = *d - radius;
+  }
   x.reference_clearance_m = world_gen::DistanceToObstacles(world_.world, u.reference.p_W) - radius;
   const Eigen::Vector3d p_W = u.vehicle->state().p_W;
   x.true_clearance_m = c.other_uav >= 0

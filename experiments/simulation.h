@@ -65,6 +65,8 @@ class Simulation {
   const std::string& trajectory_csv() const { return recorder_.csv(); }
   const std::string& events_csv() const { return log_.csv(); }
   const EventLog& events() const { return log_; }
+  /// plans.jsonl text (outputs.plans), empty otherwise.
+  const std::string& plans_jsonl() const { return mission_->plans_jsonl(); }
   const FlightRecorder& record() const { return recorder_; }
   /// Executed path of each UAV at the record rate (for figures).
   const std::vector<std::vector<Eigen::Vector3d>>& trails() const { return recorder_.trails(); }

@@ -88,6 +88,7 @@ Metrics RunTrial(const Scenario& scenario, const TrialOptions& options) {
                      dir.TempPath("topdown.png").string());
   }
   if (resolved.outputs.dump_map) DumpMap(sim, &dir);
+  if (resolved.outputs.plans) dir.Write("plans.jsonl", sim.plans_jsonl());
   dir.Write("metrics.json", MetricsToJson(sim.metrics()));
   dir.Commit();
   return sim.metrics();
