@@ -1,6 +1,7 @@
 #include "experiments/swarm_comms.h"
 
 #include "common/rng_streams.h"
+#include "planner/swarm_messages.h"
 
 namespace canopy::experiments {
 

@@ -1,7 +1,8 @@
 # planner: onboard autonomy. Eigen, NLopt and Boost.Geometry only: no Bullet, GL or simulator.
 # Each subfolder lists its own sources in sources.cmake (appending to CANOPY_PLANNER_SOURCES).
-# The wire module (byte writer/reader, parse results) needs nothing of the subfolders.
-set(CANOPY_PLANNER_SOURCES wire.cc)
+# The wire module (byte writer/reader, parse results) and the swarm's own messages need nothing
+# of the subfolders.
+set(CANOPY_PLANNER_SOURCES wire.cc swarm_messages.cc)
 foreach(sub mapping formation active_sensing)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/sources.cmake)
     include(${CMAKE_CURRENT_SOURCE_DIR}/${sub}/sources.cmake)

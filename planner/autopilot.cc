@@ -3,13 +3,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <stdexcept>
 
 #include "common/angles.h"
 #include "common/check.h"
 #include "planner/flight_band_field.h"
+#include "planner/swarm_messages.h"
 
 namespace canopy::planner {
 namespace {
@@ -20,11 +20,6 @@ double NowMs() {
       .count();
 }
 
-// State message layout (little-endian): magic "CST" + version, sender u32, tick u32, t f64,
-// p/v/a 9 x f64.
-constexpr std::uint8_t kStateMagic[3] = {'C', 'S', 'T'};
-constexpr std::uint8_t kStateVersion = 1;
-constexpr size_t kStateSize = 4 + 4 + 4 + 8 + 9 * 8;
 constexpr double kPriorSampleStep = 0.1;  // s between samples of the prior centre path
 constexpr double kStopSampleStep = 0.05;  // s between samples of the emergency check
 // m the swarm may lose below its closest agent's clearance when that is inside stop_clearance:
@@ -32,21 +27,6 @@ constexpr double kStopSampleStep = 0.05;  // s between samples of the emergency 
 // distance to the nearest occupied cell centre, so that a plan the planner accepted next to a
 // trunk is not stopped at once.
 constexpr double kStopSlack = 0.1;
-
-template <class T>
-void Put(std::vector<std::uint8_t>* out, T value) {
-  std::uint8_t b[sizeof(T)];
-  std::memcpy(b, &value, sizeof(T));
-  out->insert(out->end(), b, b + sizeof(T));  // the simulated network is little-endian x86
-}
-
-template <class T>
-T Get(std::span<const std::uint8_t> bytes, size_t* offset) {
-  T value;
-  std::memcpy(&value, bytes.data() + *offset, sizeof(T));
-  *offset += sizeof(T);
-  return value;
-}
 
 }  // namespace
 
@@ -86,86 +66,6 @@ void AutopilotParams::Validate() const {
   if (!(brake_clearance >= 0.0)) {
     throw std::invalid_argument("AutopilotParams: brake_clearance must be >= 0");
   }
-}
-
-namespace {
-
-// Both messages start with magic (3 bytes), version, sender u32, tick u32, t f64.
-void PutHeader(std::vector<std::uint8_t>* out, const std::uint8_t (&magic)[3], std::uint8_t version,
-               std::uint32_t sender, std::uint32_t tick, double t) {
-  out->insert(out->end(), magic, magic + 3);
-  out->push_back(version);
-  Put(out, sender);
-  Put(out, tick);
-  Put(out, t);
-}
-
-// The header of a message of exactly `size` bytes; false when the size, magic or version is
-// not this message's or t is not finite. `off` is left after the header.
-bool GetHeader(std::span<const std::uint8_t> bytes, std::size_t size,
-               const std::uint8_t (&magic)[3], std::uint8_t version, std::uint32_t* sender,
-               std::uint32_t* tick, double* t, std::size_t* off) {
-  if (bytes.size() != size || std::memcmp(bytes.data(), magic, 3) != 0 || bytes[3] != version) {
-    return false;
-  }
-  *off = 4;
-  *sender = Get<std::uint32_t>(bytes, off);
-  *tick = Get<std::uint32_t>(bytes, off);
-  *t = Get<double>(bytes, off);
-  return std::isfinite(*t);
-}
-
-}  // namespace
-
-std::vector<std::uint8_t> SerializeStateMessage(std::uint32_t sender, std::uint32_t tick,
-                                                double t, const Eigen::Vector3d& p_W,
-                                                const Eigen::Vector3d& v_W,
-                                                const Eigen::Vector3d& a_W) {
-  std::vector<std::uint8_t> out;
-  out.reserve(kStateSize);
-  PutHeader(&out, kStateMagic, kStateVersion, sender, tick, t);
-  for (const Eigen::Vector3d* v : {&p_W, &v_W, &a_W}) {
-    for (int k = 0; k < 3; ++k) Put(&out, (*v)[k]);
-  }
-  return out;
-}
-
-std::optional<StateMessage> ParseStateMessage(std::span<const std::uint8_t> bytes) {
-  StateMessage m;
-  std::size_t off = 0;
-  if (!GetHeader(bytes, kStateSize, kStateMagic, kStateVersion, &m.sender, &m.tick, &m.t, &off)) {
-    return std::nullopt;
-  }
-  for (Eigen::Vector3d* v : {&m.p_W, &m.v_W, &m.a_W}) {
-    for (int k = 0; k < 3; ++k) (*v)[k] = Get<double>(bytes, &off);
-  }
-  if (!m.p_W.allFinite() || !m.v_W.allFinite() || !m.a_W.allFinite()) return std::nullopt;
-  return m;
-}
-
-// Stop message layout: magic "CES" + version, sender u32, tick u32, t f64.
-constexpr std::uint8_t kStopMagic[3] = {'C', 'E', 'S'};
-constexpr std::uint8_t kStopVersion = 1;
-constexpr size_t kStopSize = 4 + 4 + 4 + 8;
-
-std::vector<std::uint8_t> SerializeStopMessage(std::uint32_t sender, std::uint32_t tick, double t) {
-  std::vector<std::uint8_t> out;
-  out.reserve(kStopSize);
-  PutHeader(&out, kStopMagic, kStopVersion, sender, tick, t);
-  return out;
-}
-
-bool IsStopMessage(std::span<const std::uint8_t> bytes) {
-  return bytes.size() >= 3 && std::memcmp(bytes.data(), kStopMagic, 3) == 0;
-}
-
-std::optional<StopMessage> ParseStopMessage(std::span<const std::uint8_t> bytes) {
-  StopMessage m;
-  std::size_t off = 0;
-  if (!GetHeader(bytes, kStopSize, kStopMagic, kStopVersion, &m.sender, &m.tick, &m.t, &off)) {
-    return std::nullopt;
-  }
-  return m;
 }
 
 Autopilot::Autopilot(int id, const formation::Formation& formation, const Eigen::Vector3d& goal_W,
@@ -257,7 +157,7 @@ std::vector<std::uint8_t> Autopilot::CheckFlownPlan(double t) {
 }
 
 void Autopilot::OnStopMessage(std::span<const std::uint8_t> bytes) {
-  const std::optional<StopMessage> m = ParseStopMessage(bytes);
+  const wire::Parsed<StopMessage> m = ParseStopMessage(bytes);
   if (!m || static_cast<int>(m->sender) == id_ || static_cast<int>(m->sender) >= num_agents()) {
     return;
   }
@@ -352,7 +252,7 @@ std::vector<std::uint8_t> Autopilot::BeginTick(std::uint32_t tick, double t_tick
 }
 
 void Autopilot::OnStateMessage(std::span<const std::uint8_t> bytes) {
-  const std::optional<StateMessage> m = ParseStateMessage(bytes);
+  const wire::Parsed<StateMessage> m = ParseStateMessage(bytes);
   if (!m || m->tick != tick_ || static_cast<int>(m->sender) >= num_agents() ||
       static_cast<int>(m->sender) == id_) {
     return;

@@ -208,28 +208,4 @@ class Autopilot {
   double last_map_ms_ = 0.0, last_esdf_ms_ = 0.0, last_plan_ms_ = 0.0;
 };
 
-/// Start-state message of a planning tick (sender, tick, time, p/v/a as float64).
-std::vector<std::uint8_t> SerializeStateMessage(std::uint32_t sender, std::uint32_t tick,
-                                                double t, const Eigen::Vector3d& p_W,
-                                                const Eigen::Vector3d& v_W,
-                                                const Eigen::Vector3d& a_W);
-/// Emergency stop message (sender, tick, stop time as float64).
-std::vector<std::uint8_t> SerializeStopMessage(std::uint32_t sender, std::uint32_t tick, double t);
-struct StopMessage {
-  std::uint32_t sender = 0, tick = 0;
-  double t = 0.0;
-};
-/// Parses a stop message; std::nullopt for malformed bytes (never reads out of bounds).
-std::optional<StopMessage> ParseStopMessage(std::span<const std::uint8_t> bytes);
-/// True when the bytes carry a stop message's magic (they share the consensus channel).
-bool IsStopMessage(std::span<const std::uint8_t> bytes);
-
-struct StateMessage {
-  std::uint32_t sender = 0, tick = 0;
-  double t = 0.0;
-  Eigen::Vector3d p_W, v_W, a_W;
-};
-/// Parses a state message; std::nullopt for malformed bytes (never reads out of bounds).
-std::optional<StateMessage> ParseStateMessage(std::span<const std::uint8_t> bytes);
-
 }  // namespace canopy::planner

@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstring>
 
 namespace canopy::planner {
 namespace {
@@ -13,27 +12,6 @@ AutopilotParams TestParams() {
   p.planner.lbfgs.max_time_s = 10.0;  // evaluation cap only: deterministic
   p.yaw_policy = YawPolicy::kVelocity;
   return p;
-}
-
-TEST(StateMessageTest, RoundTripsAndRejectsMalformedBytes) {
-  const auto bytes = SerializeStateMessage(3, 7, 1.25, {1, 2, 3}, {0.5, 0, 0}, {0, 0, -1});
-  const auto m = ParseStateMessage(bytes);
-  ASSERT_TRUE(m.has_value());
-  EXPECT_EQ(m->sender, 3u);
-  EXPECT_EQ(m->tick, 7u);
-  EXPECT_EQ(m->t, 1.25);
-  EXPECT_EQ(m->p_W, Eigen::Vector3d(1, 2, 3));
-  EXPECT_EQ(m->a_W, Eigen::Vector3d(0, 0, -1));
-  for (size_t n = 0; n < bytes.size(); ++n) {
-    EXPECT_FALSE(ParseStateMessage(std::span(bytes.data(), n)).has_value()) << n;
-  }
-  auto bad = bytes;
-  bad[0] = 'X';
-  EXPECT_FALSE(ParseStateMessage(bad).has_value());
-  bad = bytes;
-  const double nan = std::nan("");
-  std::memcpy(bad.data() + 20, &nan, sizeof(nan));  // p_W.x
-  EXPECT_FALSE(ParseStateMessage(bad).has_value());
 }
 
 // Two UAVs run one synchronous tick in free space: they exchange start states and candidates,
@@ -131,28 +109,6 @@ TEST(AutopilotTest, DepthPointsOnOtherAgentsAreNotMapped) {
     EXPECT_TRUE(occupied_near(ap, wall)) << "radius " << radius;
     EXPECT_EQ(occupied_near(ap, other), radius == 0.0) << "radius " << radius;
   }
-}
-
-TEST(StopMessageTest, RoundTripsAndRejectsMalformedBytes) {
-  const auto bytes = SerializeStopMessage(2, 9, 4.5);
-  EXPECT_TRUE(IsStopMessage(bytes));
-  const auto m = ParseStopMessage(bytes);
-  ASSERT_TRUE(m.has_value());
-  EXPECT_EQ(m->sender, 2u);
-  EXPECT_EQ(m->tick, 9u);
-  EXPECT_EQ(m->t, 4.5);
-  for (size_t n = 0; n < bytes.size(); ++n) {
-    EXPECT_FALSE(ParseStopMessage(std::span(bytes.data(), n)).has_value()) << n;
-  }
-  auto bad = bytes;
-  const double nan = std::nan("");
-  std::memcpy(bad.data() + 12, &nan, sizeof(nan));
-  EXPECT_FALSE(ParseStopMessage(bad).has_value());
-  auto other_version = bytes;
-  other_version[3] = 2;
-  EXPECT_FALSE(ParseStopMessage(other_version).has_value());
-  // State messages (and candidates, which have their own magic) are not stop messages.
-  EXPECT_FALSE(IsStopMessage(SerializeStateMessage(0, 0, 0.0, {}, {}, {})));
 }
 
 // A pair in free space that adopted tick 0 together; `t` is 1.5 s into that plan.
