@@ -305,7 +305,7 @@ std::vector<std::uint8_t> Autopilot::PlanTick(std::uint32_t tick) {
 }
 
 void Autopilot::OnCandidateMessage(std::span<const std::uint8_t> bytes) {
-  std::optional<formation::FormationCandidate> c = formation::ParseFormationCandidate(bytes);
+  wire::Parsed<formation::FormationCandidate> c = formation::ParseFormationCandidate(bytes);
   if (!c || c->tick != tick_ || c->num_agents != num_agents() ||
       static_cast<int>(c->sender) == id_) {
     return;

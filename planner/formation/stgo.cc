@@ -1,39 +1,23 @@
 #include "planner/formation/stgo.h"
 
-#include <bit>
+#include <array>
 #include <cmath>
-#include <cstring>
+#include <string>
 
 #include "common/check.h"
 
 namespace canopy::planner::formation {
 namespace {
 
+constexpr std::array<std::uint8_t, 2> kMagic = {'F', 'C'};
 constexpr std::size_t kHeaderBytes = 36;
+constexpr std::size_t kPointBytes = 24;
 constexpr std::uint32_t kMaxAgents = 1024;
 constexpr std::uint32_t kMaxControlPoints = 100000;
+constexpr const char* kParser = "ParseFormationCandidate";
 
-void PutU32(std::uint32_t v, std::vector<std::uint8_t>* out) {
-  for (int b = 0; b < 4; ++b) out->push_back(static_cast<std::uint8_t>(v >> (8 * b)));
-}
-void PutF64(double v, std::vector<std::uint8_t>* out) {
-  const auto u = std::bit_cast<std::uint64_t>(v);
-  for (int b = 0; b < 8; ++b) out->push_back(static_cast<std::uint8_t>(u >> (8 * b)));
-}
-std::uint32_t GetU32(std::span<const std::uint8_t> bytes, std::size_t at) {
-  std::uint32_t v = 0;
-  for (int b = 0; b < 4; ++b) v |= static_cast<std::uint32_t>(bytes[at + b]) << (8 * b);
-  return v;
-}
-double GetF64(std::span<const std::uint8_t> bytes, std::size_t at) {
-  std::uint64_t v = 0;
-  for (int b = 0; b < 8; ++b) v |= static_cast<std::uint64_t>(bytes[at + b]) << (8 * b);
-  return std::bit_cast<double>(v);
-}
-
-std::optional<FormationCandidate> Fail(std::string* error, const std::string& message) {
-  if (error != nullptr) *error = "ParseFormationCandidate: " + message;
-  return std::nullopt;
+wire::ParseError Fail(wire::ErrorCode code, const std::string& detail) {
+  return wire::MakeError(kParser, code, detail);
 }
 
 }  // namespace
@@ -45,64 +29,66 @@ std::vector<std::uint8_t> SerializeFormationCandidate(const FormationCandidate& 
   CANOPY_REQUIRE(
       c.control_points.size() == static_cast<std::size_t>(c.num_agents) * c.num_control_points,
       "control_points has " << c.control_points.size() << " entries");
-  std::vector<std::uint8_t> out;
-  out.reserve(kHeaderBytes + 24 * c.control_points.size());
-  out.push_back('F');
-  out.push_back('C');
-  out.push_back(kFormationCandidateVersion);
-  out.push_back(0);
-  PutU32(c.tick, &out);
-  PutU32(c.sender, &out);
-  PutF64(c.cost, &out);
-  PutU32(static_cast<std::uint32_t>(c.num_agents), &out);
-  PutU32(static_cast<std::uint32_t>(c.num_control_points), &out);
-  PutF64(c.dt, &out);
+  wire::Writer w(kHeaderBytes + kPointBytes * c.control_points.size());
+  w.Bytes(kMagic);
+  w.U8(kFormationCandidateVersion);
+  w.U8(0);  // reserved
+  w.U32(c.tick);
+  w.U32(c.sender);
+  w.F64(c.cost);
+  w.U32(static_cast<std::uint32_t>(c.num_agents));
+  w.U32(static_cast<std::uint32_t>(c.num_control_points));
+  w.F64(c.dt);
   for (const Eigen::Vector3d& p : c.control_points) {
-    PutF64(p.x(), &out);
-    PutF64(p.y(), &out);
-    PutF64(p.z(), &out);
+    w.F64(p.x());
+    w.F64(p.y());
+    w.F64(p.z());
   }
-  return out;
+  return w.Finish();
 }
 
-std::optional<FormationCandidate> ParseFormationCandidate(std::span<const std::uint8_t> bytes,
-                                                          std::string* error) {
-  if (bytes.size() < kHeaderBytes) {
-    return Fail(error, "truncated header (" + std::to_string(bytes.size()) + " bytes)");
+wire::Parsed<FormationCandidate> ParseFormationCandidate(std::span<const std::uint8_t> bytes) {
+  wire::Reader r(bytes);
+  if (auto error = wire::ReadPrefix(&r, kMagic, kFormationCandidateVersion, kParser)) {
+    return *std::move(error);
   }
-  if (bytes[0] != 'F' || bytes[1] != 'C') return Fail(error, "bad magic");
-  if (bytes[2] != kFormationCandidateVersion) {
-    return Fail(error, "unsupported version " + std::to_string(bytes[2]));
-  }
-  if (bytes[3] != 0) return Fail(error, "reserved byte not zero");
+  const std::uint8_t reserved = r.U8();
   FormationCandidate c;
-  c.tick = GetU32(bytes, 4);
-  c.sender = GetU32(bytes, 8);
-  c.cost = GetF64(bytes, 12);
-  const std::uint32_t num_agents = GetU32(bytes, 20);
-  const std::uint32_t num_points = GetU32(bytes, 24);
-  c.dt = GetF64(bytes, 28);
+  c.tick = r.U32();
+  c.sender = r.U32();
+  c.cost = r.F64();
+  const std::uint32_t num_agents = r.U32();
+  const std::uint32_t num_points = r.U32();
+  c.dt = r.F64();
+  if (!r.ok()) {
+    return Fail(wire::ErrorCode::kTruncated, "header: " + std::to_string(bytes.size()) +
+                                                 " bytes of " + std::to_string(kHeaderBytes));
+  }
+  if (reserved != 0) return Fail(wire::ErrorCode::kBadValue, "reserved byte not zero");
   if (num_agents < 1 || num_agents > kMaxAgents) {
-    return Fail(error, "num_agents " + std::to_string(num_agents) + " out of range");
+    return Fail(wire::ErrorCode::kBadSize, "num_agents " + std::to_string(num_agents));
   }
   if (num_points < 4 || num_points > kMaxControlPoints) {
-    return Fail(error, "num_control_points " + std::to_string(num_points) + " out of range");
+    return Fail(wire::ErrorCode::kBadSize, "num_control_points " + std::to_string(num_points));
   }
-  if (!(c.dt > 0.0) || !std::isfinite(c.dt)) return Fail(error, "bad dt");
+  if (!(c.dt > 0.0) || !std::isfinite(c.dt)) return Fail(wire::ErrorCode::kBadValue, "dt");
   const std::size_t count = static_cast<std::size_t>(num_agents) * num_points;
-  if (bytes.size() != kHeaderBytes + 24 * count) {
-    return Fail(error, "length " + std::to_string(bytes.size()) + " != expected " +
-                           std::to_string(kHeaderBytes + 24 * count));
+  if (r.remaining() != kPointBytes * count) {
+    return Fail(r.remaining() < kPointBytes * count ? wire::ErrorCode::kTruncated
+                                                    : wire::ErrorCode::kBadSize,
+                std::to_string(bytes.size()) + " bytes, expected " +
+                    std::to_string(kHeaderBytes + kPointBytes * count));
   }
   c.num_agents = static_cast<int>(num_agents);
   c.num_control_points = static_cast<int>(num_points);
   c.control_points.resize(count);
-  for (std::size_t k = 0; k < count; ++k) {
-    const std::size_t at = kHeaderBytes + 24 * k;
-    c.control_points[k] =
-        Eigen::Vector3d(GetF64(bytes, at), GetF64(bytes, at + 8), GetF64(bytes, at + 16));
-    if (!c.control_points[k].allFinite()) return Fail(error, "non-finite control point");
+  for (Eigen::Vector3d& p : c.control_points) {
+    p.x() = r.F64();
+    p.y() = r.F64();
+    p.z() = r.F64();
+    if (!p.allFinite()) return Fail(wire::ErrorCode::kBadValue, "non-finite control point");
   }
+  CANOPY_CHECK(r.ok() && r.AtEnd());
   return c;
 }
 

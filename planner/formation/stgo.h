@@ -5,10 +5,10 @@
 #include <cstdint>
 #include <optional>
 #include <span>
-#include <string>
 #include <vector>
 
 #include "planner/formation/uniform_bspline.h"
+#include "planner/wire.h"
 
 namespace canopy::planner::formation {
 
@@ -35,12 +35,12 @@ inline constexpr std::uint8_t kFormationCandidateVersion = 1;
 /// counts. Throws std::invalid_argument on an inconsistent candidate.
 std::vector<std::uint8_t> SerializeFormationCandidate(const FormationCandidate& candidate);
 
-/// Parses bytes written by SerializeFormationCandidate. Malformed input (wrong magic, version or
-/// length, counts out of range [1, 1024] agents and [4, 100000] points, non-positive dt,
-/// non-finite control points) returns nullopt and, when `error` is not null, a description.
-/// Never reads past the end of `bytes`.
-std::optional<FormationCandidate> ParseFormationCandidate(std::span<const std::uint8_t> bytes,
-                                                          std::string* error = nullptr);
+/// Parses bytes written by SerializeFormationCandidate. Rejected (wire::ParseError, never an
+/// exception): wrong magic (kBadMagic) or version (kBadVersion), a non-zero reserved byte
+/// (kBadValue), counts out of range [1, 1024] agents and [4, 100000] points (kBadSize), a
+/// non-positive or non-finite dt (kBadValue), fewer bytes than declared (kTruncated) or more
+/// (kBadSize), non-finite control points (kBadValue). Never reads past the end of `bytes`.
+wire::Parsed<FormationCandidate> ParseFormationCandidate(std::span<const std::uint8_t> bytes);
 
 /// STGO selection: index of the candidate of `tick` with the lowest finite cost, ties broken by
 /// the lowest sender id (then the lowest index). Candidates of other ticks and non-finite costs

@@ -7,6 +7,7 @@
 #include <set>
 
 #include "common/random.h"
+#include "tests/planner/wire_properties.h"
 
 namespace canopy::planner::formation {
 namespace {
@@ -26,54 +27,105 @@ FormationCandidate MakeCandidate(std::uint32_t tick, std::uint32_t sender, doubl
   return c;
 }
 
+wire_testing::RoundTrip CandidateRoundTrip() {
+  return wire_testing::MakeRoundTrip(ParseFormationCandidate, SerializeFormationCandidate);
+}
+
+void PutU32(std::vector<std::uint8_t>* bytes, std::size_t at, std::uint32_t v) {
+  for (int i = 0; i < 4; ++i) (*bytes)[at + i] = static_cast<std::uint8_t>(v >> (8 * i));
+}
+
 TEST(Stgo, SerializeRoundTripsExactly) {
   const FormationCandidate c = MakeCandidate(42, 3, 17.25, 6, 20);
   const std::vector<std::uint8_t> bytes = SerializeFormationCandidate(c);
   EXPECT_EQ(bytes.size(), 36u + 24u * 6u * 20u);
-  std::string error;
-  const std::optional<FormationCandidate> parsed = ParseFormationCandidate(bytes, &error);
-  ASSERT_TRUE(parsed.has_value()) << error;
+  const wire::Parsed<FormationCandidate> parsed = ParseFormationCandidate(bytes);
+  ASSERT_TRUE(parsed.ok()) << parsed.error().message;
   EXPECT_EQ(*parsed, c);
-  // Little-endian: tick 42 in bytes 4..7.
-  EXPECT_EQ(bytes[4], 42);
-  EXPECT_EQ(bytes[5], 0);
+  // Little-endian: tick 42 in bytes 4..7, sender 3 in 8..11, 6 agents in 20..23, 20 points in
+  // 24..27, cost 17.25 = 0x4031400000000000 in 12..19.
+  EXPECT_EQ(std::vector<std::uint8_t>(bytes.begin(), bytes.begin() + 12),
+            (std::vector<std::uint8_t>{'F', 'C', kFormationCandidateVersion, 0, 42, 0, 0, 0, 3, 0,
+                                       0, 0}));
+  EXPECT_EQ(bytes[18], 0x31);
+  EXPECT_EQ(bytes[19], 0x40);
+  EXPECT_EQ(bytes[20], 6);
+  EXPECT_EQ(bytes[24], 20);
 }
 
-TEST(Stgo, RejectsMalformedBytes) {
+TEST(Stgo, MalformedBytesHaveTheirCodes) {
   const std::vector<std::uint8_t> good = SerializeFormationCandidate(MakeCandidate(1, 2, 3.0));
-  std::string error;
-  // Every truncation and one extra byte.
-  for (size_t n = 0; n < good.size(); ++n) {
-    std::vector<std::uint8_t> cut(good.begin(), good.begin() + static_cast<std::ptrdiff_t>(n));
-    EXPECT_FALSE(ParseFormationCandidate(cut, &error).has_value()) << n;
-  }
-  std::vector<std::uint8_t> longer = good;
-  longer.push_back(0);
-  EXPECT_FALSE(ParseFormationCandidate(longer, &error).has_value());
+  auto code_of = [](const std::vector<std::uint8_t>& b) {
+    const wire::Parsed<FormationCandidate> p = ParseFormationCandidate(b);
+    EXPECT_FALSE(p.ok());
+    if (p.ok()) return wire::ErrorCode::kBadValue;
+    EXPECT_EQ(p.error().message.rfind("ParseFormationCandidate: ", 0), 0u) << p.error().message;
+    return p.error().code;
+  };
   auto corrupt = [&](size_t at, std::uint8_t value) {
     std::vector<std::uint8_t> b = good;
     b[at] = value;
-    return ParseFormationCandidate(b, &error).has_value();
+    return code_of(b);
   };
-  EXPECT_FALSE(corrupt(0, 'X'));                 // magic
-  EXPECT_FALSE(corrupt(2, 9));                   // version
-  EXPECT_FALSE(corrupt(3, 1));                   // reserved
-  EXPECT_FALSE(corrupt(23, 0xFF));               // huge num_agents
-  EXPECT_FALSE(corrupt(24, 3));                  // num_control_points < 4 (and length mismatch)
-  EXPECT_FALSE(corrupt(35, 0xFF));               // dt becomes NaN
-  EXPECT_FALSE(corrupt(good.size() - 1, 0xFF));  // last coordinate NaN
-  EXPECT_NE(error.find("ParseFormationCandidate"), std::string::npos);
-  // Random garbage never crashes and never parses as a different length.
-  canopy::Rng rng(5);
-  for (int trial = 0; trial < 200; ++trial) {
-    std::vector<std::uint8_t> b = good;
-    for (int k = 0; k < 3; ++k)
-      b[rng.UniformIndex(b.size())] = static_cast<std::uint8_t>(rng.NextU64());
-    const auto p = ParseFormationCandidate(b, nullptr);
-    if (p) {
-      EXPECT_EQ(SerializeFormationCandidate(*p), b);
-    }
-  }
+  std::vector<std::uint8_t> longer = good;
+  longer.push_back(0);
+  EXPECT_EQ(code_of(longer), wire::ErrorCode::kBadSize);
+  EXPECT_EQ(corrupt(0, 'X'), wire::ErrorCode::kBadMagic);
+  EXPECT_EQ(corrupt(2, 9), wire::ErrorCode::kBadVersion);
+  EXPECT_EQ(corrupt(3, 1), wire::ErrorCode::kBadValue);                   // reserved
+  EXPECT_EQ(corrupt(23, 0xFF), wire::ErrorCode::kBadSize);                // huge num_agents
+  EXPECT_EQ(corrupt(24, 3), wire::ErrorCode::kBadSize);                   // num_control_points < 4
+  EXPECT_EQ(corrupt(35, 0xFF), wire::ErrorCode::kBadValue);               // dt becomes NaN
+  EXPECT_EQ(corrupt(good.size() - 1, 0xFF), wire::ErrorCode::kBadValue);  // last coordinate NaN
+  // Counts that declare more points than there are bytes, at the limits of the ranges.
+  std::vector<std::uint8_t> b = good;
+  PutU32(&b, 20, 1024);
+  PutU32(&b, 24, 100000);
+  EXPECT_EQ(code_of(b), wire::ErrorCode::kTruncated);
+  PutU32(&b, 20, 1025);
+  EXPECT_EQ(code_of(b), wire::ErrorCode::kBadSize);
+  PutU32(&b, 20, 1);
+  PutU32(&b, 24, 100001);
+  EXPECT_EQ(code_of(b), wire::ErrorCode::kBadSize);
+  PutU32(&b, 20, 0);
+  PutU32(&b, 24, 6);
+  EXPECT_EQ(code_of(b), wire::ErrorCode::kBadSize);
+  // One agent fewer with a matching length is a valid candidate.
+  b = std::vector<std::uint8_t>(good.begin(), good.end() - 24 * 6);
+  PutU32(&b, 20, 3);
+  const wire::Parsed<FormationCandidate> fewer = ParseFormationCandidate(b);
+  ASSERT_TRUE(fewer.ok()) << fewer.error().message;
+  EXPECT_EQ(fewer->num_agents, 3);
+  EXPECT_EQ(SerializeFormationCandidate(*fewer), b);
+}
+
+TEST(Stgo, EveryTruncationIsRejected) {
+  wire_testing::ExpectEveryTruncationRejected(
+      CandidateRoundTrip(), SerializeFormationCandidate(MakeCandidate(1, 2, 3.0)));
+}
+
+TEST(Stgo, RandomBytesAreRejectedOrParseExactly) {
+  const std::vector<std::uint8_t> good =
+      SerializeFormationCandidate(MakeCandidate(1, 2, 3.0, 1, 4));
+  ASSERT_EQ(good.size(), 36u + 96u);
+  // Prefix only: random counts almost never match the length. The whole header: random
+  // coordinates behind it are mostly valid.
+  wire_testing::Tally prefix = wire_testing::ExpectRandomBytesRejectedOrExact(
+      CandidateRoundTrip(), good, /*keep=*/4, {0, 3, 4, 35, 36, 131, 132, 133},
+      /*max_length=*/400, /*seed=*/21, /*num_trials=*/4500);
+  EXPECT_GT(prefix.rejected, 4000);
+  wire_testing::Tally header = wire_testing::ExpectRandomBytesRejectedOrExact(
+      CandidateRoundTrip(), good, /*keep=*/36, {131, 132, 133},
+      /*max_length=*/200, /*seed=*/22, /*num_trials=*/3000);
+  EXPECT_GT(header.accepted, 200);
+  EXPECT_GT(header.rejected, 1000);
+}
+
+TEST(Stgo, SingleByteCorruptionsAreRejectedOrParseExactly) {
+  const wire_testing::Tally tally = wire_testing::ExpectSingleByteCorruptionsRejectedOrExact(
+      CandidateRoundTrip(), SerializeFormationCandidate(MakeCandidate(1, 2, 3.0)));
+  EXPECT_GE(tally.rejected, 4 * 255);  // magic, version, reserved
+  EXPECT_GT(tally.accepted, 0);        // tick, sender, cost, coordinates
 }
 
 TEST(Stgo, SelectsTheLowestCostWithDeterministicTies) {
@@ -115,7 +167,7 @@ TEST(Stgo, LossyDeliveryUavsWithTheSameCandidatesAgree) {
       for (int s = 0; s < kUavs; ++s) {
         if (s != r && rng.Bernoulli(0.4)) continue;  // lost
         const auto parsed = ParseFormationCandidate(SerializeFormationCandidate(sent[s]));
-        ASSERT_TRUE(parsed.has_value());
+        ASSERT_TRUE(parsed.ok()) << parsed.error().message;
         held.push_back(*parsed);
         senders.insert(s);
       }
