@@ -143,11 +143,10 @@ void Exchange(std::vector<DpsoAgent>& agents, const std::vector<bool>& broadcast
       result->bytes_sent += static_cast<std::int64_t>(out.bytes.size());
       if (!delivered(out.from, static_cast<int>(to), step)) continue;
       ++result->messages_delivered;
-      const DpsoParseResult parsed = ParseDpsoBest(out.bytes);
-      CANOPY_CHECK(parsed.status == DpsoParseStatus::kOk);
-      if (parsed.message.plan_id != plan_id || parsed.message.k_index != k_index) continue;
-      agents[to].OfferBest(
-          DpsoCandidate{parsed.message.theta, parsed.message.cost, parsed.message.origin});
+      const wire::Parsed<DpsoBestMessage> parsed = ParseDpsoBest(out.bytes);
+      CANOPY_CHECK_MSG(parsed.ok(), parsed.error().message);
+      if (parsed->plan_id != plan_id || parsed->k_index != k_index) continue;
+      agents[to].OfferBest(DpsoCandidate{parsed->theta, parsed->cost, parsed->origin});
     }
   }
 }

@@ -1,41 +1,19 @@
 #include "planner/active_sensing/dpso_message.h"
 
-#include <bit>
+#include <array>
 #include <cmath>
-#include <cstring>
 #include <numbers>
+#include <string>
 
 #include "common/check.h"
 
 namespace canopy::planner::active_sensing {
 namespace {
 
-constexpr std::uint32_t kMagic = 0x42535044;  // "DPSB" little-endian.
+constexpr std::array<std::uint8_t, 4> kMagic = {'D', 'P', 'S', 'B'};  // u32 0x42535044, LE
 constexpr std::uint8_t kVersion = 1;
 constexpr std::size_t kHeaderSize = 30;
-
-void PutU8(std::vector<std::uint8_t>* out, std::uint8_t v) { out->push_back(v); }
-template <typename T>
-void PutLittle(std::vector<std::uint8_t>* out, T value) {
-  for (std::size_t b = 0; b < sizeof(T); ++b) {
-    out->push_back(static_cast<std::uint8_t>((value >> (8 * b)) & 0xFF));
-  }
-}
-void PutF64(std::vector<std::uint8_t>* out, double v) {
-  PutLittle(out, std::bit_cast<std::uint64_t>(v));
-}
-void PutF32(std::vector<std::uint8_t>* out, float v) {
-  PutLittle(out, std::bit_cast<std::uint32_t>(v));
-}
-
-template <typename T>
-T GetLittle(std::span<const std::uint8_t> bytes, std::size_t offset) {
-  T value = 0;
-  for (std::size_t b = 0; b < sizeof(T); ++b) {
-    value |= static_cast<T>(static_cast<T>(bytes[offset + b]) << (8 * b));
-  }
-  return value;
-}
+constexpr const char* kParser = "ParseDpsoBest";
 
 }  // namespace
 
@@ -58,81 +36,65 @@ std::vector<std::uint8_t> SerializeDpsoBest(const DpsoBestMessage& m, DpsoYawEnc
   CANOPY_REQUIRE(encoding == DpsoYawEncoding::kFloat64 || encoding == DpsoYawEncoding::kFloat32,
                  "encoding must be kFloat64 or kFloat32, got " << static_cast<int>(encoding));
   for (double y : m.theta) CANOPY_REQUIRE(std::isfinite(y), "theta holds a non-finite yaw " << y);
-  std::vector<std::uint8_t> out;
-  out.reserve(DpsoBestMessageSize(static_cast<int>(m.theta.size()), encoding));
-  PutLittle(&out, kMagic);
-  PutU8(&out, kVersion);
-  PutU8(&out, static_cast<std::uint8_t>(encoding));
-  PutLittle(&out, static_cast<std::uint16_t>(m.sender));
-  PutLittle(&out, static_cast<std::uint16_t>(m.origin));
-  PutLittle(&out, static_cast<std::uint16_t>(m.k_index));
-  PutLittle(&out, static_cast<std::uint16_t>(m.theta.size()));
-  PutLittle(&out, m.plan_id);
-  PutF64(&out, m.cost);
+  const std::size_t size = DpsoBestMessageSize(static_cast<int>(m.theta.size()), encoding);
+  wire::Writer w(size);
+  w.Bytes(kMagic);
+  w.U8(kVersion);
+  w.U8(static_cast<std::uint8_t>(encoding));
+  w.U16(static_cast<std::uint16_t>(m.sender));
+  w.U16(static_cast<std::uint16_t>(m.origin));
+  w.U16(static_cast<std::uint16_t>(m.k_index));
+  w.U16(static_cast<std::uint16_t>(m.theta.size()));
+  w.U64(m.plan_id);
+  w.F64(m.cost);
   for (double y : m.theta) {
     if (encoding == DpsoYawEncoding::kFloat32) {
-      PutF32(&out, static_cast<float>(y));
+      w.F32(static_cast<float>(y));
     } else {
-      PutF64(&out, y);
+      w.F64(y);
     }
   }
-  CANOPY_CHECK(out.size() == DpsoBestMessageSize(static_cast<int>(m.theta.size()), encoding));
-  return out;
+  CANOPY_CHECK(w.size() == size);
+  return w.Finish();
 }
 
-DpsoParseResult ParseDpsoBest(std::span<const std::uint8_t> bytes) {
-  DpsoParseResult result;
-  if (bytes.size() < kHeaderSize) {
-    result.status = DpsoParseStatus::kTooShort;
-    return result;
+wire::Parsed<DpsoBestMessage> ParseDpsoBest(std::span<const std::uint8_t> bytes) {
+  wire::Reader r(bytes);
+  if (auto error = wire::ReadPrefix(&r, kMagic, kVersion, kParser)) return *std::move(error);
+  const std::uint8_t encoding_byte = r.U8();
+  DpsoBestMessage m;
+  m.sender = r.U16();
+  m.origin = r.U16();
+  m.k_index = r.U16();
+  const int num_yaws = r.U16();
+  m.plan_id = r.U64();
+  m.cost = r.F64();
+  if (!r.ok()) {
+    return wire::MakeError(kParser, wire::ErrorCode::kTruncated,
+                           std::to_string(bytes.size()) + " bytes, shorter than the header");
   }
-  if (GetLittle<std::uint32_t>(bytes, 0) != kMagic) {
-    result.status = DpsoParseStatus::kBadMagic;
-    return result;
-  }
-  if (bytes[4] != kVersion) {
-    result.status = DpsoParseStatus::kBadVersion;
-    return result;
-  }
-  const std::uint8_t encoding_byte = bytes[5];
   if (encoding_byte > 1) {
-    result.status = DpsoParseStatus::kBadEncoding;
-    return result;
+    return wire::MakeError(kParser, wire::ErrorCode::kBadValue,
+                           "unknown yaw encoding " + std::to_string(encoding_byte));
   }
   const auto encoding = static_cast<DpsoYawEncoding>(encoding_byte);
-  DpsoBestMessage& m = result.message;
-  m.sender = GetLittle<std::uint16_t>(bytes, 6);
-  m.origin = GetLittle<std::uint16_t>(bytes, 8);
-  m.k_index = GetLittle<std::uint16_t>(bytes, 10);
-  const int num_yaws = GetLittle<std::uint16_t>(bytes, 12);
-  m.plan_id = GetLittle<std::uint64_t>(bytes, 14);
-  m.cost = std::bit_cast<double>(GetLittle<std::uint64_t>(bytes, 22));
-  if (bytes.size() != DpsoBestMessageSize(num_yaws, encoding)) {
-    result.status = DpsoParseStatus::kSizeMismatch;
-    return result;
+  const std::size_t size = DpsoBestMessageSize(num_yaws, encoding);
+  if (bytes.size() != size) {
+    return wire::MakeError(
+        kParser, bytes.size() < size ? wire::ErrorCode::kTruncated : wire::ErrorCode::kBadSize,
+        std::to_string(bytes.size()) + " bytes, the header announces " + std::to_string(size));
   }
-  if (num_yaws == 0 || !std::isfinite(m.cost)) {
-    result.status = DpsoParseStatus::kBadValue;
-    return result;
-  }
+  if (num_yaws == 0) return wire::MakeError(kParser, wire::ErrorCode::kBadValue, "no yaws");
+  if (!std::isfinite(m.cost)) return wire::MakeError(kParser, wire::ErrorCode::kBadValue, "cost");
   m.theta.resize(static_cast<std::size_t>(num_yaws));
-  for (int i = 0; i < num_yaws; ++i) {
-    double y = 0.0;
-    if (encoding == DpsoYawEncoding::kFloat32) {
-      y = std::bit_cast<float>(
-          GetLittle<std::uint32_t>(bytes, kHeaderSize + 4 * static_cast<std::size_t>(i)));
-    } else {
-      y = std::bit_cast<double>(
-          GetLittle<std::uint64_t>(bytes, kHeaderSize + 8 * static_cast<std::size_t>(i)));
-    }
+  for (double& y : m.theta) {
+    y = encoding == DpsoYawEncoding::kFloat32 ? static_cast<double>(r.F32()) : r.F64();
     if (!std::isfinite(y) || std::abs(y) > std::numbers::pi + 1e-6) {
-      result.status = DpsoParseStatus::kBadValue;
-      return result;
+      return wire::MakeError(kParser, wire::ErrorCode::kBadValue, "yaw " + std::to_string(y));
     }
-    m.theta[static_cast<std::size_t>(i)] = y;
   }
-  result.status = DpsoParseStatus::kOk;
-  return result;
+  CANOPY_CHECK(r.ok() && r.AtEnd());
+  return m;
 }
 
 }  // namespace canopy::planner::active_sensing

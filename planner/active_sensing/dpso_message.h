@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "planner/active_sensing/dpso.h"
+#include "planner/wire.h"
 
 namespace canopy::planner::active_sensing {
 
@@ -31,23 +32,11 @@ std::vector<std::uint8_t> SerializeDpsoBest(const DpsoBestMessage& message,
 /// Serialized size in bytes of a message with `num_yaws` yaws.
 std::size_t DpsoBestMessageSize(int num_yaws, DpsoYawEncoding encoding);
 
-enum class DpsoParseStatus {
-  kOk,
-  kTooShort,  ///< Fewer bytes than the header.
-  kBadMagic,
-  kBadVersion,
-  kBadEncoding,
-  kSizeMismatch,  ///< Byte count differs from what the header announces.
-  kBadValue,      ///< N = 0, a non-finite cost or yaw, or a yaw outside [-pi, pi].
-};
-
-struct DpsoParseResult {
-  DpsoParseStatus status = DpsoParseStatus::kTooShort;
-  DpsoBestMessage message;  ///< Valid only when status == kOk.
-};
-
-/// Parses bytes from SerializeDpsoBest. Never reads past `bytes`; malformed input returns a
-/// status other than kOk.
-DpsoParseResult ParseDpsoBest(std::span<const std::uint8_t> bytes);
+/// Parses bytes from SerializeDpsoBest (either encoding). Rejected (wire::ParseError, never an
+/// exception): wrong magic (kBadMagic) or version (kBadVersion), an unknown encoding byte
+/// (kBadValue), fewer bytes than the header and its N announce (kTruncated) or more
+/// (kBadSize), N = 0, a non-finite cost or yaw, or a yaw outside [-pi, pi] by more than 1e-6
+/// (kBadValue). Never reads past `bytes`.
+wire::Parsed<DpsoBestMessage> ParseDpsoBest(std::span<const std::uint8_t> bytes);
 
 }  // namespace canopy::planner::active_sensing
