@@ -78,7 +78,8 @@ std::vector<std::uint8_t> MapBuilder::OnOwnFrame(double t, const Eigen::Vector3d
     grid_.InsertRays(origin_W, points);
   } else {
     // Our own frame goes in exactly as every receiver will insert it.
-    InsertParsed(bytes);
+    const std::optional<wire::ParseError> error = InsertParsed(bytes);
+    CANOPY_CHECK_MSG(!error, "own message rejected: " << error->message);
   }
   if (params_.share_mode == ShareMode::kNone) return {};
   return bytes;
@@ -119,31 +120,35 @@ void MapBuilder::ShareScans(std::shared_ptr<ScanMemo> memo) {
   memo_ = std::move(memo);
 }
 
-void MapBuilder::InsertParsed(std::span<const std::uint8_t> bytes) {
+std::optional<wire::ParseError> MapBuilder::InsertParsed(std::span<const std::uint8_t> bytes) {
   last_reused_ms_ = 0.0;
   if (memo_ != nullptr) {
     if (const ScanMemo::Entry* e = memo_->Find(bytes, grid_.window_origin())) {
       grid_.ApplyScan(e->marks);  // same window origin: applies
       last_reused_ms_ = e->walk_ms;
-      return;
+      return std::nullopt;
     }
   }
   const auto start = std::chrono::steady_clock::now();
   Eigen::Vector3d origin_W;
   std::vector<Eigen::Vector3d> points;
-  if (PeekMessageType(bytes) == MessageType::kGmm) {
-    const MapMessage message = ParseMapMessage(bytes);
-    origin_W = message.sensor_origin.cast<double>();
-    points = ResampleMessage(message);
+  const wire::Parsed<MessageType> type = PeekMessageType(bytes);
+  if (!type) return type.error();
+  if (*type == MessageType::kGmm) {
+    const wire::Parsed<MapMessage> message = ParseMapMessage(bytes);
+    if (!message) return message.error();
+    origin_W = message->sensor_origin.cast<double>();
+    points = ResampleMessage(*message);
   } else {
-    const RawCloudMessage message = ParseRawCloudMessage(bytes);
-    origin_W = message.sensor_origin.cast<double>();
-    points.reserve(message.points.size());
-    for (const Eigen::Vector3f& p : message.points) points.push_back(p.cast<double>());
+    const wire::Parsed<RawCloudMessage> message = ParseRawCloudMessage(bytes);
+    if (!message) return message.error();
+    origin_W = message->sensor_origin.cast<double>();
+    points.reserve(message->points.size());
+    for (const Eigen::Vector3f& p : message->points) points.push_back(p.cast<double>());
   }
   if (memo_ == nullptr) {
     grid_.InsertRays(origin_W, points);
-    return;
+    return std::nullopt;
   }
   ScanMemo::Entry entry;
   entry.marks = grid_.MarkRays(origin_W, points);
@@ -152,12 +157,11 @@ void MapBuilder::InsertParsed(std::span<const std::uint8_t> bytes) {
   entry.bytes.assign(bytes.begin(), bytes.end());
   grid_.ApplyScan(entry.marks);
   memo_->Add(std::move(entry));
+  return std::nullopt;
 }
 
 bool MapBuilder::OnMessage(std::span<const std::uint8_t> bytes) {
-  try {
-    InsertParsed(bytes);
-  } catch (const MessageError&) {
+  if (InsertParsed(bytes)) {
     ++stats_.messages_rejected;
     return false;
   }

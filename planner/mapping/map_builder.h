@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -131,7 +132,9 @@ class MapBuilder {
   std::uint32_t next_sequence() const { return next_sequence_; }
 
  private:
-  void InsertParsed(std::span<const std::uint8_t> bytes);
+  /// Parses a map message and inserts its scan (from the memo when it holds the same bytes);
+  /// the parse error when the bytes are malformed (nothing is inserted then).
+  std::optional<wire::ParseError> InsertParsed(std::span<const std::uint8_t> bytes);
 
   MapBuilderParams params_;
   OccupancyGrid grid_;

@@ -1,10 +1,9 @@
 #include "planner/mapping/map_message.h"
 
 #include <Eigen/Cholesky>
-#include <bit>
+#include <algorithm>
 #include <cmath>
-#include <cstring>
-#include <limits>
+#include <string>
 
 #include "common/check.h"
 
@@ -25,52 +24,21 @@ constexpr std::array<std::uint32_t, 256> MakeCrcTable() {
 }
 constexpr std::array<std::uint32_t, 256> kCrcTable = MakeCrcTable();
 
-/// Appends little-endian values.
-class Writer {
- public:
-  explicit Writer(std::size_t size) { bytes_.reserve(size); }
-  void U8(std::uint8_t v) { bytes_.push_back(v); }
-  void U16(std::uint16_t v) { Uint(v, 2); }
-  void U32(std::uint32_t v) { Uint(v, 4); }
-  void F32(float v) { U32(std::bit_cast<std::uint32_t>(v)); }
-  void F64(double v) { Uint(std::bit_cast<std::uint64_t>(v), 8); }
-  std::vector<std::uint8_t> Finish() {
-    std::uint32_t crc = Crc32(std::span(bytes_).first(kCrcOffset));
-    crc = Crc32(std::span(bytes_).subspan(kCrcOffset + 4), crc);
-    for (int i = 0; i < 4; ++i) bytes_[kCrcOffset + i] = static_cast<std::uint8_t>(crc >> (8 * i));
-    return std::move(bytes_);
-  }
+constexpr const char* kParseMap = "ParseMapMessage";
+constexpr const char* kParseRaw = "ParseRawCloudMessage";
+constexpr const char* kPeek = "PeekMessageType";
 
- private:
-  void Uint(std::uint64_t v, int n) {
-    for (int i = 0; i < n; ++i) bytes_.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
-  }
-  std::vector<std::uint8_t> bytes_;
-};
+/// CRC-32 of a message: every byte except the CRC field itself.
+std::uint32_t MessageCrc(std::span<const std::uint8_t> bytes) {
+  const std::uint32_t crc = Crc32(bytes.first(kCrcOffset));
+  return Crc32(bytes.subspan(kCrcOffset + 4), crc);
+}
 
-/// Reads little-endian values with a bounds check on every read.
-class Reader {
- public:
-  explicit Reader(std::span<const std::uint8_t> bytes) : bytes_(bytes) {}
-  std::uint8_t U8() { return static_cast<std::uint8_t>(Uint(1)); }
-  std::uint16_t U16() { return static_cast<std::uint16_t>(Uint(2)); }
-  std::uint32_t U32() { return static_cast<std::uint32_t>(Uint(4)); }
-  float F32() { return std::bit_cast<float>(U32()); }
-  double F64() { return std::bit_cast<double>(Uint(8)); }
-
- private:
-  std::uint64_t Uint(int n) {
-    if (pos_ + static_cast<std::size_t>(n) > bytes_.size()) {
-      throw MessageError(MessageErrorCode::kTruncated, "map message: read past the end");
-    }
-    std::uint64_t v = 0;
-    for (int i = 0; i < n; ++i) v |= static_cast<std::uint64_t>(bytes_[pos_ + i]) << (8 * i);
-    pos_ += static_cast<std::size_t>(n);
-    return v;
-  }
-  std::span<const std::uint8_t> bytes_;
-  std::size_t pos_ = 0;
-};
+/// The bytes written, with the CRC field filled in.
+std::vector<std::uint8_t> Finish(wire::Writer* w) {
+  w->PatchU32(kCrcOffset, MessageCrc(w->bytes()));
+  return w->Finish();
+}
 
 struct Header {
   MessageType type = MessageType::kGmm;
@@ -82,15 +50,15 @@ struct Header {
   std::uint32_t item_count = 0;
 };
 
-void WriteHeader(const Header& h, Writer* w) {
+void WriteHeader(const Header& h, wire::Writer* w) {
   CANOPY_REQUIRE(std::isfinite(h.time), "time is not finite: " << h.time);
   CANOPY_REQUIRE(h.origin.allFinite(), "sensor_origin is not finite");
   CANOPY_REQUIRE(h.point_count <= kMaxMessagePoints, "point_count too large: " << h.point_count);
-  for (std::uint8_t c : kMagic) w->U8(c);
+  w->Bytes(kMagic);
   w->U8(kMessageVersion);
   w->U8(static_cast<std::uint8_t>(h.type));
   w->U16(0);
-  w->U32(0);  // CRC, filled in by Finish.
+  w->U32(0);  // CRC, filled in by Finish
   w->U32(h.sender);
   w->U32(h.sequence);
   w->F64(h.time);
@@ -99,37 +67,29 @@ void WriteHeader(const Header& h, Writer* w) {
   w->U32(h.item_count);
 }
 
-[[noreturn]] void Fail(MessageErrorCode code, const std::string& what) {
-  throw MessageError(code, "map message: " + what);
-}
-
-/// Checks magic and version; returns the type byte.
-std::uint8_t CheckPrefix(std::span<const std::uint8_t> bytes) {
+/// Reads the prefix (magic, version) and type byte of a buffer at least a header long.
+wire::Parsed<std::uint8_t> ReadType(std::span<const std::uint8_t> bytes, const char* parser,
+                                    wire::Reader* r) {
+  if (auto error = wire::ReadPrefix(r, kMagic, kMessageVersion, parser)) return *std::move(error);
   if (bytes.size() < kMessageHeaderBytes) {
-    Fail(MessageErrorCode::kTruncated,
-         std::to_string(bytes.size()) + " bytes, shorter than the header");
+    return wire::MakeError(parser, wire::ErrorCode::kTruncated,
+                           std::to_string(bytes.size()) + " bytes, shorter than the header");
   }
-  for (std::size_t i = 0; i < kMagic.size(); ++i) {
-    if (bytes[i] != kMagic[i]) Fail(MessageErrorCode::kBadMagic, "bad magic");
-  }
-  if (bytes[4] != kMessageVersion) {
-    Fail(MessageErrorCode::kBadVersion, "version " + std::to_string(bytes[4]) +
-                                            ", expected " + std::to_string(kMessageVersion));
-  }
-  return bytes[5];
+  return r->U8();
 }
 
-/// Validates everything the header can say about the buffer and reads it.
-Header ReadHeader(std::span<const std::uint8_t> bytes, MessageType expected,
-                  std::size_t item_bytes, Reader* r) {
-  const std::uint8_t type = CheckPrefix(bytes);
-  if (type != static_cast<std::uint8_t>(expected)) {
-    Fail(MessageErrorCode::kWrongType, "type " + std::to_string(type) + ", expected " +
-                                           std::to_string(static_cast<int>(expected)));
+/// Validates everything the header can say about the buffer and reads it; `r` is left after
+/// the header.
+wire::Parsed<Header> ReadHeader(std::span<const std::uint8_t> bytes, MessageType expected,
+                                std::size_t item_bytes, const char* parser, wire::Reader* r) {
+  const wire::Parsed<std::uint8_t> type = ReadType(bytes, parser, r);
+  if (!type) return type.error();
+  if (*type != static_cast<std::uint8_t>(expected)) {
+    return wire::MakeError(parser, wire::ErrorCode::kWrongType,
+                           "type " + std::to_string(*type) + ", expected " +
+                               std::to_string(static_cast<int>(expected)));
   }
-  for (int i = 0; i < 6; ++i) r->U8();
   const std::uint16_t reserved = r->U16();
-  (void)reserved;
   const std::uint32_t stored_crc = r->U32();
   Header h;
   h.type = expected;
@@ -139,26 +99,33 @@ Header ReadHeader(std::span<const std::uint8_t> bytes, MessageType expected,
   for (int i = 0; i < 3; ++i) h.origin[i] = r->F32();
   h.point_count = r->U32();
   h.item_count = r->U32();
+  CANOPY_CHECK(r->ok() && r->offset() == kMessageHeaderBytes);
   // Size before checksum, so that a truncated message reports as truncated.
   const std::uint64_t expected_size =
       kMessageHeaderBytes + static_cast<std::uint64_t>(h.item_count) * item_bytes;
-  if (bytes.size() < expected_size) {
-    Fail(MessageErrorCode::kTruncated, std::to_string(bytes.size()) + " bytes, the header declares " +
-                                           std::to_string(expected_size));
+  if (bytes.size() != expected_size) {
+    return wire::MakeError(
+        parser,
+        bytes.size() < expected_size ? wire::ErrorCode::kTruncated : wire::ErrorCode::kBadSize,
+        std::to_string(bytes.size()) + " bytes, the header declares " +
+            std::to_string(expected_size));
   }
-  if (bytes.size() > expected_size) {
-    Fail(MessageErrorCode::kBadSize, std::to_string(bytes.size()) + " bytes, the header declares " +
-                                         std::to_string(expected_size));
+  if (MessageCrc(bytes) != stored_crc) {
+    return wire::MakeError(parser, wire::ErrorCode::kBadChecksum, "CRC-32 mismatch");
   }
-  std::uint32_t crc = Crc32(bytes.first(kCrcOffset));
-  crc = Crc32(bytes.subspan(kCrcOffset + 4), crc);
-  if (crc != stored_crc) Fail(MessageErrorCode::kBadChecksum, "CRC-32 mismatch");
-  if (reserved != 0) Fail(MessageErrorCode::kBadValue, "reserved field is not 0");
-  if (!std::isfinite(h.time)) Fail(MessageErrorCode::kBadValue, "time is not finite");
-  if (!h.origin.allFinite()) Fail(MessageErrorCode::kBadValue, "sensor origin is not finite");
+  if (reserved != 0) {
+    return wire::MakeError(parser, wire::ErrorCode::kBadValue, "reserved field is not 0");
+  }
+  if (!std::isfinite(h.time)) {
+    return wire::MakeError(parser, wire::ErrorCode::kBadValue, "time is not finite");
+  }
+  if (!h.origin.allFinite()) {
+    return wire::MakeError(parser, wire::ErrorCode::kBadValue, "sensor origin is not finite");
+  }
   if (h.point_count > kMaxMessagePoints) {
-    Fail(MessageErrorCode::kBadSize, "point count " + std::to_string(h.point_count) +
-                                         " exceeds " + std::to_string(kMaxMessagePoints));
+    return wire::MakeError(parser, wire::ErrorCode::kBadSize,
+                           "point count " + std::to_string(h.point_count) + " exceeds " +
+                               std::to_string(kMaxMessagePoints));
   }
   return h;
 }
@@ -192,7 +159,7 @@ std::vector<std::uint8_t> SerializeMapMessage(const MapMessage& message) {
   h.origin = message.sensor_origin;
   h.point_count = message.point_count;
   h.item_count = static_cast<std::uint32_t>(message.components.size());
-  Writer w(kMessageHeaderBytes + kGmmComponentBytes * message.components.size());
+  wire::Writer w(kMessageHeaderBytes + kGmmComponentBytes * message.components.size());
   WriteHeader(h, &w);
   for (const GmmComponentF& c : message.components) {
     CANOPY_REQUIRE(std::isfinite(c.weight) && c.weight >= 0.0f && c.mean.allFinite(),
@@ -204,38 +171,46 @@ std::vector<std::uint8_t> SerializeMapMessage(const MapMessage& message) {
       w.F32(v);
     }
   }
-  return w.Finish();
+  return Finish(&w);
 }
 
-MapMessage ParseMapMessage(std::span<const std::uint8_t> bytes) {
-  Reader r(bytes);
-  const Header h = ReadHeader(bytes, MessageType::kGmm, kGmmComponentBytes, &r);
-  if (h.item_count > std::max<std::uint32_t>(h.point_count, 1)) {
-    Fail(MessageErrorCode::kBadSize, "more components than points");
+wire::Parsed<MapMessage> ParseMapMessage(std::span<const std::uint8_t> bytes) {
+  wire::Reader r(bytes);
+  const wire::Parsed<Header> h =
+      ReadHeader(bytes, MessageType::kGmm, kGmmComponentBytes, kParseMap, &r);
+  if (!h) return h.error();
+  if (h->item_count > std::max<std::uint32_t>(h->point_count, 1)) {
+    return wire::MakeError(kParseMap, wire::ErrorCode::kBadSize, "more components than points");
   }
   MapMessage m;
-  m.sender = h.sender;
-  m.sequence = h.sequence;
-  m.time = h.time;
-  m.sensor_origin = h.origin;
-  m.point_count = h.point_count;
-  m.components.resize(h.item_count);
-  for (std::uint32_t k = 0; k < h.item_count; ++k) {
+  m.sender = h->sender;
+  m.sequence = h->sequence;
+  m.time = h->time;
+  m.sensor_origin = h->origin;
+  m.point_count = h->point_count;
+  m.components.resize(h->item_count);
+  for (std::uint32_t k = 0; k < h->item_count; ++k) {
     GmmComponentF& c = m.components[k];
     c.weight = r.F32();
     for (int i = 0; i < 3; ++i) c.mean[i] = r.F32();
     for (float& v : c.covariance) v = r.F32();
     bool finite = std::isfinite(c.weight) && c.mean.allFinite();
     for (float v : c.covariance) finite = finite && std::isfinite(v);
-    if (!finite) Fail(MessageErrorCode::kBadValue, "component " + std::to_string(k) + " not finite");
+    if (!finite) {
+      return wire::MakeError(kParseMap, wire::ErrorCode::kBadValue,
+                             "component " + std::to_string(k) + " not finite");
+    }
     if (c.weight < 0.0f || c.weight > 1.0001f) {
-      Fail(MessageErrorCode::kBadValue, "component " + std::to_string(k) + " weight out of [0, 1]");
+      return wire::MakeError(kParseMap, wire::ErrorCode::kBadValue,
+                             "component " + std::to_string(k) + " weight out of [0, 1]");
     }
     Eigen::LLT<Eigen::Matrix3d> llt(CovarianceOf(c));
     if (llt.info() != Eigen::Success) {
-      Fail(MessageErrorCode::kBadValue, "component " + std::to_string(k) + " covariance not SPD");
+      return wire::MakeError(kParseMap, wire::ErrorCode::kBadValue,
+                             "component " + std::to_string(k) + " covariance not SPD");
     }
   }
+  CANOPY_CHECK(r.ok() && r.AtEnd());
   return m;
 }
 
@@ -250,41 +225,50 @@ std::vector<std::uint8_t> SerializeRawCloudMessage(const RawCloudMessage& messag
   h.origin = message.sensor_origin;
   h.point_count = static_cast<std::uint32_t>(message.points.size());
   h.item_count = h.point_count;
-  Writer w(kMessageHeaderBytes + kRawPointBytes * message.points.size());
+  wire::Writer w(kMessageHeaderBytes + kRawPointBytes * message.points.size());
   WriteHeader(h, &w);
   for (const Eigen::Vector3f& p : message.points) {
     CANOPY_REQUIRE(p.allFinite(), "point is not finite");
     for (int i = 0; i < 3; ++i) w.F32(p[i]);
   }
-  return w.Finish();
+  return Finish(&w);
 }
 
-RawCloudMessage ParseRawCloudMessage(std::span<const std::uint8_t> bytes) {
-  Reader r(bytes);
-  const Header h = ReadHeader(bytes, MessageType::kRawCloud, kRawPointBytes, &r);
-  if (h.item_count != h.point_count) {
-    Fail(MessageErrorCode::kBadSize, "point count and item count differ");
+wire::Parsed<RawCloudMessage> ParseRawCloudMessage(std::span<const std::uint8_t> bytes) {
+  wire::Reader r(bytes);
+  const wire::Parsed<Header> h =
+      ReadHeader(bytes, MessageType::kRawCloud, kRawPointBytes, kParseRaw, &r);
+  if (!h) return h.error();
+  if (h->item_count != h->point_count) {
+    return wire::MakeError(kParseRaw, wire::ErrorCode::kBadSize,
+                           "point count and item count differ");
   }
   RawCloudMessage m;
-  m.sender = h.sender;
-  m.sequence = h.sequence;
-  m.time = h.time;
-  m.sensor_origin = h.origin;
-  m.points.resize(h.item_count);
+  m.sender = h->sender;
+  m.sequence = h->sequence;
+  m.time = h->time;
+  m.sensor_origin = h->origin;
+  m.points.resize(h->item_count);
   for (Eigen::Vector3f& p : m.points) {
     for (int i = 0; i < 3; ++i) p[i] = r.F32();
-    if (!p.allFinite()) Fail(MessageErrorCode::kBadValue, "point not finite");
+    if (!p.allFinite()) {
+      return wire::MakeError(kParseRaw, wire::ErrorCode::kBadValue, "point not finite");
+    }
   }
+  CANOPY_CHECK(r.ok() && r.AtEnd());
   return m;
 }
 
-MessageType PeekMessageType(std::span<const std::uint8_t> bytes) {
-  const std::uint8_t type = CheckPrefix(bytes);
-  if (type != static_cast<std::uint8_t>(MessageType::kGmm) &&
-      type != static_cast<std::uint8_t>(MessageType::kRawCloud)) {
-    Fail(MessageErrorCode::kWrongType, "unknown type " + std::to_string(type));
+wire::Parsed<MessageType> PeekMessageType(std::span<const std::uint8_t> bytes) {
+  wire::Reader r(bytes);
+  const wire::Parsed<std::uint8_t> type = ReadType(bytes, kPeek, &r);
+  if (!type) return type.error();
+  if (*type != static_cast<std::uint8_t>(MessageType::kGmm) &&
+      *type != static_cast<std::uint8_t>(MessageType::kRawCloud)) {
+    return wire::MakeError(kPeek, wire::ErrorCode::kWrongType,
+                           "unknown type " + std::to_string(*type));
   }
-  return static_cast<MessageType>(type);
+  return static_cast<MessageType>(*type);
 }
 
 MapMessage FromGmm(const Gmm& gmm, std::uint32_t sender, std::uint32_t sequence, double time,

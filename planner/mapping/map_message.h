@@ -4,11 +4,10 @@
 #include <array>
 #include <cstdint>
 #include <span>
-#include <stdexcept>
-#include <string>
 #include <vector>
 
 #include "planner/mapping/gmm.h"
+#include "planner/wire.h"
 
 namespace canopy::planner::mapping {
 
@@ -29,28 +28,6 @@ inline constexpr std::uint32_t kMaxMessagePoints = 1u << 20;
 
 /// Message types (header byte 5).
 enum class MessageType : std::uint8_t { kGmm = 1, kRawCloud = 2 };
-
-/// Why a byte buffer was rejected.
-enum class MessageErrorCode {
-  kTruncated,    ///< Shorter than the header or than the payload it declares.
-  kBadMagic,     ///< Not a Canopy map message.
-  kBadVersion,   ///< Another wire-format version.
-  kWrongType,    ///< Type byte unknown or not the one asked for.
-  kBadChecksum,  ///< CRC-32 mismatch (corrupted bytes).
-  kBadSize,      ///< Length disagrees with the declared counts, or counts out of range.
-  kBadValue,     ///< Non-finite numbers, negative weight, covariance not SPD.
-};
-
-/// Thrown by the Parse* functions for malformed bytes; nothing is read out of bounds.
-class MessageError : public std::runtime_error {
- public:
-  MessageError(MessageErrorCode code, const std::string& what)
-      : std::runtime_error(what), code_(code) {}
-  MessageErrorCode code() const { return code_; }
-
- private:
-  MessageErrorCode code_;
-};
 
 /// One mixture component as it travels: float32 weight, mean and unique covariance entries.
 struct GmmComponentF {
@@ -84,17 +61,26 @@ struct RawCloudMessage {
 /// Exactly kMessageHeaderBytes + 40 K bytes. Throws std::invalid_argument when a field cannot
 /// be encoded (non-finite values, too many components or points).
 std::vector<std::uint8_t> SerializeMapMessage(const MapMessage& message);
-/// Throws MessageError on malformed bytes.
-MapMessage ParseMapMessage(std::span<const std::uint8_t> bytes);
+/// Parses SerializeMapMessage's bytes. Rejected (wire::ParseError, never an exception), in
+/// this order: another magic (kBadMagic) or version (kBadVersion), fewer bytes than the header
+/// (kTruncated), a type byte other than kGmm (kWrongType), fewer bytes than the header declares
+/// (kTruncated) or more (kBadSize), a CRC mismatch (kBadChecksum), a non-zero reserved field, a
+/// non-finite time or sensor origin (kBadValue), a point count above kMaxMessagePoints or more
+/// components than points (kBadSize), a component with non-finite values, a weight outside
+/// [0, 1.0001] or a covariance that is not SPD (kBadValue). Never reads out of bounds.
+wire::Parsed<MapMessage> ParseMapMessage(std::span<const std::uint8_t> bytes);
 
 /// Exactly kMessageHeaderBytes + 12 N bytes.
 std::vector<std::uint8_t> SerializeRawCloudMessage(const RawCloudMessage& message);
-/// Throws MessageError on malformed bytes.
-RawCloudMessage ParseRawCloudMessage(std::span<const std::uint8_t> bytes);
+/// Parses SerializeRawCloudMessage's bytes; rejected as ParseMapMessage's (type kRawCloud),
+/// then a point count that differs from the item count (kBadSize) or a non-finite point
+/// (kBadValue).
+wire::Parsed<RawCloudMessage> ParseRawCloudMessage(std::span<const std::uint8_t> bytes);
 
-/// The type byte of a buffer that at least starts like a map message (magic and version);
-/// throws MessageError otherwise. Does not validate the rest.
-MessageType PeekMessageType(std::span<const std::uint8_t> bytes);
+/// The type of a buffer that starts like a map message: at least kMessageHeaderBytes long,
+/// magic, version and a known type byte (else kBadMagic, kBadVersion, kTruncated or
+/// kWrongType). Does not validate the rest: parse it with the Parse* function of its type.
+wire::Parsed<MessageType> PeekMessageType(std::span<const std::uint8_t> bytes);
 
 /// Rounds a mixture to a message (float32 values).
 MapMessage FromGmm(const Gmm& gmm, std::uint32_t sender, std::uint32_t sequence, double time,

@@ -2,11 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <cstring>
 #include <limits>
 
 #include "common/random.h"
+#include "tests/planner/wire_properties.h"
 
 namespace canopy::planner::mapping {
 namespace {
@@ -44,14 +46,32 @@ void PutF32(std::vector<std::uint8_t>* bytes, std::size_t offset, float v) {
   for (int i = 0; i < 4; ++i) (*bytes)[offset + i] = static_cast<std::uint8_t>(u >> (8 * i));
 }
 
-MessageErrorCode CodeOf(std::span<const std::uint8_t> bytes) {
-  try {
-    ParseMapMessage(bytes);
-  } catch (const MessageError& e) {
-    return e.code();
+wire::ErrorCode CodeOf(std::span<const std::uint8_t> bytes) {
+  const wire::Parsed<MapMessage> m = ParseMapMessage(bytes);
+  if (m.ok()) {
+    ADD_FAILURE() << "accepted";
+    return wire::ErrorCode::kBadValue;
   }
-  ADD_FAILURE() << "no MessageError";
-  return MessageErrorCode::kBadValue;
+  EXPECT_EQ(m.error().message.rfind("ParseMapMessage: ", 0), 0u) << m.error().message;
+  return m.error().code;
+}
+
+wire_testing::RoundTrip MapRoundTrip() {
+  return wire_testing::MakeRoundTrip(ParseMapMessage, SerializeMapMessage);
+}
+
+wire_testing::RoundTrip RawRoundTrip() {
+  return wire_testing::MakeRoundTrip(ParseRawCloudMessage, SerializeRawCloudMessage);
+}
+
+RawCloudMessage MakeRaw(int num_points) {
+  RawCloudMessage raw;
+  raw.sender = 5;
+  raw.sequence = 6;
+  raw.time = 7.5;
+  raw.sensor_origin = Eigen::Vector3f(0.5f, -1.0f, 1.5f);
+  for (int i = 0; i < num_points; ++i) raw.points.emplace_back(0.25f * i, 2.0f, -0.5f * i);
+  return raw;
 }
 
 TEST(MapMessageTest, RoundTripsExactlyWithHeaderPlus40BytesPerComponent) {
@@ -60,9 +80,10 @@ TEST(MapMessageTest, RoundTripsExactlyWithHeaderPlus40BytesPerComponent) {
     const std::vector<std::uint8_t> bytes = SerializeMapMessage(m);
     EXPECT_EQ(bytes.size(), kMessageHeaderBytes + 40u * k);
     EXPECT_EQ(kMessageHeaderBytes, 48u);
-    const MapMessage back = ParseMapMessage(bytes);
-    EXPECT_EQ(back, m);
-    EXPECT_EQ(SerializeMapMessage(back), bytes);
+    const wire::Parsed<MapMessage> back = ParseMapMessage(bytes);
+    ASSERT_TRUE(back.ok()) << back.error().message;
+    EXPECT_EQ(*back, m);
+    EXPECT_EQ(SerializeMapMessage(*back), bytes);
   }
 }
 
@@ -97,30 +118,28 @@ TEST(MapMessageTest, RawCloudRoundTripsWith12BytesPerPoint) {
   }
   const std::vector<std::uint8_t> bytes = SerializeRawCloudMessage(m);
   EXPECT_EQ(bytes.size(), kMessageHeaderBytes + 12u * 1000u);
-  EXPECT_EQ(ParseRawCloudMessage(bytes), m);
-  EXPECT_EQ(PeekMessageType(bytes), MessageType::kRawCloud);
+  const wire::Parsed<RawCloudMessage> back = ParseRawCloudMessage(bytes);
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_EQ(*back, m);
+  EXPECT_EQ(*PeekMessageType(bytes), MessageType::kRawCloud);
+  EXPECT_EQ(*PeekMessageType(SerializeMapMessage(MakeMessage(2, 2))), MessageType::kGmm);
   // A raw message is not a GMM message and vice versa.
-  EXPECT_THROW(ParseMapMessage(bytes), MessageError);
-  EXPECT_THROW(ParseRawCloudMessage(SerializeMapMessage(MakeMessage(2, 2))), MessageError);
+  EXPECT_EQ(CodeOf(bytes), wire::ErrorCode::kWrongType);
+  EXPECT_EQ(ParseRawCloudMessage(SerializeMapMessage(MakeMessage(2, 2))).error().code,
+            wire::ErrorCode::kWrongType);
 }
 
 TEST(MapMessageTest, EveryTruncationIsRejected) {
-  const std::vector<std::uint8_t> bytes = SerializeMapMessage(MakeMessage(8, 3));
-  for (std::size_t len = 0; len < bytes.size(); ++len) {
-    const std::span<const std::uint8_t> cut(bytes.data(), len);
-    EXPECT_THROW(ParseMapMessage(cut), MessageError) << "length " << len;
-    EXPECT_EQ(CodeOf(cut), MessageErrorCode::kTruncated) << "length " << len;
-  }
-  RawCloudMessage raw;
-  raw.points.assign(20, Eigen::Vector3f(1, 2, 3));
-  const std::vector<std::uint8_t> raw_bytes = SerializeRawCloudMessage(raw);
-  for (std::size_t len = 0; len < raw_bytes.size(); ++len) {
-    EXPECT_THROW(ParseRawCloudMessage(std::span(raw_bytes.data(), len)), MessageError);
-  }
+  wire_testing::ExpectEveryTruncationRejected(MapRoundTrip(),
+                                              SerializeMapMessage(MakeMessage(8, 3)));
+  wire_testing::ExpectEveryTruncationRejected(MapRoundTrip(),
+                                              SerializeMapMessage(MakeMessage(0, 3)));
+  wire_testing::ExpectEveryTruncationRejected(RawRoundTrip(),
+                                              SerializeRawCloudMessage(MakeRaw(20)));
   // Trailing bytes are rejected too.
-  std::vector<std::uint8_t> longer = bytes;
+  std::vector<std::uint8_t> longer = SerializeMapMessage(MakeMessage(8, 3));
   longer.push_back(0);
-  EXPECT_EQ(CodeOf(longer), MessageErrorCode::kBadSize);
+  EXPECT_EQ(CodeOf(longer), wire::ErrorCode::kBadSize);
 }
 
 TEST(MapMessageTest, RandomByteFlipsAreRejected) {
@@ -135,16 +154,117 @@ TEST(MapMessageTest, RandomByteFlipsAreRejected) {
     }
     // 1-3 corrupted bytes are always caught (CRC-32 detects every burst up to 32 bits and
     // structural fields are checked first).
-    EXPECT_THROW(ParseMapMessage(corrupted), MessageError) << "trial " << trial;
-    // Random garbage of random length never crashes and is rejected.
-    std::vector<std::uint8_t> garbage(rng.UniformIndex(800));
-    for (auto& b : garbage) b = static_cast<std::uint8_t>(rng.UniformIndex(256));
-    if (garbage.size() >= 4) std::memcpy(garbage.data(), "CNPM", 4);
-    if (garbage.size() >= 6) {
-      garbage[4] = kMessageVersion;
-      garbage[5] = 1;
+    EXPECT_FALSE(ParseMapMessage(corrupted).ok()) << "trial " << trial;
+  }
+}
+
+TEST(MapMessageTest, RandomBytesAreRejectedOrParseExactly) {
+  const std::vector<std::uint8_t> gmm = SerializeMapMessage(MakeMessage(2, 7));
+  const std::vector<std::uint8_t> raw = SerializeRawCloudMessage(MakeRaw(3));
+  // Magic, version and type kept: the CRC rejects them all.
+  for (const auto& [round_trip, valid] :
+       {std::pair(MapRoundTrip(), gmm), std::pair(RawRoundTrip(), raw)}) {
+    const wire_testing::Tally tally = wire_testing::ExpectRandomBytesRejectedOrExact(
+        round_trip, valid, /*keep=*/6, {0, 4, 6, 47, 48, valid.size() - 1, valid.size(), 800},
+        /*max_length=*/800, /*seed=*/41, /*num_trials=*/4500);
+    EXPECT_EQ(tally.accepted, 0);
+  }
+  // The whole header kept and the CRC recomputed: what is left for the parser is the payload
+  // values (and the header's own, for counts that agree with the length).
+  Rng rng(42);
+  wire_testing::Tally gmm_tally, raw_tally;
+  for (int trial = 0; trial < 3000; ++trial) {
+    const bool is_gmm = trial % 2 == 0;
+    std::vector<std::uint8_t> b = is_gmm ? gmm : raw;
+    const std::size_t from = trial % 3 == 0 ? 12 : kMessageHeaderBytes;  // header fields too
+    for (std::size_t i = from; i < b.size(); ++i) {
+      b[i] = static_cast<std::uint8_t>(rng.NextU64());
     }
-    EXPECT_THROW(ParseMapMessage(garbage), MessageError);
+    if (from == 12) {
+      for (std::size_t i = 40; i < 48; ++i) b[i] = (is_gmm ? gmm : raw)[i];  // the counts
+    }
+    FixCrc(&b);
+    wire_testing::CheckOne(is_gmm ? MapRoundTrip() : RawRoundTrip(), b,
+                           is_gmm ? &gmm_tally : &raw_tally);
+  }
+  EXPECT_GT(raw_tally.accepted, 100);  // random float32 points are mostly finite
+  EXPECT_GT(gmm_tally.rejected, 100);  // random covariances are mostly not SPD
+}
+
+TEST(MapMessageTest, SingleByteCorruptionsAreRejected) {
+  for (const auto& [round_trip, good] :
+       {std::pair(MapRoundTrip(), SerializeMapMessage(MakeMessage(4, 8))),
+        std::pair(RawRoundTrip(), SerializeRawCloudMessage(MakeRaw(10)))}) {
+    const wire_testing::Tally tally =
+        wire_testing::ExpectSingleByteCorruptionsRejectedOrExact(round_trip, good);
+    EXPECT_EQ(tally.accepted, 0);  // the CRC catches every one
+    EXPECT_EQ(tally.rejected, static_cast<int>(good.size()) * 255);
+  }
+}
+
+// PeekMessageType reads the first 6 bytes of a buffer at least a header long: accepted exactly
+// when those say magic, version and a known type.
+bool PeekOracle(std::span<const std::uint8_t> b) {
+  return b.size() >= kMessageHeaderBytes && b[0] == 'C' && b[1] == 'N' && b[2] == 'P' &&
+         b[3] == 'M' && b[4] == kMessageVersion && (b[5] == 1 || b[5] == 2);
+}
+
+void ExpectPeekIsExact(const std::vector<std::uint8_t>& b) {
+  const wire::Parsed<MessageType> type = PeekMessageType(b);
+  ASSERT_EQ(type.ok(), PeekOracle(b)) << b.size() << " bytes";
+  if (type.ok()) {
+    EXPECT_EQ(static_cast<std::uint8_t>(*type), b[5]);
+  } else {
+    EXPECT_EQ(type.error().message.rfind("PeekMessageType: ", 0), 0u) << type.error().message;
+  }
+}
+
+TEST(MapMessageTest, PeekRejectsEveryTruncationShorterThanTheHeader) {
+  for (const std::vector<std::uint8_t>& good :
+       {SerializeMapMessage(MakeMessage(3, 9)), SerializeRawCloudMessage(MakeRaw(4))}) {
+    for (std::size_t len = 0; len < good.size(); ++len) {
+      const std::vector<std::uint8_t> cut(good.begin(),
+                                          good.begin() + static_cast<std::ptrdiff_t>(len));
+      const wire::Parsed<MessageType> type = PeekMessageType(cut);
+      if (len < kMessageHeaderBytes) {
+        ASSERT_FALSE(type.ok()) << len;
+        EXPECT_EQ(type.error().code, wire::ErrorCode::kTruncated) << len;
+      } else {
+        // Peek does not validate the rest; the parse of the type it names rejects the cut.
+        ASSERT_TRUE(type.ok()) << len;
+        if (*type == MessageType::kGmm) {
+          EXPECT_EQ(ParseMapMessage(cut).error().code, wire::ErrorCode::kTruncated) << len;
+        } else {
+          EXPECT_EQ(ParseRawCloudMessage(cut).error().code, wire::ErrorCode::kTruncated) << len;
+        }
+      }
+    }
+  }
+}
+
+TEST(MapMessageTest, PeekOfRandomBytesIsExact) {
+  const std::vector<std::uint8_t> good = SerializeMapMessage(MakeMessage(1, 9));
+  Rng rng(43);
+  for (int trial = 0; trial < 6000; ++trial) {
+    std::vector<std::uint8_t> b(trial % 2 == 0 ? rng.UniformIndex(100) : good.size());
+    for (std::uint8_t& v : b) v = static_cast<std::uint8_t>(rng.NextU64());
+    // Most keep the magic; some the version; some a type byte of 0..3.
+    const std::size_t keep = std::min<std::size_t>(b.size(), trial % 3 == 0 ? 0 : 4 + trial % 2);
+    std::copy_n(good.begin(), keep, b.begin());
+    if (b.size() > 5 && trial % 5 != 0) b[5] = static_cast<std::uint8_t>(rng.UniformIndex(4));
+    ExpectPeekIsExact(b);
+  }
+}
+
+TEST(MapMessageTest, PeekOfSingleByteCorruptionsIsExact) {
+  const std::vector<std::uint8_t> good = SerializeRawCloudMessage(MakeRaw(2));
+  std::vector<std::uint8_t> b = good;
+  for (std::size_t at = 0; at < good.size(); ++at) {
+    for (int delta = 1; delta < 256; ++delta) {
+      b[at] = static_cast<std::uint8_t>(good[at] ^ delta);
+      ExpectPeekIsExact(b);
+    }
+    b[at] = good[at];
   }
 }
 
@@ -152,43 +272,43 @@ TEST(MapMessageTest, StructuralErrorsHaveTheirCodes) {
   const std::vector<std::uint8_t> good = SerializeMapMessage(MakeMessage(4, 6));
   std::vector<std::uint8_t> b = good;
   b[0] = 'X';
-  EXPECT_EQ(CodeOf(b), MessageErrorCode::kBadMagic);
+  EXPECT_EQ(CodeOf(b), wire::ErrorCode::kBadMagic);
   b = good;
   b[4] = 2;
-  EXPECT_EQ(CodeOf(b), MessageErrorCode::kBadVersion);
+  EXPECT_EQ(CodeOf(b), wire::ErrorCode::kBadVersion);
   b = good;
   b[5] = 9;
-  EXPECT_EQ(CodeOf(b), MessageErrorCode::kWrongType);
+  EXPECT_EQ(CodeOf(b), wire::ErrorCode::kWrongType);
   b = good;
   b[60] ^= 0x10;
-  EXPECT_EQ(CodeOf(b), MessageErrorCode::kBadChecksum);
+  EXPECT_EQ(CodeOf(b), wire::ErrorCode::kBadChecksum);
   // Values that pass the CRC but make no sense.
   b = good;
   PutF32(&b, 48 + 4, std::numeric_limits<float>::quiet_NaN());  // mean x of component 0
   FixCrc(&b);
-  EXPECT_EQ(CodeOf(b), MessageErrorCode::kBadValue);
+  EXPECT_EQ(CodeOf(b), wire::ErrorCode::kBadValue);
   b = good;
   PutF32(&b, 48, -0.5f);  // negative weight
   FixCrc(&b);
-  EXPECT_EQ(CodeOf(b), MessageErrorCode::kBadValue);
+  EXPECT_EQ(CodeOf(b), wire::ErrorCode::kBadValue);
   b = good;
   PutF32(&b, 48 + 16, -1.0f);  // covariance xx < 0: not SPD
   FixCrc(&b);
-  EXPECT_EQ(CodeOf(b), MessageErrorCode::kBadValue);
+  EXPECT_EQ(CodeOf(b), wire::ErrorCode::kBadValue);
   b = good;
   PutF32(&b, 28, std::numeric_limits<float>::infinity());  // sensor origin
   FixCrc(&b);
-  EXPECT_EQ(CodeOf(b), MessageErrorCode::kBadValue);
+  EXPECT_EQ(CodeOf(b), wire::ErrorCode::kBadValue);
   // A "negative" (huge) point count.
   b = good;
   for (int i = 0; i < 4; ++i) b[40 + i] = 0xFF;
   FixCrc(&b);
-  EXPECT_EQ(CodeOf(b), MessageErrorCode::kBadSize);
+  EXPECT_EQ(CodeOf(b), wire::ErrorCode::kBadSize);
   // A huge component count is caught by the length check before anything is allocated.
   b = good;
   for (int i = 0; i < 4; ++i) b[44 + i] = 0xFF;
   FixCrc(&b);
-  EXPECT_EQ(CodeOf(b), MessageErrorCode::kTruncated);
+  EXPECT_EQ(CodeOf(b), wire::ErrorCode::kTruncated);
 }
 
 TEST(MapMessageTest, FromGmmToGmmRoundsToFloat) {
@@ -211,7 +331,7 @@ TEST(MapMessageTest, FromGmmToGmmRoundsToFloat) {
   EXPECT_LT((back.components[0].mean - g.mean).norm(), 1e-6);
   EXPECT_LT((back.components[0].covariance - g.covariance).norm(), 1e-8);
   EXPECT_EQ(back.components[0].covariance, back.components[0].covariance.transpose());
-  EXPECT_EQ(ParseMapMessage(SerializeMapMessage(m)), m);
+  EXPECT_EQ(*ParseMapMessage(SerializeMapMessage(m)), m);
 }
 
 TEST(MapMessageTest, Crc32KnownValue) {

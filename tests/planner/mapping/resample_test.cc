@@ -27,7 +27,7 @@ MapMessage TwoComponentMessage() {
 TEST(ResampleTest, DeterministicFromSenderAndSequence) {
   const MapMessage m = TwoComponentMessage();
   const std::vector<Eigen::Vector3d> a = ResampleMessage(m);
-  const std::vector<Eigen::Vector3d> b = ResampleMessage(ParseMapMessage(SerializeMapMessage(m)));
+  const std::vector<Eigen::Vector3d> b = ResampleMessage(*ParseMapMessage(SerializeMapMessage(m)));
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t i = 0; i < a.size(); ++i) {
     ASSERT_EQ(a[i], b[i]) << i;  // bit-identical
