@@ -130,15 +130,15 @@ void FormationMission::Perception(double t) {
     const vehicles::DepthFrame frame =
         camera_.Capture(*physics_, u.vehicle->state(), u.vehicle->body(), t,
                         &camera_rngs_[static_cast<size_t>(u.index)]);
-    std::vector<std::uint8_t> bytes = a.OnDepthFrame(t, frame.origin_W, frame.points_W);
-    gmm_fit_.Add(a.last_map_ms());
+    planner::FrameResult fitted = a.OnDepthFrame(t, frame.origin_W, frame.points_W);
+    gmm_fit_.Add(fitted.map_ms);
     std::vector<std::uint8_t> stop = a.CheckFlownPlan(t);
     if (!stop.empty()) {
       log_->Add(t, "stop", u.index, -1, fmt::format("tick={}", tick_));
       comms_->Broadcast(u.index, vehicles::Channel::kConsensus, t, std::move(stop), *uavs_);
     }
-    if (bytes.empty()) continue;
-    comms_->Broadcast(u.index, vehicles::Channel::kMap, t, std::move(bytes), *uavs_);
+    if (fitted.message.empty()) continue;
+    comms_->Broadcast(u.index, vehicles::Channel::kMap, t, std::move(fitted.message), *uavs_);
   }
 }
 
@@ -158,17 +158,18 @@ void FormationMission::PlanningStep(std::int64_t step, double t) {
     for (const SimUav& u : *uavs_) {
       if (u.crashed) continue;
       planner::Autopilot& a = *autopilots_[static_cast<size_t>(u.index)];
-      std::vector<std::uint8_t> candidate = a.PlanTick(tick_);
-      if (a.goal_reached()) continue;
-      esdf_update_.Add(a.last_esdf_ms());
-      formation_plan_.Add(a.last_plan_ms());
+      planner::SolveResult solve = a.PlanTick(tick_);
+      if (!solve.solved) continue;
+      esdf_update_.Add(solve.esdf_ms);
+      formation_plan_.Add(solve.plan_ms);
       const auto& plan = a.last_own_plan();
       if (plan && plan->status != planner::formation::PlanStatus::kOk) {
         log_->Add(t, "plan_status", u.index, -1, PlanStatusDetail(*plan));
       }
       if (scenario_.outputs.plans) LogPlan(t, u.index);
-      if (!candidate.empty()) {
-        comms_->Broadcast(u.index, vehicles::Channel::kConsensus, t, std::move(candidate), *uavs_);
+      if (!solve.candidate.empty()) {
+        comms_->Broadcast(u.index, vehicles::Channel::kConsensus, t, std::move(solve.candidate),
+                          *uavs_);
       }
     }
   }

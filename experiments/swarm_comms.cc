@@ -33,8 +33,7 @@ void SwarmComms::Deliver(double t, const std::vector<SimUav>& uavs, TimingStats*
     const std::span<const std::uint8_t> bytes(*d.bytes);
     switch (d.channel) {
       case vehicles::Channel::kMap:
-        r.OnMapMessage(bytes);
-        insert_ms->Add(r.last_map_ms());
+        insert_ms->Add(r.OnMapMessage(bytes));
         break;
       case vehicles::Channel::kState:
         r.OnStateMessage(bytes);

@@ -2,7 +2,7 @@
 # Each subfolder lists its own sources in sources.cmake (appending to CANOPY_PLANNER_SOURCES).
 # The wire module (byte writer/reader, parse results) and the swarm's own messages need nothing
 # of the subfolders.
-set(CANOPY_PLANNER_SOURCES wire.cc swarm_messages.cc)
+set(CANOPY_PLANNER_SOURCES wire.cc swarm_messages.cc plan_schedule.cc safety_monitor.cc)
 foreach(sub mapping formation active_sensing)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/sources.cmake)
     include(${CMAKE_CURRENT_SOURCE_DIR}/${sub}/sources.cmake)

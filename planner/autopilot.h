@@ -2,7 +2,6 @@
 
 #include <Eigen/Core>
 #include <cstdint>
-#include <limits>
 #include <map>
 #include <optional>
 #include <span>
@@ -14,6 +13,8 @@
 #include "planner/formation/formation_planner.h"
 #include "planner/formation/stgo.h"
 #include "planner/mapping/map_builder.h"
+#include "planner/plan_schedule.h"
+#include "planner/safety_monitor.h"
 
 namespace canopy::planner {
 
@@ -64,16 +65,6 @@ struct AutopilotParams {
   void Validate() const;
 };
 
-/// Setpoint for the vehicle's tracking controller (flat outputs), W.
-struct TrackingReference {
-  Eigen::Vector3d p_W = Eigen::Vector3d::Zero();
-  Eigen::Vector3d v_W = Eigen::Vector3d::Zero();
-  Eigen::Vector3d a_W = Eigen::Vector3d::Zero();
-  Eigen::Vector3d j_W = Eigen::Vector3d::Zero();
-  double yaw = 0.0;
-  double yaw_rate = 0.0;
-};
-
 /// What Adopt did.
 struct AdoptResult {
   bool adopted = false;         ///< A new plan was adopted for this tick.
@@ -84,13 +75,18 @@ struct AdoptResult {
                                 ///< whole swarm brakes to hover.
 };
 
-/// Trajectories of all agents that a UAV flies by (the adopted candidate).
-struct SwarmPlan {
-  std::vector<formation::UniformBspline> trajectories;  ///< One per agent.
-  double t_start = 0.0;    ///< Absolute time of spline time 0, s.
-  std::uint32_t tick = 0;
-  std::uint32_t sender = 0;
-  double cost = 0.0;
+/// What an own depth frame gave.
+struct FrameResult {
+  std::vector<std::uint8_t> message;  ///< Map message to broadcast (empty: nothing to send).
+  double map_ms = 0.0;                ///< Wall time of the filter, fit and insert, ms.
+};
+
+/// What a planning tick's solve gave.
+struct SolveResult {
+  std::vector<std::uint8_t> candidate;  ///< Candidate to broadcast (empty: none was safe).
+  bool solved = false;     ///< A solve ran (false once the goal is reached).
+  double esdf_ms = 0.0;    ///< Wall time of the map update, ms.
+  double plan_ms = 0.0;    ///< Wall time of the solve, ms.
 };
 
 /// One UAV's onboard autonomy: its map (own depth frames, received map messages),
@@ -115,18 +111,17 @@ class Autopilot {
 
   // Perception.
   /// Drops the points on other agents (swarm_filter_radius about their planned positions at t),
-  /// fits the frame, inserts it, returns the map message to broadcast (empty: nothing to send).
-  std::vector<std::uint8_t> OnDepthFrame(double t, const Eigen::Vector3d& origin_W,
-                                         std::span<const Eigen::Vector3d> points_W);
-  /// A received map message; malformed ones are counted and ignored.
-  void OnMapMessage(std::span<const std::uint8_t> bytes);
+  /// fits the frame, inserts it; returns the map message to broadcast.
+  FrameResult OnDepthFrame(double t, const Eigen::Vector3d& origin_W,
+                           std::span<const Eigen::Vector3d> points_W);
+  /// A received map message (malformed ones are counted and ignored); returns the wall time of
+  /// its insert, ms.
+  double OnMapMessage(std::span<const std::uint8_t> bytes);
   /// Emergency check of the plan being flown against the own map as it is now (new trunks
-  /// appear between planning ticks): when an agent's trajectory within stop_horizon of t comes
-  /// closer than stop_clearance to an occupied cell (or, while some agent is already inside
-  /// stop_clearance, closer than that agent's clearance less 0.1 m), every agent brakes to hover
-  /// from its planned state at t, and the stop message to broadcast is returned (empty: nothing
-  /// found, or already braking). A tick that began before the stop time plus lead_time
-  /// adopts nothing.
+  /// appear between planning ticks; SafetyMonitor::FlownPlanBlocked): when it fails, every
+  /// agent brakes to hover from its planned state at t, and the stop message to broadcast is
+  /// returned (empty: nothing found, or already braking). A tick that began before the stop time
+  /// plus lead_time adopts nothing.
   std::vector<std::uint8_t> CheckFlownPlan(double t);
   /// A received stop message: brake the same way from the sender's stop time.
   void OnStopMessage(std::span<const std::uint8_t> bytes);
@@ -136,8 +131,8 @@ class Autopilot {
   std::vector<std::uint8_t> BeginTick(std::uint32_t tick, double t_tick);
   void OnStateMessage(std::span<const std::uint8_t> bytes);
   /// Recentres the map, updates the ESDF and solves for all agents; returns the candidate
-  /// message to broadcast (empty when the goal is reached and no planning is needed).
-  std::vector<std::uint8_t> PlanTick(std::uint32_t tick);
+  /// message to broadcast (none when the goal is reached or no result is safe).
+  SolveResult PlanTick(std::uint32_t tick);
   void OnCandidateMessage(std::span<const std::uint8_t> bytes);
   /// Adopts the lowest-cost candidate held for `tick` (ties: lowest sender).
   AdoptResult Adopt(std::uint32_t tick);
@@ -155,57 +150,37 @@ class Autopilot {
 
   const mapping::MapBuilder& map() const { return map_; }
   mapping::MapBuilder& mutable_map() { return map_; }
-  const std::optional<SwarmPlan>& active_plan() const { return active_; }
+  const PlanSchedule& schedule() const { return schedule_; }
   const std::optional<formation::FormationPlan>& last_own_plan() const { return last_own_plan_; }
   bool goal_reached() const { return goal_reached_; }
-  bool braking() const { return braking_; }
+  bool braking() const { return safety_.braking(); }
   const AutopilotParams& params() const { return params_; }
-  /// Wall time of the last calls, ms (timing measurements only).
-  double last_map_ms() const { return last_map_ms_; }
-  double last_esdf_ms() const { return last_esdf_ms_; }
-  double last_plan_ms() const { return last_plan_ms_; }
 
  private:
-  struct StartState {
-    Eigen::Vector3d p_W, v_W, a_W;
-  };
-  void AdvancePlans(double t);
-  StartState PlannedState(int agent, double t) const;
-  double PlannedYaw(double t) const;
-  bool ActiveUnsafe(double t) const;
-  /// Formation centre of the plan flown at t, from t to its end (empty before the first plan).
-  std::vector<Eigen::Vector3d> PriorCenterPath(double t) const;
-  void StartBraking();
   /// Brakes every agent from its planned state at t, at once (drops a pending plan).
   void EmergencyStop(double t);
   /// Every agent's start state of the current tick: received, else from the plan held.
   std::vector<formation::AgentStartState> TickStarts() const;
-  /// The newest yaw plan held (pending, else active; null before the first).
-  const active_sensing::YawPlan* LatestYawPlan() const;
+  /// Drops the points within swarm_filter_radius of another agent's planned position at t.
+  std::vector<Eigen::Vector3d> WithoutOtherAgents(double t,
+                                                  std::span<const Eigen::Vector3d> points_W) const;
 
   int id_;
   formation::Formation formation_;
   Eigen::Vector3d goal_W_;
-  std::vector<Eigen::Vector3d> hover_W_;
-  double start_yaw_;
   AutopilotParams params_;
   std::uint64_t seed_;
   mapping::MapBuilder map_;
   Rng map_rng_;
-  std::optional<SwarmPlan> active_;
-  std::optional<SwarmPlan> pending_;
-  std::optional<active_sensing::YawPlan> active_yaw_;
-  std::optional<active_sensing::YawPlan> pending_yaw_;
+  PlanSchedule schedule_;
+  SafetyMonitor safety_;
   std::optional<formation::FormationPlan> last_own_plan_;
   std::uint32_t tick_ = 0;
   double tick_t_start_ = 0.0;
-  std::map<int, StartState> tick_states_;
+  std::map<int, formation::AgentStartState> tick_states_;
   std::vector<formation::FormationCandidate> candidates_;
   bool goal_reached_ = false;
   Eigen::Vector3d map_centre_W_ = Eigen::Vector3d::Zero();
-  bool braking_ = false;
-  double stop_time_ = -std::numeric_limits<double>::infinity();  ///< Last emergency stop, s.
-  double last_map_ms_ = 0.0, last_esdf_ms_ = 0.0, last_plan_ms_ = 0.0;
 };
 
 }  // namespace canopy::planner

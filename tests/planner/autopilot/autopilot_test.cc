@@ -29,8 +29,8 @@ TEST(AutopilotTest, TwoUavsAdoptTheSameCandidateAndTheReferenceIsContinuous) {
   const auto sb = b.BeginTick(0, 0.2);
   a.OnStateMessage(sb);
   b.OnStateMessage(sa);
-  const auto ca = a.PlanTick(0);
-  const auto cb = b.PlanTick(0);
+  const auto ca = a.PlanTick(0).candidate;
+  const auto cb = b.PlanTick(0).candidate;
   ASSERT_FALSE(ca.empty());
   ASSERT_FALSE(cb.empty());
   a.OnCandidateMessage(cb);
@@ -64,8 +64,8 @@ TEST(AutopilotTest, OwnResultModeIgnoresOthersCandidates) {
   Autopilot b(1, f, {6, 0, 1}, starts, 0.0, params, 11);
   a.OnStateMessage(b.BeginTick(0, 0.2));
   b.OnStateMessage(a.BeginTick(0, 0.2));
-  const auto ca = a.PlanTick(0);
-  a.OnCandidateMessage(b.PlanTick(0));
+  const auto ca = a.PlanTick(0).candidate;
+  a.OnCandidateMessage(b.PlanTick(0).candidate);
   const AdoptResult r = a.Adopt(0);
   ASSERT_TRUE(r.adopted);
   EXPECT_EQ(r.sender, 0u);
@@ -121,8 +121,8 @@ struct FlyingPair {
   FlyingPair() {
     a.OnStateMessage(b.BeginTick(0, 0.2));
     b.OnStateMessage(a.BeginTick(0, 0.2));
-    const auto ca = a.PlanTick(0);
-    const auto cb = b.PlanTick(0);
+    const auto ca = a.PlanTick(0).candidate;
+    const auto cb = b.PlanTick(0).candidate;
     a.OnCandidateMessage(cb);
     b.OnCandidateMessage(ca);
     EXPECT_TRUE(a.Adopt(0).adopted);
@@ -178,8 +178,8 @@ TEST(AutopilotTest, AnObstacleAheadBetweenTicksStopsTheSwarm) {
     EXPECT_EQ(b.AgentReference(agent, t + 0.4).p_W, a.AgentReference(agent, t + 0.4).p_W);
   }
   // Tick 1 began before the stop: its candidates start from the stopped plan's states.
-  const auto c1a = a.PlanTick(1);
-  const auto c1b = b.PlanTick(1);
+  const auto c1a = a.PlanTick(1).candidate;
+  const auto c1b = b.PlanTick(1).candidate;
   if (!c1b.empty()) a.OnCandidateMessage(c1b);
   const AdoptResult r = a.Adopt(1);
   EXPECT_FALSE(r.adopted);

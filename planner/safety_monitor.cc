@@ -1,0 +1,76 @@
+#include "planner/safety_monitor.h"
+
+#include <algorithm>
+#include <limits>
+
+namespace canopy::planner {
+namespace {
+
+constexpr double kStopSampleStep = 0.05;   // s between samples of the emergency check
+constexpr double kBrakeSampleStep = 0.05;  // s between samples of the tick's check
+// m the swarm may lose below its closest agent's clearance when that is inside stop_clearance:
+// the planner's start slack (6 cm, on the ESDF) plus the difference between the ESDF and the
+// distance to the nearest occupied cell centre, so that a plan the planner accepted next to a
+// trunk is not stopped at once.
+constexpr double kStopSlack = 0.1;
+
+}  // namespace
+
+SafetyMonitor::SafetyMonitor(const SafetyParams& params) : params_(params) {}
+
+bool SafetyMonitor::FlownPlanBlocked(const PlanSchedule& schedule,
+                                     const mapping::OccupancyGrid& grid, double t) const {
+  if (params_.stop_clearance <= 0.0 || braking_ || !schedule.PlanAt(t)) return false;
+  const double cap = params_.stop_clearance;
+  // When an agent is already that close (leaving a trunk the swarm braked next to), the limit
+  // drops for the whole swarm, as the planner's required clearance does (PlanFormation).
+  double closest = cap + kStopSlack;
+  for (int j = 0; j < schedule.num_agents(); ++j) {
+    closest = std::min(closest,
+                       grid.OccupiedDistance(schedule.AgentReference(j, t).p_W, cap + kStopSlack));
+  }
+  const double limit = std::min(cap, closest - kStopSlack);  // cap while all are clear
+  for (int j = 0; j < schedule.num_agents(); ++j) {
+    for (double tau = kStopSampleStep; tau <= params_.stop_horizon + 1e-9;
+         tau += kStopSampleStep) {
+      if (grid.OccupiedDistance(schedule.AgentReference(j, t + tau).p_W, cap) < limit) return true;
+    }
+  }
+  return false;
+}
+
+bool SafetyMonitor::FlownPlanUnsafe(const PlanSchedule& schedule, const mapping::Esdf& esdf,
+                                    double t) const {
+  const SwarmPlan* plan = schedule.PlanAt(t);
+  if (!plan) return false;
+  for (const formation::UniformBspline& s : plan->trajectories) {
+    for (double tau = std::max(0.0, t - plan->t_start); tau <= s.duration();
+         tau += kBrakeSampleStep) {
+      const Eigen::Vector3d p = s.Position(tau);
+      if (esdf.InMap(p) && esdf.Distance(p) < params_.brake_clearance) return true;
+    }
+  }
+  return false;
+}
+
+SwarmPlan SafetyMonitor::Brake(const std::vector<formation::AgentStartState>& states,
+                               double t_start, std::uint32_t tick, std::uint32_t sender) const {
+  SwarmPlan plan;
+  plan.trajectories = formation::BrakingTrajectories(states, params_.planner);
+  plan.t_start = t_start;
+  plan.tick = tick;
+  plan.sender = sender;
+  plan.cost = std::numeric_limits<double>::infinity();
+  return plan;
+}
+
+void SafetyMonitor::OnStop(double t) {
+  braking_ = true;
+  stop_time_ = t;
+}
+
+bool SafetyMonitor::MayAdopt(double t_plan) const {
+  return stop_time_ < t_plan - 2.0 * params_.lead_time;
+}
+
+}  // namespace canopy::planner

@@ -1,0 +1,65 @@
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "planner/formation/formation_planner.h"
+#include "planner/mapping/esdf.h"
+#include "planner/mapping/occupancy_grid.h"
+#include "planner/plan_schedule.h"
+
+namespace canopy::planner {
+
+/// What the safety monitor needs of AutopilotParams.
+struct SafetyParams {
+  double stop_clearance = 0.25;  ///< See AutopilotParams::stop_clearance, m (0: off).
+  double stop_horizon = 1.0;     ///< See AutopilotParams::stop_horizon, s.
+  double brake_clearance = 0.35; ///< See AutopilotParams::brake_clearance, m.
+  double lead_time = 0.25;       ///< See AutopilotParams::lead_time, s.
+  formation::FormationPlannerParams planner;  ///< Limits of the brake.
+};
+
+/// One UAV's safety monitor over the swarm plan it flies, the one home of the emergency logic:
+/// between planning ticks it watches the flown plan on the map as the map grows (and stops the
+/// whole swarm when an obstacle appears in its way), at a tick without a safe candidate it
+/// judges whether the flown plan is still safe (else the swarm brakes), and it makes the brake.
+/// Every UAV that holds the same plan and hears the same stop decides alike.
+class SafetyMonitor {
+ public:
+  explicit SafetyMonitor(const SafetyParams& params);
+
+  /// Between ticks: an agent's flown trajectory within stop_horizon of t comes closer than
+  /// stop_clearance to an occupied cell of `grid` (or, while some agent is already inside
+  /// stop_clearance, closer than that agent's clearance less a slack). False while braking, or
+  /// without a plan or a stop clearance.
+  bool FlownPlanBlocked(const PlanSchedule& schedule, const mapping::OccupancyGrid& grid,
+                        double t) const;
+  /// At a tick without a candidate: the plan flown from t on comes closer than brake_clearance
+  /// to an obstacle of `esdf`.
+  bool FlownPlanUnsafe(const PlanSchedule& schedule, const mapping::Esdf& esdf, double t) const;
+
+  /// The brake: every agent from its state in `states` (at t_start) to hover.
+  SwarmPlan Brake(const std::vector<formation::AgentStartState>& states, double t_start,
+                  std::uint32_t tick, std::uint32_t sender) const;
+
+  /// An emergency stop from time t: the swarm brakes from its planned states at t.
+  void OnStop(double t);
+  /// The swarm brakes at a tick (no safe candidate, unsafe plan).
+  void OnBrake() { braking_ = true; }
+  /// A candidate was adopted: braking ends.
+  void OnAdopt() { braking_ = false; }
+
+  /// Whether a tick whose plans start at t_plan may adopt a candidate: no emergency stop since
+  /// t_plan - 2 lead_time (its candidates may start from states of the plan that was stopped;
+  /// the stop message may have reached the others after they sent their start states).
+  bool MayAdopt(double t_plan) const;
+  bool braking() const { return braking_; }
+
+ private:
+  SafetyParams params_;
+  bool braking_ = false;
+  double stop_time_ = -std::numeric_limits<double>::infinity();  ///< Last emergency stop, s.
+};
+
+}  // namespace canopy::planner

@@ -1,0 +1,102 @@
+#include "planner/safety_monitor.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace canopy::planner {
+namespace {
+
+// Two agents flying along x at 1 m/s from x = 0 at t = 0.
+PlanSchedule Flying() {
+  PlanSchedule s({Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, 1, 1)}, 0.0);
+  SwarmPlan plan;
+  for (int a = 0; a < 2; ++a) {
+    Eigen::Matrix3Xd q(3, 40);
+    for (int j = 0; j < 40; ++j) q.col(j) = Eigen::Vector3d(0.3 * (j - 1), a, 1.0);
+    plan.trajectories.emplace_back(q, 0.3);
+  }
+  plan.t_start = 0.0;
+  s.SetPending(plan);
+  s.Advance(0.0);
+  return s;
+}
+
+// A grid with a wall of occupied cells across x = x_wall (one column of cells in y and z).
+mapping::OccupancyGrid WallAt(double x_wall) {
+  mapping::OccupancyGridParams p;
+  p.size_cells = Eigen::Vector3i(80, 40, 30);
+  mapping::OccupancyGrid grid(p, Eigen::Vector3d(3, 0, 1));
+  std::vector<Eigen::Vector3d> points;
+  for (double y = -1.5; y <= 2.5; y += 0.05) {
+    for (double z = 0.5; z <= 1.5; z += 0.05) points.emplace_back(x_wall, y, z);
+  }
+  for (int k = 0; k < 5; ++k) grid.InsertRays(Eigen::Vector3d(x_wall - 3.0, 0.5, 1.0), points);
+  return grid;
+}
+
+SafetyParams Params() {
+  SafetyParams p;
+  p.stop_clearance = 0.25;
+  p.stop_horizon = 1.0;
+  return p;
+}
+
+TEST(SafetyMonitorTest, StopsForAnObstacleWithinTheHorizonOnly) {
+  const PlanSchedule s = Flying();
+  SafetyMonitor m(Params());
+  // At 1 m/s the horizon reaches 1 m ahead of x(t).
+  EXPECT_TRUE(m.FlownPlanBlocked(s, WallAt(s.AgentReference(0, 2.0).p_W.x() + 0.9), 2.0));
+  EXPECT_FALSE(m.FlownPlanBlocked(s, WallAt(s.AgentReference(0, 2.0).p_W.x() + 1.6), 2.0));
+  // Braking already: no second stop.
+  m.OnStop(2.0);
+  EXPECT_FALSE(m.FlownPlanBlocked(s, WallAt(s.AgentReference(0, 2.0).p_W.x() + 0.9), 2.0));
+  // Off with a zero stop clearance.
+  SafetyParams off = Params();
+  off.stop_clearance = 0.0;
+  const mapping::OccupancyGrid near = WallAt(s.AgentReference(0, 2.0).p_W.x() + 0.9);
+  EXPECT_FALSE(SafetyMonitor(off).FlownPlanBlocked(s, near, 2.0));
+}
+
+TEST(SafetyMonitorTest, NoAdoptionRightAfterAStop) {
+  SafetyMonitor m(Params());
+  EXPECT_TRUE(m.MayAdopt(1.0));
+  m.OnStop(5.0);
+  EXPECT_TRUE(m.braking());
+  EXPECT_FALSE(m.MayAdopt(5.25));  // the tick's candidates may start from the stopped plan
+  EXPECT_TRUE(m.MayAdopt(5.0 + 2 * Params().lead_time + 0.01));
+  m.OnAdopt();
+  EXPECT_FALSE(m.braking());
+}
+
+TEST(SafetyMonitorTest, TheBrakeStopsEveryAgentFromItsState) {
+  const PlanSchedule s = Flying();
+  SafetyMonitor m(Params());
+  const SwarmPlan brake = m.Brake(s.AgentStates(2.0), 2.0, 7, 1);
+  EXPECT_TRUE(std::isinf(brake.cost));
+  EXPECT_EQ(brake.tick, 7u);
+  ASSERT_EQ(brake.trajectories.size(), 2u);
+  for (int a = 0; a < 2; ++a) {
+    const formation::UniformBspline& b = brake.trajectories[static_cast<size_t>(a)];
+    EXPECT_LT((b.Position(0.0) - s.AgentReference(a, 2.0).p_W).norm(), 1e-6);
+    EXPECT_LT((b.Velocity(0.0) - s.AgentReference(a, 2.0).v_W).norm(), 1e-6);
+    EXPECT_LT(b.Velocity(b.duration()).norm(), 0.1 * s.AgentReference(a, 2.0).v_W.norm());
+  }
+}
+
+TEST(SafetyMonitorTest, APlanThroughAnObstacleIsUnsafeAtTheTick) {
+  const PlanSchedule s = Flying();
+  mapping::EsdfParams ep;
+  mapping::OccupancyGrid grid = WallAt(6.0);
+  mapping::Esdf esdf(ep, grid);
+  esdf.UpdateAll(grid);
+  SafetyMonitor m(Params());
+  EXPECT_TRUE(m.FlownPlanUnsafe(s, esdf, 1.0));   // the plan runs to x = 11 m, through the wall
+  const mapping::OccupancyGrid far = WallAt(20.0);
+  mapping::Esdf clear(ep, far);
+  clear.UpdateAll(far);
+  EXPECT_FALSE(m.FlownPlanUnsafe(s, clear, 1.0));
+}
+
+}  // namespace
+}  // namespace canopy::planner
