@@ -149,8 +149,8 @@ void Autopilot::OnStopMessage(std::span<const std::uint8_t> bytes) {
 }
 
 void Autopilot::EmergencyStop(double t) {
-  schedule_.Replace(
-      safety_.Brake(schedule_.AgentStates(t), t, tick_, static_cast<std::uint32_t>(id_)));
+  std::optional<SwarmPlan> brake = safety_.Brake(schedule_, t, tick_, static_cast<std::uint32_t>(id_));
+  if (brake) schedule_.Replace(std::move(*brake));
   safety_.OnStop(t);
 }
 
@@ -289,8 +289,9 @@ AdoptResult Autopilot::Adopt(std::uint32_t tick) {
       safety_.FlownPlanUnsafe(schedule_, map_.esdf(), tick_t_start_)) {
     // Every agent brakes to hover from its start state of this tick: under STGO every UAV that
     // holds the same (unsafe) candidates reaches the same decision, so the swarm stops together.
-    schedule_.SetPending(
-        safety_.Brake(TickStarts(), tick_t_start_, tick_, static_cast<std::uint32_t>(id_)));
+    std::optional<SwarmPlan> brake =
+        safety_.Brake(schedule_, tick_t_start_, tick_, static_cast<std::uint32_t>(id_));
+    if (brake) schedule_.SetPending(std::move(*brake));
     safety_.OnBrake();
     result.braking = true;
   }

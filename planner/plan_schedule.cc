@@ -13,6 +13,25 @@ constexpr double kYawRateStep = 1e-3;
 
 }  // namespace
 
+void SwarmPlan::PlanTime(double t, double* tau, double* d1, double* d2, double* d3) const {
+  if (!brake || t < brake->t0) {
+    *tau = std::max(0.0, t - t_start);
+    *d1 = t >= t_start ? 1.0 : 0.0;
+    *d2 = *d3 = 0.0;
+    return;
+  }
+  const double T = brake->duration;
+  const double u = std::min(1.0, (t - brake->t0) / T);
+  *tau = brake->tau0 + T * (u - u * u * u + 0.5 * u * u * u * u);
+  if (u >= 1.0) {
+    *d1 = *d2 = *d3 = 0.0;
+    return;
+  }
+  *d1 = 1.0 - 3.0 * u * u + 2.0 * u * u * u;
+  *d2 = (-6.0 * u + 6.0 * u * u) / T;
+  *d3 = (-6.0 + 12.0 * u) / (T * T);
+}
+
 PlanSchedule::PlanSchedule(std::vector<Eigen::Vector3d> hover_W, double start_yaw)
     : hover_W_(std::move(hover_W)), start_yaw_(start_yaw) {
   CANOPY_REQUIRE(!hover_W_.empty(), "hover_W is empty");
@@ -32,15 +51,30 @@ TrackingReference PlanSchedule::AgentReference(int agent, double t) const {
     return r;
   }
   const formation::UniformBspline& s = plan->trajectories[static_cast<size_t>(agent)];
-  const double tau = std::max(0.0, t - plan->t_start);
+  if (!plan->brake) {
+    const double tau = std::max(0.0, t - plan->t_start);
+    if (tau >= s.duration()) {
+      r.p_W = s.Position(s.duration());
+    } else {
+      r.p_W = s.Position(tau);
+      r.v_W = s.Velocity(tau);
+      r.a_W = s.Acceleration(tau);
+      r.j_W = s.Jerk(tau);
+    }
+    return r;
+  }
+  double tau, d1, d2, d3;
+  plan->PlanTime(t, &tau, &d1, &d2, &d3);
   if (tau >= s.duration()) {
     r.p_W = s.Position(s.duration());
-  } else {
-    r.p_W = s.Position(tau);
-    r.v_W = s.Velocity(tau);
-    r.a_W = s.Acceleration(tau);
-    r.j_W = s.Jerk(tau);
+    return r;
   }
+  // The chain rule through the warp.
+  const Eigen::Vector3d p1 = s.Velocity(tau), p2 = s.Acceleration(tau), p3 = s.Jerk(tau);
+  r.p_W = s.Position(tau);
+  r.v_W = p1 * d1;
+  r.a_W = p2 * d1 * d1 + p1 * d2;
+  r.j_W = p3 * d1 * d1 * d1 + 3.0 * p2 * d1 * d2 + p1 * d3;
   return r;
 }
 
@@ -59,8 +93,11 @@ std::vector<Eigen::Vector3d> PlanSchedule::CenterPath(double t, double step) con
   std::vector<Eigen::Vector3d> path;
   const SwarmPlan* plan = PlanAt(t);
   if (!plan || plan->trajectories.empty()) return path;
-  const double end = plan->trajectories.front().duration();
-  for (double tau = std::max(0.0, t - plan->t_start);; tau += step) {
+  double end = plan->trajectories.front().duration();
+  double tau0, d1, d2, d3;
+  plan->PlanTime(t, &tau0, &d1, &d2, &d3);
+  if (plan->brake) end = std::min(end, plan->brake->tau0 + 0.5 * plan->brake->duration);
+  for (double tau = tau0;; tau += step) {
     const double at = std::min(tau, end);
     Eigen::Vector3d c = Eigen::Vector3d::Zero();
     for (const formation::UniformBspline& s : plan->trajectories) c += s.Position(at);

@@ -21,13 +21,27 @@ struct TrackingReference {
   double yaw_rate = 0.0;
 };
 
-/// Trajectories of all agents that a UAV flies by: an adopted candidate, or a brake.
+/// A brake along a plan's own paths: from time t0 on, the plan's time runs as
+/// tau(t) = tau0 + T s(u), u = (t - t0) / T, with s(u) = u - u^3 + u^4 / 2 (s' = 1 - 3u^2 + 2u^3
+/// falls smoothly from full speed to rest, s'' vanishes at both ends), so every agent stops on
+/// its planned path at tau0 + T / 2, and all agents share the one time warp: at every instant
+/// the swarm is where the plan had it at one plan time, so its separations are the plan's.
+struct BrakeWarp {
+  double t0 = 0.0;        ///< When the brake starts, s.
+  double tau0 = 0.0;      ///< Plan time (since t_start) at t0, s.
+  double duration = 0.0;  ///< T, s, > 0.
+};
+
+/// Trajectories of all agents that a UAV flies by: an adopted candidate, or a brake along one.
 struct SwarmPlan {
   std::vector<formation::UniformBspline> trajectories;  ///< One per agent.
   double t_start = 0.0;    ///< Absolute time of spline time 0, s.
   std::uint32_t tick = 0;  ///< Planning tick it belongs to.
   std::uint32_t sender = 0;
   double cost = 0.0;       ///< Its STGO cost; +infinity for a brake.
+  std::optional<BrakeWarp> brake;  ///< Set when the plan is flown as a brake.
+  /// Plan time of `t`, and its first three derivatives with respect to t.
+  void PlanTime(double t, double* tau, double* d1, double* d2, double* d3) const;
 };
 
 /// The plans one UAV holds, as a value: the swarm plan and the yaw plan being flown, and the

@@ -53,11 +53,27 @@ bool SafetyMonitor::FlownPlanUnsafe(const PlanSchedule& schedule, const mapping:
   return false;
 }
 
-SwarmPlan SafetyMonitor::Brake(const std::vector<formation::AgentStartState>& states,
-                               double t_start, std::uint32_t tick, std::uint32_t sender) const {
-  SwarmPlan plan;
-  plan.trajectories = formation::BrakingTrajectories(states, params_.planner);
-  plan.t_start = t_start;
+std::optional<SwarmPlan> SafetyMonitor::Brake(const PlanSchedule& schedule, double t,
+                                              std::uint32_t tick, std::uint32_t sender) const {
+  const SwarmPlan* flown = schedule.PlanAt(t);
+  if (!flown) return std::nullopt;
+  if (flown->brake) return *flown;
+  SwarmPlan plan = *flown;
+  double tau, d1, d2, d3;
+  plan.PlanTime(t, &tau, &d1, &d2, &d3);
+  // The warp's deceleration peaks at 1.5 |p'(tau)| / T: T from the fastest agent over the plan
+  // time the brake covers (tau .. tau + T / 2; T grows with the speed, so twice).
+  double duration = params_.planner.min_segment_duration;
+  for (int round = 0; round < 2; ++round) {
+    double speed = 0.0;
+    for (const formation::UniformBspline& s : plan.trajectories) {
+      for (double at = tau; at <= tau + 0.5 * duration + 1e-9; at += kBrakeSampleStep) {
+        speed = std::max(speed, s.Velocity(std::min(at, s.duration())).norm());
+      }
+    }
+    duration = std::max(duration, 1.5 * speed / params_.planner.max_acceleration);
+  }
+  plan.brake = BrakeWarp{t, tau, duration};
   plan.tick = tick;
   plan.sender = sender;
   plan.cost = std::numeric_limits<double>::infinity();

@@ -2,6 +2,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <vector>
 
 #include "planner/formation/formation_planner.h"
@@ -39,9 +40,11 @@ class SafetyMonitor {
   /// to an obstacle of `esdf`.
   bool FlownPlanUnsafe(const PlanSchedule& schedule, const mapping::Esdf& esdf, double t) const;
 
-  /// The brake: every agent from its state in `states` (at t_start) to hover.
-  SwarmPlan Brake(const std::vector<formation::AgentStartState>& states, double t_start,
-                  std::uint32_t tick, std::uint32_t sender) const;
+  /// The brake from time t: the plan flown at t, slowed down along its own paths to rest
+  /// (BrakeWarp), with a duration that keeps the deceleration within max_acceleration. The
+  /// plan itself when it is a brake already; empty without a plan (the swarm hovers).
+  std::optional<SwarmPlan> Brake(const PlanSchedule& schedule, double t, std::uint32_t tick,
+                                 std::uint32_t sender) const;
 
   /// An emergency stop from time t: the swarm brakes from its planned states at t.
   void OnStop(double t);

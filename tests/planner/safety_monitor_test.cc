@@ -69,19 +69,44 @@ TEST(SafetyMonitorTest, NoAdoptionRightAfterAStop) {
   EXPECT_FALSE(m.braking());
 }
 
-TEST(SafetyMonitorTest, TheBrakeStopsEveryAgentFromItsState) {
-  const PlanSchedule s = Flying();
+TEST(SafetyMonitorTest, TheBrakeStopsEveryAgentOnItsPlannedPath) {
+  PlanSchedule s = Flying();
   SafetyMonitor m(Params());
-  const SwarmPlan brake = m.Brake(s.AgentStates(2.0), 2.0, 7, 1);
-  EXPECT_TRUE(std::isinf(brake.cost));
-  EXPECT_EQ(brake.tick, 7u);
-  ASSERT_EQ(brake.trajectories.size(), 2u);
-  for (int a = 0; a < 2; ++a) {
-    const formation::UniformBspline& b = brake.trajectories[static_cast<size_t>(a)];
-    EXPECT_LT((b.Position(0.0) - s.AgentReference(a, 2.0).p_W).norm(), 1e-6);
-    EXPECT_LT((b.Velocity(0.0) - s.AgentReference(a, 2.0).v_W).norm(), 1e-6);
-    EXPECT_LT(b.Velocity(b.duration()).norm(), 0.1 * s.AgentReference(a, 2.0).v_W.norm());
+  const std::optional<SwarmPlan> brake = m.Brake(s, 2.0, 7, 1);
+  ASSERT_TRUE(brake.has_value());
+  EXPECT_TRUE(std::isinf(brake->cost));
+  EXPECT_EQ(brake->tick, 7u);
+  ASSERT_TRUE(brake->brake.has_value());
+  const TrackingReference before0 = s.AgentReference(0, 2.0);
+  s.Replace(*brake);
+  // Continuous at the start of the brake, at rest after it, always on the planned path (the
+  // plan's straight line), never faster than before and decelerating within max_acceleration.
+  const TrackingReference at0 = s.AgentReference(0, 2.0);
+  EXPECT_LT((at0.p_W - before0.p_W).norm(), 1e-12);
+  EXPECT_LT((at0.v_W - before0.v_W).norm(), 1e-12);
+  const double end = 2.0 + brake->brake->duration;
+  double max_accel = 0.0;
+  for (double t = 2.0; t <= end + 1.0; t += 0.01) {
+    for (int a = 0; a < 2; ++a) {
+      const TrackingReference r = s.AgentReference(a, t);
+      EXPECT_NEAR(r.p_W.y(), a, 1e-9);
+      EXPECT_LE(r.v_W.norm(), before0.v_W.norm() + 1e-9);
+      max_accel = std::max(max_accel, r.a_W.norm());
+    }
+    // The agents keep the plan's separation (1 m side by side).
+    EXPECT_NEAR((s.AgentReference(0, t).p_W - s.AgentReference(1, t).p_W).norm(), 1.0, 1e-9);
   }
+  EXPECT_LE(max_accel, Params().planner.max_acceleration + 1e-6);
+  const TrackingReference stopped = s.AgentReference(0, end);
+  EXPECT_LT(stopped.v_W.norm(), 1e-12);
+  EXPECT_LT(stopped.a_W.norm(), 1e-12);
+  // It stops after half the brake's duration times the speed.
+  EXPECT_NEAR(stopped.p_W.x() - before0.p_W.x(), 0.5 * brake->brake->duration * before0.v_W.norm(),
+              1e-6);
+  EXPECT_EQ(s.AgentReference(0, end + 5.0).p_W, stopped.p_W);
+  // Braking again keeps the brake; nothing to brake before the first plan.
+  EXPECT_DOUBLE_EQ(m.Brake(s, 2.5, 8, 1)->brake->t0, 2.0);
+  EXPECT_FALSE(m.Brake(PlanSchedule({Eigen::Vector3d::Zero()}, 0.0), 1.0, 0, 0).has_value());
 }
 
 TEST(SafetyMonitorTest, APlanThroughAnObstacleIsUnsafeAtTheTick) {
