@@ -7,6 +7,7 @@
 #include <string>
 
 #include "common/check.h"
+#include "planner/mapping/min_plus_rows.h"
 
 namespace canopy::planner::mapping {
 namespace {
@@ -16,107 +17,6 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 int FloorMod(int a, int n) {
   const int m = a % n;
   return m < 0 ? m + n : m;
-}
-
-constexpr int kLanes = 16;  // columns of a row taken together by MinPlusRows
-
-// Sixteen int16 lanes (GCC vector extension: one AVX2 register where compiled for it, else two
-// SSE2 ones), loaded and stored unaligned. The helpers are internal and inlined, so the ABI of
-// passing them by value (-Wpsabi's concern, which GCC reports at the end of the file) never
-// applies.
-#pragma GCC diagnostic ignored "-Wpsabi"
-using V16 = std::int16_t __attribute__((vector_size(kLanes * sizeof(std::int16_t))));
-inline V16 Load(const std::int16_t* p) {
-  V16 v;
-  std::memcpy(&v, p, sizeof(v));
-  return v;
-}
-inline void Store(std::int16_t* p, const V16& v) { std::memcpy(p, &v, sizeof(v)); }
-inline V16 Min(const V16& a, const V16& b) { return a < b ? a : b; }
-inline V16 Max(const V16& a, const V16& b) { return a > b ? a : b; }
-// The largest lane, by halving shuffles.
-inline std::int16_t LargestLane(V16 v) {
-  v = Max(v, __builtin_shuffle(v, V16{8, 9, 10, 11, 12, 13, 14, 15, 0, 1, 2, 3, 4, 5, 6, 7}));
-  v = Max(v, __builtin_shuffle(v, V16{4, 5, 6, 7, 0, 1, 2, 3, 4, 5, 6, 7, 0, 1, 2, 3}));
-  v = Max(v, __builtin_shuffle(v, V16{2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1}));
-  v = Max(v, __builtin_shuffle(v, V16{1, 0, 1, 0, 1, 0, 1, 0, 1, 0, 1, 0, 1, 0, 1, 0}));
-  return v[0];
-}
-
-// The windowed pass of a capped squared distance transform, over rows of `width` columns:
-// out row q = min over d of (in row q + d) + d^2, for q in [q_begin, q_end), elementwise; values
-// at or above cap2 come out as `absent`. Only |d| with d^2 < cap2 can bring a value below the
-// cap, and once d^2 reaches the largest value held by every column of a chunk no further row can
-// lower it: the loop stops there (the largest value is taken every 4 offsets; a stale one is
-// larger, so the loop only runs longer). `in_present[q]`: row q of `in` holds a value below the
-// cap (a row without one is all `absent` and is skipped); `out_present[q]` likewise for out row
-// q. Integer arithmetic (absent + cap2 stays below 2^15): the result equals the lower
-// envelope's (Transform1d) exactly. Compiled for AVX2 too, where the CPU has it (the same
-// integers either way).
-__attribute__((target_clones("avx2", "default"))) void MinPlusRows(
-    const std::int16_t* in, std::ptrdiff_t in_stride, const std::uint8_t* in_present, int n,
-    std::int16_t* out, std::ptrdiff_t out_stride, std::uint8_t* out_present, int q_begin, int q_end,
-    int width, std::int16_t cap2, std::int16_t absent) {
-  int r = 0;
-  while ((r + 1) * (r + 1) < cap2) ++r;  // the largest d with d^2 < cap2
-  // Rows in [q - r, q + r] holding a value below the cap, kept as q advances.
-  int near = 0;
-  for (int k = std::max(0, q_begin - r); k <= std::min(n - 1, q_begin + r); ++k) {
-    near += in_present[k];
-  }
-  for (int q = q_begin; q < q_end; ++q) {
-    if (q > q_begin) {
-      if (q - r - 1 >= 0) near -= in_present[q - r - 1];
-      if (q + r < n) near += in_present[q + r];
-    }
-    std::int16_t* o = out + q * out_stride;
-    if (near == 0) {
-      std::fill(o, o + width, absent);
-      out_present[q] = 0;
-      continue;
-    }
-    const std::int16_t* centre = in + q * in_stride;
-    bool any_below = false;
-    if (width < kLanes) {  // too narrow for a chunk: column by column
-      for (int x = 0; x < width; ++x) {
-        std::int16_t best = centre[x];
-        for (int d = 1; d * d < cap2 && d * d < best; ++d) {
-          const std::int16_t dd = static_cast<std::int16_t>(d * d);
-          if (q - d >= 0) best = std::min<std::int16_t>(best, centre[x - d * in_stride] + dd);
-          if (q + d < n) best = std::min<std::int16_t>(best, centre[x + d * in_stride] + dd);
-        }
-        o[x] = best < cap2 ? best : absent;
-        any_below = any_below || best < cap2;
-      }
-      out_present[q] = any_below ? 1 : 0;
-      continue;
-    }
-    const V16 cap_v = V16{} + cap2;
-    const V16 absent_v = V16{} + absent;
-    V16 below_any = V16{};
-    for (int c0 = 0; c0 < width; c0 += kLanes) {
-      // The last chunk overlaps the one before it (the same values are written twice).
-      const int c = std::min(c0, width - kLanes);
-      V16 acc = Load(centre + c);
-      std::int16_t worst = 0;
-      for (int d = 1; d * d < cap2; ++d) {
-        if ((d & 3) == 1) {
-          worst = LargestLane(acc);
-          if (d * d >= worst) break;
-        }
-        const V16 dd = V16{} + static_cast<std::int16_t>(d * d);
-        if (q - d >= 0 && in_present[q - d] != 0)
-          acc = Min(acc, Load(centre + c - d * in_stride) + dd);
-        if (q + d < n && in_present[q + d] != 0)
-          acc = Min(acc, Load(centre + c + d * in_stride) + dd);
-      }
-      const V16 below = acc < cap_v;
-      Store(o + c, below ? acc : absent_v);
-      below_any |= below;
-    }
-    for (int l = 0; l < kLanes; ++l) any_below = any_below || below_any[l] != 0;
-    out_present[q] = any_below ? 1 : 0;
-  }
 }
 
 }  // namespace

@@ -5,5 +5,6 @@ list(APPEND CANOPY_PLANNER_SOURCES
   mapping/map_message.cc
   mapping/resample.cc
   mapping/occupancy_grid.cc
+  mapping/min_plus_rows.cc
   mapping/esdf.cc
   mapping/map_builder.cc)

@@ -6,6 +6,7 @@ canopy_add_test(planner_mapping_test
     resample_test.cc
     raycast_test.cc
     occupancy_grid_test.cc
+    min_plus_rows_test.cc
     esdf_test.cc
     map_builder_test.cc
   DEPS canopy::planner canopy::world_gen)
