@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "common/check.h"
+#include "planner/mapping/gmm_log_terms.h"
 
 namespace canopy::planner::mapping {
 namespace {
@@ -17,11 +18,7 @@ using Points3 = Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor>;
 const double kLog2Pi = std::log(2.0 * std::numbers::pi);
 
 /// Precomputed per-component quantities: log(w) - log normaliser, mean and L^-1 (Sigma = L L^T).
-struct Factor {
-  double log_scale = 0.0;
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d l_inv = Eigen::Matrix3d::Identity();
-};
+using Factor = LogTermFactor;
 
 /// False when the covariance is not SPD.
 bool MakeFactor(const Gaussian3& g, Factor* f) {
@@ -76,36 +73,6 @@ struct Stats {
 /// per-point sum, and most point-component pairs of a surface cloud fall there.
 constexpr double kCut = -40.0;
 
-/// log w_k N(x_i | mu_k, Sigma_k) for all pairs into `log_terms` (K x N, row-major):
-/// contiguous rows, vectorised by the compiler, also for AVX2 where the CPU has it (no FMA in
-/// either clone, so the same values).
-__attribute__((target_clones("avx2", "default"))) void LogTerms(const Points3& x,
-                                                                const std::vector<Factor>& factors,
-                                                                RowMatrix* log_terms) {
-  const Eigen::Index n = x.cols();
-  const int num_k = static_cast<int>(factors.size());
-  const double* x0 = x.row(0).data();
-  const double* x1 = x.row(1).data();
-  const double* x2 = x.row(2).data();
-  for (int k = 0; k < num_k; ++k) {
-    const Factor& f = factors[k];
-    const double m0 = f.mean.x(), m1 = f.mean.y(), m2 = f.mean.z();
-    const double a00 = f.l_inv(0, 0), a10 = f.l_inv(1, 0), a11 = f.l_inv(1, 1);
-    const double a20 = f.l_inv(2, 0), a21 = f.l_inv(2, 1), a22 = f.l_inv(2, 2);
-    const double c = f.log_scale;
-    double* out = log_terms->row(k).data();
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const double dx = x0[i] - m0;
-      const double dy = x1[i] - m1;
-      const double dz = x2[i] - m2;
-      const double y0 = a00 * dx;
-      const double y1 = a10 * dx + a11 * dy;
-      const double y2 = a20 * dx + a21 * dy + a22 * dz;
-      out[i] = c - 0.5 * (y0 * y0 + y1 * y1 + y2 * y2);
-    }
-  }
-}
-
 /// E-step, Eq. (2), fused with the M-step's sums: responsibilities of every point by
 /// log-sum-exp over components, accumulated into `stats`. Returns the mean log-likelihood.
 /// `log_terms` (K x N, row-major) is scratch.
@@ -116,7 +83,7 @@ double EStep(const Points3& x, const std::vector<Factor>& factors, RowMatrix* lo
   const double* x0 = x.row(0).data();
   const double* x1 = x.row(1).data();
   const double* x2 = x.row(2).data();
-  LogTerms(x, factors, log_terms);
+  LogTerms(x0, x1, x2, n, factors, log_terms->data());
   for (Stats& st : *stats) st = Stats();
   const double* terms = log_terms->data();
   double ll_sum = 0.0;

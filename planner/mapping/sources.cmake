@@ -2,6 +2,7 @@
 list(APPEND CANOPY_PLANNER_SOURCES
   mapping/voxel_downsample.cc
   mapping/gmm.cc
+  mapping/gmm_log_terms.cc
   mapping/map_message.cc
   mapping/resample.cc
   mapping/occupancy_grid.cc

@@ -2,6 +2,7 @@ canopy_add_test(planner_mapping_test
   SOURCES
     voxel_downsample_test.cc
     gmm_test.cc
+    gmm_log_terms_test.cc
     map_message_test.cc
     resample_test.cc
     raycast_test.cc
