@@ -5,6 +5,7 @@
 #include <string>
 
 #include "common/check.h"
+#include "common/portability.h"
 #include "planner/mapping/raycast.h"
 
 namespace canopy::planner::mapping {
@@ -384,12 +385,11 @@ void OccupancyGrid::InsertRays(const Eigen::Vector3d& origin_W,
                                std::span<const Eigen::Vector3d> points_W) {
   MarkScan(origin_W, points_W);
   std::uint8_t* update_flag = update_flag_.data();
-  UpdateCells(
-      touched_, [update_flag](std::size_t, int idx) __attribute__((always_inline)) {
-        const std::uint8_t flag = update_flag[idx];
-        update_flag[idx] = 0;
-        return flag;
-      });
+  UpdateCells(touched_, [update_flag](std::size_t, int idx) CANOPY_ALWAYS_INLINE_LAMBDA {
+    const std::uint8_t flag = update_flag[idx];
+    update_flag[idx] = 0;
+    return flag;
+  });
   touched_.clear();
 }
 
@@ -413,8 +413,8 @@ bool OccupancyGrid::ApplyScan(const ScanMarks& marks) {
                  marks.cells.size() << " cells for " << marks.flags.size() << " flags");
   if (marks.window_origin != origin_) return false;
   const std::uint8_t* flags = marks.flags.data();
-  UpdateCells(
-      marks.cells, [flags](std::size_t i, int) __attribute__((always_inline)) { return flags[i]; });
+  UpdateCells(marks.cells,
+              [flags](std::size_t i, int) CANOPY_ALWAYS_INLINE_LAMBDA { return flags[i]; });
   return true;
 }
 
@@ -432,7 +432,7 @@ template <class FlagOf>
   const std::size_t count = cells.size();
   constexpr std::size_t kAhead = 16;
   for (std::size_t i = 0; i < count; ++i) {
-    if (i + kAhead < count) __builtin_prefetch(log_odds + cells[i + kAhead], 1);
+    if (i + kAhead < count) CANOPY_PREFETCH_FOR_WRITE(log_odds + cells[i + kAhead]);
     const int idx = cells[i];
     const std::uint8_t flag = flag_of(i, idx);
     // An inferred hit is for never-observed cells only, and leaves them unknown.
@@ -495,8 +495,8 @@ void OccupancyGrid::MarkScan(const Eigen::Vector3d& origin_W,
     // Marks a cell of the ray (inside the window: start and end are); true when an earlier ray
     // of the scan had cleared it. `may_be_near`: false only where the cell is known to be more
     // than `near` cells from end_cell along some axis.
-    auto mark = [&](int idx, int x, int y, int z, bool is_hit, bool may_be_near)
-        __attribute__((always_inline)) {
+    auto mark = [&](int idx, int x, int y, int z, bool is_hit,
+                    bool may_be_near) CANOPY_ALWAYS_INLINE_LAMBDA {
       if (!is_hit && skip2 > 0.0 && may_be_near && std::abs(x - ex) <= near &&
           std::abs(y - ey) <= near && std::abs(z - ez) <= near) {
         // The cell centre inline (as CellCenter computes it).
