@@ -143,6 +143,172 @@ double EStep(const Points3& x, const std::vector<Factor>& factors, RowMatrix* lo
   return ll_sum / static_cast<double>(n);
 }
 
+/// FitGmm takes fewer points than this (their indices and counts stay far inside int).
+constexpr std::size_t kMaxPoints = std::size_t{1} << 30;
+/// A cluster of fewer points than this starts EM with a round covariance instead of its own
+/// scatter (which would be singular or nearly so).
+constexpr double kMinClusterPointsForScatter = 4.0;
+
+/// The points as contiguous 3 x N storage, centred on their centroid (keeps the moment sums
+/// well conditioned).
+struct CentredPoints {
+  Points3 x;
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+};
+
+CentredPoints CentrePoints(std::span<const Eigen::Vector3d> points) {
+  const Eigen::Index n = static_cast<Eigen::Index>(points.size());
+  CentredPoints centred;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    CANOPY_REQUIRE(points[i].allFinite(), "point " << i << " is not finite");
+    centred.centroid += points[i];
+  }
+  centred.centroid /= static_cast<double>(n);
+  centred.x.resize(3, n);
+  for (Eigen::Index i = 0; i < n; ++i) centred.x.col(i) = points[i] - centred.centroid;
+  return centred;
+}
+
+/// k-means++ seeding (Arthur & Vassilvitskii 2007): the indices of num_k points of x, each
+/// drawn with probability proportional to its squared distance to the nearest one drawn before.
+std::vector<Eigen::Index> SeedCentres(const Points3& x, int num_k, canopy::Rng* rng) {
+  const Eigen::Index n = x.cols();
+  std::vector<Eigen::Index> centres;
+  centres.reserve(num_k);
+  Eigen::ArrayXd d2(n);
+  centres.push_back(static_cast<Eigen::Index>(rng->UniformIndex(static_cast<std::uint64_t>(n))));
+  d2 = (x.colwise() - x.col(centres.back())).colwise().squaredNorm().transpose().array();
+  while (static_cast<int>(centres.size()) < num_k) {
+    const double total = d2.sum();
+    Eigen::Index pick = 0;
+    if (!(total > 0.0)) {
+      pick = static_cast<Eigen::Index>(rng->UniformIndex(static_cast<std::uint64_t>(n)));
+    } else {
+      const double u = rng->Uniform() * total;
+      double acc = 0.0;
+      pick = n - 1;
+      for (Eigen::Index i = 0; i < n; ++i) {
+        acc += d2[i];
+        if (acc > u) {
+          pick = i;
+          break;
+        }
+      }
+    }
+    centres.push_back(pick);
+    d2 = d2.min((x.colwise() - x.col(pick)).colwise().squaredNorm().transpose().array());
+  }
+  return centres;
+}
+
+/// A k-means partition of the points: centres, each point's cluster and each cluster's size.
+struct Clusters {
+  Eigen::Matrix3Xd centre;
+  Eigen::ArrayXi label;
+  std::vector<double> count;
+};
+
+/// Lloyd (k-means) from the seed points: the points labelled by their nearest seed, then
+/// `iterations` times the centres moved to their clusters' means and the points labelled again.
+Clusters LloydClusters(const Points3& x, const std::vector<Eigen::Index>& seeds, int iterations) {
+  const Eigen::Index n = x.cols();
+  const int num_k = static_cast<int>(seeds.size());
+  Clusters clusters;
+  clusters.centre.resize(3, num_k);
+  for (int k = 0; k < num_k; ++k) clusters.centre.col(k) = x.col(seeds[k]);
+  clusters.label = Eigen::ArrayXi::Zero(n);
+  clusters.count.assign(num_k, 0.0);
+  Eigen::ArrayXd best(n);
+  Eigen::ArrayXd dk(n);
+  for (int lloyd = 0; lloyd <= iterations; ++lloyd) {
+    best.setConstant(std::numeric_limits<double>::infinity());
+    for (int k = 0; k < num_k; ++k) {
+      dk = (x.row(0).array() - clusters.centre(0, k)).square().transpose() +
+           (x.row(1).array() - clusters.centre(1, k)).square().transpose() +
+           (x.row(2).array() - clusters.centre(2, k)).square().transpose();
+      clusters.label = (dk < best).select(k, clusters.label);
+      best = best.min(dk);
+    }
+    std::vector<Eigen::Vector3d> sum(num_k, Eigen::Vector3d::Zero());
+    std::fill(clusters.count.begin(), clusters.count.end(), 0.0);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      clusters.count[clusters.label[i]] += 1.0;
+      sum[clusters.label[i]] += x.col(i);
+    }
+    for (int k = 0; k < num_k; ++k) {
+      if (clusters.count[k] > 0.0) clusters.centre.col(k) = sum[k] / clusters.count[k];
+    }
+  }
+  return clusters;
+}
+
+/// The components EM starts from: each cluster's share of the points, centre and scatter
+/// (+ `ridge` on the diagonal, m^2). Far cheaper than EM iterations, and EM then needs fewer.
+std::vector<Gaussian3> ClusterComponents(const Points3& x, const Clusters& clusters, double ridge) {
+  const Eigen::Index n = x.cols();
+  const int num_k = static_cast<int>(clusters.count.size());
+  std::vector<Eigen::Matrix3d> scatter(num_k, Eigen::Matrix3d::Zero());
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Vector3d d = x.col(i) - clusters.centre.col(clusters.label[i]);
+    scatter[clusters.label[i]] += d * d.transpose();
+  }
+  // A small cluster's covariance: the cloud's variance shrunk as for one of num_k equal cubes
+  // (edge, and so standard deviation, in proportion to num_k^(-1/3)).
+  const Eigen::Vector3d global_var =
+      (x.array().square().rowwise().sum() / static_cast<double>(n)).matrix();
+  const double small_var = global_var.mean() / std::pow(static_cast<double>(num_k), 2.0 / 3.0);
+  std::vector<Gaussian3> comp(num_k);
+  for (int k = 0; k < num_k; ++k) {
+    comp[k].mean = clusters.centre.col(k);
+    comp[k].weight = clusters.count[k] / static_cast<double>(n);
+    if (clusters.count[k] >= kMinClusterPointsForScatter) {
+      comp[k].covariance = scatter[k] / clusters.count[k];
+    } else {
+      comp[k].covariance = Eigen::Matrix3d::Identity() * small_var;
+    }
+    comp[k].covariance.diagonal().array() += ridge;
+  }
+  return comp;
+}
+
+/// M-step, Eq. (3): weights, means and covariances (+ ridge) from the responsibility sums of
+/// n_points points; a component with less mass than min_component_mass keeps its previous mean
+/// and covariance.
+std::vector<Gaussian3> MStep(const std::vector<Stats>& stats,
+                             const std::vector<Gaussian3>& previous, double n_points,
+                             const EmParams& params) {
+  std::vector<Gaussian3> comp = previous;
+  for (std::size_t k = 0; k < comp.size(); ++k) {
+    const Stats& st = stats[k];
+    comp[k].weight = st.mass / n_points;
+    if (st.mass < params.min_component_mass) continue;
+    const Eigen::Vector3d mean = st.first / st.mass;
+    Eigen::Matrix3d cov = st.second / st.mass;
+    cov(1, 0) = cov(0, 1);
+    cov(2, 0) = cov(0, 2);
+    cov(2, 1) = cov(1, 2);
+    cov -= mean * mean.transpose();
+    cov.diagonal().array() += params.covariance_ridge;
+    comp[k].mean = mean;
+    comp[k].covariance = cov;
+  }
+  return comp;
+}
+
+/// The factors of `comp`; a component that rounding made indefinite gets back its previous
+/// mean and covariance (always SPD) first. `previous` may be `*comp` itself.
+void Refactor(const std::vector<Gaussian3>& previous, std::vector<Gaussian3>* comp,
+              std::vector<Factor>* factors) {
+  for (std::size_t k = 0; k < comp->size(); ++k) {
+    Gaussian3& g = (*comp)[k];
+    if (!MakeFactor(g, &(*factors)[k])) {
+      g.mean = previous[k].mean;
+      g.covariance = previous[k].covariance;
+      CANOPY_CHECK(MakeFactor(g, &(*factors)[k]));
+    }
+  }
+}
+
 }  // namespace
 
 void EmParams::Validate() const {
@@ -188,132 +354,25 @@ EmResult FitGmm(std::span<const Eigen::Vector3d> points, const EmParams& params,
   params.Validate();
   CANOPY_REQUIRE(rng != nullptr, "rng is null");
   CANOPY_REQUIRE(!points.empty(), "points is empty");
-  CANOPY_REQUIRE(points.size() < (std::size_t{1} << 30), "too many points: " << points.size());
+  CANOPY_REQUIRE(points.size() < kMaxPoints, "too many points: " << points.size());
   const Eigen::Index n = static_cast<Eigen::Index>(points.size());
   const int num_k = NumComponents(static_cast<int>(n), params);
-
-  // Contiguous 3 x N storage, centred on the centroid (keeps the moment sums well conditioned).
-  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  for (Eigen::Index i = 0; i < n; ++i) {
-    CANOPY_REQUIRE(points[i].allFinite(), "point " << i << " is not finite");
-    centroid += points[i];
-  }
-  centroid /= static_cast<double>(n);
-  Points3 x(3, n);
-  for (Eigen::Index i = 0; i < n; ++i) x.col(i) = points[i] - centroid;
-
-  // k-means++ seeding (Arthur & Vassilvitskii 2007).
-  std::vector<Eigen::Index> centres;
-  centres.reserve(num_k);
-  Eigen::ArrayXd d2(n);
-  centres.push_back(static_cast<Eigen::Index>(rng->UniformIndex(static_cast<std::uint64_t>(n))));
-  d2 = (x.colwise() - x.col(centres.back())).colwise().squaredNorm().transpose().array();
-  while (static_cast<int>(centres.size()) < num_k) {
-    const double total = d2.sum();
-    Eigen::Index pick = 0;
-    if (!(total > 0.0)) {
-      pick = static_cast<Eigen::Index>(rng->UniformIndex(static_cast<std::uint64_t>(n)));
-    } else {
-      const double u = rng->Uniform() * total;
-      double acc = 0.0;
-      pick = n - 1;
-      for (Eigen::Index i = 0; i < n; ++i) {
-        acc += d2[i];
-        if (acc > u) {
-          pick = i;
-          break;
-        }
-      }
-    }
-    centres.push_back(pick);
-    d2 = d2.min((x.colwise() - x.col(pick)).colwise().squaredNorm().transpose().array());
-  }
-
-  // A few Lloyd (k-means) iterations from the seeds, then the clusters' weights, means and
-  // covariances (+ ridge) start EM: far cheaper than EM iterations and EM then needs fewer.
-  const Eigen::Vector3d global_var =
-      (x.array().square().rowwise().sum() / static_cast<double>(n)).matrix();
-  std::vector<Gaussian3> comp(num_k);
-  {
-    Eigen::Matrix3Xd centre(3, num_k);
-    for (int k = 0; k < num_k; ++k) centre.col(k) = x.col(centres[k]);
-    Eigen::ArrayXi label = Eigen::ArrayXi::Zero(n);
-    Eigen::ArrayXd best(n);
-    Eigen::ArrayXd dk(n);
-    std::vector<double> count(num_k, 0.0);
-    for (int lloyd = 0; lloyd <= params.kmeans_iterations; ++lloyd) {
-      best.setConstant(std::numeric_limits<double>::infinity());
-      for (int k = 0; k < num_k; ++k) {
-        dk = (x.row(0).array() - centre(0, k)).square().transpose() +
-             (x.row(1).array() - centre(1, k)).square().transpose() +
-             (x.row(2).array() - centre(2, k)).square().transpose();
-        label = (dk < best).select(k, label);
-        best = best.min(dk);
-      }
-      std::vector<Eigen::Vector3d> sum(num_k, Eigen::Vector3d::Zero());
-      std::fill(count.begin(), count.end(), 0.0);
-      for (Eigen::Index i = 0; i < n; ++i) {
-        count[label[i]] += 1.0;
-        sum[label[i]] += x.col(i);
-      }
-      for (int k = 0; k < num_k; ++k) {
-        if (count[k] > 0.0) centre.col(k) = sum[k] / count[k];
-      }
-    }
-    std::vector<Eigen::Matrix3d> scatter(num_k, Eigen::Matrix3d::Zero());
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const Eigen::Vector3d d = x.col(i) - centre.col(label[i]);
-      scatter[label[i]] += d * d.transpose();
-    }
-    const double small_var = global_var.mean() / std::pow(static_cast<double>(num_k), 2.0 / 3.0);
-    for (int k = 0; k < num_k; ++k) {
-      comp[k].mean = centre.col(k);
-      comp[k].weight = count[k] / static_cast<double>(n);
-      if (count[k] >= 4.0) {
-        comp[k].covariance = scatter[k] / count[k];
-      } else {
-        comp[k].covariance = Eigen::Matrix3d::Identity() * small_var;
-      }
-      comp[k].covariance.diagonal().array() += params.covariance_ridge;
-    }
-  }
-
+  const CentredPoints centred = CentrePoints(points);
+  const Points3& x = centred.x;
+  std::vector<Gaussian3> comp =
+      ClusterComponents(x, LloydClusters(x, SeedCentres(x, num_k, rng), params.kmeans_iterations),
+                        params.covariance_ridge);
   std::vector<Factor> factors(num_k);
-  auto refactor = [&](const std::vector<Gaussian3>& previous) {
-    for (int k = 0; k < num_k; ++k) {
-      if (!MakeFactor(comp[k], &factors[k])) {
-        // Rounding made it indefinite: keep the previous shape (always SPD).
-        comp[k].mean = previous[k].mean;
-        comp[k].covariance = previous[k].covariance;
-        CANOPY_CHECK(MakeFactor(comp[k], &factors[k]));
-      }
-    }
-  };
-  refactor(comp);
+  Refactor(comp, &comp, &factors);
 
   RowMatrix log_terms(num_k, n);
   std::vector<Stats> stats(num_k);
   EmResult result;
   result.mean_log_likelihood.push_back(EStep(x, factors, &log_terms, &stats));
-  const double n_d = static_cast<double>(n);
   for (int iter = 1; iter <= params.max_iterations; ++iter) {
-    // M-step, Eq. (3): weights, means and covariances from the responsibility sums.
-    const std::vector<Gaussian3> previous = comp;
-    for (int k = 0; k < num_k; ++k) {
-      const Stats& st = stats[k];
-      comp[k].weight = st.mass / n_d;
-      if (st.mass < params.min_component_mass) continue;
-      const Eigen::Vector3d mean = st.first / st.mass;
-      Eigen::Matrix3d cov = st.second / st.mass;
-      cov(1, 0) = cov(0, 1);
-      cov(2, 0) = cov(0, 2);
-      cov(2, 1) = cov(1, 2);
-      cov -= mean * mean.transpose();
-      cov.diagonal().array() += params.covariance_ridge;
-      comp[k].mean = mean;
-      comp[k].covariance = cov;
-    }
-    refactor(previous);
+    std::vector<Gaussian3> next = MStep(stats, comp, static_cast<double>(n), params);
+    Refactor(comp, &next, &factors);
+    comp = std::move(next);
     const double ll = EStep(x, factors, &log_terms, &stats);
     const double prev_ll = result.mean_log_likelihood.back();
     result.mean_log_likelihood.push_back(ll);
@@ -323,8 +382,8 @@ EmResult FitGmm(std::span<const Eigen::Vector3d> points, const EmParams& params,
       break;
     }
   }
-  result.gmm.components = comp;
-  for (Gaussian3& g : result.gmm.components) g.mean += centroid;
+  result.gmm.components = std::move(comp);
+  for (Gaussian3& g : result.gmm.components) g.mean += centred.centroid;
   return result;
 }
 
