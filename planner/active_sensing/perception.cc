@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
+#include <vector>
 
 #include "common/angles.h"
 #include "common/check.h"
@@ -57,6 +59,111 @@ class EntropyMemo {
 
 double EntropyOfLogOdds(float l) { return CellEntropy(ProbabilityOfLogOdds(l)); }
 
+// Bounds of FrustumCellTable's arguments: bins are numbered in uint16 (runs end at num_bins),
+// lattice offsets in int16.
+constexpr int kMinYawBins = 8;
+constexpr int kMaxYawBins = std::numeric_limits<std::uint16_t>::max();
+constexpr int kMaxLatticeSteps = 32000;
+// The relative margin on a column's bound of |dz| that covers the rounding of the forward
+// distance f (which is <= |(dx, dy)| exactly).
+constexpr double kDzBoundMargin = 1e-9;
+
+// The yaw bins that a lattice offset can be inside at: within fov/2 + kGuardBins bins of the
+// offset's bearing. The outer ones are outside the frustum, so a run never starts before the
+// first candidate or ends after the last.
+constexpr int kGuardBins = 2;
+struct CandidateBins {
+  // cos_bin[g], sin_bin[g]: cosine and sine of bin g's yaw.
+  CandidateBins(const CameraFrustum& camera, double bin_width, std::vector<double> cos_bin,
+                std::vector<double> sin_bin)
+      : max_depth(camera.max_depth),
+        tan_h(std::tan(0.5 * camera.horizontal_fov)),
+        tan_v(std::tan(0.5 * camera.VerticalFov())),
+        bin_width(bin_width),
+        num_bins(static_cast<int>(cos_bin.size())),
+        half_candidates(static_cast<int>(std::ceil(0.5 * camera.horizontal_fov / bin_width)) +
+                        kGuardBins),
+        cos_bin(std::move(cos_bin)),
+        sin_bin(std::move(sin_bin)) {}
+  int num_candidates() const { return 2 * half_candidates + 1; }
+
+  const double max_depth, tan_h, tan_v, bin_width;
+  const int num_bins, half_candidates;
+  const std::vector<double> cos_bin, sin_bin;
+};
+
+// One lattice column's InFrustum terms that do not depend on the level, at each candidate bin
+// k: the bin, the horizontal tests (InFrustumHorizontally) and the bound f tan_v on |dz|.
+struct ColumnTerms {
+  explicit ColumnTerms(int num_candidates)
+      : bin(static_cast<std::size_t>(num_candidates)),
+        horizontal(static_cast<std::size_t>(num_candidates)),
+        dz_bound(static_cast<std::size_t>(num_candidates)) {}
+  std::vector<int> bin;
+  std::vector<std::uint8_t> horizontal;
+  std::vector<double> dz_bound;
+};
+
+// Fills *terms for the column at horizontal offset (dx, dy) (m) and returns the bound on |dz|
+// beyond which no yaw sees the column: |dz| <= f tan_v, f = dx cos + dy sin <= |(dx, dy)| (with
+// a relative margin for the rounding of f). InFrustum would reject those offsets at every bin.
+double CalcColumnTerms(double dx, double dy, const CandidateBins& bins, ColumnTerms* terms) {
+  const double bearing = std::atan2(dy, dx);
+  const int centre = static_cast<int>(std::floor((bearing + std::numbers::pi) / bins.bin_width));
+  const int num_bins = bins.num_bins;
+  const int half_candidates = bins.half_candidates;
+  const int num_candidates = bins.num_candidates();
+  for (int k = 0; k < num_candidates; ++k) {
+    const int g = ((centre + k - half_candidates) % num_bins + num_bins) % num_bins;
+    double f = 0.0;
+    terms->bin[static_cast<std::size_t>(k)] = g;
+    terms->horizontal[static_cast<std::size_t>(k)] = InFrustumHorizontally(
+        dx, dy, bins.cos_bin[static_cast<std::size_t>(g)],
+        bins.sin_bin[static_cast<std::size_t>(g)], bins.max_depth, bins.tan_h, &f);
+    terms->dz_bound[static_cast<std::size_t>(k)] = f * bins.tan_v;
+  }
+  return std::hypot(dx, dy) * bins.tan_v * (1.0 + kDzBoundMargin);
+}
+
+// The runs of candidate bins where the column's offset at height |dz| = abs_dz is inside
+// (InFrustum's own terms), in a Cell whose other fields are left at their defaults.
+FrustumCellTable::Cell RunsAtHeight(double abs_dz, const ColumnTerms& terms) {
+  FrustumCellTable::Cell runs;
+  bool in_run = false;
+  int previous_g = -1;
+  const std::size_t num_candidates = terms.bin.size();
+  for (std::size_t k = 0; k < num_candidates; ++k) {
+    const int g = terms.bin[k];
+    const bool inside = terms.horizontal[k] != 0 && abs_dz <= terms.dz_bound[k];
+    // A run is split where the bin index wraps from num_bins - 1 to 0.
+    if (in_run && (!inside || g != previous_g + 1)) {
+      runs.end[runs.num_runs - 1] = static_cast<std::uint16_t>(previous_g + 1);
+      in_run = false;
+    }
+    if (inside && !in_run) {
+      CANOPY_CHECK(runs.num_runs < FrustumCellTable::kMaxRuns);
+      runs.begin[runs.num_runs++] = static_cast<std::uint16_t>(g);
+      in_run = true;
+    }
+    previous_g = g;
+  }
+  CANOPY_CHECK(!in_run);  // The last candidate bin is outside the frustum.
+  return runs;
+}
+
+// Stacks the one-offset `cell` onto the stack `below` and returns true when `cell` is the next
+// level of the same column and inside at the same bins (and the count has room); else false.
+bool StackOnto(const FrustumCellTable::Cell& cell, FrustumCellTable::Cell* below) {
+  bool same = below->i == cell.i && below->j == cell.j &&
+              below->l_begin + below->l_count == cell.l_begin && below->num_runs == cell.num_runs &&
+              below->l_count < std::numeric_limits<std::uint16_t>::max();
+  for (int r = 0; same && r < cell.num_runs; ++r) {
+    same = below->begin[r] == cell.begin[r] && below->end[r] == cell.end[r];
+  }
+  if (same) ++below->l_count;
+  return same;
+}
+
 }  // namespace
 
 double CameraFrustum::VerticalFov() const {
@@ -86,12 +193,14 @@ FrustumCellTable::FrustumCellTable(const CameraFrustum& camera, double resolutio
   camera.Validate();
   CANOPY_REQUIRE(std::isfinite(resolution) && resolution > 0.0,
                  "resolution must be > 0 m, got " << resolution);
-  CANOPY_REQUIRE(num_yaw_bins >= 8 && num_yaw_bins <= 65535,
-                 "num_yaw_bins must be in [8, 65535], got " << num_yaw_bins);
+  CANOPY_REQUIRE(num_yaw_bins >= kMinYawBins && num_yaw_bins <= kMaxYawBins,
+                 "num_yaw_bins must be in [" << kMinYawBins << ", " << kMaxYawBins << "], got "
+                                             << num_yaw_bins);
   const int nh = HorizontalSteps(camera, resolution);
   const int nv = VerticalSteps(camera, resolution);
-  CANOPY_REQUIRE(nh < 32000 && nv < 32000, "max_depth / resolution too large for the table: "
-                                               << camera.max_depth << " / " << resolution);
+  CANOPY_REQUIRE(nh < kMaxLatticeSteps && nv < kMaxLatticeSteps,
+                 "max_depth / resolution too large for the table: " << camera.max_depth << " / "
+                                                                    << resolution);
   bin_width_ = kTwoPi / num_yaw_bins;
   const int num_bins = num_yaw_bins;
   std::vector<double> cos_bin(static_cast<std::size_t>(num_bins));
@@ -100,98 +209,39 @@ FrustumCellTable::FrustumCellTable(const CameraFrustum& camera, double resolutio
     cos_bin[static_cast<std::size_t>(g)] = std::cos(BinYaw(g));
     sin_bin[static_cast<std::size_t>(g)] = std::sin(BinYaw(g));
   }
-  const double tan_h = std::tan(0.5 * camera.horizontal_fov);
-  const double tan_v = std::tan(0.5 * camera.VerticalFov());
-  const double half_fov = 0.5 * camera.horizontal_fov;
-  // Candidate bins: within fov/2 + two bins of the offset's bearing; the two outer ones are
-  // outside the frustum, so a run never starts before the first candidate or ends after the last.
-  const int half_candidates = static_cast<int>(std::ceil(half_fov / bin_width_)) + 2;
+  const CandidateBins bins(camera, bin_width_, std::move(cos_bin), std::move(sin_bin));
   std::vector<int> per_bin_diff(static_cast<std::size_t>(num_bins) + 1, 0);
-  // Per column, InFrustum's terms at each candidate bin: the horizontal tests
-  // (InFrustumHorizontally) and the bound f tan_v on |dz| do not depend on the level, and the
-  // levels l and -l (the same |dz|) are inside at the same bins, so each |l|'s runs are found
-  // once, from InFrustum's own terms.
-  const int num_candidates = 2 * half_candidates + 1;
-  std::vector<int> candidate_bin(static_cast<std::size_t>(num_candidates));
-  std::vector<std::uint8_t> horizontal(static_cast<std::size_t>(num_candidates));
-  std::vector<double> dz_bound(static_cast<std::size_t>(num_candidates));
+  // The levels l and -l (the same |dz|) are inside at the same bins, so each column's runs are
+  // found once per |l|.
+  ColumnTerms terms(bins.num_candidates());
   std::vector<Cell> runs_of_level(static_cast<std::size_t>(nv) + 1);  // by |l|: runs only
   std::vector<std::uint8_t> level_done(static_cast<std::size_t>(nv) + 1);
   for (int i = -nh; i <= nh; ++i) {
     for (int j = -nh; j <= nh; ++j) {
       if (i == 0 && j == 0) continue;
-      const double dx = i * resolution;
-      const double dy = j * resolution;
-      // No yaw sees this column beyond |dz| <= f tan_v, f = dx cos + dy sin <= |(dx, dy)|
-      // (a relative margin covers the rounding of f): those offsets are skipped, as InFrustum
-      // would reject them at every bin.
-      const double dz_max = std::hypot(dx, dy) * tan_v * (1.0 + 1e-9);
-      const double bearing = std::atan2(dy, dx);
-      const int centre = static_cast<int>(std::floor((bearing + std::numbers::pi) / bin_width_));
-      for (int k = 0; k < num_candidates; ++k) {
-        const int g = ((centre + k - half_candidates) % num_bins + num_bins) % num_bins;
-        double f = 0.0;
-        candidate_bin[static_cast<std::size_t>(k)] = g;
-        horizontal[static_cast<std::size_t>(k)] = InFrustumHorizontally(
-            dx, dy, cos_bin[static_cast<std::size_t>(g)], sin_bin[static_cast<std::size_t>(g)],
-            camera.max_depth, tan_h, &f);
-        dz_bound[static_cast<std::size_t>(k)] = f * tan_v;
-      }
+      const double dz_max = CalcColumnTerms(i * resolution, j * resolution, bins, &terms);
       std::fill(level_done.begin(), level_done.end(), 0);
       for (int l = -nv; l <= nv; ++l) {
         const double dz = l * resolution;
         if (std::abs(dz) > dz_max) continue;
-        Cell& runs = runs_of_level[static_cast<std::size_t>(std::abs(l))];
-        if (level_done[static_cast<std::size_t>(std::abs(l))] == 0) {
-          level_done[static_cast<std::size_t>(std::abs(l))] = 1;
-          const double abs_dz = dz < 0.0 ? -dz : dz;
-          runs = Cell();
-          bool in_run = false;
-          int previous_g = -1;
-          for (int k = 0; k < num_candidates; ++k) {
-            const int g = candidate_bin[static_cast<std::size_t>(k)];
-            const bool inside = horizontal[static_cast<std::size_t>(k)] != 0 &&
-                                abs_dz <= dz_bound[static_cast<std::size_t>(k)];
-            // A run is split where the bin index wraps from num_bins - 1 to 0.
-            if (in_run && (!inside || g != previous_g + 1)) {
-              runs.end[runs.num_runs - 1] = static_cast<std::uint16_t>(previous_g + 1);
-              in_run = false;
-            }
-            if (inside && !in_run) {
-              CANOPY_CHECK(runs.num_runs < kMaxRuns);
-              runs.begin[runs.num_runs++] = static_cast<std::uint16_t>(g);
-              in_run = true;
-            }
-            previous_g = g;
-          }
-          CANOPY_CHECK(!in_run);  // The last candidate bin is outside the frustum.
+        const std::size_t abs_l = static_cast<std::size_t>(std::abs(l));
+        if (level_done[abs_l] == 0) {
+          level_done[abs_l] = 1;
+          runs_of_level[abs_l] = RunsAtHeight(dz < 0.0 ? -dz : dz, terms);
         }
+        const Cell& runs = runs_of_level[abs_l];
         if (runs.num_runs == 0) continue;
+        for (int r = 0; r < runs.num_runs; ++r) {
+          ++per_bin_diff[runs.begin[r]];
+          --per_bin_diff[runs.end[r]];
+        }
+        ++num_offsets_;
         Cell cell = runs;
         cell.i = static_cast<std::int16_t>(i);
         cell.j = static_cast<std::int16_t>(j);
         cell.l_begin = static_cast<std::int16_t>(l);
         cell.l_count = 1;
-        for (int r = 0; r < cell.num_runs; ++r) {
-          ++per_bin_diff[cell.begin[r]];
-          --per_bin_diff[cell.end[r]];
-        }
-        ++num_offsets_;
-        // Stack onto the offset below when it is inside at the same bins.
-        if (!cells_.empty()) {
-          Cell& below = cells_.back();
-          bool same = below.i == cell.i && below.j == cell.j &&
-                      below.l_begin + below.l_count == l && below.num_runs == cell.num_runs &&
-                      below.l_count < 65535;
-          for (int r = 0; same && r < cell.num_runs; ++r) {
-            same = below.begin[r] == cell.begin[r] && below.end[r] == cell.end[r];
-          }
-          if (same) {
-            ++below.l_count;
-            continue;
-          }
-        }
-        cells_.push_back(cell);
+        if (cells_.empty() || !StackOnto(cell, &cells_.back())) cells_.push_back(cell);
       }
     }
   }
