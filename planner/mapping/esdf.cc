@@ -303,35 +303,57 @@ void Esdf::DistanceRows(const OccupancyGrid& grid, const CellBox& compute, int z
 }
 
 void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const CellBox& write) {
+  const ComputeShape shape = PrepareCompute(compute, write);
+  XyPasses(grid, compute, shape);
+  // The z pass and the signed distances, slab by slab of constant y (in cache together).
+  for (int y = shape.w0.y(); y <= shape.w1.y(); ++y) {
+    ZPassOfSlab(shape, y);
+    WriteSlab(grid, compute, write, shape, y);
+  }
+}
+
+Esdf::ComputeShape Esdf::PrepareCompute(const CellBox& compute, const CellBox& write) {
   Fields& fields = ScratchFields();
-  const Eigen::Vector3i m = compute.max - compute.min + Eigen::Vector3i::Ones();
+  ComputeShape shape;
+  shape.m = compute.max - compute.min + Eigen::Vector3i::Ones();
+  const Eigen::Vector3i& m = shape.m;
   const std::size_t total = static_cast<std::size_t>(m.prod());
   fields.negative.resize(total);
-  const std::ptrdiff_t sy = m.x();
-  const std::ptrdiff_t sz = static_cast<std::ptrdiff_t>(m.x()) * m.y();
+  shape.sy = m.x();
+  shape.sz = static_cast<std::ptrdiff_t>(m.x()) * m.y();
   // Only the written cells need the final pass, and only their x range the y pass.
-  const Eigen::Vector3i w0 = write.min - compute.min;
-  const Eigen::Vector3i w1 = write.max - compute.min;
-  const int width = w1.x() - w0.x() + 1;
+  shape.w0 = write.min - compute.min;
+  shape.w1 = write.max - compute.min;
+  shape.width = shape.w1.x() - shape.w0.x() + 1;
   column_y_.assign(static_cast<std::size_t>(m.z()) * m.x(), 0);
   column_z_.assign(static_cast<std::size_t>(m.y()) * m.x(), 0);
   // Values below the cap: squared distances < cap2 (integers), < ceil(cap2_) as an integer.
-  const auto cap2_16 = static_cast<std::int16_t>(std::ceil(cap2_));  // used when windowed
+  shape.cap2_16 = static_cast<std::int16_t>(std::ceil(cap2_));     // used when windowed
   row_present_x_.resize(static_cast<std::size_t>(m.z()) * m.y());  // DistanceRows writes it
-  const bool windowed = Windowed();
-  if (windowed) {
+  if (Windowed()) {
     fields.positive16.resize(total);
     fields.positive16_y.resize(total);
-    slab16_.resize(static_cast<std::size_t>(m.z()) * width);
+    slab16_.resize(static_cast<std::size_t>(m.z()) * shape.width);
     row_present_y_.resize(static_cast<std::size_t>(m.z()) * m.y());
   } else {
     fields.positive.resize(total);
   }
+  return shape;
+}
+
+void Esdf::XyPasses(const OccupancyGrid& grid, const CellBox& compute, const ComputeShape& shape) {
+  Fields& fields = ScratchFields();
+  const Eigen::Vector3i& m = shape.m;
+  const Eigen::Vector3i& w0 = shape.w0;
+  const Eigen::Vector3i& w1 = shape.w1;
+  const std::ptrdiff_t sy = shape.sy;
+  const std::ptrdiff_t sz = shape.sz;
+  const bool windowed = Windowed();
   std::int32_t* pos = fields.positive.data();
   std::int32_t* neg = fields.negative.data();
-  // The x and y passes plane by plane, while the plane is in cache. The negative field is 0 at
-  // every free cell after every pass (a free cell is its own nearest free cell), so only
-  // columns holding an occupied cell can change there.
+  // Plane by plane, while the plane is in cache. The negative field is 0 at every free cell
+  // after every pass (a free cell is its own nearest free cell), so only columns holding an
+  // occupied cell can change there.
   for (int z = 0; z < m.z(); ++z) {
     DistanceRows(grid, compute, z);  // the x pass, straight from the grid
     const std::uint8_t* flag = column_y_.data() + static_cast<std::size_t>(z) * m.x();
@@ -340,13 +362,45 @@ void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const Cell
       const std::size_t rows = static_cast<std::size_t>(z) * m.y();
       MinPlusRows(fields.positive16.data() + plane, sy, row_present_x_.data() + rows, m.y(),
                   fields.positive16_y.data() + plane, sy, row_present_y_.data() + rows, w0.y(),
-                  w1.y() + 1, width, cap2_16, kAbsent16);
+                  w1.y() + 1, shape.width, shape.cap2_16, kAbsent16);
     }
     for (int x = w0.x(); x <= w1.x(); ++x) {
       if (!windowed) Transform1d(pos + z * sz + x, m.y(), sy);
       if (flag[x] != 0) TransformNegative(neg + z * sz + x, m.y(), sy);
     }
   }
+}
+
+void Esdf::ZPassOfSlab(const ComputeShape& shape, int y) {
+  Fields& fields = ScratchFields();
+  const Eigen::Vector3i& m = shape.m;
+  const Eigen::Vector3i& w0 = shape.w0;
+  const Eigen::Vector3i& w1 = shape.w1;
+  const std::ptrdiff_t sy = shape.sy;
+  const std::ptrdiff_t sz = shape.sz;
+  const bool windowed = Windowed();
+  const std::uint8_t* flag = column_z_.data() + static_cast<std::size_t>(y) * m.x();
+  if (windowed) {
+    slab_in_present_.resize(m.z());
+    slab_out_present_.resize(m.z());
+    for (int z = 0; z < m.z(); ++z) {
+      slab_in_present_[z] = row_present_y_[static_cast<std::size_t>(z) * m.y() + y];
+    }
+    MinPlusRows(fields.positive16_y.data() + y * sy + w0.x(), sz, slab_in_present_.data(), m.z(),
+                slab16_.data(), shape.width, slab_out_present_.data(), w0.z(), w1.z() + 1,
+                shape.width, shape.cap2_16, kAbsent16);
+  }
+  std::int32_t* pos = fields.positive.data();
+  std::int32_t* neg = fields.negative.data();
+  for (int x = w0.x(); x <= w1.x(); ++x) {
+    if (!windowed) Transform1d(pos + y * sy + x, m.z(), sz);
+    if (flag[x] != 0) TransformNegative(neg + y * sy + x, m.z(), sz);
+  }
+}
+
+void Esdf::WriteSlab(const OccupancyGrid& grid, const CellBox& compute, const CellBox& write,
+                     const ComputeShape& shape, int y) {
+  Fields& fields = ScratchFields();
   const double dmax = params_.max_distance;
   const double capped = CappedDistance();
   const double* table = distance_of_.empty() ? nullptr : distance_of_.data();
@@ -357,57 +411,42 @@ void Esdf::Compute(const OccupancyGrid& grid, const CellBox& compute, const Cell
   };
   const float* log_odds = grid.log_odds_storage().data();
   const float threshold = grid.occupied_threshold();
-  // The z pass and the signed distances, slab by slab of constant y (in cache together).
-  for (int y = w0.y(); y <= w1.y(); ++y) {
-    const std::uint8_t* flag = column_z_.data() + static_cast<std::size_t>(y) * m.x();
-    if (windowed) {
-      slab_in_present_.resize(m.z());
-      slab_out_present_.resize(m.z());
-      for (int z = 0; z < m.z(); ++z) {
-        slab_in_present_[z] = row_present_y_[static_cast<std::size_t>(z) * m.y() + y];
+  const std::int32_t* pos = fields.positive.data();
+  const std::int32_t* neg = fields.negative.data();
+  const int width = shape.width;
+  const bool windowed = Windowed();
+  const int gy = compute.min.y() + y;
+  for (int gz = write.min.z(); gz <= write.max.z(); ++gz) {
+    const std::size_t local0 = static_cast<std::size_t>(shape.w0.x()) +
+                               static_cast<std::size_t>(y) * shape.sy +
+                               static_cast<std::size_t>(gz - compute.min.z()) * shape.sz;
+    const std::int32_t* nrow = neg + local0;
+    // prow: the positive field of this row (T, with `absent` for none below the cap).
+    auto write_row = [&]<class T>(const T* prow, T absent) {
+      ForEachRowPiece(Eigen::Vector3i(write.min.x(), gy, gz), width,
+                      [&](int x, int idx0, int piece) {
+                        for (int k = 0; k < piece; ++k) {
+                          const int idx = idx0 + k;
+                          const T p = prow[x + k];
+                          distance_[idx] = log_odds[idx] > threshold ? -distance(nrow[x + k])
+                                           : p == absent             ? capped
+                                                                     : distance(p);
+                        }
+                      });
+    };
+    if (windowed) {  // the slab's
+      const int z = gz - compute.min.z();
+      if (slab_out_present_[static_cast<std::size_t>(z)] == 0) {
+        // No value below the cap in the row, so no occupied cell either (an occupied cell is
+        // at 0 from itself): every cell is the cap, without reading the grid.
+        ForEachRowPiece(
+            Eigen::Vector3i(write.min.x(), gy, gz), width,
+            [&](int, int idx0, int piece) { std::fill_n(distance_.data() + idx0, piece, capped); });
+        continue;
       }
-      MinPlusRows(fields.positive16_y.data() + y * sy + w0.x(), sz, slab_in_present_.data(), m.z(),
-                  slab16_.data(), width, slab_out_present_.data(), w0.z(), w1.z() + 1, width,
-                  cap2_16, kAbsent16);
-    }
-    for (int x = w0.x(); x <= w1.x(); ++x) {
-      if (!windowed) Transform1d(pos + y * sy + x, m.z(), sz);
-      if (flag[x] != 0) TransformNegative(neg + y * sy + x, m.z(), sz);
-    }
-    const int gy = compute.min.y() + y;
-    for (int gz = write.min.z(); gz <= write.max.z(); ++gz) {
-      const std::size_t local0 = static_cast<std::size_t>(w0.x()) +
-                                 static_cast<std::size_t>(y) * sy +
-                                 static_cast<std::size_t>(gz - compute.min.z()) * sz;
-      const std::int32_t* nrow = neg + local0;
-      // prow: the positive field of this row (T, with `absent` for none below the cap).
-      auto write_row = [&]<class T>(const T* prow, T absent) {
-        ForEachRowPiece(Eigen::Vector3i(write.min.x(), gy, gz), width,
-                        [&](int x, int idx0, int piece) {
-                          for (int k = 0; k < piece; ++k) {
-                            const int idx = idx0 + k;
-                            const T p = prow[x + k];
-                            distance_[idx] = log_odds[idx] > threshold ? -distance(nrow[x + k])
-                                             : p == absent             ? capped
-                                                                       : distance(p);
-                          }
-                        });
-      };
-      if (windowed) {  // the slab's
-        const int z = gz - compute.min.z();
-        if (slab_out_present_[static_cast<std::size_t>(z)] == 0) {
-          // No value below the cap in the row, so no occupied cell either (an occupied cell is
-          // at 0 from itself): every cell is the cap, without reading the grid.
-          ForEachRowPiece(Eigen::Vector3i(write.min.x(), gy, gz), width,
-                          [&](int, int idx0, int piece) {
-                            std::fill_n(distance_.data() + idx0, piece, capped);
-                          });
-          continue;
-        }
-        write_row(slab16_.data() + static_cast<std::size_t>(z) * width, kAbsent16);
-      } else {  // the z pass's, in place
-        write_row(pos + local0, kAbsent);
-      }
+      write_row(slab16_.data() + static_cast<std::size_t>(z) * width, kAbsent16);
+    } else {  // the z pass's, in place
+      write_row(pos + local0, kAbsent);
     }
   }
 }

@@ -75,6 +75,25 @@ class Esdf : public DistanceField {
   }
   /// Transforms over `compute` (global cells, inside the window) and writes `write` (a subset).
   void Compute(const OccupancyGrid& grid, const CellBox& compute, const CellBox& write);
+  /// The shape of one Compute, in cells of its compute box.
+  struct ComputeShape {
+    Eigen::Vector3i m = Eigen::Vector3i::Zero();   ///< Size of the compute box.
+    std::ptrdiff_t sy = 0;                         ///< y stride of the fields.
+    std::ptrdiff_t sz = 0;                         ///< z stride of the fields.
+    Eigen::Vector3i w0 = Eigen::Vector3i::Zero();  ///< First written cell.
+    Eigen::Vector3i w1 = Eigen::Vector3i::Zero();  ///< Last written cell.
+    int width = 0;                                 ///< Written cells per row.
+    std::int16_t cap2_16 = 0;  ///< ceil(cap2_): the windowed passes' cap (when Windowed()).
+  };
+  /// Compute's first step: its shape, with the fields and the scratch sized for it.
+  ComputeShape PrepareCompute(const CellBox& compute, const CellBox& write);
+  /// Compute's x and y passes, plane by plane.
+  void XyPasses(const OccupancyGrid& grid, const CellBox& compute, const ComputeShape& shape);
+  /// Compute's z pass over the slab of constant y (0-based in the compute box).
+  void ZPassOfSlab(const ComputeShape& shape, int y);
+  /// Compute's last step on that slab: the signed distances of its written cells, m.
+  void WriteSlab(const OccupancyGrid& grid, const CellBox& compute, const CellBox& write,
+                 const ComputeShape& shape, int y);
   /// The positive field's y and z passes are MinPlusRows' (int16) at this cap.
   bool Windowed() const {
     return cap2_ <= static_cast<double>(kMaxWindowedRadius) * kMaxWindowedRadius;
