@@ -6,7 +6,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <initializer_list>
 #include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "common/check.h"
 #include "render/gl_util.h"
@@ -144,6 +148,67 @@ void SetMatrix(GLint location, const Eigen::Matrix4d& m) {
   glUniformMatrix4fv(location, 1, GL_FALSE, f.data());  // Eigen is column-major, as GL.
 }
 
+// Sides of the unit cylinder of the rotor discs; stacks and slices of the unit sphere of the
+// goal and the covariance ellipsoids.
+constexpr int kCylinderSegments = 16;
+constexpr int kSphereStacks = 10;
+constexpr int kSphereSlices = 16;
+// Samples of a renderbuffer that is not multisampled (MakeRenderbuffer).
+constexpr GLsizei kSingleSample = 0;
+// Every bit of the 8-bit stencil buffer, for its mask and its comparisons.
+constexpr GLuint kAllStencilBits = 0xFF;
+// Towards the light that shades the meshes, W (normalised where used).
+constexpr float kLightTowards_W[3] = {0.35f, 0.25f, 0.9f};
+
+// Two triangles covering the rectangle [lo, hi] (W xy, m) at height z. Their vertex colour is
+// unused: the ground shader colours them.
+std::vector<ColouredVertex> GroundVertices(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi,
+                                           double z) {
+  std::vector<ColouredVertex> ground;
+  for (const auto& [x, y] : std::vector<std::pair<double, double>>{{lo.x(), lo.y()},
+                                                                   {hi.x(), lo.y()},
+                                                                   {hi.x(), hi.y()},
+                                                                   {lo.x(), lo.y()},
+                                                                   {hi.x(), hi.y()},
+                                                                   {lo.x(), hi.y()}}) {
+    ground.push_back(ColouredVertex{
+        {static_cast<float>(x), static_cast<float>(y), static_cast<float>(z)}, {0, 0, 0, 1}});
+  }
+  return ground;
+}
+
+// A new renderbuffer (left bound) of `format`, width x height, multisampled unless samples is
+// kSingleSample.
+GLuint MakeRenderbuffer(GLenum format, GLsizei samples, GLsizei width, GLsizei height) {
+  GLuint renderbuffer = 0;
+  glGenRenderbuffers(1, &renderbuffer);
+  glBindRenderbuffer(GL_RENDERBUFFER, renderbuffer);
+  if (samples == kSingleSample) {
+    glRenderbufferStorage(GL_RENDERBUFFER, format, width, height);
+  } else {
+    glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, format, width, height);
+  }
+  return renderbuffer;
+}
+
+// A new framebuffer (left bound) with each (attachment, renderbuffer) pair attached.
+GLuint MakeFramebuffer(std::initializer_list<std::pair<GLenum, GLuint>> attachments) {
+  GLuint framebuffer = 0;
+  glGenFramebuffers(1, &framebuffer);
+  glBindFramebuffer(GL_FRAMEBUFFER, framebuffer);
+  for (const auto& [attachment, renderbuffer] : attachments) {
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, attachment, GL_RENDERBUFFER, renderbuffer);
+  }
+  return framebuffer;
+}
+
+// Throws GlSetupError(`what`) unless the bound framebuffer is complete.
+void RequireCompleteFramebuffer(const char* what) {
+  if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+    throw internal::GlSetupError(what);
+  }
+}
+
 }  // namespace
 
 struct Renderer::Gl {
@@ -163,6 +228,20 @@ struct Renderer::Gl {
   std::vector<std::uint8_t> readback;  // RGBA rows, bottom-up.
   GLuint msaa_fbo = 0, msaa_colour = 0, msaa_depth = 0, resolve_fbo = 0, resolve_colour = 0;
   bool context_current = true;  // False when the context could not be made current at teardown.
+
+  // The constructor's steps (the context current; a GL object is stored here as soon as it is
+  // made, so that the destructor deletes it when a later step throws).
+  void CompilePrograms();
+  void MakeBatches(const RenderOptions& options);
+  void UploadWorld(const world_gen::WorldDescription& world, const RenderOptions& options);
+  void MakeFramebuffers(const RenderOptions& options);
+  // DrawView's steps, in its order.
+  void DrawOpaqueMeshes(const ViewCamera& camera, const Eigen::Matrix4d& view_projection);
+  void DrawGround(const RenderOptions& options, const Eigen::Matrix4d& view_projection);
+  void DrawLines(const RenderOptions& options, const Eigen::Matrix4d& view_projection, int width);
+  void DrawFovGround(const RenderOptions& options, const Eigen::Matrix4d& view_projection);
+  void DrawFrusta(const Eigen::Matrix4d& view_projection);
+  void DrawTranslucentMeshes();
 
   ~Gl() {
     if (!context_current) return;  // The objects die with the context.
@@ -266,109 +345,95 @@ Renderer::Renderer(const world_gen::WorldDescription& world, const RenderOptions
     : world_(world), options_(options), context_(std::move(context)), gl_(new Gl) {
   context_->MakeCurrent();
   CheckGl("context creation");
-  Gl& gl = *gl_;
-  gl.mesh_program = internal::CompileProgram("mesh", internal::kMeshVertexShader, nullptr,
-                                             internal::kMeshFragmentShader);
-  gl.ground_program = internal::CompileProgram("ground", internal::kGroundVertexShader, nullptr,
-                                               internal::kGroundFragmentShader);
-  gl.flat_program = internal::CompileProgram("flat", internal::kFlatVertexShader, nullptr,
-                                             internal::kFlatFragmentShader);
-  gl.line_program =
+  gl_->CompilePrograms();
+  gl_->MakeBatches(options_);
+  gl_->UploadWorld(world_, options_);
+  gl_->MakeFramebuffers(options_);
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  CheckGl("Renderer setup");
+}
+
+void Renderer::Gl::CompilePrograms() {
+  mesh_program = internal::CompileProgram("mesh", internal::kMeshVertexShader, nullptr,
+                                          internal::kMeshFragmentShader);
+  ground_program = internal::CompileProgram("ground", internal::kGroundVertexShader, nullptr,
+                                            internal::kGroundFragmentShader);
+  flat_program = internal::CompileProgram("flat", internal::kFlatVertexShader, nullptr,
+                                          internal::kFlatFragmentShader);
+  line_program =
       internal::CompileProgram("line", internal::kLineVertexShader, internal::kLineGeometryShader,
                                internal::kFlatFragmentShader);
   using internal::UniformLocation;
-  gl.mesh_view_projection = UniformLocation(gl.mesh_program, "u_view_projection");
-  gl.mesh_light = UniformLocation(gl.mesh_program, "u_light_direction");
-  gl.ground_view_projection = UniformLocation(gl.ground_program, "u_view_projection");
-  gl.ground_colour = UniformLocation(gl.ground_program, "u_ground_colour");
-  gl.grid_colour = UniformLocation(gl.ground_program, "u_grid_colour");
-  gl.grid_spacing = UniformLocation(gl.ground_program, "u_grid_spacing");
-  gl.flat_view_projection = UniformLocation(gl.flat_program, "u_view_projection");
-  gl.flat_use_override = UniformLocation(gl.flat_program, "u_use_override");
-  gl.flat_override_colour = UniformLocation(gl.flat_program, "u_override_colour");
-  gl.line_view_projection = UniformLocation(gl.line_program, "u_view_projection");
-  gl.line_viewport = UniformLocation(gl.line_program, "u_viewport");
-  gl.line_width = UniformLocation(gl.line_program, "u_line_width");
-  glUseProgram(gl.line_program);
-  glUniform1i(UniformLocation(gl.line_program, "u_use_override"), 0);
+  mesh_view_projection = UniformLocation(mesh_program, "u_view_projection");
+  mesh_light = UniformLocation(mesh_program, "u_light_direction");
+  ground_view_projection = UniformLocation(ground_program, "u_view_projection");
+  ground_colour = UniformLocation(ground_program, "u_ground_colour");
+  grid_colour = UniformLocation(ground_program, "u_grid_colour");
+  grid_spacing = UniformLocation(ground_program, "u_grid_spacing");
+  flat_view_projection = UniformLocation(flat_program, "u_view_projection");
+  flat_use_override = UniformLocation(flat_program, "u_use_override");
+  flat_override_colour = UniformLocation(flat_program, "u_override_colour");
+  line_view_projection = UniformLocation(line_program, "u_view_projection");
+  line_viewport = UniformLocation(line_program, "u_viewport");
+  line_width = UniformLocation(line_program, "u_line_width");
+  glUseProgram(line_program);
+  glUniform1i(UniformLocation(line_program, "u_use_override"), 0);
   glUseProgram(0);
   CheckGl("uniforms");
+}
 
+void Renderer::Gl::MakeBatches(const RenderOptions& options) {
   // Trunks stand on the ground: no bottom cap. Vertex count matters more than pixels on llvmpipe.
-  gl.trunk = UploadMesh(MakeCylinderMesh(options_.trunk_segments, /*bottom_cap=*/false));
-  gl.cylinder = UploadMesh(MakeCylinderMesh(16));
-  gl.box = UploadMesh(MakeBoxMesh());
-  gl.sphere = UploadMesh(MakeSphereMesh(10, 16));
-  gl.world_cylinders = MakeInstancedBatch(gl.trunk);
-  gl.world_boxes = MakeInstancedBatch(gl.box);
-  gl.uav_boxes = MakeInstancedBatch(gl.box);
-  gl.goal_spheres = MakeInstancedBatch(gl.sphere);
-  gl.rotor_discs = MakeInstancedBatch(gl.cylinder);
-  gl.ellipsoids = MakeInstancedBatch(gl.sphere);
-  gl.ground = MakeVertexBatch();
-  gl.lines = MakeVertexBatch();
-  gl.fov_ground = MakeVertexBatch();
-  gl.frusta = MakeVertexBatch();
+  trunk = UploadMesh(MakeCylinderMesh(options.trunk_segments, /*bottom_cap=*/false));
+  cylinder = UploadMesh(MakeCylinderMesh(kCylinderSegments));
+  box = UploadMesh(MakeBoxMesh());
+  sphere = UploadMesh(MakeSphereMesh(kSphereStacks, kSphereSlices));
+  world_cylinders = MakeInstancedBatch(trunk);
+  world_boxes = MakeInstancedBatch(box);
+  uav_boxes = MakeInstancedBatch(box);
+  goal_spheres = MakeInstancedBatch(sphere);
+  rotor_discs = MakeInstancedBatch(cylinder);
+  ellipsoids = MakeInstancedBatch(sphere);
+  ground = MakeVertexBatch();
+  lines = MakeVertexBatch();
+  fov_ground = MakeVertexBatch();
+  frusta = MakeVertexBatch();
+}
 
-  // The static world, uploaded once.
-  const WorldInstances instances = BuildWorldInstances(world_, options_.style);
-  gl.trunks = instances.cylinders;
-  Upload(&gl.world_cylinders, instances.cylinders, GL_DYNAMIC_DRAW);
-  Upload(&gl.world_boxes, instances.boxes, GL_STATIC_DRAW);
-  const Eigen::Vector2d lo = world_.bounds_min - Eigen::Vector2d::Constant(options_.ground_margin);
-  const Eigen::Vector2d hi = world_.bounds_max + Eigen::Vector2d::Constant(options_.ground_margin);
-  std::vector<ColouredVertex> ground;
-  for (const auto& [x, y] : std::vector<std::pair<double, double>>{{lo.x(), lo.y()},
-                                                                   {hi.x(), lo.y()},
-                                                                   {hi.x(), hi.y()},
-                                                                   {lo.x(), lo.y()},
-                                                                   {hi.x(), hi.y()},
-                                                                   {lo.x(), hi.y()}}) {
-    ground.push_back(ColouredVertex{
-        {static_cast<float>(x), static_cast<float>(y), static_cast<float>(world_.ground_z)},
-        {0, 0, 0, 1}});
-  }
-  Upload(&gl.ground, ground);
-  if (!options_.draw_ground) gl.ground.num_vertices = 0;
+// The static world, uploaded once.
+void Renderer::Gl::UploadWorld(const world_gen::WorldDescription& world,
+                               const RenderOptions& options) {
+  const WorldInstances instances = BuildWorldInstances(world, options.style);
+  trunks = instances.cylinders;
+  Upload(&world_cylinders, instances.cylinders, GL_DYNAMIC_DRAW);
+  Upload(&world_boxes, instances.boxes, GL_STATIC_DRAW);
+  const Eigen::Vector2d margin = Eigen::Vector2d::Constant(options.ground_margin);
+  Upload(&ground,
+         GroundVertices(world.bounds_min - margin, world.bounds_max + margin, world.ground_z));
+  if (!options.draw_ground) ground.num_vertices = 0;
+}
 
-  // Framebuffers: multisampled colour + depth/stencil, resolved into single-sample colour.
+// Multisampled colour + depth/stencil, resolved into single-sample colour.
+void Renderer::Gl::MakeFramebuffers(const RenderOptions& options) {
   GLint max_samples = 0;
   glGetIntegerv(GL_MAX_SAMPLES, &max_samples);
   CheckGl("GL_MAX_SAMPLES");
-  if (options_.samples > max_samples) {
-    throw internal::GlSetupError("RenderOptions::samples = " + std::to_string(options_.samples) +
+  if (options.samples > max_samples) {
+    throw internal::GlSetupError("RenderOptions::samples = " + std::to_string(options.samples) +
                                  " exceeds GL_MAX_SAMPLES = " + std::to_string(max_samples));
   }
-  const GLsizei w = options_.width;
-  const GLsizei h = options_.height;
-  glGenRenderbuffers(1, &gl.msaa_colour);
-  glBindRenderbuffer(GL_RENDERBUFFER, gl.msaa_colour);
-  glRenderbufferStorageMultisample(GL_RENDERBUFFER, options_.samples, GL_RGBA8, w, h);
-  glGenRenderbuffers(1, &gl.msaa_depth);
-  glBindRenderbuffer(GL_RENDERBUFFER, gl.msaa_depth);
-  glRenderbufferStorageMultisample(GL_RENDERBUFFER, options_.samples, GL_DEPTH24_STENCIL8, w, h);
-  glGenFramebuffers(1, &gl.msaa_fbo);
-  glBindFramebuffer(GL_FRAMEBUFFER, gl.msaa_fbo);
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, gl.msaa_colour);
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER,
-                            gl.msaa_depth);
+  const GLsizei w = options.width;
+  const GLsizei h = options.height;
+  msaa_colour = MakeRenderbuffer(GL_RGBA8, options.samples, w, h);
+  msaa_depth = MakeRenderbuffer(GL_DEPTH24_STENCIL8, options.samples, w, h);
+  msaa_fbo = MakeFramebuffer(
+      {{GL_COLOR_ATTACHMENT0, msaa_colour}, {GL_DEPTH_STENCIL_ATTACHMENT, msaa_depth}});
   CheckGl("multisampled framebuffer");
-  if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
-    throw internal::GlSetupError("multisampled framebuffer incomplete");
-  }
-  glGenRenderbuffers(1, &gl.resolve_colour);
-  glBindRenderbuffer(GL_RENDERBUFFER, gl.resolve_colour);
-  glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, w, h);
-  glGenFramebuffers(1, &gl.resolve_fbo);
-  glBindFramebuffer(GL_FRAMEBUFFER, gl.resolve_fbo);
-  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
-                            gl.resolve_colour);
+  RequireCompleteFramebuffer("multisampled framebuffer incomplete");
+  resolve_colour = MakeRenderbuffer(GL_RGBA8, kSingleSample, w, h);
+  resolve_fbo = MakeFramebuffer({{GL_COLOR_ATTACHMENT0, resolve_colour}});
   CheckGl("resolve framebuffer");
-  if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
-    throw internal::GlSetupError("resolve framebuffer incomplete");
-  }
-  glBindFramebuffer(GL_FRAMEBUFFER, 0);
-  CheckGl("Renderer setup");
+  RequireCompleteFramebuffer("resolve framebuffer incomplete");
 }
 
 Renderer::~Renderer() {
@@ -396,7 +461,7 @@ void Renderer::DrawView(const FrameGeometry& geometry, const ViewCamera& camera,
                static_cast<float>(options_.background.y()),
                static_cast<float>(options_.background.z()), 1.0f);
   glClearStencil(0);
-  glStencilMask(0xFF);
+  glStencilMask(kAllStencilBits);
   glDepthMask(GL_TRUE);
   glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
   CheckGl("clear");
@@ -405,97 +470,116 @@ void Renderer::DrawView(const FrameGeometry& geometry, const ViewCamera& camera,
   glDepthFunc(GL_LESS);
   glDisable(GL_BLEND);
   glDisable(GL_STENCIL_TEST);
-
-  glUseProgram(gl.mesh_program);
-  SetMatrix(gl.mesh_view_projection, view_projection);
-  const Eigen::Vector3f light = Eigen::Vector3f(0.35f, 0.25f, 0.9f).normalized();
-  glUniform3f(gl.mesh_light, light.x(), light.y(), light.z());
-  // Opaque meshes (world, UAVs, goal), nearest trunks first. They are closed with outward
-  // counter-clockwise faces: cull the back faces.
-  glEnable(GL_CULL_FACE);
-  glCullFace(GL_BACK);
-  PrepareTrunks(camera, &gl);
-  DrawInstanced(gl.world_cylinders);
-  DrawInstanced(gl.world_boxes);
-  DrawInstanced(gl.uav_boxes);
-  DrawInstanced(gl.goal_spheres);
-  glDisable(GL_CULL_FACE);
-  CheckGl("draw meshes");
-
+  gl.DrawOpaqueMeshes(camera, view_projection);
   // The ground after the meshes: its fragments behind trunks then fail the early depth test.
-  if (gl.ground.num_vertices > 0) {
-    glUseProgram(gl.ground_program);
-    SetMatrix(gl.ground_view_projection, view_projection);
-    glUniform3f(gl.ground_colour, static_cast<float>(options_.ground_colour.x()),
-                static_cast<float>(options_.ground_colour.y()),
-                static_cast<float>(options_.ground_colour.z()));
-    glUniform3f(gl.grid_colour, static_cast<float>(options_.grid_colour.x()),
-                static_cast<float>(options_.grid_colour.y()),
-                static_cast<float>(options_.grid_colour.z()));
-    glUniform1f(gl.grid_spacing, static_cast<float>(options_.grid_spacing));
-    glBindVertexArray(gl.ground.vao);
-    glDrawArrays(GL_TRIANGLES, 0, gl.ground.num_vertices);
-    CheckGl("draw ground");
-  }
-
-  // Lines: planned trajectories, trails, frustum edges.
-  if (!gl.line_strips.empty()) {
-    glUseProgram(gl.line_program);
-    SetMatrix(gl.line_view_projection, view_projection);
-    glUniform2f(gl.line_viewport, static_cast<float>(width), static_cast<float>(height));
-    glUniform1f(gl.line_width, static_cast<float>(options_.line_width_px));
-    glBindVertexArray(gl.lines.vao);
-    for (const LineStrip& strip : gl.line_strips)
-      glDrawArrays(GL_LINE_STRIP, strip.first, strip.count);
-    CheckGl("draw lines");
-  }
-
-  // Translucent: FOV ground triangles, counted in the stencil buffer; then the pixels covered by
-  // two or more triangles once more in the overlap colour.
+  if (gl.ground.num_vertices > 0) gl.DrawGround(options_, view_projection);
+  if (!gl.line_strips.empty()) gl.DrawLines(options_, view_projection, width);
+  // Translucent geometry last, blended and without depth writes.
   glEnable(GL_BLEND);
   glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
   glDepthMask(GL_FALSE);
-  if (geometry.fov_ground.size() > 0) {
-    glUseProgram(gl.flat_program);
-    SetMatrix(gl.flat_view_projection, view_projection);
-    glUniform1i(gl.flat_use_override, 0);
-    glEnable(GL_STENCIL_TEST);
-    glStencilFunc(GL_ALWAYS, 0, 0xFF);
-    glStencilOp(GL_KEEP, GL_KEEP, GL_INCR);
-    glBindVertexArray(gl.fov_ground.vao);
-    glDrawArrays(GL_TRIANGLES, 0, gl.fov_ground.num_vertices);
-    // Passes where 1 < stencil, i.e. covered >= 2 times; zeroes it so each pixel blends once.
-    glStencilFunc(GL_LESS, 1, 0xFF);
-    glStencilOp(GL_KEEP, GL_KEEP, GL_ZERO);
-    glUniform1i(gl.flat_use_override, 1);
-    glUniform4f(gl.flat_override_colour, static_cast<float>(options_.overlap_colour.x()),
-                static_cast<float>(options_.overlap_colour.y()),
-                static_cast<float>(options_.overlap_colour.z()),
-                static_cast<float>(options_.overlap_alpha));
-    glDrawArrays(GL_TRIANGLES, 0, gl.fov_ground.num_vertices);
-    glUniform1i(gl.flat_use_override, 0);
-    glDisable(GL_STENCIL_TEST);
-    CheckGl("draw FOV ground triangles");
-  }
-  if (gl.frusta.num_vertices > 0) {
-    glUseProgram(gl.flat_program);
-    SetMatrix(gl.flat_view_projection, view_projection);
-    glUniform1i(gl.flat_use_override, 0);
-    glBindVertexArray(gl.frusta.vao);
-    glDrawArrays(GL_TRIANGLES, 0, gl.frusta.num_vertices);
-    CheckGl("draw frusta");
-  }
-  glUseProgram(gl.mesh_program);
-  glEnable(GL_CULL_FACE);
-  DrawInstanced(gl.rotor_discs);
-  DrawInstanced(gl.ellipsoids);
-  glDisable(GL_CULL_FACE);
-  CheckGl("draw translucent meshes");
+  if (geometry.fov_ground.size() > 0) gl.DrawFovGround(options_, view_projection);
+  if (gl.frusta.num_vertices > 0) gl.DrawFrusta(view_projection);
+  gl.DrawTranslucentMeshes();
   glDepthMask(GL_TRUE);
   glDisable(GL_BLEND);
   glDisable(GL_SCISSOR_TEST);
   glBindVertexArray(0);
   glUseProgram(0);
+}
+
+// Opaque meshes (world, UAVs, goal), nearest trunks first. They are closed with outward
+// counter-clockwise faces: the back faces are culled.
+void Renderer::Gl::DrawOpaqueMeshes(const ViewCamera& camera,
+                                    const Eigen::Matrix4d& view_projection) {
+  glUseProgram(mesh_program);
+  SetMatrix(mesh_view_projection, view_projection);
+  const Eigen::Vector3f light =
+      Eigen::Vector3f(kLightTowards_W[0], kLightTowards_W[1], kLightTowards_W[2]).normalized();
+  glUniform3f(mesh_light, light.x(), light.y(), light.z());
+  glEnable(GL_CULL_FACE);
+  glCullFace(GL_BACK);
+  PrepareTrunks(camera, this);
+  DrawInstanced(world_cylinders);
+  DrawInstanced(world_boxes);
+  DrawInstanced(uav_boxes);
+  DrawInstanced(goal_spheres);
+  glDisable(GL_CULL_FACE);
+  CheckGl("draw meshes");
+}
+
+void Renderer::Gl::DrawGround(const RenderOptions& options,
+                              const Eigen::Matrix4d& view_projection) {
+  glUseProgram(ground_program);
+  SetMatrix(ground_view_projection, view_projection);
+  glUniform3f(ground_colour, static_cast<float>(options.ground_colour.x()),
+              static_cast<float>(options.ground_colour.y()),
+              static_cast<float>(options.ground_colour.z()));
+  glUniform3f(grid_colour, static_cast<float>(options.grid_colour.x()),
+              static_cast<float>(options.grid_colour.y()),
+              static_cast<float>(options.grid_colour.z()));
+  glUniform1f(grid_spacing, static_cast<float>(options.grid_spacing));
+  glBindVertexArray(ground.vao);
+  glDrawArrays(GL_TRIANGLES, 0, ground.num_vertices);
+  CheckGl("draw ground");
+}
+
+// Planned trajectories, trails, frustum edges, in a view `width` pixels wide.
+void Renderer::Gl::DrawLines(const RenderOptions& options, const Eigen::Matrix4d& view_projection,
+                             int width) {
+  glUseProgram(line_program);
+  SetMatrix(line_view_projection, view_projection);
+  glUniform2f(line_viewport, static_cast<float>(width), static_cast<float>(options.height));
+  glUniform1f(line_width, static_cast<float>(options.line_width_px));
+  glBindVertexArray(lines.vao);
+  for (const LineStrip& strip : line_strips) glDrawArrays(GL_LINE_STRIP, strip.first, strip.count);
+  CheckGl("draw lines");
+}
+
+// Translucent FOV ground triangles, counted in the stencil buffer; then the pixels covered by
+// two or more triangles once more in the overlap colour.
+void Renderer::Gl::DrawFovGround(const RenderOptions& options,
+                                 const Eigen::Matrix4d& view_projection) {
+  glUseProgram(flat_program);
+  SetMatrix(flat_view_projection, view_projection);
+  glUniform1i(flat_use_override, 0);
+  glEnable(GL_STENCIL_TEST);
+  glStencilFunc(GL_ALWAYS, 0, kAllStencilBits);
+  glStencilOp(GL_KEEP, GL_KEEP, GL_INCR);
+  glBindVertexArray(fov_ground.vao);
+  glDrawArrays(GL_TRIANGLES, 0, fov_ground.num_vertices);
+  // Passes where 1 < stencil, i.e. covered >= 2 times; zeroes it so each pixel blends once.
+  glStencilFunc(GL_LESS, 1, kAllStencilBits);
+  glStencilOp(GL_KEEP, GL_KEEP, GL_ZERO);
+  glUniform1i(flat_use_override, 1);
+  glUniform4f(flat_override_colour, static_cast<float>(options.overlap_colour.x()),
+              static_cast<float>(options.overlap_colour.y()),
+              static_cast<float>(options.overlap_colour.z()),
+              static_cast<float>(options.overlap_alpha));
+  glDrawArrays(GL_TRIANGLES, 0, fov_ground.num_vertices);
+  glUniform1i(flat_use_override, 0);
+  glDisable(GL_STENCIL_TEST);
+  CheckGl("draw FOV ground triangles");
+}
+
+void Renderer::Gl::DrawFrusta(const Eigen::Matrix4d& view_projection) {
+  glUseProgram(flat_program);
+  SetMatrix(flat_view_projection, view_projection);
+  glUniform1i(flat_use_override, 0);
+  glBindVertexArray(frusta.vao);
+  glDrawArrays(GL_TRIANGLES, 0, frusta.num_vertices);
+  CheckGl("draw frusta");
+}
+
+// Rotor discs and covariance ellipsoids, back faces culled (with the mesh program's uniforms of
+// DrawOpaqueMeshes).
+void Renderer::Gl::DrawTranslucentMeshes() {
+  glUseProgram(mesh_program);
+  glEnable(GL_CULL_FACE);
+  DrawInstanced(rotor_discs);
+  DrawInstanced(ellipsoids);
+  glDisable(GL_CULL_FACE);
+  CheckGl("draw translucent meshes");
 }
 
 Image Renderer::RenderSideBySide(const SceneFrame& frame, const std::vector<ViewSpec>& views) {
