@@ -3,9 +3,9 @@
 // An allocator for the large arrays of the maps (grids, distance fields): blocks of 2 MiB and
 // more are 2 MiB aligned and marked for transparent huge pages (Linux madvise), so that their
 // first touch costs one page fault per 2 MiB instead of one per 4 KiB. Under a hypervisor a
-// fault is dear: on the development VM, zeroing 160 MB (four UAVs' maps) took 530 ms in 4 KiB
-// pages and 14 ms in huge ones. Smaller blocks, and systems without THP (or with it set to
-// "never"), get ordinary memory; the contents are the same either way.
+// fault is dear, and the faults are most of the cost of zeroing a new map (docs/benchmarks.md).
+// Smaller blocks, and systems without THP (or with it set to "never"), get ordinary memory; the
+// contents are the same either way.
 
 #include <cstddef>
 #include <cstdlib>

@@ -24,7 +24,7 @@ struct RenderOptions {
   double line_width_px = 2.0;   ///< Width of trajectory lines, px, (0, 32].
   bool draw_ground = true;      ///< Draw the ground plane.
   /// Sides of a trunk, [6, 64]. Thin sliver triangles are what costs most on llvmpipe: 12 looks
-  /// round with smooth normals and renders about a quarter faster than 16.
+  /// round with smooth normals and makes fewer of them than 16 (docs/benchmarks.md).
   int trunk_segments = 12;
   /// Throws std::invalid_argument naming the bad field.
   void Validate() const;

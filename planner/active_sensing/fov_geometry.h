@@ -25,7 +25,8 @@ double TriangleArea(const FovTriangle& triangle);
 
 /// Area of the intersection of two FOV triangles, m^2, by clipping one convex triangle against
 /// the other's three half-planes (Sutherland-Hodgman). The same quantity as
-/// IntersectionAreaBoost, about 30 times faster; tests check that both agree.
+/// IntersectionAreaBoost at a fraction of its cost (BM_Dpso against BM_Dpso_Boost,
+/// docs/benchmarks.md); tests check that both agree.
 double IntersectionArea(const FovTriangle& a, const FovTriangle& b);
 
 /// IntersectionArea with its analytic derivatives with respect to rotating `a` (`d_yaw_a`) and

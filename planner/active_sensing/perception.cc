@@ -306,8 +306,8 @@ PerceptionCache BuildPerceptionCache(const FrustumCellTable& table, const Occupa
     log_odds.resize(values);
     // The cells' entropies (from the log-odds where the map has them: the same probabilities,
     // one memo instead of two), then each stack's sum in l order: a loop of adds without the
-    // memo's call, whose chain stays in a register (with the call in it, the sum went through
-    // memory, twice the latency per cell).
+    // memo's call, whose chain stays in a register (with the call in it, the sum would go
+    // through memory).
     const std::span<const LatticeStack> chunk = std::span(stacks).subspan(first, count);
     double* h = entropies.data();
     if (map.OccupancyLogOddsLattice(p_C_W, res, chunk, log_odds.data())) {

@@ -15,8 +15,8 @@ struct EsdfParams {
   /// Distances are exact up to this value and capped at +-max_distance beyond it, m, > 0.
   /// It bounds an incremental update: only cells within max_distance of a changed cell are
   /// recomputed (from obstacles within 2 max_distance). 2 m is well above the obstacle
-  /// clearance a trajectory optimiser asks of it (ego-planner-swarm's dist0 is 0.5 m) and
-  /// keeps one frame's update at about 2 ms (mapping_bench).
+  /// clearance a trajectory optimiser asks of it (ego-planner-swarm's dist0 is 0.5 m) and keeps
+  /// the region of one frame's update small (BM_EsdfUpdate, docs/benchmarks.md).
   double max_distance = 2.0;
   void Validate() const;  ///< Throws std::invalid_argument naming the bad field.
 };
@@ -24,9 +24,9 @@ struct EsdfParams {
 /// Signed Euclidean distance field over an OccupancyGrid's window, by an exact distance
 /// transform separable along x, y, z: Felzenszwalb & Huttenlocher's (2012) linear-time lower
 /// envelope, or, for the positive field's y and z passes under a cap of at most
-/// kMaxWindowedRadius cells, the minimum over the offsets below the cap (O(cap) per cell, but
-/// 16 cells at a time on vector registers and stopping early; faster at the flights' 20 cells).
-/// Both give the same integers.
+/// kMaxWindowedRadius cells, the minimum over the offsets below the cap (MinPlusRows: O(cap)
+/// per cell, but 16 cells at a time and stopping early, which beats the envelope at the
+/// flights' cap of 20 cells). Both give the same integers.
 /// Cell values (m, between cell centres): a free cell holds +distance to the nearest occupied
 /// cell, an occupied cell -distance to the nearest free cell; both capped at max_distance.
 /// Unknown cells count as free (the grid's occupied test decides). Queries interpolate the
@@ -140,7 +140,8 @@ class Esdf : public DistanceField {
   /// The fields of one Compute: squared cell distances (exact integers below the cap, so 32
   /// bits suffice and halve the memory traffic of doubles) or kAbsent. They hold nothing from
   /// one Compute to the next, so every Esdf of a thread shares one set (the ScratchFields()):
-  /// four UAVs' maps touch 38 MB less fresh memory, and the pages are warm for the next map.
+  /// the maps of a simulator's UAVs touch one set of fresh memory instead of one each, and its
+  /// pages are warm for the next map.
   struct Fields {
     canopy::HugeVector<std::int32_t> positive;
     canopy::HugeVector<std::int32_t> negative;

@@ -9,13 +9,11 @@
 namespace canopy::planner::mapping {
 
 /// Settings of the EM fit of a Gaussian mixture to one frame's point cloud (PAPER.md sec. 1).
-/// Defaults, measured on the forest frames of the tests (160 x 120, 60 deg, 5 m camera):
-/// K = ceil(N / 50) saturates at K_max = 12 for typical frames, so a GMM message is at most
-/// 48 + 12 x 40 = 528 bytes. At MapBuilderParams::voxel_size 0.1 m (about 620 points per
-/// frame) the raw downsampled cloud is 7.5 kB (16x) and the map rebuilt from the GMMs alone
-/// keeps 97 % of the raw map's occupied cells within 0.2 m; at 0.05 m (about 2,100 points)
-/// 25 kB (48x) and > 99 % (map_builder_test). 20 EM iterations from k-means++ seeds take about
-/// 2 ms of CPU per frame of 2,100 points (gmm_bench).
+/// K = ceil(N / points_per_component), at most max_components: typical frames of the tests'
+/// forest camera (160 x 120, 60 deg, 5 m) reach K_max = 12, so a GMM message is at most
+/// 48 + 12 x 40 = 528 bytes. The defaults trade the message size and the fidelity of the map
+/// rebuilt from the GMMs (map_builder_test) against the fit's CPU time (BM_GmmFit_Canopy); the
+/// figures are in docs/benchmarks.md.
 struct EmParams {
   int points_per_component = 50;      ///< K = ceil(N / this), >= 1.
   int max_components = 12;            ///< K_max, >= 1.

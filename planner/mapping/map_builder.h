@@ -28,10 +28,9 @@ struct MapBuilderParams {
   ShareMode share_mode = ShareMode::kGmm;  ///< See ShareMode.
   /// Downsampling voxel edge before the fit (and of the raw baseline), m, > 0. 0.1 m, the
   /// grid's cell (the voxels are aligned with the cells): one point per cell the frame hits, so
-  /// the own grid gets the hits of the full cloud from a third of the rays. The raw cloud is
-  /// then near the paper's 200 kbps (about 260 kbps at 5 frames/s) but only about 15x a GMM;
-  /// 0.05 m (~2,100 points per frame against ~620) gives the paper's 40x (825 vs 18.9 kbps)
-  /// at 1.5x the CPU per trial (docs/results.md).
+  /// the own grid gets the hits of the full cloud from a third of the rays. A finer voxel
+  /// brings the raw cloud's size relative to a GMM up to the paper's ratio, at more CPU per
+  /// trial (the bandwidths and costs of both: docs/results.md).
   double voxel_size = 0.1;
   EmParams em;                         ///< GMM fit.
   /// Own frames go into the own grid as the downsampled cloud itself (the UAV holds it; the

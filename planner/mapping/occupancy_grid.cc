@@ -423,7 +423,7 @@ template <class FlagOf>
                                                               FlagOf&& flag_of) {
   // The arrays and constants in locals (the byte stores would otherwise make the compiler reload
   // them per cell) and each cell's log-odds fetched a few cells ahead: the touched cells are
-  // scattered over the window, and that load was the loop's cost.
+  // scattered over the window, so that load, not the arithmetic, bounds the loop.
   float* log_odds = log_odds_.data();
   std::uint8_t* known = known_.data();
   const float occupied = occupied_log_odds_;
@@ -484,8 +484,8 @@ void OccupancyGrid::MarkScan(const Eigen::Vector3d& origin_W,
     const Eigen::Vector3d end = origin_W + t1 * d;
     const Eigen::Vector3i end_cell = CellIndex(end);
     // The clip keeps both ends eps inside the window, so the walk between them (monotone along
-    // each axis) never leaves it: WalkStorage<true> skips the per-cell test (a check per ray
-    // cost 1 % of a flight; RaysAreClippedToTheWindow covers the clip).
+    // each axis) never leaves it: WalkStorage<true> skips the per-cell window test, which is
+    // then redundant (RaysAreClippedToTheWindow covers the clip).
     const double skip2 = hit ? params_.miss_skip_distance * params_.miss_skip_distance : 0.0;
     // A cell more than `near` cells from end_cell along some axis has its centre more than
     // (near + 0.5) res > miss_skip_distance + res from `end`: only cells within `near` need the

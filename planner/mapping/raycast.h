@@ -31,7 +31,7 @@ template <class Visit>
 /// steps left, the lowest axis on a tie, so the walk takes exactly |dx| + |dy| + |dz| steps
 /// between the two end cells and always terminates in the end cell, even when rounding makes
 /// two crossings tie. The state is in locals (the step is a few cycles; an array indexed by the
-/// axis cost a chain of stores and reloads per cell), and `visit` is expanded at each of the
+/// axis would add a chain of stores and reloads per cell), and `visit` is expanded at each of the
 /// three step sites with a constant axis. A `visit` that returns bool stops the walk by
 /// returning false.
 template <class Visit>
