@@ -1,6 +1,8 @@
 # Test suites mirror the source folders. Each subfolder owns its CMakeLists.txt.
-foreach(sub common world_gen physics vehicles planner render experiments)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
-    add_subdirectory(${sub})
-  endif()
-endforeach()
+add_subdirectory(common)
+add_subdirectory(world_gen)
+add_subdirectory(physics)
+add_subdirectory(vehicles)
+add_subdirectory(planner)
+add_subdirectory(render)
+add_subdirectory(experiments)

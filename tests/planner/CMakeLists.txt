@@ -1,4 +1,5 @@
-# The planner's own files (wire module, swarm messages); each subfolder owns its CMakeLists.txt.
+# The planner's own files (wire module, swarm messages, plan schedule, safety monitor); each
+# subfolder owns its CMakeLists.txt.
 canopy_add_test(planner_test
   SOURCES
     wire_test.cc
@@ -6,8 +7,7 @@ canopy_add_test(planner_test
     plan_schedule_test.cc
     safety_monitor_test.cc
   DEPS canopy::planner)
-foreach(sub mapping formation active_sensing autopilot)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
-    add_subdirectory(${sub})
-  endif()
-endforeach()
+add_subdirectory(mapping)
+add_subdirectory(formation)
+add_subdirectory(active_sensing)
+add_subdirectory(autopilot)
