@@ -22,7 +22,7 @@ canopy_add_library(experiments
        yaml-cpp nlohmann_json::nlohmann_json fmt::fmt)
 
 add_executable(canopy main.cc)
-target_link_libraries(canopy PRIVATE canopy::experiments CLI11::CLI11 spdlog::spdlog)
+target_link_libraries(canopy PRIVATE canopy::experiments CLI11::CLI11)
 target_compile_definitions(canopy PRIVATE
   CANOPY_REPORT_SCRIPT_PATH="${CMAKE_CURRENT_SOURCE_DIR}/report/report.py")
 canopy_set_warnings(canopy)

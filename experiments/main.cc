@@ -1,7 +1,6 @@
 // canopy: the command-line front end (DESIGN.md "Contracts").
 // Exit codes: 0 done, 1 the run failed (could not be completed or written), 2 bad input.
 #include <CLI/CLI.hpp>
-#include <spdlog/spdlog.h>
 
 #include <cstdio>
 #include <iostream>

@@ -9,7 +9,7 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 packages=(
   build-essential cmake pkg-config git
   libeigen3-dev libbullet-dev libnlopt-cxx-dev libboost-dev
-  libopencv-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
+  libopencv-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libfmt-dev
   libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libgbm1
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-matplotlib python3-yaml
