@@ -9,10 +9,3 @@ list(APPEND CANOPY_PLANNER_SOURCES
   formation/nlopt_adapter.cc
   formation/formation_planner.cc
   formation/stgo.cc)
-
-# Debian's NLopt package exports only NLopt::nlopt (nlopt.hpp is a header-only wrapper over the C
-# API), while planner/CMakeLists.txt links NLopt::nlopt_cxx: provide that name when it is missing.
-if(NOT TARGET NLopt::nlopt_cxx)
-  add_library(NLopt::nlopt_cxx INTERFACE IMPORTED)
-  target_link_libraries(NLopt::nlopt_cxx INTERFACE NLopt::nlopt)
-endif()
