@@ -10,6 +10,6 @@ add_executable(canopy_bench
   render_bench.cc)
 target_link_libraries(canopy_bench PRIVATE
   canopy::experiments canopy::render canopy::planner canopy::vehicles canopy::physics
-  canopy::world_gen canopy::common benchmark::benchmark ${OpenCV_LIBS})
+  canopy::world_gen canopy::common canopy::test_support benchmark::benchmark ${OpenCV_LIBS})
 target_include_directories(canopy_bench PRIVATE ${PROJECT_SOURCE_DIR} ${OpenCV_INCLUDE_DIRS})
 canopy_set_warnings(canopy_bench)

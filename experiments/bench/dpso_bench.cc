@@ -15,8 +15,8 @@
 #include "planner/active_sensing/yaw_cost.h"
 #include "planner/active_sensing/yaw_plan.h"
 #include "planner/mapping/map_builder.h"
-#include "tests/planner/active_sensing/test_maps.h"
-#include "tests/planner/mapping/forest_frames.h"
+#include "test_support/forest_frames.h"
+#include "test_support/test_maps.h"
 #include "world_gen/generators.h"
 
 namespace canopy::planner::active_sensing {

@@ -10,7 +10,7 @@
 
 #include "common/random.h"
 #include "planner/formation/formation_planner.h"
-#include "tests/planner/formation/world_distance_field.h"
+#include "test_support/world_distance_field.h"
 #include "world_gen/generators.h"
 
 namespace canopy::planner::formation {

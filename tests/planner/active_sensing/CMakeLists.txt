@@ -6,4 +6,4 @@ canopy_add_test(planner_active_sensing_test
     dpso_test.cc
     dpso_message_test.cc
     yaw_plan_test.cc
-  DEPS canopy::planner canopy::world_gen)
+  DEPS canopy::planner canopy::world_gen canopy::test_support)

@@ -8,7 +8,7 @@
 
 #include "common/random.h"
 #include "planner/mapping/occupancy_grid.h"
-#include "tests/planner/active_sensing/test_maps.h"
+#include "test_support/test_maps.h"
 #include "world_gen/generators.h"
 
 namespace canopy::planner::active_sensing {

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "common/random.h"
-#include "tests/planner/active_sensing/test_maps.h"
+#include "test_support/test_maps.h"
 
 namespace canopy::planner::active_sensing {
 namespace {

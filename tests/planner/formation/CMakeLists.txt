@@ -9,4 +9,4 @@ canopy_add_test(formation_test
     nlopt_adapter_test.cc
     formation_planner_test.cc
     stgo_test.cc
-  DEPS canopy::planner canopy::world_gen canopy::common)
+  DEPS canopy::planner canopy::world_gen canopy::common canopy::test_support)

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "tests/planner/formation/world_distance_field.h"
+#include "test_support/world_distance_field.h"
 
 namespace canopy::planner::formation {
 namespace {

@@ -6,7 +6,7 @@
 #include <stdexcept>
 
 #include "common/random.h"
-#include "tests/planner/formation/world_distance_field.h"
+#include "test_support/world_distance_field.h"
 
 namespace canopy::planner::formation {
 namespace {

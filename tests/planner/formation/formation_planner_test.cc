@@ -12,7 +12,7 @@
 #include "common/random.h"
 #include "planner/formation/min_accel_polynomial.h"
 #include "planner/formation/stgo.h"
-#include "tests/planner/formation/world_distance_field.h"
+#include "test_support/world_distance_field.h"
 #include "world_gen/generators.h"
 
 namespace canopy::planner::formation {

@@ -10,4 +10,4 @@ canopy_add_test(planner_mapping_test
     min_plus_rows_test.cc
     esdf_test.cc
     map_builder_test.cc
-  DEPS canopy::planner canopy::world_gen)
+  DEPS canopy::planner canopy::world_gen canopy::test_support)

@@ -10,7 +10,7 @@
 
 #include "planner/mapping/resample.h"
 #include "planner/mapping/voxel_downsample.h"
-#include "tests/planner/mapping/forest_frames.h"
+#include "test_support/forest_frames.h"
 
 namespace canopy::planner::mapping {
 namespace {
