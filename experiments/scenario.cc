@@ -310,7 +310,10 @@ void VisitFields(V& v, PlannerSection& s) {
   v.Field("cruise_speed", p.cruise_speed, kPositive);
   v.Field("safety_distance", p.safety_distance, kPositive);
   v.Field("reciprocal_distance", p.reciprocal_distance, kPositive);
-  v.Field("min_clearance", p.min_clearance, kNonNegative);
+  v.Field("min_clearance", p.clearance.min_clearance, kNonNegative);
+  v.Field("clearance_start_slack", p.clearance.start_slack, kNonNegative);
+  v.Field("clearance_escape_rate", p.clearance.escape_rate, kPositive);
+  v.Field("clearance_escape_acceleration", p.clearance.escape_acceleration, kPositive);
   v.Field("min_separation", p.min_separation, kNonNegative);
   v.Field("fallback_inflation", p.fallback_inflation, kPositive);
   v.Field("column_formation_weight", p.column_formation_weight, kUnit);
@@ -397,7 +400,6 @@ planner::AutopilotParams DefaultAutopilotParams() {
   // The default forest's widest crossing has 0.5-0.6 m of clearance for most seeds
   // (docs/results.md): the centre path needs only 0.4 m (a 0.3 m disc with 0.1 m to spare; the
   // soft narrow cost still prefers wide gaps), and a sampled trajectory is safe at 0.36 m.
-  p.planner.min_clearance = 0.36;
   p.planner.front_end.agent_clearance = 0.4;
   p.planner.fallback_inflation = 0.35;
   // Waypoints 3 m apart: 1 m placements made every replan demand a new squeeze 1 m ahead,

@@ -54,10 +54,11 @@ struct AutopilotParams {
   double swarm_filter_radius = 0.6;  ///< Depth points within this of another agent's planned
                                      ///< position are dropped before fitting (its body is no
                                      ///< obstacle; J_r keeps the agents apart), m, >= 0.
-  double stop_clearance = 0.25;   ///< Between ticks, at every own depth frame: an occupied cell
+  double stop_clearance = 0.3;    ///< Between ticks, at every own depth frame: an occupied cell
                                   ///< of the own map closer than this to any agent's flown
                                   ///< trajectory within stop_horizon stops the whole swarm (a
-                                  ///< stop message; the next tick replans), m, >= 0 (0: off).
+                                  ///< stop message; the next tick replans), m, >= 0 (0: off);
+                                  ///< the vehicle's collision radius: a plan that would touch.
   double stop_horizon = 1.0;      ///< See stop_clearance, s, > 0.
   double recenter_distance = 2.0; ///< The map window follows the formation centre once it is
                                   ///< this far from the window centre (xy), m, >= 0; a move

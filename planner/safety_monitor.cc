@@ -8,10 +8,10 @@ namespace {
 
 constexpr double kStopSampleStep = 0.05;   // s between samples of the emergency check
 constexpr double kBrakeSampleStep = 0.05;  // s between samples of the tick's check
-// m the swarm may lose below its closest agent's clearance when that is inside stop_clearance:
-// the planner's start slack (6 cm, on the ESDF) plus the difference between the ESDF and the
-// distance to the nearest occupied cell centre, so that a plan the planner accepted next to a
-// trunk is not stopped at once.
+// m an agent inside stop_clearance may start below its own clearance: the planner's start slack
+// (6 cm, on the ESDF) plus the difference between the ESDF and the distance to the nearest
+// occupied cell centre, so that a plan the planner accepted next to a trunk is not stopped at
+// once.
 constexpr double kStopSlack = 0.1;
 
 }  // namespace
@@ -21,19 +21,19 @@ SafetyMonitor::SafetyMonitor(const SafetyParams& params) : params_(params) {}
 bool SafetyMonitor::FlownPlanBlocked(const PlanSchedule& schedule,
                                      const mapping::OccupancyGrid& grid, double t) const {
   if (params_.stop_clearance <= 0.0 || braking_ || !schedule.PlanAt(t)) return false;
+  // The planner's clearance rule with stop_clearance as its minimum: an agent already closer
+  // (leaving a trunk the swarm braked next to) must move away at the escape rate.
+  formation::ClearanceRule rule = params_.planner.clearance;
+  rule.min_clearance = params_.stop_clearance;
+  rule.start_slack = kStopSlack;
   const double cap = params_.stop_clearance;
-  // When an agent is already that close (leaving a trunk the swarm braked next to), the limit
-  // drops for the whole swarm, as the planner's required clearance does (PlanFormation).
-  double closest = cap + kStopSlack;
   for (int j = 0; j < schedule.num_agents(); ++j) {
-    closest = std::min(closest,
-                       grid.OccupiedDistance(schedule.AgentReference(j, t).p_W, cap + kStopSlack));
-  }
-  const double limit = std::min(cap, closest - kStopSlack);  // cap while all are clear
-  for (int j = 0; j < schedule.num_agents(); ++j) {
+    const double now =
+        grid.OccupiedDistance(schedule.AgentReference(j, t).p_W, cap + kStopSlack);
     for (double tau = kStopSampleStep; tau <= params_.stop_horizon + 1e-9;
          tau += kStopSampleStep) {
-      if (grid.OccupiedDistance(schedule.AgentReference(j, t + tau).p_W, cap) < limit) return true;
+      const double d = grid.OccupiedDistance(schedule.AgentReference(j, t + tau).p_W, cap);
+      if (d < rule.Required(now, tau)) return true;
     }
   }
   return false;

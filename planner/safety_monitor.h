@@ -14,7 +14,7 @@ namespace canopy::planner {
 
 /// What the safety monitor needs of AutopilotParams.
 struct SafetyParams {
-  double stop_clearance = 0.25;  ///< See AutopilotParams::stop_clearance, m (0: off).
+  double stop_clearance = 0.3;   ///< See AutopilotParams::stop_clearance, m (0: off).
   double stop_horizon = 1.0;     ///< See AutopilotParams::stop_horizon, s.
   double brake_clearance = 0.35; ///< See AutopilotParams::brake_clearance, m.
   double lead_time = 0.25;       ///< See AutopilotParams::lead_time, s.
@@ -31,9 +31,9 @@ class SafetyMonitor {
   explicit SafetyMonitor(const SafetyParams& params);
 
   /// Between ticks: an agent's flown trajectory within stop_horizon of t comes closer than
-  /// stop_clearance to an occupied cell of `grid` (or, while some agent is already inside
-  /// stop_clearance, closer than that agent's clearance less a slack). False while braking, or
-  /// without a plan or a stop clearance.
+  /// stop_clearance to an occupied cell of `grid` (an agent already inside stop_clearance must
+  /// move away as the planner's ClearanceRule demands, from its own clearance less a slack).
+  /// False while braking, or without a plan or a stop clearance.
   bool FlownPlanBlocked(const PlanSchedule& schedule, const mapping::OccupancyGrid& grid,
                         double t) const;
   /// At a tick without a candidate: the plan flown from t on comes closer than brake_clearance

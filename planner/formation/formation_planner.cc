@@ -14,9 +14,6 @@
 namespace canopy::planner::formation {
 namespace {
 
-// How much closer than its start a formation that starts inside min_clearance may come, m.
-constexpr double kStartClearanceSlack = 0.06;
-
 double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -140,7 +137,12 @@ void FormationPlannerParams::Validate() const {
   }
   if (fit_samples_per_interval < 1) fail("fit_samples_per_interval", fit_samples_per_interval);
   if (!(perturbation_stddev >= 0.0)) fail("perturbation_stddev", perturbation_stddev);
-  if (!(min_clearance >= 0.0)) fail("min_clearance", min_clearance);
+  if (!(clearance.min_clearance >= 0.0)) fail("clearance.min_clearance", clearance.min_clearance);
+  if (!(clearance.start_slack >= 0.0)) fail("clearance.start_slack", clearance.start_slack);
+  if (!(clearance.escape_rate > 0.0)) fail("clearance.escape_rate", clearance.escape_rate);
+  if (!(clearance.escape_acceleration > 0.0)) {
+    fail("clearance.escape_acceleration", clearance.escape_acceleration);
+  }
   if (!(min_separation >= 0.0)) fail("min_separation", min_separation);
   if (safety_samples_per_interval < 1) {
     fail("safety_samples_per_interval", safety_samples_per_interval);
@@ -229,60 +231,50 @@ ControlPoints ControlPointsOf(const std::vector<UniformBspline>& trajectories) {
   return q;
 }
 
-std::vector<UniformBspline> BrakingTrajectories(const std::vector<AgentStartState>& starts,
-                                                const FormationPlannerParams& params) {
-  params.Validate();
-  CANOPY_REQUIRE(!starts.empty(), "starts is empty");
-  double duration = params.min_segment_duration;
-  for (const AgentStartState& s : starts) {
-    CANOPY_REQUIRE(s.p_W.allFinite() && s.v_W.allFinite() && s.a_W.allFinite(),
-                   "starts holds a non-finite state");
-    duration = std::max(duration, 1.5 * s.v_W.norm() / params.max_acceleration);
-  }
-  std::vector<UniformBspline> out;
-  for (const AgentStartState& s : starts) {
-    Eigen::Matrix3Xd waypoints(3, 2);
-    waypoints.col(0) = s.p_W;
-    waypoints.col(1) = s.p_W + 0.5 * duration * s.v_W;
-    const MinAccelPolynomial poly = SolveMinAccelPolynomial(waypoints, {duration}, s.v_W, s.a_W);
-    out.push_back(
-        FitUniformBspline(poly, params.dt, s.p_W, s.v_W, s.a_W, params.fit_samples_per_interval));
-  }
-  return out;
+double ClearanceRule::Required(double start_clearance, double t) const {
+  // Distance of an escape from rest: accelerating to escape_rate, then at escape_rate.
+  const double t_ramp = escape_rate / escape_acceleration;
+  const double escape = t < t_ramp ? 0.5 * escape_acceleration * t * t
+                                   : escape_rate * (t - 0.5 * t_ramp);
+  return std::max(0.0, std::min(min_clearance, start_clearance - start_slack + escape));
 }
 
-void SampleSafety(const DistanceField& map, const std::vector<UniformBspline>& trajectories,
-                  int samples_per_interval, double* min_clearance, double* min_separation,
-                  double* peak_speed, double* peak_acceleration) {
+SafetySample SampleSafety(const DistanceField& map, const std::vector<UniformBspline>& trajectories,
+                          int samples_per_interval, const ClearanceRule* rule) {
   CANOPY_REQUIRE(!trajectories.empty() && samples_per_interval >= 1,
                  "need trajectories and samples_per_interval >= 1");
   const UniformBspline& first = trajectories.front();
   const int num_samples = (first.num_control_points() - 3) * samples_per_interval + 1;
-  double clearance = std::numeric_limits<double>::infinity();
-  double separation = std::numeric_limits<double>::infinity();
-  double speed = 0.0;
-  double acceleration = 0.0;
-  const bool peaks = peak_speed != nullptr || peak_acceleration != nullptr;
+  SafetySample out;
+  out.min_clearance = std::numeric_limits<double>::infinity();
+  out.min_separation = std::numeric_limits<double>::infinity();
+  out.clearance_margin = std::numeric_limits<double>::infinity();
+  std::vector<double> start_clearance(trajectories.size());
+  for (size_t i = 0; i < trajectories.size(); ++i) {
+    start_clearance[i] = map.Distance(trajectories[i].Position(0.0));
+  }
   std::vector<Eigen::Vector3d> p(trajectories.size());
   for (int k = 0; k < num_samples; ++k) {
     const double t = first.duration() * k / std::max(1, num_samples - 1);
     for (size_t i = 0; i < trajectories.size(); ++i) {
       p[i] = trajectories[i].Position(t);
-      clearance = std::min(clearance, map.Distance(p[i]));
-      if (peaks) {
-        speed = std::max(speed, trajectories[i].Velocity(t).norm());
-        acceleration = std::max(acceleration, trajectories[i].Acceleration(t).norm());
+      const double d = map.Distance(p[i]);
+      out.min_clearance = std::min(out.min_clearance, d);
+      if (rule != nullptr) {
+        out.clearance_margin =
+            std::min(out.clearance_margin, d - rule->Required(start_clearance[i], t));
       }
+      out.peak_speed = std::max(out.peak_speed, trajectories[i].Velocity(t).norm());
+      out.peak_acceleration =
+          std::max(out.peak_acceleration, trajectories[i].Acceleration(t).norm());
     }
     for (size_t a = 0; a < p.size(); ++a) {
-      for (size_t b = a + 1; b < p.size(); ++b)
-        separation = std::min(separation, (p[a] - p[b]).norm());
+      for (size_t b = a + 1; b < p.size(); ++b) {
+        out.min_separation = std::min(out.min_separation, (p[a] - p[b]).norm());
+      }
     }
   }
-  if (min_clearance != nullptr) *min_clearance = clearance;
-  if (min_separation != nullptr) *min_separation = separation;
-  if (peak_speed != nullptr) *peak_speed = speed;
-  if (peak_acceleration != nullptr) *peak_acceleration = acceleration;
+  return out;
 }
 
 OptimizerResult OptimizeFormation(const FormationCostProblem& problem,
@@ -317,6 +309,169 @@ OptimizerResult OptimizeFormation(const FormationCostProblem& problem,
   return r;
 }
 
+namespace {
+
+// The front end of a solve: the centre path (with the narrower fallback inflation when a pocket
+// lets not even one agent out), the seeded perturbation of its turning points, and every agent's
+// path through its slots. Sets plan->front_end and, when it fails, plan->status.
+bool RunFrontEnd(const FormationPlanRequest& request, const FormationPlannerParams& params,
+                 canopy::Rng* rng, FormationPlan* plan) {
+  const DistanceField& map = *request.map;
+  std::vector<Eigen::Vector3d> starts_p;
+  for (const AgentStartState& s : request.starts) starts_p.push_back(s.p_W);
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& p : starts_p) center += p;
+  center /= request.formation.num_agents();
+  // Hard clearance: one agent's; more is preferred (see FrontEndParams).
+  const double preferred = PreferredClearance(request.formation, params.front_end);
+  const double inflation = params.front_end.agent_clearance;
+  FrontEndParams front_end = params.front_end;
+  front_end.boundary_margin += FormationRadius(request.formation);
+  FindCenterPath(map, center, request.goal_W, inflation, preferred, front_end, &plan->front_end,
+                 &request.prior_center_path);
+  if (plan->front_end.status == FrontEndStatus::kNoPath && params.fallback_inflation < inflation) {
+    FindCenterPath(map, center, request.goal_W, params.fallback_inflation, preferred, front_end,
+                   &plan->front_end, &request.prior_center_path);
+  }
+  if (plan->front_end.status != FrontEndStatus::kOk) {
+    plan->status = FromFrontEnd(plan->front_end.status);
+    return false;
+  }
+  if (rng != nullptr && params.perturbation_stddev > 0.0) {
+    canopy::Rng local = canopy::Rng::ForStream(rng->NextU64(), request.planner_id);
+    PerturbTurningPoints(map, params.perturbation_stddev, &local, &plan->front_end);
+  }
+  PlaceAgentPaths(map, request.formation, starts_p, params.front_end, &plan->front_end);
+  return true;
+}
+
+// What every solve of a request shares: each agent's waypoints, the longest agent leg of each
+// piece, the formation's start speed and the end points of J_e.
+struct SolveSetup {
+  std::vector<Eigen::Matrix3Xd> waypoints;
+  std::vector<double> piece_length;
+  double start_speed = 0.0;
+  std::vector<Eigen::Vector3d> end_points;
+};
+
+SolveSetup MakeSolveSetup(const FormationPlanRequest& request, const FrontEndResult& fe) {
+  const int num_agents = request.formation.num_agents();
+  const size_t num_wp = fe.waypoints.size();
+  SolveSetup setup;
+  setup.waypoints.assign(static_cast<size_t>(num_agents), Eigen::Matrix3Xd(3, num_wp));
+  for (int i = 0; i < num_agents; ++i) {
+    for (size_t k = 0; k < num_wp; ++k) {
+      setup.waypoints[i].col(static_cast<Eigen::Index>(k)) = fe.agent_paths[i][k];
+    }
+    setup.end_points.push_back(fe.agent_paths[i].back());
+  }
+  setup.piece_length.assign(num_wp - 1, 0.0);
+  for (size_t k = 0; k + 1 < num_wp; ++k) {
+    for (int i = 0; i < num_agents; ++i) {
+      setup.piece_length[k] = std::max(
+          setup.piece_length[k], (setup.waypoints[i].col(k + 1) - setup.waypoints[i].col(k)).norm());
+    }
+  }
+  Eigen::Vector3d start_velocity = Eigen::Vector3d::Zero();
+  for (const AgentStartState& s : request.starts) start_velocity += s.v_W / num_agents;
+  setup.start_speed = start_velocity.norm();
+  return setup;
+}
+
+// Common time allocation at a cruise speed: one trapezoidal speed profile along the waypoints
+// (from the formation's start speed up to cruise_speed and down to rest at the horizon, at half
+// the acceleration limit) over each piece's longest agent leg; then the segments where any
+// agent's polynomial grossly exceeds the limits (the start velocity may point away from the
+// path; a squeeze into a column moves agents sideways) are stretched, each by its own ratio, so
+// the rest of the flight keeps its speed. Returns the durations and every agent's polynomial.
+std::vector<double> AllocateTimes(const FormationPlanRequest& request, const SolveSetup& setup,
+                                  const FormationPlannerParams& params, double cruise_speed,
+                                  std::vector<MinAccelPolynomial>* polys) {
+  std::vector<double> durations = AllocateProfileTimes(
+      setup.piece_length, setup.start_speed, cruise_speed, 0.5 * params.max_acceleration,
+      kMinPieceDuration);
+  double total_duration = 0.0;
+  for (double d : durations) total_duration += d;
+  if (total_duration < params.min_segment_duration) {
+    for (double& d : durations) d *= params.min_segment_duration / total_duration;
+  }
+  for (int round = 0; round < kMaxTimeScalingRounds; ++round) {
+    polys->clear();
+    std::vector<double> ratios(durations.size(), 0.0);
+    for (size_t i = 0; i < request.starts.size(); ++i) {
+      const AgentStartState& s = request.starts[i];
+      polys->push_back(SolveMinAccelPolynomial(setup.waypoints[i], durations, s.v_W, s.a_W));
+      AccumulateSegmentLimitRatios(polys->back(), params, &ratios);
+    }
+    bool stretched = false;
+    for (size_t k = 0; k < durations.size(); ++k) {
+      if (ratios[k] > kTimeScalingThreshold) {
+        durations[k] *= std::min(ratios[k], 2.0);
+        stretched = true;
+      }
+    }
+    if (!stretched) break;
+  }
+  return durations;
+}
+
+// The plan's safety figures against `rule`; true when it is safe.
+bool CheckSafety(const DistanceField& map, const FormationPlannerParams& params,
+                 const ClearanceRule& rule, FormationPlan* plan) {
+  const SafetySample s =
+      SampleSafety(map, plan->trajectories, params.safety_samples_per_interval, &rule);
+  plan->min_clearance = s.min_clearance;
+  plan->min_separation = s.min_separation;
+  plan->peak_speed = s.peak_speed;
+  plan->peak_acceleration = s.peak_acceleration;
+  plan->clearance_margin = s.clearance_margin;
+  return s.clearance_margin >= 0.0 && s.min_separation >= params.min_separation &&
+         DynamicsOk(*plan, params);
+}
+
+// One solve at a cruise speed: time allocation, polynomials, fit, optimisation with retries
+// that raise the weight of the violated term. False when the optimiser gave no finite result;
+// else *q, *problem and plan->trajectories hold the last result.
+bool SolveAtSpeed(const FormationPlanRequest& request, const FormationPlannerParams& params,
+                  const SolveSetup& setup, const ClearanceRule& rule, double cruise_speed,
+                  FormationPlan* plan, ControlPoints* q, FormationCostProblem* problem) {
+  const DistanceField& map = *request.map;
+  std::vector<MinAccelPolynomial> polys;
+  const std::vector<double> durations = AllocateTimes(request, setup, params, cruise_speed, &polys);
+  q->clear();
+  double dt = params.dt;
+  for (size_t i = 0; i < request.starts.size(); ++i) {
+    const AgentStartState& s = request.starts[i];
+    const UniformBspline fit = FitUniformBspline(polys[i], params.dt, s.p_W, s.v_W, s.a_W,
+                                                 params.fit_samples_per_interval);
+    dt = fit.dt();
+    q->push_back(fit.control_points());
+  }
+  *problem = MakeCostProblem(map, request.formation, params, dt, setup.end_points);
+  problem->formation_point_weights =
+      SqueezeWeights(plan->front_end.waypoint_squeezes, durations, dt,
+                     static_cast<int>(q->front().cols()), params.column_formation_weight);
+  FormationCostWeights weights = params.weights;
+  for (int attempt = 0; attempt <= params.max_retries; ++attempt) {
+    const OptimizerResult r = OptimizeFormation(*problem, weights, params.lbfgs, q);
+    plan->optimizer_status = r.status;
+    plan->num_evaluations += r.num_evaluations;
+    if (!std::isfinite(r.cost)) return false;
+    plan->trajectories.clear();
+    for (const Eigen::Matrix3Xd& qi : *q) plan->trajectories.emplace_back(qi, dt);
+    if (CheckSafety(map, params, rule, plan) || attempt == params.max_retries) break;
+    ++plan->num_retries;
+    if (plan->clearance_margin < 0.0) weights.obstacle *= params.retry_weight_growth;
+    if (plan->min_separation < params.min_separation) {
+      weights.reciprocal *= params.retry_weight_growth;
+    }
+    if (!DynamicsOk(*plan, params)) weights.feasibility *= params.retry_weight_growth;
+  }
+  return true;
+}
+
+}  // namespace
+
 FormationPlan PlanFormation(const FormationPlanRequest& request,
                             const FormationPlannerParams& params, canopy::Rng* rng) {
   params.Validate();
@@ -330,155 +485,28 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
                    "request.starts holds a non-finite state");
   }
   CANOPY_REQUIRE(request.goal_W.allFinite(), "request.goal_W is not finite");
-  const DistanceField& map = *request.map;
-  const int num_agents = request.formation.num_agents();
 
   const auto t0 = std::chrono::steady_clock::now();
   FormationPlan plan;
   plan.t_start = request.t_start;
-  std::vector<Eigen::Vector3d> starts_p;
-  for (const AgentStartState& s : request.starts) starts_p.push_back(s.p_W);
-  Eigen::Vector3d center = Eigen::Vector3d::Zero();
-  for (const Eigen::Vector3d& p : starts_p) center += p;
-  center /= num_agents;
-  // Hard clearance: one agent's; more is preferred (see FrontEndParams).
-  const double preferred = PreferredClearance(request.formation, params.front_end);
-  const double inflation = params.front_end.agent_clearance;
-  FrontEndParams front_end = params.front_end;
-  front_end.boundary_margin += FormationRadius(request.formation);
-  FindCenterPath(map, center, request.goal_W, inflation, preferred, front_end, &plan.front_end,
-                 &request.prior_center_path);
-  if (plan.front_end.status == FrontEndStatus::kNoPath && params.fallback_inflation < inflation) {
-    // A pocket even one agent cannot leave at that clearance: search again with the narrower
-    // fallback (the back end keeps the agents off the trunks).
-    FindCenterPath(map, center, request.goal_W, params.fallback_inflation, preferred, front_end,
-                   &plan.front_end, &request.prior_center_path);
-  }
-  if (plan.front_end.status != FrontEndStatus::kOk) {
-    plan.status = FromFrontEnd(plan.front_end.status);
-    plan.front_end_ms = MsSince(t0);
-    return plan;
-  }
-  if (rng != nullptr && params.perturbation_stddev > 0.0) {
-    canopy::Rng local = canopy::Rng::ForStream(rng->NextU64(), request.planner_id);
-    PerturbTurningPoints(map, params.perturbation_stddev, &local, &plan.front_end);
-  }
-  PlaceAgentPaths(map, request.formation, starts_p, params.front_end, &plan.front_end);
+  const bool front_end_ok = RunFrontEnd(request, params, rng, &plan);
   plan.front_end_ms = MsSince(t0);
+  if (!front_end_ok) return plan;
 
-  // Common time allocation: one trapezoidal speed profile along the waypoints (from the
-  // formation's start speed up to cruise_speed and down to rest at the horizon, at half the
-  // acceleration limit), over each piece's longest agent leg.
   const auto t1 = std::chrono::steady_clock::now();
-  const FrontEndResult& fe = plan.front_end;
-  const size_t num_wp = fe.waypoints.size();
-  std::vector<Eigen::Matrix3Xd> waypoints(num_agents, Eigen::Matrix3Xd(3, num_wp));
-  for (int i = 0; i < num_agents; ++i) {
-    for (size_t k = 0; k < num_wp; ++k) {
-      waypoints[i].col(static_cast<Eigen::Index>(k)) = fe.agent_paths[i][k];
-    }
-  }
-  std::vector<double> piece_length(num_wp - 1, 0.0);
-  for (size_t k = 0; k + 1 < num_wp; ++k) {
-    for (int i = 0; i < num_agents; ++i) {
-      piece_length[k] =
-          std::max(piece_length[k], (waypoints[i].col(k + 1) - waypoints[i].col(k)).norm());
-    }
-  }
-  Eigen::Vector3d start_velocity = Eigen::Vector3d::Zero();
-  for (const AgentStartState& s : request.starts) start_velocity += s.v_W / num_agents;
-  // A plan must keep min_clearance, except that a formation that already starts closer than
-  // that (after braking next to a trunk) may leave as long as it gets no closer; without this,
-  // a swarm stopped within min_clearance could never plan again.
-  double start_clearance = std::numeric_limits<double>::infinity();
-  for (const AgentStartState& s : request.starts) {
-    start_clearance = std::min(start_clearance, map.Distance(s.p_W));
-  }
-  const double required_clearance =
-      std::max(0.0, std::min(params.min_clearance, start_clearance - kStartClearanceSlack));
-  std::vector<Eigen::Vector3d> end_points;
-  for (int i = 0; i < num_agents; ++i) end_points.push_back(plan.front_end.agent_paths[i].back());
-
-  // One solve at a cruise speed: time allocation, polynomials, fit, optimisation with retries.
-  // Returns false when the optimiser gave no finite result.
+  const SolveSetup setup = MakeSolveSetup(request, plan.front_end);
+  const ClearanceRule& rule = params.clearance;
   ControlPoints q;
   FormationCostProblem problem;
-  auto solve = [&](double cruise_speed) {
-    std::vector<double> durations =
-        AllocateProfileTimes(piece_length, start_velocity.norm(), cruise_speed,
-                             0.5 * params.max_acceleration, kMinPieceDuration);
-    double total_duration = 0.0;
-    for (double d : durations) total_duration += d;
-    if (total_duration < params.min_segment_duration) {
-      for (double& d : durations) d *= params.min_segment_duration / total_duration;
-    }
-    // Stretch the segments where any agent's polynomial grossly exceeds the limits (the start
-    // velocity may point away from the path; a squeeze into a column moves agents sideways),
-    // each by its own ratio, so the rest of the flight keeps its speed.
-    std::vector<MinAccelPolynomial> polys;
-    for (int round = 0; round < kMaxTimeScalingRounds; ++round) {
-      polys.clear();
-      std::vector<double> ratios(durations.size(), 0.0);
-      for (int i = 0; i < num_agents; ++i) {
-        const AgentStartState& s = request.starts[i];
-        polys.push_back(SolveMinAccelPolynomial(waypoints[i], durations, s.v_W, s.a_W));
-        AccumulateSegmentLimitRatios(polys.back(), params, &ratios);
-      }
-      bool stretched = false;
-      for (size_t k = 0; k < durations.size(); ++k) {
-        if (ratios[k] > kTimeScalingThreshold) {
-          durations[k] *= std::min(ratios[k], 2.0);
-          stretched = true;
-        }
-      }
-      if (!stretched) break;
-    }
-    q.clear();
-    double dt = params.dt;
-    for (int i = 0; i < num_agents; ++i) {
-      const AgentStartState& s = request.starts[i];
-      const UniformBspline fit = FitUniformBspline(polys[i], params.dt, s.p_W, s.v_W, s.a_W,
-                                                   params.fit_samples_per_interval);
-      dt = fit.dt();
-      q.push_back(fit.control_points());
-    }
-    problem = MakeCostProblem(map, request.formation, params, dt, end_points);
-    problem.formation_point_weights =
-        SqueezeWeights(fe.waypoint_squeezes, durations, dt, static_cast<int>(q.front().cols()),
-                       params.column_formation_weight);
-    FormationCostWeights weights = params.weights;
-    for (int attempt = 0; attempt <= params.max_retries; ++attempt) {
-      const OptimizerResult r = OptimizeFormation(problem, weights, params.lbfgs, &q);
-      plan.optimizer_status = r.status;
-      plan.num_evaluations += r.num_evaluations;
-      if (!std::isfinite(r.cost)) return false;
-      plan.trajectories.clear();
-      for (int i = 0; i < num_agents; ++i) plan.trajectories.emplace_back(q[i], dt);
-      SampleSafety(map, plan.trajectories, params.safety_samples_per_interval,
-                   &plan.min_clearance, &plan.min_separation, &plan.peak_speed,
-                   &plan.peak_acceleration);
-      const bool clear_ok = plan.min_clearance >= required_clearance;
-      const bool separation_ok = plan.min_separation >= params.min_separation;
-      const bool dynamics_ok = DynamicsOk(plan, params);
-      if (clear_ok && separation_ok && dynamics_ok) break;
-      if (attempt == params.max_retries) break;
-      ++plan.num_retries;
-      if (!clear_ok) weights.obstacle *= params.retry_weight_growth;
-      if (!separation_ok) weights.reciprocal *= params.retry_weight_growth;
-      if (!dynamics_ok) weights.feasibility *= params.retry_weight_growth;
-    }
-    return true;
-  };
-  auto safe = [&] {
-    return plan.min_clearance >= required_clearance &&
-           plan.min_separation >= params.min_separation && DynamicsOk(plan, params);
-  };
-  bool finite = solve(params.cruise_speed);
-  if (!(finite && safe()) && params.slow_retry_factor < 1.0) {
+  bool finite =
+      SolveAtSpeed(request, params, setup, rule, params.cruise_speed, &plan, &q, &problem);
+  if (!(finite && CheckSafety(*request.map, params, rule, &plan)) &&
+      params.slow_retry_factor < 1.0) {
     // Unsafe at cruise speed (typically: squeezing into a column from a hover right before a
     // narrow gap): once more with a slower allocation, which gives the agents time to line up.
     ++plan.num_retries;
-    finite = solve(params.slow_retry_factor * params.cruise_speed);
+    finite = SolveAtSpeed(request, params, setup, rule,
+                          params.slow_retry_factor * params.cruise_speed, &plan, &q, &problem);
   }
   if (!finite) {
     plan.status = PlanStatus::kOptimizerFailed;
@@ -487,7 +515,8 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
     return plan;
   }
   plan.cost = EvaluateFormationCost(problem, params.weights, q, nullptr, &plan.breakdown);
-  plan.status = safe() ? PlanStatus::kOk : PlanStatus::kUnsafe;
+  plan.status =
+      CheckSafety(*request.map, params, rule, &plan) ? PlanStatus::kOk : PlanStatus::kUnsafe;
   plan.back_end_ms = MsSince(t1);
   return plan;
 }

@@ -14,6 +14,21 @@
 
 namespace canopy::planner::formation {
 
+/// The clearance a plan keeps from obstacles (its map's distance) at every sampled instant:
+/// min_clearance, except that an agent that starts closer than that (next to a trunk that came
+/// into view late) starts from its own start clearance less start_slack and must gain clearance
+/// as an escape at escape_acceleration up to escape_rate would, until it has min_clearance
+/// again: it moves away, and a swarm that replans next to a trunk can never creep closer tick
+/// by tick.
+struct ClearanceRule {
+  double min_clearance = 0.36;  ///< m, >= 0 (the 0.3 m collision disc with 6 cm to spare).
+  double start_slack = 0.06;    ///< m, >= 0.
+  double escape_rate = 0.5;     ///< m/s, > 0.
+  double escape_acceleration = 1.0;  ///< m/s^2, > 0.
+  /// The clearance required at plan time t (s) of an agent that starts at `start_clearance`.
+  double Required(double start_clearance, double t) const;
+};
+
 /// Configuration of one formation planning solve (PAPER.md section 3).
 struct FormationPlannerParams {
   FormationCostWeights weights;       ///< lambda of Eq. (6).
@@ -30,10 +45,8 @@ struct FormationPlannerParams {
   int fit_samples_per_interval = 4;         ///< Polynomial samples per interval in the fit, >= 1.
   double perturbation_stddev = 0.2;     ///< Std-dev of the seeded xy perturbation of the interior
                                         ///< turning points (distributed multi-start), m, >= 0.
-  double min_clearance = 0.3;           ///< A result is unsafe when a sampled position of any agent
-                                        ///< is closer than this to an obstacle, m, >= 0 (or,
-                                        ///< when the start is already closer, closer than the
-                                        ///< start's clearance less 6 cm).
+  ClearanceRule clearance;              ///< A result is unsafe when a sampled position of any agent
+                                        ///< breaks this rule.
   double min_separation = 0.5;          ///< ... or two agents come closer than this, m, >= 0.
   int safety_samples_per_interval = 4;  ///< Samples per knot interval of the safety check, >= 1.
   double fallback_inflation = 0.5;      ///< Centre-path inflation of a second A* when the first
@@ -96,6 +109,9 @@ struct FormationPlan {
   std::vector<UniformBspline> trajectories;  ///< One per agent, same dt and point count.
   double t_start = 0.0;                      ///< Absolute time of spline time 0, s.
   double min_clearance = 0.0;                ///< Smallest sampled obstacle distance, m.
+  double clearance_margin = 0.0;             ///< Smallest sampled distance less the clearance
+                                             ///< the ClearanceRule requires there, m (< 0:
+                                             ///< unsafe).
   double min_separation = 0.0;               ///< Smallest sampled agent-agent distance, m.
   double peak_speed = 0.0;                   ///< Largest sampled speed of any agent, m/s.
   double peak_acceleration = 0.0;            ///< Largest sampled acceleration, m/s^2.
@@ -138,19 +154,17 @@ OptimizerResult OptimizeFormation(const FormationCostProblem& problem,
 /// Control points of all agents' trajectories (same count and dt required).
 ControlPoints ControlPointsOf(const std::vector<UniformBspline>& trajectories);
 
-/// Brake-to-hover trajectories for all agents (STGO fallback when no candidate arrives and the
-/// current one becomes unsafe): from each start state along its velocity to rest, as the
-/// minimum-acceleration quintic over a common duration max(1.5 |v| / max_acceleration,
-/// min_segment_duration) (peak deceleration about max_acceleration, stopping distance
-/// |v| T / 2), fit as B-splines with params.dt.
-std::vector<UniformBspline> BrakingTrajectories(const std::vector<AgentStartState>& starts,
-                                                const FormationPlannerParams& params);
-
-/// Smallest obstacle distance and agent-agent distance over samples of the trajectories (same
-/// point count and dt), samples_per_interval per knot interval; optionally also the largest
-/// speed and acceleration norm of any agent at those samples.
-void SampleSafety(const DistanceField& map, const std::vector<UniformBspline>& trajectories,
-                  int samples_per_interval, double* min_clearance, double* min_separation,
-                  double* peak_speed = nullptr, double* peak_acceleration = nullptr);
+/// Safety figures of trajectories (same point count and dt) sampled samples_per_interval times
+/// per knot interval.
+struct SafetySample {
+  double min_clearance = 0.0;      ///< Smallest obstacle distance of any agent, m.
+  double min_separation = 0.0;     ///< Smallest distance between two agents, m.
+  double peak_speed = 0.0;         ///< Largest speed of any agent, m/s.
+  double peak_acceleration = 0.0;  ///< Largest acceleration of any agent, m/s^2.
+  double clearance_margin = 0.0;   ///< Smallest distance less what `rule` requires there
+                                   ///< (+infinity without a rule), m.
+};
+SafetySample SampleSafety(const DistanceField& map, const std::vector<UniformBspline>& trajectories,
+                          int samples_per_interval, const ClearanceRule* rule = nullptr);
 
 }  // namespace canopy::planner::formation

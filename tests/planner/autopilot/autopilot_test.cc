@@ -204,10 +204,12 @@ TEST(AutopilotTest, AStopJustBeforeATickRefusesThatTick) {
   EXPECT_TRUE(r.braking);
 }
 
-// While one agent is already inside stop_clearance (next to a trunk it braked beside), the
-// limit drops for the whole swarm, as the planner's required clearance does: the other agent
-// passing a trunk at 0.17 m is no reason to stop then; alone, it is.
-TEST(AutopilotTest, TheStopLimitFollowsTheClosestAgent) {
+// The stop limit is every agent's own: an agent passing a trunk at 0.17 m ahead stops the swarm
+// whether or not another agent already flies next to one (that other agent's clearance does not
+// lower the bar for everyone); an agent already inside stop_clearance that keeps its distance
+// (flying along a trunk beside it) stops the swarm too, since it must move away; alone, a trunk
+// beside one agent that its plan leaves behind at once is no reason to stop.
+TEST(AutopilotTest, TheStopLimitIsEveryAgentsOwn) {
   for (bool agent0_close : {false, true}) {
     FlyingPair pair;
     Autopilot& a = pair.a;
@@ -221,7 +223,33 @@ TEST(AutopilotTest, TheStopLimitFollowsTheClosestAgent) {
     }
     const Eigen::Vector3d origin(p0.x() - 1.0, 0.0, 1.0);
     for (int frame = 0; frame < 3; ++frame) a.OnDepthFrame(t, origin, points);
-    EXPECT_EQ(a.CheckFlownPlan(t).empty(), agent0_close) << "agent 0 close: " << agent0_close;
+    EXPECT_FALSE(a.CheckFlownPlan(t).empty()) << "agent 0 close: " << agent0_close;
+  }
+  {
+    // A 0.3 m strip 0.12 m beside agent 0, behind it: the plan flies away from it.
+    FlyingPair pair;
+    Autopilot& a = pair.a;
+    const Eigen::Vector3d p0 = a.AgentReference(0, pair.t).p_W;
+    const std::vector<Eigen::Vector3d> behind = Strip(p0 - Eigen::Vector3d(0.2, 0, 0), 0.12);
+    for (int frame = 0; frame < 3; ++frame) {
+      a.OnDepthFrame(pair.t, Eigen::Vector3d(p0.x() - 1.0, 0.0, 1.0), behind);
+    }
+    EXPECT_TRUE(a.CheckFlownPlan(pair.t).empty());
+  }
+  {
+    // A long wall 0.12 m beside agent 0 along its whole way: it would fly along it.
+    FlyingPair pair;
+    Autopilot& a = pair.a;
+    const Eigen::Vector3d p0 = a.AgentReference(0, pair.t).p_W;
+    std::vector<Eigen::Vector3d> along;
+    for (double dx = 0.0; dx <= 2.0; dx += 0.3) {
+      const std::vector<Eigen::Vector3d> strip = Strip(p0 + Eigen::Vector3d(dx, 0, 0), 0.12);
+      along.insert(along.end(), strip.begin(), strip.end());
+    }
+    for (int frame = 0; frame < 3; ++frame) {
+      a.OnDepthFrame(pair.t, Eigen::Vector3d(p0.x() - 1.0, 0.0, 1.0), along);
+    }
+    EXPECT_FALSE(a.CheckFlownPlan(pair.t).empty());
   }
 }
 

@@ -65,10 +65,7 @@ TEST(OptimizeFormation, MovesATrajectoryOutOfAnObstacle) {
   auto min_clearance = [&](const ControlPoints& cp) {
     std::vector<UniformBspline> t;
     for (const Eigen::Matrix3Xd& qi : cp) t.emplace_back(qi, dt);
-    double c = 0.0;
-    double s = 0.0;
-    SampleSafety(map, t, 8, &c, &s);
-    return c;
+    return SampleSafety(map, t, 8).min_clearance;
   };
   ASSERT_LT(min_clearance(q), -0.2);  // agent 0 passes through the trunk
   const FormationCostProblem problem = MakeCostProblem(map, f, params, dt, ends);
@@ -91,12 +88,34 @@ TEST(SampleSafety, ClearanceSeparationAndPeaksOfStraightFlights) {
     for (int j = 0; j < 40; ++j) q.col(j) = Eigen::Vector3d(1.5 * kDt * j, y, 1.0);
     t.emplace_back(q, kDt);
   }
-  double clearance = 0.0, separation = 0.0, speed = 0.0, acceleration = 1.0;
-  SampleSafety(map, t, 4, &clearance, &separation, &speed, &acceleration);
-  EXPECT_NEAR(clearance, 0.5, 1e-3);  // agent 1 at y = 1 abreast of the trunk (samples 7.5 cm apart)
-  EXPECT_NEAR(separation, 1.0, 1e-9);
-  EXPECT_NEAR(speed, 1.5, 1e-9);
-  EXPECT_NEAR(acceleration, 0.0, 1e-9);
+  const SafetySample s = SampleSafety(map, t, 4);
+  EXPECT_NEAR(s.min_clearance, 0.5, 1e-3);  // agent 1 at y = 1 abreast of the trunk (samples 7.5 cm apart)
+  EXPECT_NEAR(s.min_separation, 1.0, 1e-9);
+  EXPECT_NEAR(s.peak_speed, 1.5, 1e-9);
+  EXPECT_NEAR(s.peak_acceleration, 0.0, 1e-9);
+  EXPECT_TRUE(std::isinf(s.clearance_margin));  // no rule
+  // Against a rule of 0.4 m the margin is the clearance less 0.4 m; against 0.6 m it is short.
+  ClearanceRule rule;
+  rule.min_clearance = 0.4;
+  EXPECT_NEAR(SampleSafety(map, t, 4, &rule).clearance_margin, 0.1, 1e-3);
+  rule.min_clearance = 0.6;
+  EXPECT_NEAR(SampleSafety(map, t, 4, &rule).clearance_margin, -0.1, 1e-3);
+}
+
+// Inside min_clearance at the start the requirement starts at the start's clearance less the
+// slack and rises at the escape rate; it never exceeds min_clearance.
+TEST(ClearanceRule, RampsFromTheStartToTheMinimum) {
+  ClearanceRule rule;
+  rule.min_clearance = 0.36;
+  rule.start_slack = 0.06;
+  rule.escape_rate = 0.5;
+  rule.escape_acceleration = 1.0;
+  EXPECT_DOUBLE_EQ(rule.Required(1.0, 0.0), 0.36);
+  EXPECT_NEAR(rule.Required(0.2, 0.0), 0.14, 1e-12);
+  EXPECT_NEAR(rule.Required(0.2, 0.2), 0.14 + 0.5 * 0.04, 1e-12);  // accelerating: a t^2 / 2
+  EXPECT_NEAR(rule.Required(0.1, 0.7), 0.04 + 0.5 * (0.7 - 0.25), 1e-12);  // then at 0.5 m/s
+  EXPECT_DOUBLE_EQ(rule.Required(0.2, 5.0), 0.36);
+  EXPECT_DOUBLE_EQ(rule.Required(0.0, 0.0), 0.0);
 }
 
 TEST(PlanFormation, FreeSpaceReachesTheGoalInFormation) {
@@ -185,13 +204,17 @@ TEST(PlanFormation, StartInsideMinClearanceMayLeaveButComesNoCloser) {
   req.starts = {AtRest({-0.6, 0.0, 1.0}), AtRest({-0.6, -1.2, 1.0})};
   req.goal_W = {-6.0, -0.6, 1.0};
   FormationPlannerParams params;
-  params.min_clearance = 0.35;
+  params.clearance.min_clearance = 0.35;
   const FormationPlan plan = PlanFormation(req, params, nullptr);
   EXPECT_EQ(plan.status, PlanStatus::kOk);
-  EXPECT_GE(plan.min_clearance, 0.1 - 0.03 - 1e-9);
+  EXPECT_GE(plan.clearance_margin, 0.0);
+  EXPECT_GE(plan.min_clearance, 0.1 - params.clearance.start_slack - 1e-9);
   ASSERT_EQ(plan.trajectories.size(), 2u);
-  // It leaves: the end is far from the trunk.
+  // It leaves, gaining clearance at the escape rate or faster, and ends far from the trunk.
   const UniformBspline& a0 = plan.trajectories[0];
+  for (double t = 0.0; t <= a0.duration(); t += 0.05) {
+    EXPECT_GE(map.Distance(a0.Position(t)), params.clearance.Required(0.1, t) - 0.02) << t;
+  }
   EXPECT_GT(map.Distance(a0.Position(a0.duration())), 1.0);
 }
 
@@ -233,30 +256,6 @@ TEST(SqueezeWeights, FollowTheSqueezeAlongTheAllocatedTimes) {
   EXPECT_THROW(SqueezeWeights({1.0, 0.0}, {1.0, 1.0}, 0.5, 7, 0.1), std::invalid_argument);
 }
 
-TEST(BrakingTrajectories, StopFromTheStartStateOnACommonGrid) {
-  FormationPlannerParams params;
-  std::vector<AgentStartState> starts = {AtRest({0, 0, 1}), AtRest({1, 1, 1})};
-  starts[0].v_W = Eigen::Vector3d(2.0, 0.0, 0.0);
-  starts[1].v_W = Eigen::Vector3d(0.0, -1.0, 0.2);
-  starts[1].a_W = Eigen::Vector3d(0.5, 0.0, 0.0);
-  const std::vector<UniformBspline> b = BrakingTrajectories(starts, params);
-  ASSERT_EQ(b.size(), 2u);
-  EXPECT_EQ(b[0].num_control_points(), b[1].num_control_points());
-  EXPECT_EQ(b[0].dt(), b[1].dt());
-  EXPECT_NEAR(b[0].duration(), 1.5 * 2.0 / params.max_acceleration, 1e-9);
-  for (size_t i = 0; i < 2; ++i) {
-    EXPECT_LT((b[i].Position(0) - starts[i].p_W).norm(), 1e-12);
-    EXPECT_LT((b[i].Velocity(0) - starts[i].v_W).norm(), 1e-12);
-    EXPECT_LT((b[i].Acceleration(0) - starts[i].a_W).norm(), 1e-12);
-    EXPECT_LT(b[i].Velocity(b[i].duration()).norm(), 0.05);
-    for (double t = 0.0; t < b[i].duration(); t += 0.05) {
-      EXPECT_GE(b[i].Velocity(t).dot(starts[i].v_W), -0.05);  // no reversing
-    }
-  }
-  // Stopping distance |v| T / 2 along the velocity.
-  EXPECT_NEAR(b[0].Position(b[0].duration()).x(), 0.5 * b[0].duration() * 2.0, 0.02);
-}
-
 TEST(PlanFormation, RejectsMalformedRequests) {
   FormationPlanRequest req;
   req.formation = Diamond();
@@ -285,7 +284,7 @@ TEST_P(ForestCrossing, DiamondStaysClearOfTrees) {
   FormationPlannerParams params;
   params.lbfgs.max_time_s = 10.0;  // evaluation cap only: deterministic
   // The forest settings of the scenarios (experiments/scenario.cc DefaultAutopilotParams).
-  params.min_clearance = 0.36;
+  params.clearance.min_clearance = 0.36;
   params.front_end.agent_clearance = 0.4;
   params.fallback_inflation = 0.35;
   params.front_end.waypoint_spacing = 3.0;
@@ -320,10 +319,7 @@ TEST_P(ForestCrossing, DiamondStaysClearOfTrees) {
     if (pick.has_value()) {
       adopted = TrajectoriesOf(received[*pick]);
       t_offset = 0.0;
-      double planned_clearance = 0.0;
-      double planned_separation = 0.0;
-      SampleSafety(truth, adopted, 4, &planned_clearance, &planned_separation);
-      EXPECT_GT(planned_clearance, 0.3) << "tick " << tick;
+      EXPECT_GT(SampleSafety(truth, adopted, 4).min_clearance, 0.3) << "tick " << tick;
     } else {
       // No safe candidate this tick: keep flying the current trajectory.
       ++kept;
