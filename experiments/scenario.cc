@@ -301,6 +301,7 @@ void VisitFields(V& v, PlannerSection& s) {
   v.Field("lead_time", a.lead_time, kPositive);
   v.Field("goal_reached_distance", a.goal_reached_distance, kPositive);
   v.Field("brake_clearance", a.brake_clearance, kNonNegative);
+  v.Field("brake_acceleration", a.brake_acceleration, kPositive);
   v.Field("swarm_filter_radius", a.swarm_filter_radius, kNonNegative);
   v.Field("stop_clearance", a.stop_clearance, kNonNegative);
   v.Field("stop_horizon", a.stop_horizon, kPositive);

@@ -29,6 +29,7 @@ SafetyParams SafetyParamsOf(const AutopilotParams& p) {
   s.stop_horizon = p.stop_horizon;
   s.brake_clearance = p.brake_clearance;
   s.lead_time = p.lead_time;
+  s.brake_acceleration = p.brake_acceleration;
   s.planner = p.planner;
   return s;
 }
@@ -49,6 +50,7 @@ void AutopilotParams::Validate() const {
   positive("lead_time", lead_time);
   positive("yaw_plan_spacing", yaw_plan_spacing);
   positive("max_yaw_rate", max_yaw_rate);
+  positive("brake_acceleration", brake_acceleration);
   positive("goal_reached_distance", goal_reached_distance);
   if (yaw_plan_points < 1) {
     throw std::invalid_argument("AutopilotParams: yaw_plan_points = " +

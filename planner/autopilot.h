@@ -42,6 +42,9 @@ struct AutopilotParams {
   int yaw_plan_points = 5;        ///< m: yaw decision times along the trajectories, >= 1.
   double yaw_plan_spacing = 0.5;  ///< Time between yaw decision times, s, > 0.
   double max_yaw_rate = 1.5;      ///< Yaw reference rate limit, rad/s, > 0.
+  double brake_acceleration = 6.0;  ///< Peak deceleration of a brake, m/s^2, > 0: an emergency
+                                    ///< manoeuvre, twice the plans' max_acceleration (the 0.98 kg
+                                    ///< airframe gives about 10 m/s^2 at its 0.8 rad tilt limit).
   double brake_clearance = 0.35;  ///< Brake when the flown trajectory comes closer than this to
                                   ///< an obstacle of the own map, m, >= 0.
   double goal_reached_distance = 0.5;  ///< Formation centre within this of the goal: no more

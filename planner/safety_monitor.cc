@@ -71,7 +71,7 @@ std::optional<SwarmPlan> SafetyMonitor::Brake(const PlanSchedule& schedule, doub
         speed = std::max(speed, s.Velocity(std::min(at, s.duration())).norm());
       }
     }
-    duration = std::max(duration, 1.5 * speed / params_.planner.max_acceleration);
+    duration = std::max(duration, 1.5 * speed / params_.brake_acceleration);
   }
   plan.brake = BrakeWarp{t, tau, duration};
   plan.tick = tick;

@@ -18,6 +18,7 @@ struct SafetyParams {
   double stop_horizon = 1.0;     ///< See AutopilotParams::stop_horizon, s.
   double brake_clearance = 0.35; ///< See AutopilotParams::brake_clearance, m.
   double lead_time = 0.25;       ///< See AutopilotParams::lead_time, s.
+  double brake_acceleration = 6.0;  ///< See AutopilotParams::brake_acceleration, m/s^2.
   formation::FormationPlannerParams planner;  ///< Limits of the brake.
 };
 
@@ -41,7 +42,7 @@ class SafetyMonitor {
   bool FlownPlanUnsafe(const PlanSchedule& schedule, const mapping::Esdf& esdf, double t) const;
 
   /// The brake from time t: the plan flown at t, slowed down along its own paths to rest
-  /// (BrakeWarp), with a duration that keeps the deceleration within max_acceleration. The
+  /// (BrakeWarp), with a duration that keeps the deceleration within brake_acceleration. The
   /// plan itself when it is a brake already; empty without a plan (the swarm hovers).
   std::optional<SwarmPlan> Brake(const PlanSchedule& schedule, double t, std::uint32_t tick,
                                  std::uint32_t sender) const;

@@ -96,7 +96,7 @@ TEST(SafetyMonitorTest, TheBrakeStopsEveryAgentOnItsPlannedPath) {
     // The agents keep the plan's separation (1 m side by side).
     EXPECT_NEAR((s.AgentReference(0, t).p_W - s.AgentReference(1, t).p_W).norm(), 1.0, 1e-9);
   }
-  EXPECT_LE(max_accel, Params().planner.max_acceleration + 1e-6);
+  EXPECT_LE(max_accel, Params().brake_acceleration + 1e-6);
   const TrackingReference stopped = s.AgentReference(0, end);
   EXPECT_LT(stopped.v_W.norm(), 1e-12);
   EXPECT_LT(stopped.a_W.norm(), 1e-12);
