@@ -186,6 +186,9 @@ void FormationMission::PlanningStep(std::int64_t step, double t) {
                               r.num_candidates));
       } else if (r.braking) {
         log_->Add(t, "brake", u.index, -1, fmt::format("tick={}", tick_));
+        if (!r.stop.empty()) {
+          comms_->Broadcast(u.index, vehicles::Channel::kConsensus, t, r.stop, *uavs_);
+        }
       } else if (!a.goal_reached()) {
         log_->Add(t, "no_candidate", u.index, -1, fmt::format("tick={}", tick_));
       }

@@ -289,13 +289,11 @@ AdoptResult Autopilot::Adopt(std::uint32_t tick) {
   }
   if (!goal_reached_ && !safety_.braking() &&
       safety_.FlownPlanUnsafe(schedule_, map_.esdf(), tick_t_start_)) {
-    // Every agent brakes to hover from its start state of this tick: under STGO every UAV that
-    // holds the same (unsafe) candidates reaches the same decision, so the swarm stops together.
-    std::optional<SwarmPlan> brake =
-        safety_.Brake(schedule_, tick_t_start_, tick_, static_cast<std::uint32_t>(id_));
-    if (brake) schedule_.SetPending(std::move(*brake));
-    safety_.OnBrake();
+    // The swarm brakes along the flown plan from this tick's plan start; the stop message makes
+    // the UAVs whose maps do not show the danger brake the same way.
+    EmergencyStop(tick_t_start_);
     result.braking = true;
+    result.stop = SerializeStopMessage(static_cast<std::uint32_t>(id_), tick_, tick_t_start_);
   }
   return result;
 }

@@ -77,6 +77,8 @@ struct AdoptResult {
   int num_candidates = 0;       ///< Candidates held for the tick.
   bool braking = false;         ///< No safe candidate and the current plan was unsafe: the
                                 ///< whole swarm brakes to hover.
+  std::vector<std::uint8_t> stop;  ///< When this UAV decided to brake: the stop message that
+                                   ///< makes every other UAV brake alike (broadcast it).
 };
 
 /// What an own depth frame gave.
@@ -138,7 +140,10 @@ class Autopilot {
   /// message to broadcast (none when the goal is reached or no result is safe).
   SolveResult PlanTick(std::uint32_t tick);
   void OnCandidateMessage(std::span<const std::uint8_t> bytes);
-  /// Adopts the lowest-cost candidate held for `tick` (ties: lowest sender).
+  /// Adopts the lowest-cost candidate held for `tick` (ties: lowest sender). Without a safe
+  /// candidate, when the flown plan has turned unsafe on the own map, the swarm brakes from the
+  /// tick's plan start: an emergency stop at that time, whose message the result carries (the
+  /// other UAVs' maps may differ, so each must not decide alone).
   AdoptResult Adopt(std::uint32_t tick);
 
   // Yaw.

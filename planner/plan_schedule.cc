@@ -42,6 +42,11 @@ const SwarmPlan* PlanSchedule::PlanAt(double t) const {
   return active_ ? &*active_ : nullptr;
 }
 
+const SwarmPlan* PlanSchedule::PlanBefore(double t) const {
+  if (pending_ && t > pending_->t_start) return &*pending_;
+  return active_ ? &*active_ : nullptr;
+}
+
 TrackingReference PlanSchedule::AgentReference(int agent, double t) const {
   TrackingReference r;
   const SwarmPlan* plan = PlanAt(t);

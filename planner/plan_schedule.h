@@ -54,6 +54,9 @@ class PlanSchedule {
   /// The plan in force at time t (the pending one once its start time has come); null before
   /// the first.
   const SwarmPlan* PlanAt(double t) const;
+  /// The plan in force just before time t: as PlanAt, except that a pending plan starting at t
+  /// does not count yet (a stop at t overrides a plan adopted for t).
+  const SwarmPlan* PlanBefore(double t) const;
   /// Reference of `agent` at time t under PlanAt(t) (the hover before the first plan; the end
   /// point at rest after the plan's end). The yaw is not set (see Yaw).
   TrackingReference AgentReference(int agent, double t) const;

@@ -55,7 +55,7 @@ bool SafetyMonitor::FlownPlanUnsafe(const PlanSchedule& schedule, const mapping:
 
 std::optional<SwarmPlan> SafetyMonitor::Brake(const PlanSchedule& schedule, double t,
                                               std::uint32_t tick, std::uint32_t sender) const {
-  const SwarmPlan* flown = schedule.PlanAt(t);
+  const SwarmPlan* flown = schedule.PlanBefore(t);
   if (!flown) return std::nullopt;
   if (flown->brake) return *flown;
   SwarmPlan plan = *flown;

@@ -41,7 +41,8 @@ class SafetyMonitor {
   /// to an obstacle of `esdf`.
   bool FlownPlanUnsafe(const PlanSchedule& schedule, const mapping::Esdf& esdf, double t) const;
 
-  /// The brake from time t: the plan flown at t, slowed down along its own paths to rest
+  /// The brake from time t: the plan flown just before t (PlanSchedule::PlanBefore: a plan
+  /// adopted to start at t is overridden), slowed down along its own paths to rest
   /// (BrakeWarp), with a duration that keeps the deceleration within brake_acceleration. The
   /// plan itself when it is a brake already; empty without a plan (the swarm hovers).
   std::optional<SwarmPlan> Brake(const PlanSchedule& schedule, double t, std::uint32_t tick,
@@ -49,8 +50,6 @@ class SafetyMonitor {
 
   /// An emergency stop from time t: the swarm brakes from its planned states at t.
   void OnStop(double t);
-  /// The swarm brakes at a tick (no safe candidate, unsafe plan).
-  void OnBrake() { braking_ = true; }
   /// A candidate was adopted: braking ends.
   void OnAdopt() { braking_ = false; }
 

@@ -204,6 +204,48 @@ TEST(AutopilotTest, AStopJustBeforeATickRefusesThatTick) {
   EXPECT_TRUE(r.braking);
 }
 
+// At a tick without a candidate, a UAV whose own map shows the flown plan running into a wall far
+// ahead (beyond the stop horizon) brakes from the tick's plan start and returns the stop message;
+// a UAV whose map does not show the wall keeps flying until that message makes it brake along
+// the same plan, from the same time: the two then fly identical references.
+TEST(AutopilotTest, ABrakeAtATickIsBroadcastSoEveryUavBrakesAlike) {
+  FlyingPair pair;
+  Autopilot& a = pair.a;
+  Autopilot& b = pair.b;
+  const double t = pair.t;
+  const TrackingReference now = a.Reference(t);
+  b.Reference(t);
+  std::vector<Eigen::Vector3d> wall;
+  const double wall_x = now.p_W.x() + 2.5;
+  for (double y = -11.0; y <= 11.0; y += 0.05) {  // across the whole map window
+    for (double z = 0.5; z <= 1.5; z += 0.05) wall.emplace_back(wall_x, y, z);
+  }
+  for (double y = -9.0; y <= 9.0; y += 3.0) {  // the whole wall, seen from along it
+    for (int frame = 0; frame < 3; ++frame) {
+      a.OnDepthFrame(t, Eigen::Vector3d(now.p_W.x(), y, 1.0), wall);
+    }
+  }
+  a.BeginTick(1, t);
+  b.BeginTick(1, t);
+  a.PlanTick(1);  // only a's map holds the wall: no candidate is exchanged
+  b.PlanTick(1);
+  const AdoptResult ra = a.Adopt(1);
+  ASSERT_TRUE(ra.braking);
+  ASSERT_FALSE(ra.stop.empty());
+  EXPECT_TRUE(a.braking());
+  const AdoptResult rb = b.Adopt(1);
+  EXPECT_TRUE(rb.adopted);  // b's own safe candidate: b alone would fly on
+  b.OnStopMessage(ra.stop);
+  EXPECT_TRUE(b.braking());
+  const double t_plan = t + pair.params.lead_time;
+  for (double tau = 0.0; tau <= 3.0; tau += 0.1) {
+    for (int agent = 0; agent < 2; ++agent) {
+      EXPECT_EQ(b.AgentReference(agent, t_plan + tau).p_W, a.AgentReference(agent, t_plan + tau).p_W);
+    }
+  }
+  EXPECT_LT(a.AgentReference(0, t_plan + 3.0).p_W.x(), wall_x - 0.5);  // stopped short of it
+}
+
 // The stop limit is every agent's own: an agent passing a trunk at 0.17 m ahead stops the swarm
 // whether or not another agent already flies next to one (that other agent's clearance does not
 // lower the bar for everyone); an agent already inside stop_clearance that keeps its distance
