@@ -132,10 +132,10 @@ void FormationMission::Perception(double t) {
                         &camera_rngs_[static_cast<size_t>(u.index)]);
     planner::FrameResult fitted = a.OnDepthFrame(t, frame.origin_W, frame.points_W);
     gmm_fit_.Add(fitted.map_ms);
-    std::vector<std::uint8_t> stop = a.CheckFlownPlan(t);
+    const std::vector<std::uint8_t> stop = a.CheckFlownPlan(t);
     if (!stop.empty()) {
       log_->Add(t, "stop", u.index, -1, fmt::format("tick={}", tick_));
-      comms_->Broadcast(u.index, vehicles::Channel::kConsensus, t, std::move(stop), *uavs_);
+      BroadcastConsensus(u.index, t, stop);
     }
     if (fitted.message.empty()) continue;
     comms_->Broadcast(u.index, vehicles::Channel::kMap, t, std::move(fitted.message), *uavs_);
@@ -158,8 +158,11 @@ void FormationMission::PlanningStep(std::int64_t step, double t) {
     for (const SimUav& u : *uavs_) {
       if (u.crashed) continue;
       planner::Autopilot& a = *autopilots_[static_cast<size_t>(u.index)];
-      planner::SolveResult solve = a.PlanTick(tick_);
-      if (!solve.solved) continue;
+      const planner::SolveResult solve = a.PlanTick(tick_);
+      if (!solve.solved) {
+        BroadcastConsensus(u.index, t, solve.decline);
+        continue;
+      }
       esdf_update_.Add(solve.esdf_ms);
       formation_plan_.Add(solve.plan_ms);
       const auto& plan = a.last_own_plan();
@@ -167,10 +170,7 @@ void FormationMission::PlanningStep(std::int64_t step, double t) {
         log_->Add(t, "plan_status", u.index, -1, PlanStatusDetail(*plan));
       }
       if (scenario_.outputs.plans) LogPlan(t, u.index);
-      if (!solve.candidate.empty()) {
-        comms_->Broadcast(u.index, vehicles::Channel::kConsensus, t, std::move(solve.candidate),
-                          *uavs_);
-      }
+      BroadcastConsensus(u.index, t, solve.candidate.empty() ? solve.decline : solve.candidate);
     }
   }
   if (phase == schedule_.adopt_offset) {
@@ -185,15 +185,24 @@ void FormationMission::PlanningStep(std::int64_t step, double t) {
                   fmt::format("tick={} cost={:.6g} candidates={}", tick_, r.cost,
                               r.num_candidates));
       } else if (r.braking) {
-        log_->Add(t, "brake", u.index, -1, fmt::format("tick={}", tick_));
-        if (!r.stop.empty()) {
-          comms_->Broadcast(u.index, vehicles::Channel::kConsensus, t, r.stop, *uavs_);
-        }
+        const char* why = r.incomplete ? "incomplete" : r.conflict ? "conflict" : r.stop.empty() ? "stopped" : "unsafe";
+        log_->Add(t, "brake", u.index, -1,
+                  fmt::format("tick={} reason={} heard={}", tick_, why, r.num_heard));
+        BroadcastConsensus(u.index, t, r.stop);
       } else if (!a.goal_reached()) {
         log_->Add(t, "no_candidate", u.index, -1, fmt::format("tick={}", tick_));
       }
     }
     if (any) PlanYaws(tick_);
+  }
+}
+
+void FormationMission::BroadcastConsensus(int uav, double t,
+                                          const std::vector<std::uint8_t>& bytes) {
+  if (bytes.empty()) return;
+  const int copies = autopilots_[static_cast<size_t>(uav)]->message_copies();
+  for (int c = 0; c < copies; ++c) {
+    comms_->Broadcast(uav, vehicles::Channel::kConsensus, t, bytes, *uavs_);
   }
 }
 

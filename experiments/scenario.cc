@@ -305,6 +305,10 @@ void VisitFields(V& v, PlannerSection& s) {
   v.Field("swarm_filter_radius", a.swarm_filter_radius, kNonNegative);
   v.Field("stop_clearance", a.stop_clearance, kNonNegative);
   v.Field("stop_horizon", a.stop_horizon, kPositive);
+  v.Field("residual_loss", a.residual_loss, Range{1e-9, 0.5});
+  v.Field("max_message_copies", a.max_message_copies, Range{1, 64});
+  v.Field("loss_window_ticks", a.loss_window_ticks, Range{1, 1000});
+  v.Field("start_tolerance", a.start_tolerance, kPositive);
   v.Field("dt", p.dt, Range{0.02, 5.0});
   v.Field("max_velocity", p.max_velocity, kPositive);
   v.Field("max_acceleration", p.max_acceleration, kPositive);

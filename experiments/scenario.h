@@ -160,8 +160,10 @@ struct PlanningSpec {
                                     ///< plan is flown long enough to commit to a gap).
   double first_tick_s = 0.2;        ///< Time of the first tick (after the first frames), s.
   double state_wait_s = 0.02;       ///< After a tick: start states exchanged, then solve, s.
-  double consensus_wait_s = 0.06;   ///< After a tick: the candidates' deadline (adopt), s;
-                                    ///< > state_wait_s and < lead_time.
+  double consensus_wait_s = 0.24;   ///< After a tick: the candidates' deadline (adopt), s;
+                                    ///< > state_wait_s and < lead_time. As late as the plan
+                                    ///< start allows: the consensus holds under one-way
+                                    ///< latencies up to consensus_wait_s - state_wait_s.
   void Validate() const;
 };
 

@@ -41,6 +41,8 @@ void SwarmComms::Deliver(double t, const std::vector<SimUav>& uavs, TimingStats*
       case vehicles::Channel::kConsensus:
         if (planner::IsStopMessage(bytes)) {
           r.OnStopMessage(bytes);
+        } else if (planner::IsDeclineMessage(bytes)) {
+          r.OnDeclineMessage(bytes);
         } else {
           r.OnCandidateMessage(bytes);
         }

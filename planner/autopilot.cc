@@ -70,6 +70,16 @@ void AutopilotParams::Validate() const {
   if (!(swarm_filter_radius >= 0.0)) {
     throw std::invalid_argument("AutopilotParams: swarm_filter_radius must be >= 0");
   }
+  if (!(residual_loss > 0.0 && residual_loss < 1.0)) {
+    throw std::invalid_argument("AutopilotParams: residual_loss must be in (0, 1)");
+  }
+  if (max_message_copies < 1) {
+    throw std::invalid_argument("AutopilotParams: max_message_copies must be >= 1");
+  }
+  if (loss_window_ticks < 1) {
+    throw std::invalid_argument("AutopilotParams: loss_window_ticks must be >= 1");
+  }
+  positive("start_tolerance", start_tolerance);
   if (!(brake_clearance >= 0.0)) {
     throw std::invalid_argument("AutopilotParams: brake_clearance must be >= 0");
   }
@@ -138,7 +148,7 @@ double Autopilot::OnMapMessage(std::span<const std::uint8_t> bytes) {
 
 std::vector<std::uint8_t> Autopilot::CheckFlownPlan(double t) {
   if (goal_reached_ || !safety_.FlownPlanBlocked(schedule_, map_.grid(), t)) return {};
-  EmergencyStop(t);
+  EmergencyStop(t, t);
   return SerializeStopMessage(static_cast<std::uint32_t>(id_), tick_, t);
 }
 
@@ -147,13 +157,25 @@ void Autopilot::OnStopMessage(std::span<const std::uint8_t> bytes) {
   if (!m || static_cast<int>(m->sender) == id_ || static_cast<int>(m->sender) >= num_agents()) {
     return;
   }
-  if (!safety_.braking()) EmergencyStop(m->t);
+  if (!safety_.braking()) {
+    EmergencyStop(m->t, m->t_brake);
+    return;
+  }
+  // Stops merge, whatever order they are heard in: the swarm brakes along the plan flown before
+  // the earliest stop time, from the earliest brake start (a UAV that stopped on its own before
+  // it heard an earlier stop brakes again as the others do).
+  const double t_stop = std::min(safety_.stop_plan_time(), m->t);
+  const double t_brake = std::min(safety_.stop_time(), m->t_brake);
+  if (t_stop < safety_.stop_plan_time() || t_brake < safety_.stop_time()) {
+    EmergencyStop(t_stop, t_brake);
+  }
 }
 
-void Autopilot::EmergencyStop(double t) {
-  std::optional<SwarmPlan> brake = safety_.Brake(schedule_, t, tick_, static_cast<std::uint32_t>(id_));
+void Autopilot::EmergencyStop(double t, double t_brake) {
+  std::optional<SwarmPlan> brake =
+      safety_.Brake(schedule_, t, t_brake, tick_, static_cast<std::uint32_t>(id_));
   if (brake) schedule_.Replace(std::move(*brake));
-  safety_.OnStop(t);
+  safety_.OnStop(t, t_brake);
 }
 
 TrackingReference Autopilot::AgentReference(int agent, double t) const {
@@ -171,7 +193,13 @@ std::vector<std::uint8_t> Autopilot::BeginTick(std::uint32_t tick, double t_tick
   tick_ = tick;
   tick_t_start_ = t_tick + params_.lead_time;
   tick_states_.clear();
+  heard_.clear();
   std::erase_if(candidates_, [&](const formation::FormationCandidate& c) { return c.tick != tick; });
+  // The loss window: this tick and the loss_window_ticks before it.
+  std::erase_if(states_heard_, [&](const auto& entry) {
+    return entry.first + static_cast<std::uint32_t>(params_.loss_window_ticks) < tick;
+  });
+  states_heard_.try_emplace(tick, 0);
   const formation::AgentStartState own = schedule_.AgentState(id_, tick_t_start_);
   tick_states_[id_] = own;
   return SerializeStateMessage(static_cast<std::uint32_t>(id_), tick, tick_t_start_, own.p_W,
@@ -180,10 +208,14 @@ std::vector<std::uint8_t> Autopilot::BeginTick(std::uint32_t tick, double t_tick
 
 void Autopilot::OnStateMessage(std::span<const std::uint8_t> bytes) {
   const wire::Parsed<StateMessage> m = ParseStateMessage(bytes);
-  if (!m || m->tick != tick_ || static_cast<int>(m->sender) >= num_agents() ||
-      static_cast<int>(m->sender) == id_) {
+  if (!m || static_cast<int>(m->sender) >= num_agents() || static_cast<int>(m->sender) == id_) {
     return;
   }
+  // Late ones count for the loss measurement too.
+  if (auto it = states_heard_.find(m->tick); it != states_heard_.end()) ++it->second;
+  auto& last = last_states_[static_cast<int>(m->sender)];
+  if (!last || last->tick <= m->tick) last = *m;
+  if (m->tick != tick_) return;
   tick_states_[static_cast<int>(m->sender)] = formation::AgentStartState{m->p_W, m->v_W, m->a_W};
 }
 
@@ -201,7 +233,13 @@ SolveResult Autopilot::PlanTick(std::uint32_t tick) {
   for (const formation::AgentStartState& s : request.starts) centre += s.p_W;
   centre /= static_cast<double>(num_agents());
   if ((centre - goal_W_).norm() < params_.goal_reached_distance) goal_reached_ = true;
-  if (goal_reached_) return out;
+  heard_.insert(id_);
+  const std::vector<std::uint8_t> decline =
+      SerializeDeclineMessage(static_cast<std::uint32_t>(id_), tick, tick_t_start_);
+  if (goal_reached_) {
+    out.decline = decline;
+    return out;
+  }
   out.solved = true;
   const double t0 = NowMs();
   if ((centre - map_centre_W_).head<2>().norm() > params_.recenter_distance) {
@@ -225,6 +263,7 @@ SolveResult Autopilot::PlanTick(std::uint32_t tick) {
   // plan (or braking, when that has become unsafe too).
   if (plan.trajectories.empty() || plan.status != formation::PlanStatus::kOk ||
       !std::isfinite(plan.cost)) {
+    out.decline = decline;
     return out;
   }
   formation::FormationCandidate own = formation::MakeFormationCandidate(
@@ -243,15 +282,54 @@ void Autopilot::OnCandidateMessage(std::span<const std::uint8_t> bytes) {
   for (const auto& held : candidates_) {
     if (held.sender == c->sender && held.tick == c->tick) return;
   }
+  heard_.insert(static_cast<int>(c->sender));
   candidates_.push_back(std::move(*c));
 }
 
+void Autopilot::OnDeclineMessage(std::span<const std::uint8_t> bytes) {
+  const wire::Parsed<DeclineMessage> m = ParseDeclineMessage(bytes);
+  if (!m || m->tick != tick_ || static_cast<int>(m->sender) >= num_agents()) return;
+  heard_.insert(static_cast<int>(m->sender));
+}
+
+int Autopilot::message_copies() const {
+  int expected = 0, received = 0;
+  for (const auto& [tick, count] : states_heard_) {
+    if (tick >= tick_) continue;  // the current tick's states may still be on their way
+    expected += num_agents() - 1;
+    received += count;
+  }
+  // Before the first measurement: as many as allowed (the first plan is adopted then).
+  if (expected == 0) return num_agents() > 1 ? params_.max_message_copies : 1;
+  if (received >= expected) return 1;
+  const double loss = 1.0 - static_cast<double>(received) / expected;
+  if (received == 0) return params_.max_message_copies;
+  const int copies =
+      static_cast<int>(std::ceil(std::log(params_.residual_loss) / std::log(loss) - 1e-9));
+  return std::clamp(copies, 1, params_.max_message_copies);
+}
+
 std::vector<formation::AgentStartState> Autopilot::TickStarts() const {
+  auto at_rest = [](const Eigen::Vector3d& v, const Eigen::Vector3d& a) {
+    return v.norm() < 1e-9 && a.norm() < 1e-9;
+  };
   std::vector<formation::AgentStartState> starts;
   for (int j = 0; j < num_agents(); ++j) {
     auto it = tick_states_.find(j);
-    starts.push_back(it != tick_states_.end() ? it->second
-                                              : schedule_.AgentState(j, tick_t_start_));
+    if (it != tick_states_.end()) {
+      starts.push_back(it->second);
+      continue;
+    }
+    formation::AgentStartState s = schedule_.AgentState(j, tick_t_start_);
+    // An agent this plan has at rest that last reported itself at rest is where it said: this
+    // brings a UAV that missed a stop or an adoption back to the others' states once the
+    // swarm is at rest.
+    auto last = last_states_.find(j);
+    if (last != last_states_.end() && last->second && at_rest(s.v_W, s.a_W) &&
+        at_rest(last->second->v_W, last->second->a_W)) {
+      s.p_W = last->second->p_W;
+    }
+    starts.push_back(s);
   }
   return starts;
 }
@@ -270,6 +348,31 @@ AdoptResult Autopilot::Adopt(std::uint32_t tick) {
     // sender's stop time, so all alike.
     result.braking = true;
     return result;
+  }
+  if (params_.consensus == ConsensusMode::kStgo) {
+    result.num_heard = static_cast<int>(heard_.size());
+    result.incomplete = result.num_heard < num_agents();
+    const std::vector<formation::AgentStartState> starts = TickStarts();
+    for (const formation::FormationCandidate& c : pool) {
+      const std::vector<formation::UniformBspline> paths = formation::TrajectoriesOf(c);
+      for (int j = 0; j < num_agents(); ++j) {
+        const double off = (paths[static_cast<size_t>(j)].Position(0.0) -
+                            starts[static_cast<size_t>(j)].p_W).norm();
+        result.conflict = result.conflict || !(off <= params_.start_tolerance);
+      }
+    }
+    if ((result.incomplete || result.conflict) && !goal_reached_) {
+      // Another UAV may adopt what this one cannot: all brake along the plan flown before the
+      // tick. Missing a message, from lead_time after its start, so that the stop reaches
+      // everyone first (until then a UAV that adopted flies a candidate, which agrees with that
+      // plan to third order); on a conflict the UAVs fly different plans already: at once.
+      const double t_brake = tick_t_start_ + (result.conflict ? 0.0 : params_.lead_time);
+      EmergencyStop(tick_t_start_, t_brake);
+      result.braking = true;
+      result.stop =
+          SerializeStopMessage(static_cast<std::uint32_t>(id_), tick_, tick_t_start_, t_brake);
+      return result;
+    }
   }
   const std::optional<size_t> best = formation::SelectLowestCost(pool, tick);
   if (best) {
@@ -291,7 +394,7 @@ AdoptResult Autopilot::Adopt(std::uint32_t tick) {
       safety_.FlownPlanUnsafe(schedule_, map_.esdf(), tick_t_start_)) {
     // The swarm brakes along the flown plan from this tick's plan start; the stop message makes
     // the UAVs whose maps do not show the danger brake the same way.
-    EmergencyStop(tick_t_start_);
+    EmergencyStop(tick_t_start_, tick_t_start_);
     result.braking = true;
     result.stop = SerializeStopMessage(static_cast<std::uint32_t>(id_), tick_, tick_t_start_);
   }

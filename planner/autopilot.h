@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <set>
 #include <span>
 #include <string>
 #include <vector>
@@ -15,6 +16,7 @@
 #include "planner/mapping/map_builder.h"
 #include "planner/plan_schedule.h"
 #include "planner/safety_monitor.h"
+#include "planner/swarm_messages.h"
 
 namespace canopy::planner {
 
@@ -45,6 +47,14 @@ struct AutopilotParams {
   double brake_acceleration = 6.0;  ///< Peak deceleration of a brake, m/s^2, > 0: an emergency
                                     ///< manoeuvre, twice the plans' max_acceleration (the 0.98 kg
                                     ///< airframe gives about 10 m/s^2 at its 0.8 rad tilt limit).
+  double residual_loss = 0.005;   ///< Candidates, declines and stops go out in as many copies
+                                  ///< as bring the packet loss this UAV measures on the start-
+                                  ///< state messages (loss_window_ticks) down to this, (0, 1).
+  int max_message_copies = 8;     ///< See residual_loss, >= 1.
+  int loss_window_ticks = 10;     ///< Ticks over which the loss is measured, >= 1.
+  double start_tolerance = 0.05;  ///< A candidate whose agents start farther than this from
+                                  ///< the tick's start states (a UAV that flies another plan)
+                                  ///< stops the swarm instead of being adopted, m, > 0.
   double brake_clearance = 0.35;  ///< Brake when the flown trajectory comes closer than this to
                                   ///< an obstacle of the own map, m, >= 0.
   double goal_reached_distance = 0.5;  ///< Formation centre within this of the goal: no more
@@ -75,8 +85,11 @@ struct AdoptResult {
   std::uint32_t sender = 0;     ///< Whose candidate.
   double cost = 0.0;
   int num_candidates = 0;       ///< Candidates held for the tick.
-  bool braking = false;         ///< No safe candidate and the current plan was unsafe: the
-                                ///< whole swarm brakes to hover.
+  bool braking = false;         ///< No safe candidate and the current plan was unsafe, or no
+                                ///< common choice (below): the whole swarm brakes to hover.
+  bool incomplete = false;      ///< A UAV's candidate or decline for the tick did not arrive.
+  bool conflict = false;        ///< A candidate starts from other states than this UAV's.
+  int num_heard = 0;            ///< UAVs heard for the tick (candidate or decline, own included).
   std::vector<std::uint8_t> stop;  ///< When this UAV decided to brake: the stop message that
                                    ///< makes every other UAV brake alike (broadcast it).
 };
@@ -90,6 +103,7 @@ struct FrameResult {
 /// What a planning tick's solve gave.
 struct SolveResult {
   std::vector<std::uint8_t> candidate;  ///< Candidate to broadcast (empty: none was safe).
+  std::vector<std::uint8_t> decline;    ///< Else the decline message to broadcast.
   bool solved = false;     ///< A solve ran (false once the goal is reached).
   double esdf_ms = 0.0;    ///< Wall time of the map update, ms.
   double plan_ms = 0.0;    ///< Wall time of the solve, ms.
@@ -101,9 +115,18 @@ struct SolveResult {
 ///
 /// A planning tick runs in three phases that the caller schedules (with network latency in
 /// between): BeginTick (broadcast own start state) -> PlanTick (solve for all agents, broadcast
-/// the candidate) -> Adopt (lowest cost wins). The plan takes effect lead_time after the tick,
-/// so the reference stays continuous. Between ticks CheckFlownPlan (after each own depth frame)
-/// and OnStopMessage may stop the whole swarm when the map shows an obstacle ahead.
+/// the candidate, or a decline) -> Adopt (lowest cost wins). The plan takes effect lead_time
+/// after the tick, so the reference stays continuous. Between ticks CheckFlownPlan (after each
+/// own depth frame) and OnStopMessage may stop the whole swarm when the map shows an obstacle
+/// ahead.
+///
+/// The consensus stays common when messages are late or lost: a UAV adopts only when it has
+/// heard every UAV for the tick (candidate or decline) and every candidate starts from the
+/// tick's start states; otherwise another UAV may adopt a plan it does not know, so it brakes
+/// along the plan flown before the tick and broadcasts the stop, which makes every UAV brake
+/// along that same plan, even one that hears it after it took up the new plan (all candidates
+/// start from that plan's state at the plan start, so the two agree to third order until then).
+/// Consensus messages go out in copies against the loss this UAV measures (message_copies).
 class Autopilot {
  public:
   /// `start_positions_W`: every agent's start position (formation order); the UAV hovers at its
@@ -140,11 +163,18 @@ class Autopilot {
   /// message to broadcast (none when the goal is reached or no result is safe).
   SolveResult PlanTick(std::uint32_t tick);
   void OnCandidateMessage(std::span<const std::uint8_t> bytes);
+  void OnDeclineMessage(std::span<const std::uint8_t> bytes);
   /// Adopts the lowest-cost candidate held for `tick` (ties: lowest sender). Without a safe
   /// candidate, when the flown plan has turned unsafe on the own map, the swarm brakes from the
   /// tick's plan start: an emergency stop at that time, whose message the result carries (the
-  /// other UAVs' maps may differ, so each must not decide alone).
+  /// other UAVs' maps may differ, so each must not decide alone). So it does (under STGO) when
+  /// not every UAV was heard or a candidate starts elsewhere (see the class comment).
   AdoptResult Adopt(std::uint32_t tick);
+  /// Copies in which to broadcast a consensus message (candidate, decline, stop): 1 on a
+  /// lossless link, else the fewest that bring the loss measured over the last
+  /// loss_window_ticks ticks' start-state messages down to residual_loss (at most
+  /// max_message_copies, which is also the count before the first measurement).
+  int message_copies() const;
 
   // Yaw.
   /// The yaw planning problem over the plan adopted at the last tick (null map: fill in).
@@ -163,11 +193,13 @@ class Autopilot {
   const std::optional<formation::FormationPlan>& last_own_plan() const { return last_own_plan_; }
   bool goal_reached() const { return goal_reached_; }
   bool braking() const { return safety_.braking(); }
+  const SafetyMonitor& safety() const { return safety_; }
   const AutopilotParams& params() const { return params_; }
 
  private:
-  /// Brakes every agent from its planned state at t, at once (drops a pending plan).
-  void EmergencyStop(double t);
+  /// Brakes every agent along the plan flown before t, from t_brake on (>= t), and drops a
+  /// pending plan.
+  void EmergencyStop(double t, double t_brake);
   /// Every agent's start state of the current tick: received, else from the plan held.
   std::vector<formation::AgentStartState> TickStarts() const;
   /// Drops the points within swarm_filter_radius of another agent's planned position at t.
@@ -188,6 +220,9 @@ class Autopilot {
   double tick_t_start_ = 0.0;
   std::map<int, formation::AgentStartState> tick_states_;
   std::vector<formation::FormationCandidate> candidates_;
+  std::set<int> heard_;  ///< UAVs whose candidate or decline for tick_ is held (own included).
+  std::map<std::uint32_t, int> states_heard_;  ///< Other UAVs' start states received per tick.
+  std::map<int, std::optional<StateMessage>> last_states_;  ///< Newest start state per UAV.
   bool goal_reached_ = false;
   Eigen::Vector3d map_centre_W_ = Eigen::Vector3d::Zero();
 };

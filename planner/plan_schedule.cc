@@ -44,6 +44,7 @@ const SwarmPlan* PlanSchedule::PlanAt(double t) const {
 
 const SwarmPlan* PlanSchedule::PlanBefore(double t) const {
   if (pending_ && t > pending_->t_start) return &*pending_;
+  if (active_ && previous_ && t <= active_->t_start) return &*previous_;
   return active_ ? &*active_ : nullptr;
 }
 
@@ -115,12 +116,15 @@ std::vector<Eigen::Vector3d> PlanSchedule::CenterPath(double t, double step) con
 void PlanSchedule::SetPending(SwarmPlan plan) { pending_ = std::move(plan); }
 
 void PlanSchedule::Replace(SwarmPlan plan) {
+  // A brake of the active plan took over from the same plan as that one did.
+  if (!active_ || plan.t_start != active_->t_start) previous_.reset();
   active_ = std::move(plan);
   pending_.reset();
 }
 
 void PlanSchedule::Advance(double t) {
   if (pending_ && t >= pending_->t_start) {
+    previous_ = std::move(active_);
     active_ = std::move(pending_);
     pending_.reset();
   }

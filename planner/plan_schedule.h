@@ -54,8 +54,9 @@ class PlanSchedule {
   /// The plan in force at time t (the pending one once its start time has come); null before
   /// the first.
   const SwarmPlan* PlanAt(double t) const;
-  /// The plan in force just before time t: as PlanAt, except that a pending plan starting at t
-  /// does not count yet (a stop at t overrides a plan adopted for t).
+  /// The plan in force just before time t: as PlanAt, except that a plan starting at t or
+  /// later does not count (a stop at t overrides a plan adopted for t, also when the stop is
+  /// heard after that plan took over: then the plan it replaced is returned).
   const SwarmPlan* PlanBefore(double t) const;
   /// Reference of `agent` at time t under PlanAt(t) (the hover before the first plan; the end
   /// point at rest after the plan's end). The yaw is not set (see Yaw).
@@ -69,7 +70,8 @@ class PlanSchedule {
 
   /// `plan` takes over at its t_start (replaces any pending one).
   void SetPending(SwarmPlan plan);
-  /// `plan` is in force at once; a pending plan is dropped.
+  /// `plan` is in force at once; a pending plan is dropped. The plan the active one took over
+  /// from is kept when `plan` starts when the active one did (a brake of it).
   void Replace(SwarmPlan plan);
   /// Makes the pending plans whose start time has come the active ones.
   void Advance(double t);
@@ -90,6 +92,7 @@ class PlanSchedule {
   std::vector<Eigen::Vector3d> hover_W_;
   double start_yaw_;
   std::optional<SwarmPlan> active_, pending_;
+  std::optional<SwarmPlan> previous_;  ///< The plan the active one took over from (Advance).
   std::optional<active_sensing::YawPlan> active_yaw_, pending_yaw_;
 };
 

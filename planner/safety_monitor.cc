@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <limits>
 
+#include "common/check.h"
+
 namespace canopy::planner {
 namespace {
 
@@ -20,7 +22,10 @@ SafetyMonitor::SafetyMonitor(const SafetyParams& params) : params_(params) {}
 
 bool SafetyMonitor::FlownPlanBlocked(const PlanSchedule& schedule,
                                      const mapping::OccupancyGrid& grid, double t) const {
-  if (params_.stop_clearance <= 0.0 || braking_ || !schedule.PlanAt(t)) return false;
+  // A brake scheduled for later (a consensus stop) does not keep an obstacle from braking now.
+  if (params_.stop_clearance <= 0.0 || (braking_ && t >= stop_time_) || !schedule.PlanAt(t)) {
+    return false;
+  }
   // The planner's clearance rule with stop_clearance as its minimum: an agent already closer
   // (leaving a trunk the swarm braked next to) must move away at the escape rate.
   formation::ClearanceRule rule = params_.planner.clearance;
@@ -53,12 +58,17 @@ bool SafetyMonitor::FlownPlanUnsafe(const PlanSchedule& schedule, const mapping:
   return false;
 }
 
-std::optional<SwarmPlan> SafetyMonitor::Brake(const PlanSchedule& schedule, double t,
-                                              std::uint32_t tick, std::uint32_t sender) const {
-  const SwarmPlan* flown = schedule.PlanBefore(t);
+std::optional<SwarmPlan> SafetyMonitor::Brake(const PlanSchedule& schedule, double t_stop,
+                                              double t, std::uint32_t tick,
+                                              std::uint32_t sender) const {
+  CANOPY_REQUIRE(t >= t_stop, "the brake starts before the stop");
+  const SwarmPlan* flown = schedule.PlanBefore(t_stop);
   if (!flown) return std::nullopt;
-  if (flown->brake) return *flown;
+  // A brake already: kept, unless this stop is earlier (the earliest stop wins, so that UAVs
+  // that stopped on their own before hearing each other end up on one brake).
+  if (flown->brake && !(t < flown->brake->t0)) return *flown;
   SwarmPlan plan = *flown;
+  plan.brake.reset();
   double tau, d1, d2, d3;
   plan.PlanTime(t, &tau, &d1, &d2, &d3);
   // The warp's deceleration peaks at 1.5 |p'(tau)| / T: T from the fastest agent over the plan
@@ -80,9 +90,10 @@ std::optional<SwarmPlan> SafetyMonitor::Brake(const PlanSchedule& schedule, doub
   return plan;
 }
 
-void SafetyMonitor::OnStop(double t) {
+void SafetyMonitor::OnStop(double t_stop, double t_brake) {
   braking_ = true;
-  stop_time_ = t;
+  stop_plan_time_ = t_stop;
+  stop_time_ = t_brake;
 }
 
 bool SafetyMonitor::MayAdopt(double t_plan) const {

@@ -34,7 +34,7 @@ class SafetyMonitor {
   /// Between ticks: an agent's flown trajectory within stop_horizon of t comes closer than
   /// stop_clearance to an occupied cell of `grid` (an agent already inside stop_clearance must
   /// move away as the planner's ClearanceRule demands, from its own clearance less a slack).
-  /// False while braking, or without a plan or a stop clearance.
+  /// False once a brake has begun, or without a plan or a stop clearance.
   bool FlownPlanBlocked(const PlanSchedule& schedule, const mapping::OccupancyGrid& grid,
                         double t) const;
   /// At a tick without a candidate: the plan flown from t on comes closer than brake_clearance
@@ -44,12 +44,19 @@ class SafetyMonitor {
   /// The brake from time t: the plan flown just before t (PlanSchedule::PlanBefore: a plan
   /// adopted to start at t is overridden), slowed down along its own paths to rest
   /// (BrakeWarp), with a duration that keeps the deceleration within brake_acceleration. The
-  /// plan itself when it is a brake already; empty without a plan (the swarm hovers).
+  /// plan itself when it is a brake already from t or earlier (a brake from later is redone
+  /// from t); empty without a plan (the swarm hovers).
   std::optional<SwarmPlan> Brake(const PlanSchedule& schedule, double t, std::uint32_t tick,
-                                 std::uint32_t sender) const;
+                                 std::uint32_t sender) const {
+    return Brake(schedule, t, t, tick, sender);
+  }
+  /// As above, but the brake of the plan flown just before t starts at t_brake (>= t; the plan
+  /// is flown unchanged until then).
+  std::optional<SwarmPlan> Brake(const PlanSchedule& schedule, double t, double t_brake,
+                                 std::uint32_t tick, std::uint32_t sender) const;
 
-  /// An emergency stop from time t: the swarm brakes from its planned states at t.
-  void OnStop(double t);
+  /// An emergency stop along the plan flown before t_stop, whose brake starts at t_brake.
+  void OnStop(double t_stop, double t_brake);
   /// A candidate was adopted: braking ends.
   void OnAdopt() { braking_ = false; }
 
@@ -58,11 +65,16 @@ class SafetyMonitor {
   /// the stop message may have reached the others after they sent their start states).
   bool MayAdopt(double t_plan) const;
   bool braking() const { return braking_; }
+  /// Brake start of the last emergency stop (-infinity before the first), s.
+  double stop_time() const { return stop_time_; }
+  /// Its stop time: the plan in force before it is the one braked, s.
+  double stop_plan_time() const { return stop_plan_time_; }
 
  private:
   SafetyParams params_;
   bool braking_ = false;
-  double stop_time_ = -std::numeric_limits<double>::infinity();  ///< Last emergency stop, s.
+  double stop_time_ = -std::numeric_limits<double>::infinity();  ///< Last brake start, s.
+  double stop_plan_time_ = -std::numeric_limits<double>::infinity();
 };
 
 }  // namespace canopy::planner

@@ -8,13 +8,16 @@
 namespace canopy::planner {
 namespace {
 
-// Both messages: magic (3 bytes), version (u8), sender (u32), tick (u32), t (f64).
+// Every message: magic (3 bytes), version (u8), sender (u32), tick (u32), t (f64).
 constexpr std::array<std::uint8_t, 3> kStateMagic = {'C', 'S', 'T'};
 constexpr std::array<std::uint8_t, 3> kStopMagic = {'C', 'E', 'S'};
+constexpr std::array<std::uint8_t, 3> kDeclineMagic = {'C', 'N', 'D'};
 constexpr std::uint8_t kStateVersion = 1;
-constexpr std::uint8_t kStopVersion = 1;
+constexpr std::uint8_t kDeclineVersion = 1;
+constexpr std::uint8_t kStopVersion = 2;
 static_assert(kStateMessageBytes == 4 + 4 + 4 + 8 + 9 * 8);
-static_assert(kStopMessageBytes == 4 + 4 + 4 + 8);
+static_assert(kStopMessageBytes == 4 + 4 + 4 + 8 + 8);
+static_assert(kDeclineMessageBytes == 4 + 4 + 4 + 8);
 
 void WriteHeader(std::span<const std::uint8_t> magic, std::uint8_t version, std::uint32_t sender,
                  std::uint32_t tick, double t, wire::Writer* w) {
@@ -84,10 +87,16 @@ wire::Parsed<StateMessage> ParseStateMessage(std::span<const std::uint8_t> bytes
   return m;
 }
 
-std::vector<std::uint8_t> SerializeStopMessage(std::uint32_t sender, std::uint32_t tick, double t) {
+std::vector<std::uint8_t> SerializeStopMessage(std::uint32_t sender, std::uint32_t tick, double t,
+                                               double t_brake) {
   wire::Writer w(kStopMessageBytes);
   WriteHeader(kStopMagic, kStopVersion, sender, tick, t, &w);
+  w.F64(t_brake);
   return w.Finish();
+}
+
+std::vector<std::uint8_t> SerializeStopMessage(std::uint32_t sender, std::uint32_t tick, double t) {
+  return SerializeStopMessage(sender, tick, t, t);
 }
 
 wire::Parsed<StopMessage> ParseStopMessage(std::span<const std::uint8_t> bytes) {
@@ -95,13 +104,38 @@ wire::Parsed<StopMessage> ParseStopMessage(std::span<const std::uint8_t> bytes) 
   const wire::Parsed<Header> h =
       ReadHeader(bytes, kStopMagic, kStopVersion, kStopMessageBytes, "ParseStopMessage", &r);
   if (!h) return h.error();
+  const double t_brake = r.F64();
   CANOPY_CHECK(r.ok() && r.AtEnd());
-  return StopMessage{h->sender, h->tick, h->t};
+  if (!std::isfinite(t_brake) || t_brake < h->t) {
+    return wire::MakeError("ParseStopMessage", wire::ErrorCode::kBadValue, "t_brake");
+  }
+  return StopMessage{h->sender, h->tick, h->t, t_brake};
 }
 
 bool IsStopMessage(std::span<const std::uint8_t> bytes) {
   return bytes.size() >= kStopMagic.size() &&
          std::equal(kStopMagic.begin(), kStopMagic.end(), bytes.begin());
+}
+
+std::vector<std::uint8_t> SerializeDeclineMessage(std::uint32_t sender, std::uint32_t tick,
+                                                  double t) {
+  wire::Writer w(kDeclineMessageBytes);
+  WriteHeader(kDeclineMagic, kDeclineVersion, sender, tick, t, &w);
+  return w.Finish();
+}
+
+wire::Parsed<DeclineMessage> ParseDeclineMessage(std::span<const std::uint8_t> bytes) {
+  wire::Reader r(bytes);
+  const wire::Parsed<Header> h = ReadHeader(bytes, kDeclineMagic, kDeclineVersion,
+                                            kDeclineMessageBytes, "ParseDeclineMessage", &r);
+  if (!h) return h.error();
+  CANOPY_CHECK(r.ok() && r.AtEnd());
+  return DeclineMessage{h->sender, h->tick, h->t};
+}
+
+bool IsDeclineMessage(std::span<const std::uint8_t> bytes) {
+  return bytes.size() >= kDeclineMagic.size() &&
+         std::equal(kDeclineMagic.begin(), kDeclineMagic.end(), bytes.begin());
 }
 
 }  // namespace canopy::planner

@@ -39,6 +39,27 @@ TEST(PlanScheduleTest, HoversUntilTheFirstPlanTakesOverAtItsStart) {
   EXPECT_NEAR(end.p_W.x(), s.PlanAt(2.0)->trajectories[0].Position(2.7).x(), 1e-12);
 }
 
+// A stop at time t brakes along the plan in force just before t: a plan that starts at t does
+// not count, whether it is still pending or has taken over already (a stop heard late).
+TEST(PlanScheduleTest, PlanBeforeSkipsAPlanThatStartsAtOrAfterT) {
+  PlanSchedule s({Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, 1, 1)}, 0.0);
+  s.SetPending(Straight(1.0, 1.0, 0.0, 1));
+  s.Advance(1.0);
+  s.SetPending(Straight(2.0, 1.0, 1.0, 2));
+  EXPECT_EQ(s.PlanBefore(2.0)->tick, 1u);  // pending, starts at 2.0
+  EXPECT_EQ(s.PlanBefore(2.1)->tick, 2u);
+  s.Advance(2.2);
+  EXPECT_EQ(s.PlanAt(2.2)->tick, 2u);
+  EXPECT_EQ(s.PlanBefore(2.0)->tick, 1u);  // active since 2.0, but the stop came first
+  EXPECT_EQ(s.PlanBefore(2.1)->tick, 2u);
+  // A plan put in force at once that starts with the active one (a brake of it) took over from
+  // the same plan; one that starts elsewhere has no predecessor to fall back to.
+  s.Replace(Straight(2.0, 0.5, 1.0, 3));
+  EXPECT_EQ(s.PlanBefore(2.0)->tick, 1u);
+  s.Replace(Straight(1.5, 0.5, 1.0, 4));
+  EXPECT_EQ(s.PlanBefore(1.5)->tick, 4u);
+}
+
 TEST(PlanScheduleTest, ReplaceDropsThePendingPlan) {
   PlanSchedule s({Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, 1, 1)}, 0.0);
   s.SetPending(Straight(0.0, 1.0, 0.0, 1));

@@ -49,7 +49,7 @@ TEST(SafetyMonitorTest, StopsForAnObstacleWithinTheHorizonOnly) {
   EXPECT_TRUE(m.FlownPlanBlocked(s, WallAt(s.AgentReference(0, 2.0).p_W.x() + 0.9), 2.0));
   EXPECT_FALSE(m.FlownPlanBlocked(s, WallAt(s.AgentReference(0, 2.0).p_W.x() + 1.6), 2.0));
   // Braking already: no second stop.
-  m.OnStop(2.0);
+  m.OnStop(2.0, 2.0);
   EXPECT_FALSE(m.FlownPlanBlocked(s, WallAt(s.AgentReference(0, 2.0).p_W.x() + 0.9), 2.0));
   // Off with a zero stop clearance.
   SafetyParams off = Params();
@@ -61,7 +61,7 @@ TEST(SafetyMonitorTest, StopsForAnObstacleWithinTheHorizonOnly) {
 TEST(SafetyMonitorTest, NoAdoptionRightAfterAStop) {
   SafetyMonitor m(Params());
   EXPECT_TRUE(m.MayAdopt(1.0));
-  m.OnStop(5.0);
+  m.OnStop(5.0, 5.0);
   EXPECT_TRUE(m.braking());
   EXPECT_FALSE(m.MayAdopt(5.25));  // the tick's candidates may start from the stopped plan
   EXPECT_TRUE(m.MayAdopt(5.0 + 2 * Params().lead_time + 0.01));

@@ -23,7 +23,13 @@ RoundTrip StateRoundTrip() {
 
 RoundTrip StopRoundTrip() {
   return MakeRoundTrip(ParseStopMessage, [](const StopMessage& m) {
-    return SerializeStopMessage(m.sender, m.tick, m.t);
+    return SerializeStopMessage(m.sender, m.tick, m.t, m.t_brake);
+  });
+}
+
+RoundTrip DeclineRoundTrip() {
+  return MakeRoundTrip(ParseDeclineMessage, [](const DeclineMessage& m) {
+    return SerializeDeclineMessage(m.sender, m.tick, m.t);
   });
 }
 
@@ -114,9 +120,9 @@ TEST(StateMessageTest, SingleByteCorruptionsAreRejectedOrParseExactly) {
 }
 
 TEST(StopMessageTest, LayoutIsLittleEndianAndFixed) {
-  const std::vector<std::uint8_t> b = SerializeStopMessage(2, 0x0100, -2.0);
-  EXPECT_EQ(b, (std::vector<std::uint8_t>{'C', 'E', 'S', 1, 2, 0, 0, 0, 0x00, 0x01,
-                                          0,   0,   0,   0, 0, 0, 0, 0, 0,    0xC0}));
+  const std::vector<std::uint8_t> b = SerializeStopMessage(2, 0x0100, -2.0, 1.0);
+  EXPECT_EQ(b, (std::vector<std::uint8_t>{'C', 'E', 'S', 2, 2, 0, 0, 0, 0x00, 0x01, 0, 0, 0, 0,
+                                          0,   0,   0,   0, 0, 0xC0, 0, 0, 0, 0, 0, 0, 0xF0, 0x3F}));
   EXPECT_EQ(b.size(), kStopMessageBytes);
 }
 
@@ -128,6 +134,10 @@ TEST(StopMessageTest, RoundTripsExactly) {
   EXPECT_EQ(m->sender, 2u);
   EXPECT_EQ(m->tick, 9u);
   EXPECT_EQ(m->t, 4.5);
+  EXPECT_EQ(m->t_brake, 4.5);  // the three-argument form brakes at once
+  const wire::Parsed<StopMessage> later = ParseStopMessage(SerializeStopMessage(2, 9, 4.5, 4.75));
+  ASSERT_TRUE(later.ok());
+  EXPECT_EQ(later->t_brake, 4.75);
 }
 
 TEST(StopMessageTest, MalformedBytesHaveTheirCodes) {
@@ -136,13 +146,19 @@ TEST(StopMessageTest, MalformedBytesHaveTheirCodes) {
   PutF64(&bad, 12, std::nan(""));
   EXPECT_EQ(ParseStopMessage(bad).error().code, ErrorCode::kBadValue);
   bad = good;
-  bad[3] = 2;
+  PutF64(&bad, 20, 4.0);  // t_brake before t
+  EXPECT_EQ(ParseStopMessage(bad).error().code, ErrorCode::kBadValue);
+  bad = good;
+  PutF64(&bad, 20, std::numeric_limits<double>::infinity());
+  EXPECT_EQ(ParseStopMessage(bad).error().code, ErrorCode::kBadValue);
+  bad = good;
+  bad[3] = 1;  // the first version had no t_brake
   EXPECT_EQ(ParseStopMessage(bad).error().code, ErrorCode::kBadVersion);
   bad = good;
   bad.push_back(0);
   EXPECT_EQ(ParseStopMessage(bad).error().code, ErrorCode::kBadSize);
   EXPECT_EQ(ParseStopMessage(SampleState()).error().code, ErrorCode::kBadMagic);
-  EXPECT_EQ(ParseStopMessage(std::span(good.data(), 19)).error().code, ErrorCode::kTruncated);
+  EXPECT_EQ(ParseStopMessage(std::span(good.data(), 27)).error().code, ErrorCode::kTruncated);
 }
 
 TEST(StopMessageTest, IsStopMessageLooksAtTheMagicOnly) {
@@ -161,7 +177,7 @@ TEST(StopMessageTest, EveryTruncationIsRejected) {
 
 TEST(StopMessageTest, RandomBytesAreRejectedOrParseExactly) {
   const wire_testing::Tally tally = wire_testing::ExpectRandomBytesRejectedOrExact(
-      StopRoundTrip(), SerializeStopMessage(2, 9, 4.5), /*keep=*/4, {0, 2, 4, 12, 19, 20, 21, 92},
+      StopRoundTrip(), SerializeStopMessage(2, 9, 4.5), /*keep=*/4, {0, 2, 4, 12, 27, 28, 29, 92},
       /*max_length=*/120, /*seed=*/12, /*num_trials=*/6000);
   EXPECT_GT(tally.accepted, 100);
   EXPECT_GT(tally.rejected, 4000);
@@ -172,6 +188,41 @@ TEST(StopMessageTest, SingleByteCorruptionsAreRejectedOrParseExactly) {
       StopRoundTrip(), SerializeStopMessage(2, 9, 4.5));
   EXPECT_GE(tally.rejected, 4 * 255);
   EXPECT_GT(tally.accepted, 8 * 255);
+}
+
+TEST(DeclineMessageTest, LayoutIsLittleEndianAndFixed) {
+  const std::vector<std::uint8_t> b = SerializeDeclineMessage(3, 0x0200, 2.0);
+  EXPECT_EQ(b, (std::vector<std::uint8_t>{'C', 'N', 'D', 1, 3, 0, 0, 0, 0x00, 0x02,
+                                          0,   0,   0,   0, 0, 0, 0, 0, 0,    0x40}));
+  EXPECT_EQ(b.size(), kDeclineMessageBytes);
+}
+
+TEST(DeclineMessageTest, RoundTripsAndIsNoStop) {
+  const std::vector<std::uint8_t> bytes = SerializeDeclineMessage(1, 4, 3.25);
+  EXPECT_TRUE(IsDeclineMessage(bytes));
+  EXPECT_FALSE(IsStopMessage(bytes));
+  EXPECT_FALSE(IsDeclineMessage(SerializeStopMessage(1, 4, 3.25)));
+  const wire::Parsed<DeclineMessage> m = ParseDeclineMessage(bytes);
+  ASSERT_TRUE(m.ok()) << m.error().message;
+  EXPECT_EQ(m->sender, 1u);
+  EXPECT_EQ(m->tick, 4u);
+  EXPECT_EQ(m->t, 3.25);
+  EXPECT_EQ(ParseDeclineMessage(SerializeStopMessage(1, 4, 3.25)).error().code,
+            ErrorCode::kBadMagic);
+  EXPECT_EQ(ParseStopMessage(bytes).error().code, ErrorCode::kBadMagic);
+}
+
+TEST(DeclineMessageTest, MalformedAndRandomBytesAreRejectedOrParseExactly) {
+  const std::vector<std::uint8_t> good = SerializeDeclineMessage(1, 4, 3.25);
+  wire_testing::ExpectEveryTruncationRejected(DeclineRoundTrip(), good);
+  std::vector<std::uint8_t> bad = good;
+  PutF64(&bad, 12, std::nan(""));
+  EXPECT_EQ(ParseDeclineMessage(bad).error().code, ErrorCode::kBadValue);
+  const wire_testing::Tally tally = wire_testing::ExpectRandomBytesRejectedOrExact(
+      DeclineRoundTrip(), good, /*keep=*/4, {0, 2, 4, 12, 19, 20, 21, 92},
+      /*max_length=*/120, /*seed=*/13, /*num_trials=*/4000);
+  EXPECT_GT(tally.accepted, 50);
+  EXPECT_GT(tally.rejected, 2500);
 }
 
 }  // namespace

@@ -227,8 +227,10 @@ TEST(AutopilotTest, ABrakeAtATickIsBroadcastSoEveryUavBrakesAlike) {
   }
   a.BeginTick(1, t);
   b.BeginTick(1, t);
-  a.PlanTick(1);  // only a's map holds the wall: no candidate is exchanged
-  b.PlanTick(1);
+  const SolveResult sa = a.PlanTick(1);  // only a's map holds the wall: a declines
+  ASSERT_TRUE(sa.candidate.empty());
+  b.OnDeclineMessage(sa.decline);
+  b.PlanTick(1);  // b's candidate does not reach a in time
   const AdoptResult ra = a.Adopt(1);
   ASSERT_TRUE(ra.braking);
   ASSERT_FALSE(ra.stop.empty());
@@ -293,6 +295,170 @@ TEST(AutopilotTest, TheStopLimitIsEveryAgentsOwn) {
     }
     EXPECT_FALSE(a.CheckFlownPlan(pair.t).empty());
   }
+}
+
+// The consensus when a message is lost: at tick 1, b's candidate reaches a but a's does not
+// reach b. a has heard everyone and adopts; b has not, so it brakes along the tick-0 plan and
+// broadcasts the stop. a hears the stop only after its new plan took over, and still brakes
+// along the tick-0 plan from the same time: both fly one plan again.
+TEST(AutopilotTest, AUavThatMissesACandidateBrakesAndTheStopKeepsOnePlan) {
+  FlyingPair pair;
+  Autopilot& a = pair.a;
+  Autopilot& b = pair.b;
+  const double t = pair.t;
+  a.Reference(t);
+  b.Reference(t);
+  a.OnStateMessage(b.BeginTick(1, t));
+  b.OnStateMessage(a.BeginTick(1, t));
+  const SolveResult sa = a.PlanTick(1);
+  const SolveResult sb = b.PlanTick(1);
+  ASSERT_FALSE(sa.candidate.empty());
+  ASSERT_FALSE(sb.candidate.empty());
+  a.OnCandidateMessage(sb.candidate);  // a's candidate to b is lost
+  const AdoptResult ra = a.Adopt(1);
+  const AdoptResult rb = b.Adopt(1);
+  EXPECT_TRUE(ra.adopted);
+  EXPECT_EQ(ra.num_heard, 2);
+  EXPECT_FALSE(rb.adopted);
+  EXPECT_TRUE(rb.braking);
+  EXPECT_TRUE(rb.incomplete);
+  EXPECT_EQ(rb.num_heard, 1);
+  ASSERT_FALSE(rb.stop.empty());
+  const double t_plan = t + pair.params.lead_time;
+  const double t_heard = t_plan + 0.2;  // the stop arrives 0.2 s after the plan start
+  a.Reference(t_heard);
+  b.Reference(t_heard);
+  a.OnStopMessage(rb.stop);
+  EXPECT_TRUE(a.braking());
+  for (double tau = 0.0; tau <= 3.0; tau += 0.1) {
+    for (int agent = 0; agent < 2; ++agent) {
+      EXPECT_EQ(a.AgentReference(agent, t_heard + tau).p_W,
+                b.AgentReference(agent, t_heard + tau).p_W);
+    }
+  }
+}
+
+// Two UAVs that stop on their own, 0.1 s apart, before they hear each other: the earliest stop
+// wins, so both end up on one brake.
+TEST(AutopilotTest, TheEarliestOfTwoStopsWins) {
+  FlyingPair pair;
+  Autopilot& a = pair.a;
+  Autopilot& b = pair.b;
+  const double t = pair.t;
+  const TrackingReference now = a.Reference(t);
+  b.Reference(t);
+  const std::vector<Eigen::Vector3d> wall = Strip(now.p_W + Eigen::Vector3d(1.0, 0, 0), 0.0);
+  for (int frame = 0; frame < 3; ++frame) a.OnDepthFrame(t, now.p_W, wall);
+  const std::vector<std::uint8_t> stop_a = a.CheckFlownPlan(t);
+  ASSERT_FALSE(stop_a.empty());
+  b.Reference(t + 0.1);
+  for (int frame = 0; frame < 3; ++frame) b.OnDepthFrame(t + 0.1, now.p_W, wall);
+  const std::vector<std::uint8_t> stop_b = b.CheckFlownPlan(t + 0.1);
+  ASSERT_FALSE(stop_b.empty());
+  EXPECT_NE(a.AgentReference(0, t + 2.0).p_W, b.AgentReference(0, t + 2.0).p_W);
+  a.OnStopMessage(stop_b);  // later than a's own: kept
+  b.OnStopMessage(stop_a);  // earlier: b brakes again from t
+  EXPECT_EQ(b.safety().stop_time(), t);
+  for (double tau = 0.2; tau <= 3.0; tau += 0.1) {
+    for (int agent = 0; agent < 2; ++agent) {
+      EXPECT_EQ(a.AgentReference(agent, t + tau).p_W, b.AgentReference(agent, t + tau).p_W);
+    }
+  }
+}
+
+// Stops merge whatever order they are heard in: b missed a candidate at tick 1 and stops the
+// swarm along the tick-0 plan from lead_time after the plan start; before a hears that, a (which
+// adopted tick 1) sees a wall and stops at once along its new plan. Each then hears the other's
+// stop, and both brake along the tick-0 plan from a's earlier brake start.
+TEST(AutopilotTest, AConsensusStopAndAnObstacleStopMergeIntoOneBrake) {
+  FlyingPair pair;
+  Autopilot& a = pair.a;
+  Autopilot& b = pair.b;
+  const double t = pair.t;
+  a.Reference(t);
+  b.Reference(t);
+  a.OnStateMessage(b.BeginTick(1, t));
+  b.OnStateMessage(a.BeginTick(1, t));
+  const SolveResult sa = a.PlanTick(1);
+  a.OnCandidateMessage(b.PlanTick(1).candidate);  // a's candidate to b is lost
+  ASSERT_TRUE(a.Adopt(1).adopted);
+  const AdoptResult rb = b.Adopt(1);
+  ASSERT_TRUE(rb.incomplete);
+  const double t_plan = t + pair.params.lead_time;
+  const double t_wall = t_plan + 0.1;
+  const TrackingReference now = a.Reference(t_wall);
+  b.Reference(t_wall);
+  const std::vector<Eigen::Vector3d> wall = Strip(now.p_W + Eigen::Vector3d(1.0, 0, 0), 0.0);
+  for (int frame = 0; frame < 3; ++frame) a.OnDepthFrame(t_wall, now.p_W, wall);
+  const std::vector<std::uint8_t> stop_a = a.CheckFlownPlan(t_wall);
+  ASSERT_FALSE(stop_a.empty());
+  a.OnStopMessage(rb.stop);
+  b.OnStopMessage(stop_a);
+  EXPECT_EQ(a.safety().stop_plan_time(), t_plan);
+  EXPECT_EQ(b.safety().stop_plan_time(), t_plan);
+  EXPECT_EQ(a.safety().stop_time(), t_wall);
+  EXPECT_EQ(b.safety().stop_time(), t_wall);
+  for (double tau = 0.0; tau <= 3.0; tau += 0.1) {
+    for (int agent = 0; agent < 2; ++agent) {
+      EXPECT_EQ(a.AgentReference(agent, t_wall + tau).p_W,
+                b.AgentReference(agent, t_wall + tau).p_W);
+    }
+  }
+  EXPECT_FALSE(sa.candidate.empty());
+}
+
+// A candidate whose agents start elsewhere than this UAV's tick states (its sender flies
+// another plan) is not adopted: the swarm brakes.
+TEST(AutopilotTest, ACandidateFromOtherStartStatesStopsTheSwarm) {
+  const formation::Formation f = formation::FromPoints("pair", {{0, 0.6, 0}, {0, -0.6, 0}});
+  const AutopilotParams params = TestParams();
+  Autopilot a(0, f, {6, 0, 1}, {{0, 0.6, 1}, {0, -0.6, 1}}, 0.0, params, 11);
+  Autopilot b(1, f, {6, 0, 1}, {{0.5, 0.6, 1}, {0, -0.6, 1}}, 0.0, params, 11);
+  a.BeginTick(0, 0.2);  // no start states exchanged: b believes agent 0 is at x = 0.5
+  b.BeginTick(0, 0.2);
+  const SolveResult sa = a.PlanTick(0);
+  const SolveResult sb = b.PlanTick(0);
+  a.OnCandidateMessage(sb.candidate);
+  b.OnCandidateMessage(sa.candidate);
+  for (Autopilot* ap : {&a, &b}) {
+    const AdoptResult r = ap->Adopt(0);
+    EXPECT_FALSE(r.adopted);
+    EXPECT_TRUE(r.conflict);
+    EXPECT_FALSE(r.incomplete);
+    EXPECT_TRUE(r.braking);
+    EXPECT_FALSE(r.stop.empty());
+  }
+}
+
+// Consensus messages go out in as many copies as the measured start-state loss needs: one on a
+// lossless link, ceil(log(residual) / log(loss)) at 30 % loss, the cap when nothing arrives.
+TEST(AutopilotTest, MessageCopiesFollowTheMeasuredLoss) {
+  const formation::Formation f = formation::FromPoints("pair", {{0, 0.6, 0}, {0, -0.6, 0}});
+  const std::vector<Eigen::Vector3d> starts = {{0, 0.6, 1}, {0, -0.6, 1}};
+  AutopilotParams params = TestParams();
+  params.loss_window_ticks = 10;
+  params.residual_loss = 0.005;
+  auto copies_after = [&](const std::vector<bool>& arrived) {
+    Autopilot a(0, f, {6, 0, 1}, starts, 0.0, params, 1);
+    Autopilot b(1, f, {6, 0, 1}, starts, 0.0, params, 1);
+    for (size_t k = 0; k < arrived.size(); ++k) {
+      a.BeginTick(static_cast<std::uint32_t>(k), 0.2 + k);
+      const std::vector<std::uint8_t> state = b.BeginTick(static_cast<std::uint32_t>(k), 0.2 + k);
+      if (arrived[k]) a.OnStateMessage(state);
+    }
+    a.BeginTick(static_cast<std::uint32_t>(arrived.size()), 0.2 + arrived.size());
+    return a.message_copies();
+  };
+  EXPECT_EQ(copies_after({}), params.max_message_copies);  // nothing measured yet
+  EXPECT_EQ(copies_after(std::vector<bool>(10, true)), 1);
+  std::vector<bool> seventy(10, true);
+  seventy[1] = seventy[4] = seventy[8] = false;
+  EXPECT_EQ(copies_after(seventy), static_cast<int>(std::ceil(std::log(0.005) / std::log(0.3))));
+  EXPECT_EQ(copies_after(std::vector<bool>(10, false)), params.max_message_copies);
+  // Only the window counts: ten lossless ticks after the losses bring it back to one.
+  std::vector<bool> recovered = seventy;
+  recovered.insert(recovered.end(), 11, true);
+  EXPECT_EQ(copies_after(recovered), 1);
 }
 
 TEST(AutopilotTest, RejectsBadConstruction) {
