@@ -9,6 +9,7 @@ canopy_add_library(experiments
     flight_recorder.cc
     crash_monitor.cc
     swarm_comms.cc
+    world_oracle.cc
     reference_mission.cc
     formation_mission.cc
     trial_builder.cc

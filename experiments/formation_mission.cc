@@ -9,6 +9,7 @@
 
 #include "common/rng_streams.h"
 #include "experiments/trial_builder.h"
+#include "experiments/world_oracle.h"
 
 namespace canopy::experiments {
 namespace {
@@ -80,9 +81,12 @@ FormationMission::FormationMission(const Scenario& scenario,
     frustum_table_ = std::make_unique<planner::active_sensing::FrustumCellTable>(
         params.camera, params.map.grid.resolution);
   }
+  std::shared_ptr<const WorldOccupancyOracle> oracle;
+  if (scenario.mapping.oracle) oracle = std::make_shared<WorldOccupancyOracle>(world.world);
   for (size_t i = 0; i < starts.size(); ++i) {
     autopilots_.push_back(std::make_unique<planner::Autopilot>(
         static_cast<int>(i), formation_, world.goal_W, starts, start_yaw, params, scenario.seed));
+    if (oracle) autopilots_.back()->UseMapOracle(oracle);
     camera_rngs_.push_back(Rng::ForStream(scenario.seed, rng_streams::kCamera + i));
   }
   comms_ = std::make_unique<SwarmComms>(autopilots_, scenario.network, scenario.seed,

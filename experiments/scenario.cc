@@ -260,6 +260,7 @@ void VisitMapping(V& v, MappingSpec& spec, planner::mapping::MapBuilderParams& p
   v.Field("share_rate_hz", spec.share_rate_hz, Range{0.01, 1000});
   v.Field("voxel_size", p.voxel_size, Range{0.005, 2.0});
   v.Field("own_frames_raw", p.own_frames_raw);
+  v.Field("oracle", spec.oracle);
   v.Section("em", p.em);
   v.Section("grid", p.grid);
   v.Field("esdf_max_distance", p.esdf.max_distance, kPositive);

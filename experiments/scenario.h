@@ -171,6 +171,9 @@ struct PlanningSpec {
 struct MappingSpec {
   double share_rate_hz = 5.0;   ///< Frames fitted, inserted and shared per second per UAV, Hz;
                                 ///< the camera rate caps it.
+  bool oracle = false;          ///< Diagnostic: every UAV's grid and ESDF are the true world
+                                ///< (the cameras, fits and sharing still run and are counted,
+                                ///< but insert nothing): separates perception from planning.
 };
 
 /// A complete, validated scenario. Same scenario and seed => bit-identical logs.

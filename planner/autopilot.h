@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <optional>
 #include <set>
 #include <span>
@@ -187,6 +188,10 @@ class Autopilot {
   /// Reference of any agent under the plan this UAV flies by (for logging and start states).
   TrackingReference AgentReference(int agent, double t) const;
 
+  /// Diagnostic runs: the map is the truth from now on (mapping::MapBuilder::UseOracle).
+  void UseMapOracle(std::shared_ptr<const OccupancyOracle> oracle) {
+    map_.UseOracle(std::move(oracle));
+  }
   const mapping::MapBuilder& map() const { return map_; }
   mapping::MapBuilder& mutable_map() { return map_; }
   const PlanSchedule& schedule() const { return schedule_; }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <span>
+#include <vector>
 
 namespace canopy::planner {
 
@@ -72,6 +73,18 @@ class OccupancyQuery {
   /// Cell edge length, m.
   virtual double resolution() const = 0;
   virtual bool InMap(const Eigen::Vector3d& p_W) const = 0;
+};
+
+/// The true occupancy of the world, for diagnostic runs that plan on perfect maps (the
+/// simulator's mapping.oracle mode; no real UAV has one).
+class OccupancyOracle {
+ public:
+  virtual ~OccupancyOracle() = default;
+  /// The cells g (global indices, cell = [g, g + 1) * resolution) in the box
+  /// [min_cell, max_cell] that meet an obstacle or the ground.
+  virtual std::vector<Eigen::Vector3i> OccupiedCells(const Eigen::Vector3i& min_cell,
+                                                     const Eigen::Vector3i& max_cell,
+                                                     double resolution) const = 0;
 };
 
 }  // namespace canopy::planner

@@ -74,7 +74,9 @@ std::vector<std::uint8_t> MapBuilder::OnOwnFrame(double t, const Eigen::Vector3d
       break;
     }
   }
-  if (params_.own_frames_raw) {
+  if (oracle_ != nullptr) {
+    // The grid is the truth: the frame only makes its message.
+  } else if (params_.own_frames_raw) {
     grid_.InsertRays(origin_W, points);
   } else {
     // Our own frame goes in exactly as every receiver will insert it.
@@ -122,7 +124,7 @@ void MapBuilder::ShareScans(std::shared_ptr<ScanMemo> memo) {
 
 std::optional<wire::ParseError> MapBuilder::InsertParsed(std::span<const std::uint8_t> bytes) {
   last_reused_ms_ = 0.0;
-  if (memo_ != nullptr) {
+  if (memo_ != nullptr && oracle_ == nullptr) {
     if (const ScanMemo::Entry* e = memo_->Find(bytes, grid_.window_origin())) {
       grid_.ApplyScan(e->marks);  // same window origin: applies
       last_reused_ms_ = e->walk_ms;
@@ -146,6 +148,7 @@ std::optional<wire::ParseError> MapBuilder::InsertParsed(std::span<const std::ui
     points.reserve(message->points.size());
     for (const Eigen::Vector3f& p : message->points) points.push_back(p.cast<double>());
   }
+  if (oracle_ != nullptr) return std::nullopt;  // parsed and counted only
   if (memo_ == nullptr) {
     grid_.InsertRays(origin_W, points);
     return std::nullopt;
@@ -169,7 +172,23 @@ bool MapBuilder::OnMessage(std::span<const std::uint8_t> bytes) {
   return true;
 }
 
-void MapBuilder::Recenter(const Eigen::Vector3d& center_W) { grid_.Recenter(center_W); }
+void MapBuilder::Recenter(const Eigen::Vector3d& center_W) {
+  const Eigen::Vector3i before = grid_.window_origin();
+  grid_.Recenter(center_W);
+  if (oracle_ != nullptr && grid_.window_origin() != before) FillFromOracle();
+}
+
+void MapBuilder::UseOracle(std::shared_ptr<const OccupancyOracle> oracle) {
+  CANOPY_REQUIRE(oracle != nullptr, "oracle is null");
+  oracle_ = std::move(oracle);
+  FillFromOracle();
+}
+
+void MapBuilder::FillFromOracle() {
+  const Eigen::Vector3i min_cell = grid_.window_origin();
+  const Eigen::Vector3i max_cell = min_cell + params_.grid.size_cells - Eigen::Vector3i::Ones();
+  grid_.AssignWindow(oracle_->OccupiedCells(min_cell, max_cell, params_.grid.resolution));
+}
 
 std::int64_t MapBuilder::UpdateEsdf() { return esdf_.Update(&grid_); }
 

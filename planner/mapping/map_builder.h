@@ -12,6 +12,7 @@
 #include "planner/mapping/gmm.h"
 #include "planner/mapping/map_message.h"
 #include "planner/mapping/occupancy_grid.h"
+#include "planner/map_interfaces.h"
 
 namespace canopy::planner::mapping {
 
@@ -120,6 +121,10 @@ class MapBuilder {
 
   /// Moves the map window (OccupancyGrid::Recenter); the next UpdateEsdf recomputes it all.
   void Recenter(const Eigen::Vector3d& center_W);
+  /// From now on the grid is the truth: every window is filled from `oracle` (non-null), and
+  /// frames and messages are still fitted, parsed, counted and returned, but not inserted.
+  void UseOracle(std::shared_ptr<const OccupancyOracle> oracle);
+  bool uses_oracle() const { return oracle_ != nullptr; }
   /// Brings the ESDF up to date; returns the number of cells written.
   std::int64_t UpdateEsdf();
 
@@ -140,7 +145,10 @@ class MapBuilder {
   Esdf esdf_;
   MapBuilderStats stats_;
   std::uint32_t next_sequence_ = 0;
+  /// Fills the window from oracle_.
+  void FillFromOracle();
   std::shared_ptr<ScanMemo> memo_;
+  std::shared_ptr<const OccupancyOracle> oracle_;
   double last_reused_ms_ = 0.0;
 };
 

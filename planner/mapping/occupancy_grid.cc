@@ -370,6 +370,16 @@ void OccupancyGrid::Recenter(const Eigen::Vector3d& center_W) {
   ++window_version_;
 }
 
+void OccupancyGrid::AssignWindow(std::span<const Eigen::Vector3i> occupied) {
+  std::fill(log_odds_.begin(), log_odds_.end(), min_log_odds_);
+  std::fill(known_.begin(), known_.end(), std::uint8_t{1});
+  for (const Eigen::Vector3i& cell : occupied) {
+    if (InWindow(cell)) log_odds_[StorageIndex(cell)] = max_log_odds_;
+  }
+  changed_ = CellBox();
+  ++window_version_;
+}
+
 void OccupancyGrid::MarkScan(const Eigen::Vector3d& origin_W,
                              std::span<const Eigen::Vector3d> points_W) {
   CANOPY_REQUIRE(origin_W.allFinite(), "origin_W is not finite");

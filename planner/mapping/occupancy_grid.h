@@ -89,6 +89,10 @@ class OccupancyGrid : public OccupancyQuery {
   /// Applies marks made by a grid with the same params (the caller's to ensure) and returns
   /// true, or returns false and changes nothing when marks.window_origin is not this window's.
   bool ApplyScan(const ScanMarks& marks);
+  /// Makes every cell of the window known: `occupied` (global indices; those outside the
+  /// window are ignored) at the highest log-odds, all others at the lowest. As a new window,
+  /// the next ESDF update recomputes it all. For maps built from the truth (OccupancyOracle).
+  void AssignWindow(std::span<const Eigen::Vector3i> occupied);
 
   // OccupancyQuery.
   double OccupancyProbability(const Eigen::Vector3d& p_W) const override;

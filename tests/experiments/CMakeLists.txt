@@ -8,6 +8,7 @@ canopy_add_test(experiments_test
     simulation_test.cc
     flight_recorder_test.cc
     crash_monitor_test.cc
+    world_oracle_test.cc
   DEPS canopy::experiments)
 
 # Batch engines end to end (local, GNU parallel, single-node Slurm on loopback) and the report.
