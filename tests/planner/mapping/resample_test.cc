@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
 #include <cmath>
 
 namespace canopy::planner::mapping {
@@ -60,9 +61,22 @@ TEST(ResampleTest, CountsAndMomentsFollowTheComponents) {
       cov += (s[i] - mean) * (s[i] - mean).transpose();
     }
     cov /= static_cast<double>(count - 1);
+    // Along the thinnest axis the samples follow N(0, 1) truncated to +-1 standard deviation,
+    // whose variance is 1 - 2 phi(1) / (2 Phi(1) - 1) = 0.2911; along the others the component.
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(gmm.components[k].covariance);
+    Eigen::Vector3d expected = eig.eigenvalues();
+    expected(0) *= 0.2911;
+    const Eigen::Matrix3d expected_cov =
+        eig.eigenvectors() * expected.asDiagonal() * eig.eigenvectors().transpose();
     // Standard errors: sqrt(0.09 / 5000) ~ 4e-3 for the mean, ~2e-3 for the covariance.
     EXPECT_LT((mean - gmm.components[k].mean).norm(), 0.015) << k;
-    EXPECT_LT((cov - gmm.components[k].covariance).cwiseAbs().maxCoeff(), 0.008) << k;
+    EXPECT_LT((cov - expected_cov).cwiseAbs().maxCoeff(), 0.008) << k;
+    // No sample lies farther than one standard deviation from the mean along the thin axis.
+    const Eigen::Vector3d thin = eig.eigenvectors().col(0);
+    for (std::size_t i = begin; i < begin + count; ++i) {
+      ASSERT_LE(std::abs(thin.dot(s[i] - gmm.components[k].mean)),
+                std::sqrt(eig.eigenvalues()(0)) * (1.0 + 1e-9));
+    }
     begin += count;
   }
 }
