@@ -139,7 +139,7 @@ void FormationMission::Perception(double t) {
     const std::vector<std::uint8_t> stop = a.CheckFlownPlan(t);
     if (!stop.empty()) {
       log_->Add(t, "stop", u.index, -1, fmt::format("tick={}", tick_));
-      BroadcastConsensus(u.index, t, stop);
+      BroadcastConsensus(u.index, t, stop, /*is_stop=*/true);
     }
     if (fitted.message.empty()) continue;
     comms_->Broadcast(u.index, vehicles::Channel::kMap, t, std::move(fitted.message), *uavs_);
@@ -164,7 +164,7 @@ void FormationMission::PlanningStep(std::int64_t step, double t) {
       planner::Autopilot& a = *autopilots_[static_cast<size_t>(u.index)];
       const planner::SolveResult solve = a.PlanTick(tick_);
       if (!solve.solved) {
-        BroadcastConsensus(u.index, t, solve.decline);
+        BroadcastConsensus(u.index, t, solve.decline, /*is_stop=*/false);
         continue;
       }
       esdf_update_.Add(solve.esdf_ms);
@@ -174,7 +174,8 @@ void FormationMission::PlanningStep(std::int64_t step, double t) {
         log_->Add(t, "plan_status", u.index, -1, PlanStatusDetail(*plan));
       }
       if (scenario_.outputs.plans) LogPlan(t, u.index);
-      BroadcastConsensus(u.index, t, solve.candidate.empty() ? solve.decline : solve.candidate);
+      BroadcastConsensus(u.index, t, solve.candidate.empty() ? solve.decline : solve.candidate,
+                         /*is_stop=*/false);
     }
   }
   if (phase == schedule_.adopt_offset) {
@@ -192,7 +193,7 @@ void FormationMission::PlanningStep(std::int64_t step, double t) {
         const char* why = r.incomplete ? "incomplete" : r.conflict ? "conflict" : r.stop.empty() ? "stopped" : "unsafe";
         log_->Add(t, "brake", u.index, -1,
                   fmt::format("tick={} reason={} heard={}", tick_, why, r.num_heard));
-        BroadcastConsensus(u.index, t, r.stop);
+        BroadcastConsensus(u.index, t, r.stop, /*is_stop=*/true);
       } else if (!a.goal_reached()) {
         log_->Add(t, "no_candidate", u.index, -1, fmt::format("tick={}", tick_));
       }
@@ -202,9 +203,10 @@ void FormationMission::PlanningStep(std::int64_t step, double t) {
 }
 
 void FormationMission::BroadcastConsensus(int uav, double t,
-                                          const std::vector<std::uint8_t>& bytes) {
+                                          const std::vector<std::uint8_t>& bytes, bool is_stop) {
   if (bytes.empty()) return;
-  const int copies = autopilots_[static_cast<size_t>(uav)]->message_copies();
+  const planner::Autopilot& a = *autopilots_[static_cast<size_t>(uav)];
+  const int copies = is_stop ? a.stop_copies() : a.message_copies();
   for (int c = 0; c < copies; ++c) {
     comms_->Broadcast(uav, vehicles::Channel::kConsensus, t, bytes, *uavs_);
   }

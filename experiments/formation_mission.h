@@ -53,8 +53,10 @@ class FormationMission : public Mission {
   void PlanningStep(std::int64_t step, double t);
   void PlanYaws(std::uint32_t tick);
   void LogPlan(double t, int uav);
-  /// Broadcasts a consensus message (none when empty) in the sender's message_copies().
-  void BroadcastConsensus(int uav, double t, const std::vector<std::uint8_t>& bytes);
+  /// Broadcasts a consensus message (none when empty) in the sender's message_copies(), or
+  /// stop_copies() for a stop.
+  void BroadcastConsensus(int uav, double t, const std::vector<std::uint8_t>& bytes,
+                          bool is_stop);
 
   const Scenario& scenario_;
   const physics::World* physics_;
