@@ -297,26 +297,39 @@ TEST(AutopilotTest, TheStopLimitIsEveryAgentsOwn) {
   }
 }
 
-// The consensus when a message is lost: at tick 1, b's candidate reaches a but a's does not
-// reach b. a has heard everyone and adopts; b has not, so it brakes along the tick-0 plan and
-// broadcasts the stop. a hears the stop only after its new plan took over, and still brakes
-// along the tick-0 plan from the same time: both fly one plan again.
+// Tick 1 of a flying pair at pair.t, in which b's candidate reaches a but a's does not reach b.
+struct MissedCandidateTick {
+  SolveResult sa, sb;
+  AdoptResult ra, rb;
+  explicit MissedCandidateTick(FlyingPair* pair) {
+    Autopilot& a = pair->a;
+    Autopilot& b = pair->b;
+    a.Reference(pair->t);
+    b.Reference(pair->t);
+    a.OnStateMessage(b.BeginTick(1, pair->t));
+    b.OnStateMessage(a.BeginTick(1, pair->t));
+    sa = a.PlanTick(1);
+    sb = b.PlanTick(1);
+    a.OnCandidateMessage(sb.candidate);
+    ra = a.Adopt(1);
+    rb = b.Adopt(1);
+  }
+};
+
+// The consensus when a message is lost: a has heard everyone and adopts; b has not, so it
+// brakes along the tick-0 plan and broadcasts the stop. a hears the stop only after its new
+// plan took over, and still brakes along the tick-0 plan from the same time: both fly one plan
+// again.
 TEST(AutopilotTest, AUavThatMissesACandidateBrakesAndTheStopKeepsOnePlan) {
   FlyingPair pair;
   Autopilot& a = pair.a;
   Autopilot& b = pair.b;
   const double t = pair.t;
-  a.Reference(t);
-  b.Reference(t);
-  a.OnStateMessage(b.BeginTick(1, t));
-  b.OnStateMessage(a.BeginTick(1, t));
-  const SolveResult sa = a.PlanTick(1);
-  const SolveResult sb = b.PlanTick(1);
-  ASSERT_FALSE(sa.candidate.empty());
-  ASSERT_FALSE(sb.candidate.empty());
-  a.OnCandidateMessage(sb.candidate);  // a's candidate to b is lost
-  const AdoptResult ra = a.Adopt(1);
-  const AdoptResult rb = b.Adopt(1);
+  const MissedCandidateTick tick(&pair);
+  const AdoptResult& ra = tick.ra;
+  const AdoptResult& rb = tick.rb;
+  ASSERT_FALSE(tick.sa.candidate.empty());
+  ASSERT_FALSE(tick.sb.candidate.empty());
   EXPECT_TRUE(ra.adopted);
   EXPECT_EQ(ra.num_heard, 2);
   EXPECT_FALSE(rb.adopted);
@@ -375,14 +388,9 @@ TEST(AutopilotTest, AConsensusStopAndAnObstacleStopMergeIntoOneBrake) {
   Autopilot& a = pair.a;
   Autopilot& b = pair.b;
   const double t = pair.t;
-  a.Reference(t);
-  b.Reference(t);
-  a.OnStateMessage(b.BeginTick(1, t));
-  b.OnStateMessage(a.BeginTick(1, t));
-  const SolveResult sa = a.PlanTick(1);
-  a.OnCandidateMessage(b.PlanTick(1).candidate);  // a's candidate to b is lost
-  ASSERT_TRUE(a.Adopt(1).adopted);
-  const AdoptResult rb = b.Adopt(1);
+  const MissedCandidateTick tick(&pair);
+  ASSERT_TRUE(tick.ra.adopted);
+  const AdoptResult& rb = tick.rb;
   ASSERT_TRUE(rb.incomplete);
   const double t_plan = t + pair.params.lead_time;
   const double t_wall = t_plan + 0.1;
@@ -404,7 +412,6 @@ TEST(AutopilotTest, AConsensusStopAndAnObstacleStopMergeIntoOneBrake) {
                 b.AgentReference(agent, t_wall + tau).p_W);
     }
   }
-  EXPECT_FALSE(sa.candidate.empty());
 }
 
 // A candidate whose agents start elsewhere than this UAV's tick states (its sender flies
