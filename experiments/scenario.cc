@@ -12,6 +12,10 @@
 
 namespace canopy::experiments {
 
+// Coordinates of starts, goals and bounds: within 100 km of the origin (grid cell indices are
+// ints, and a flight is tens of metres).
+constexpr Range kPosition{-1e5, 1e5};
+
 // Field visitors: one per struct, shared by reading and writing.
 
 template <class V>
@@ -26,8 +30,8 @@ void VisitFields(V& v, world_gen::ForestParams& p) {
   v.Field("min_gap", p.min_gap, kNonNegative);
   v.Field("min_height", p.min_height, kPositive);
   v.Field("max_height", p.max_height, kPositive);
-  v.Field("start", p.start_W);
-  v.Field("goal", p.goal_W);
+  v.Field("start", p.start_W, kPosition);
+  v.Field("goal", p.goal_W, kPosition);
   v.Field("keep_out_radius", p.keep_out_radius, kNonNegative);
   v.Field("margin", p.margin, kNonNegative);
   v.Field("max_attempts", p.max_attempts, Range{1, 1e8});
@@ -62,10 +66,10 @@ void VisitFields(V& v, world_gen::NarrowCorridorParams& p) {
 
 template <class V>
 void VisitFields(V& v, world_gen::EmptyParams& p) {
-  v.Field("bounds_min", p.bounds_min);
-  v.Field("bounds_max", p.bounds_max);
-  v.Field("start", p.start_W);
-  v.Field("goal", p.goal_W);
+  v.Field("bounds_min", p.bounds_min, kPosition);
+  v.Field("bounds_max", p.bounds_max, kPosition);
+  v.Field("start", p.start_W, kPosition);
+  v.Field("goal", p.goal_W, kPosition);
 }
 
 template <class V>
@@ -80,7 +84,7 @@ void VisitFields(V& v, WorldSpec& w) {
 
 template <class V>
 void VisitFields(V& v, vehicles::QuadrotorParams& p) {
-  v.Field("mass", p.mass, kPositive);
+  v.Field("mass", p.mass, Range{1e-3, 1e3});
   v.Field("inertia", p.inertia_B, kPositive);
   v.Field("arm_length", p.arm_length, kPositive);
   v.Field("thrust_coefficient_rpm", p.thrust_coefficient_rpm, kPositive);
@@ -89,8 +93,8 @@ void VisitFields(V& v, vehicles::QuadrotorParams& p) {
   v.Field("max_speed_rpm", p.max_speed_rpm, kPositive);
   v.Field("motor_time_constant", p.motor_time_constant, kPositive);
   v.Field("linear_drag", p.linear_drag_B, kNonNegative);
-  v.Field("collision_radius", p.collision_radius, kPositive);
-  v.Field("collision_height", p.collision_height, kPositive);
+  v.Field("collision_radius", p.collision_radius, Range{1e-3, 5.0});
+  v.Field("collision_height", p.collision_height, Range{1e-3, 5.0});
 }
 
 template <class V>
@@ -139,7 +143,7 @@ void VisitFields(V& v, vehicles::DepthCameraParams& c) {
   v.Field("fov_deg", c.fov_deg, Range{1, 170});
   v.Field("width_px", c.width_px, Range{2, 640});
   v.Field("height_px", c.height_px, Range{2, 480});
-  v.Field("max_range", c.max_range, kPositive);
+  v.Field("max_range", c.max_range, Range{0.1, 100.0});
   v.Field("rate_hz", c.rate_hz, Range{0.1, 1000});
   v.Field("noise_stddev_per_m2", c.noise_stddev_per_m2, kNonNegative);
   v.Field("dropout_probability", c.dropout_probability, kUnit);
@@ -299,16 +303,17 @@ void VisitFields(V& v, PlannerSection& s) {
   v.Field("state_wait_s", sp.state_wait_s, kNonNegative);
   v.Field("consensus_wait_s", sp.consensus_wait_s, kPositive);
   v.Enum("consensus", a.consensus, kConsensusModeNames);
-  v.Field("lead_time", a.lead_time, kPositive);
+  v.Field("lead_time", a.lead_time, Range{1e-3, 10.0});
   v.Field("goal_reached_distance", a.goal_reached_distance, kPositive);
   v.Field("brake_clearance", a.brake_clearance, kNonNegative);
   v.Field("brake_acceleration", a.brake_acceleration, kPositive);
   v.Field("swarm_filter_radius", a.swarm_filter_radius, kNonNegative);
   v.Field("stop_clearance", a.stop_clearance, kNonNegative);
-  v.Field("stop_horizon", a.stop_horizon, kPositive);
+  v.Field("stop_horizon", a.stop_horizon, Range{1e-3, 60.0});
   v.Field("residual_loss", a.residual_loss, Range{1e-9, 0.5});
   v.Field("max_message_copies", a.max_message_copies, Range{1, 64});
   v.Field("loss_window_ticks", a.loss_window_ticks, Range{1, 1000});
+  v.Field("stop_residual_loss", a.stop_residual_loss, Range{1e-12, 0.5});
   v.Field("start_tolerance", a.start_tolerance, kPositive);
   v.Field("dt", p.dt, Range{0.02, 5.0});
   v.Field("max_velocity", p.max_velocity, kPositive);
@@ -360,8 +365,8 @@ void VisitFields(V& v, Scenario& s) {
   v.Section("world", s.world);
   v.Section("vehicle", s.vehicle);
   v.Section("formation", s.formation);
-  v.Field("start", s.start_W);
-  v.Field("goal", s.goal_W);
+  v.Field("start", s.start_W, kPosition);
+  v.Field("goal", s.goal_W, kPosition);
   v.Section("mission", s.mission);
   v.Section("camera", s.camera);
   v.Section("network", s.network);
@@ -450,6 +455,7 @@ void RatesSpec::Validate() const {
 }
 
 namespace {
+
 
 void CheckScenario(const Scenario& s, const YamlReader& root) {
   if (s.world.generator == WorldGenerator::kFile && s.world.file.empty()) {

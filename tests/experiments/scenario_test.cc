@@ -55,6 +55,18 @@ TEST(ScenarioTest, RejectsBadInputWithKeyAndLine) {
   ExpectRejected("world:\n  forest:\n    min_diameter: 2\n    max_diameter: 1\n",
                  "s.yaml:3: world.forest: ForestParams: max_diameter");
   ExpectRejected("start: [1, 2]\n", "s.yaml:1: start: expected a list of 3 numbers");
+  // Values that validated and then hung or ran to NaN (issue 16, item 3), now out of range.
+  ExpectRejected("start: [1e9, 0, 1]\n", "s.yaml:1: start: value 1e9 out of range");
+  ExpectRejected("planner:\n  stop_horizon: 1e300\n",
+                 "s.yaml:2: planner.stop_horizon: value 1e300 out of range");
+  ExpectRejected("vehicle:\n  overrides:\n    collision_radius: 1e308\n",
+                 "s.yaml:3: vehicle.overrides.collision_radius: value 1e308 out of range");
+  ExpectRejected("planner:\n  lead_time: 1e300\n",
+                 "s.yaml:2: planner.lead_time: value 1e300 out of range");
+  ExpectRejected("camera:\n  max_range: 1e300\n",
+                 "s.yaml:2: camera.max_range: value 1e300 out of range");
+  ExpectRejected("vehicle:\n  overrides:\n    mass: 1e-300\n",
+                 "s.yaml:3: vehicle.overrides.mass: value 1e-300 out of range");
   ExpectRejected("mission: [1]\n", "s.yaml:1: mission: expected a map");
   ExpectRejected("- 1\n- 2\n", "s.yaml:1: <root>: expected a map");
   ExpectRejected("name: [unclosed\n", "s.yaml:");
