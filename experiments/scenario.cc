@@ -313,7 +313,6 @@ void VisitFields(V& v, PlannerSection& s) {
   v.Field("residual_loss", a.residual_loss, Range{1e-9, 0.5});
   v.Field("max_message_copies", a.max_message_copies, Range{1, 64});
   v.Field("loss_window_ticks", a.loss_window_ticks, Range{1, 1000});
-  v.Field("stop_residual_loss", a.stop_residual_loss, Range{1e-12, 0.5});
   v.Field("start_tolerance", a.start_tolerance, kPositive);
   v.Field("dt", p.dt, Range{0.02, 5.0});
   v.Field("max_velocity", p.max_velocity, kPositive);

@@ -76,9 +76,6 @@ void AutopilotParams::Validate() const {
   if (max_message_copies < 1) {
     throw std::invalid_argument("AutopilotParams: max_message_copies must be >= 1");
   }
-  if (!(stop_residual_loss > 0.0 && stop_residual_loss < 1.0)) {
-    throw std::invalid_argument("AutopilotParams: stop_residual_loss must be in (0, 1)");
-  }
   if (loss_window_ticks < 1) {
     throw std::invalid_argument("AutopilotParams: loss_window_ticks must be >= 1");
   }
@@ -295,37 +292,13 @@ void Autopilot::OnDeclineMessage(std::span<const std::uint8_t> bytes) {
   heard_.insert(static_cast<int>(m->sender));
 }
 
-std::pair<int, int> Autopilot::MeasuredStates() const {
+int Autopilot::message_copies() const {
   int expected = 0, received = 0;
   for (const auto& [tick, count] : states_heard_) {
-    if (tick >= tick_) continue;
+    if (tick >= tick_) continue;  // the current tick's states may still be on their way
     expected += num_agents() - 1;
     received += count;
   }
-  return {expected, std::min(received, expected)};
-}
-
-int Autopilot::stop_copies() const {
-  if (num_agents() < 2) return 1;
-  const auto [expected, received] = MeasuredStates();
-  double loss_bound = 0.5;
-  if (expected > 0) {
-    // Wilson's upper 95 % bound of the loss rate.
-    constexpr double z = 1.96;
-    const double n = expected;
-    const double p = 1.0 - received / n;
-    loss_bound = (p + z * z / (2 * n) + z * std::sqrt(p * (1 - p) / n + z * z / (4 * n * n))) /
-                 (1 + z * z / n);
-  }
-  const int floor_copies = params_.max_message_copies;
-  if (!(loss_bound < 1.0)) return 4 * floor_copies;
-  const int copies = static_cast<int>(
-      std::ceil(std::log(params_.stop_residual_loss) / std::log(loss_bound) - 1e-9));
-  return std::clamp(copies, floor_copies, 4 * floor_copies);
-}
-
-int Autopilot::message_copies() const {
-  const auto [expected, received] = MeasuredStates();
   // Before the first measurement: as many as allowed (the first plan is adopted then).
   if (expected == 0) return num_agents() > 1 ? params_.max_message_copies : 1;
   if (received >= expected) return 1;

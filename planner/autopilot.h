@@ -53,7 +53,6 @@ struct AutopilotParams {
                                   ///< state messages (loss_window_ticks) down to this, (0, 1).
   int max_message_copies = 8;     ///< See residual_loss, >= 1.
   int loss_window_ticks = 10;     ///< Ticks over which the loss is measured, >= 1.
-  double stop_residual_loss = 1e-5;  ///< See Autopilot::stop_copies, (0, 1).
   double start_tolerance = 0.05;  ///< A candidate whose agents start farther than this from
                                   ///< the tick's start states (a UAV that flies another plan)
                                   ///< stops the swarm instead of being adopted, m, > 0.
@@ -177,12 +176,12 @@ class Autopilot {
   /// loss_window_ticks ticks' start-state messages down to residual_loss (at most
   /// max_message_copies, which is also the count before the first measurement).
   int message_copies() const;
-  /// Copies of a stop message: the fewest that bring the upper 95 % (Wilson) bound of the
-  /// measured loss (0.5 before the first measurement: a window without losses is no proof of
-  /// a lossless link) down to stop_residual_loss, at least max_message_copies and at most four
-  /// times that. A stop that does not arrive leaves UAVs on different plans; at 28 bytes, and
-  /// a few a minute, its copies cost next to nothing.
-  int stop_copies() const;
+  /// Copies of a stop message: max_message_copies whenever the link has lost anything (or
+  /// nothing is measured yet), else 1. A stop that does not arrive leaves UAVs on different
+  /// plans, and at 28 bytes its copies cost next to nothing.
+  int stop_copies() const {
+    return message_copies() > 1 ? params_.max_message_copies : 1;
+  }
 
   // Yaw.
   /// The yaw planning problem over the plan adopted at the last tick (null map: fill in).
@@ -214,9 +213,6 @@ class Autopilot {
   void EmergencyStop(double t, double t_brake);
   /// Every agent's start state of the current tick: received, else from the plan held.
   std::vector<formation::AgentStartState> TickStarts() const;
-  /// Start-state messages of the other UAVs expected and received over the loss window (the
-  /// current tick excluded: its states may still be on their way).
-  std::pair<int, int> MeasuredStates() const;
   /// Drops the points within swarm_filter_radius of another agent's planned position at t.
   std::vector<Eigen::Vector3d> WithoutOtherAgents(double t,
                                                   std::span<const Eigen::Vector3d> points_W) const;

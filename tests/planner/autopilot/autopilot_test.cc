@@ -462,24 +462,6 @@ TEST(AutopilotTest, MessageCopiesFollowTheMeasuredLoss) {
   seventy[1] = seventy[4] = seventy[8] = false;
   EXPECT_EQ(copies_after(seventy), static_cast<int>(std::ceil(std::log(0.005) / std::log(0.3))));
   EXPECT_EQ(copies_after(std::vector<bool>(10, false)), params.max_message_copies);
-  // Stops go out in more: against the upper 95 % bound of the loss, never fewer than the cap
-  // of the other messages.
-  auto stop_copies_after = [&](const std::vector<bool>& arrived) {
-    Autopilot a(0, f, {6, 0, 1}, starts, 0.0, params, 1);
-    Autopilot b(1, f, {6, 0, 1}, starts, 0.0, params, 1);
-    for (size_t k = 0; k < arrived.size(); ++k) {
-      a.BeginTick(static_cast<std::uint32_t>(k), 0.2 + k);
-      const std::vector<std::uint8_t> state = b.BeginTick(static_cast<std::uint32_t>(k), 0.2 + k);
-      if (arrived[k]) a.OnStateMessage(state);
-    }
-    a.BeginTick(static_cast<std::uint32_t>(arrived.size()), 0.2 + arrived.size());
-    return a.stop_copies();
-  };
-  // 10 of 10: the bound is 0.278, which takes 9.
-  EXPECT_EQ(stop_copies_after(std::vector<bool>(10, true)), 9);
-  // 3 lost of 10: Wilson's upper bound 0.604; ceil(log(1e-5) / log(0.604)) = 23.
-  EXPECT_EQ(stop_copies_after(seventy), 23);
-  EXPECT_EQ(stop_copies_after(std::vector<bool>(10, false)), 4 * params.max_message_copies);
   // Only the window counts: ten lossless ticks after the losses bring it back to one.
   std::vector<bool> recovered = seventy;
   recovered.insert(recovered.end(), 11, true);
