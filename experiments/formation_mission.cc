@@ -190,7 +190,10 @@ void FormationMission::PlanningStep(std::int64_t step, double t) {
                   fmt::format("tick={} cost={:.6g} candidates={}", tick_, r.cost,
                               r.num_candidates));
       } else if (r.braking) {
-        const char* why = r.incomplete ? "incomplete" : r.conflict ? "conflict" : r.stop.empty() ? "stopped" : "unsafe";
+        const char* why = r.incomplete  ? "incomplete"
+                          : r.conflict  ? "conflict"
+                          : r.stop.empty() ? "stopped"
+                                           : "unsafe";
         log_->Add(t, "brake", u.index, -1,
                   fmt::format("tick={} reason={} heard={}", tick_, why, r.num_heard));
         BroadcastConsensus(u.index, t, r.stop, /*is_stop=*/true);

@@ -14,7 +14,8 @@ mkdir -p "$out"
 points=()
 for loss in 0 0.1 0.3 0.5; do points+=("$loss 0.2"); done
 for latency in 0.005 0.1 0.3; do points+=("0 $latency"); done
-echo "loss,latency_s,trials,successes,uav_collisions,obstacle_collisions,time_limit" > "$out/summary.csv"
+header="loss,latency_s,trials,successes,uav_collisions,obstacle_collisions,time_limit"
+echo "$header" > "$out/summary.csv"
 for point in "${points[@]}"; do
   read -r loss latency <<< "$point"
   name="loss${loss}_latency${latency}"
@@ -48,8 +49,9 @@ import matplotlib.pyplot as plt
 out = sys.argv[1]
 rows = list(csv.DictReader(open(f"{out}/summary.csv")))
 fig, axes = plt.subplots(1, 2, figsize=(9, 3.5), sharey=True)
-for ax, key, fixed, label in ((axes[0], "loss", ("latency_s", "0.2"), "packet loss (latency 0.2 s)"),
-                               (axes[1], "latency_s", ("loss", "0"), "one-way latency, s (no loss)")):
+panels = ((axes[0], "loss", ("latency_s", "0.2"), "packet loss (latency 0.2 s)"),
+          (axes[1], "latency_s", ("loss", "0"), "one-way latency, s (no loss)"))
+for ax, key, fixed, label in panels:
     pts = sorted((float(r[key]), int(r["successes"]) / int(r["trials"]), int(r["uav_collisions"]))
                  for r in rows if r[fixed[0]] == fixed[1])
     ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", label="success")

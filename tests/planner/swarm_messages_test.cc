@@ -121,8 +121,10 @@ TEST(StateMessageTest, SingleByteCorruptionsAreRejectedOrParseExactly) {
 
 TEST(StopMessageTest, LayoutIsLittleEndianAndFixed) {
   const std::vector<std::uint8_t> b = SerializeStopMessage(2, 0x0100, -2.0, 1.0);
-  EXPECT_EQ(b, (std::vector<std::uint8_t>{'C', 'E', 'S', 2, 2, 0, 0, 0, 0x00, 0x01, 0, 0, 0, 0,
-                                          0,   0,   0,   0, 0, 0xC0, 0, 0, 0, 0, 0, 0, 0xF0, 0x3F}));
+  // Header, t = -2.0 (0xC000000000000000), t_brake = 1.0 (0x3FF0000000000000).
+  EXPECT_EQ(b, (std::vector<std::uint8_t>{'C', 'E', 'S', 2, 2, 0, 0, 0, 0x00, 0x01, 0, 0,
+                                          0,   0,   0,   0, 0, 0, 0, 0xC0, 0,    0,    0, 0,
+                                          0,   0,   0xF0, 0x3F}));
   EXPECT_EQ(b.size(), kStopMessageBytes);
 }
 
