@@ -130,6 +130,12 @@ struct FlyingPair {
   }
 };
 
+// Three identical depth frames from `origin`: enough hits to mark the points' cells occupied.
+void SeeThrice(Autopilot* ap, double t, const Eigen::Vector3d& origin,
+               const std::vector<Eigen::Vector3d>& points) {
+  for (int frame = 0; frame < 3; ++frame) ap->OnDepthFrame(t, origin, points);
+}
+
 // A vertical strip of points 0.3 m long along x, beside c (lateral offset dy), z 0.5-1.5 m.
 std::vector<Eigen::Vector3d> Strip(const Eigen::Vector3d& c, double dy) {
   std::vector<Eigen::Vector3d> points;
@@ -160,7 +166,7 @@ TEST(AutopilotTest, AnObstacleAheadBetweenTicksStopsTheSwarm) {
   for (double y = -1.5; y <= 1.5; y += 0.05) {
     for (double z = 0.5; z <= 1.5; z += 0.05) wall.emplace_back(wall_x, y, z);
   }
-  for (int frame = 0; frame < 3; ++frame) a.OnDepthFrame(t, now.p_W, wall);
+  SeeThrice(&a, t, now.p_W, wall);
   const std::vector<std::uint8_t> stop = a.CheckFlownPlan(t);
   ASSERT_FALSE(stop.empty());
   EXPECT_TRUE(a.braking());
@@ -195,7 +201,7 @@ TEST(AutopilotTest, AStopJustBeforeATickRefusesThatTick) {
   const double t = pair.t;
   const TrackingReference now = a.Reference(t);
   const std::vector<Eigen::Vector3d> wall = Strip(now.p_W + Eigen::Vector3d(1.0, 0, 0), 0.0);
-  for (int frame = 0; frame < 3; ++frame) a.OnDepthFrame(t, now.p_W, wall);
+  SeeThrice(&a, t, now.p_W, wall);
   ASSERT_FALSE(a.CheckFlownPlan(t).empty());
   a.BeginTick(1, t + 0.01);
   a.PlanTick(1);
@@ -221,9 +227,7 @@ TEST(AutopilotTest, ABrakeAtATickIsBroadcastSoEveryUavBrakesAlike) {
     for (double z = 0.5; z <= 1.5; z += 0.05) wall.emplace_back(wall_x, y, z);
   }
   for (double y = -9.0; y <= 9.0; y += 3.0) {  // the whole wall, seen from along it
-    for (int frame = 0; frame < 3; ++frame) {
-      a.OnDepthFrame(t, Eigen::Vector3d(now.p_W.x(), y, 1.0), wall);
-    }
+    SeeThrice(&a, t, Eigen::Vector3d(now.p_W.x(), y, 1.0), wall);
   }
   a.BeginTick(1, t);
   b.BeginTick(1, t);
@@ -266,7 +270,7 @@ TEST(AutopilotTest, TheStopLimitIsEveryAgentsOwn) {
       points.insert(points.end(), beside.begin(), beside.end());
     }
     const Eigen::Vector3d origin(p0.x() - 1.0, 0.0, 1.0);
-    for (int frame = 0; frame < 3; ++frame) a.OnDepthFrame(t, origin, points);
+    SeeThrice(&a, t, origin, points);
     EXPECT_FALSE(a.CheckFlownPlan(t).empty()) << "agent 0 close: " << agent0_close;
   }
   {
@@ -275,9 +279,7 @@ TEST(AutopilotTest, TheStopLimitIsEveryAgentsOwn) {
     Autopilot& a = pair.a;
     const Eigen::Vector3d p0 = a.AgentReference(0, pair.t).p_W;
     const std::vector<Eigen::Vector3d> behind = Strip(p0 - Eigen::Vector3d(0.2, 0, 0), 0.12);
-    for (int frame = 0; frame < 3; ++frame) {
-      a.OnDepthFrame(pair.t, Eigen::Vector3d(p0.x() - 1.0, 0.0, 1.0), behind);
-    }
+    SeeThrice(&a, pair.t, Eigen::Vector3d(p0.x() - 1.0, 0.0, 1.0), behind);
     EXPECT_TRUE(a.CheckFlownPlan(pair.t).empty());
   }
   {
@@ -290,9 +292,7 @@ TEST(AutopilotTest, TheStopLimitIsEveryAgentsOwn) {
       const std::vector<Eigen::Vector3d> strip = Strip(p0 + Eigen::Vector3d(dx, 0, 0), 0.12);
       along.insert(along.end(), strip.begin(), strip.end());
     }
-    for (int frame = 0; frame < 3; ++frame) {
-      a.OnDepthFrame(pair.t, Eigen::Vector3d(p0.x() - 1.0, 0.0, 1.0), along);
-    }
+    SeeThrice(&a, pair.t, Eigen::Vector3d(p0.x() - 1.0, 0.0, 1.0), along);
     EXPECT_FALSE(a.CheckFlownPlan(pair.t).empty());
   }
 }
@@ -361,11 +361,11 @@ TEST(AutopilotTest, TheEarliestOfTwoStopsWins) {
   const TrackingReference now = a.Reference(t);
   b.Reference(t);
   const std::vector<Eigen::Vector3d> wall = Strip(now.p_W + Eigen::Vector3d(1.0, 0, 0), 0.0);
-  for (int frame = 0; frame < 3; ++frame) a.OnDepthFrame(t, now.p_W, wall);
+  SeeThrice(&a, t, now.p_W, wall);
   const std::vector<std::uint8_t> stop_a = a.CheckFlownPlan(t);
   ASSERT_FALSE(stop_a.empty());
   b.Reference(t + 0.1);
-  for (int frame = 0; frame < 3; ++frame) b.OnDepthFrame(t + 0.1, now.p_W, wall);
+  SeeThrice(&b, t + 0.1, now.p_W, wall);
   const std::vector<std::uint8_t> stop_b = b.CheckFlownPlan(t + 0.1);
   ASSERT_FALSE(stop_b.empty());
   EXPECT_NE(a.AgentReference(0, t + 2.0).p_W, b.AgentReference(0, t + 2.0).p_W);
@@ -397,7 +397,7 @@ TEST(AutopilotTest, AConsensusStopAndAnObstacleStopMergeIntoOneBrake) {
   const TrackingReference now = a.Reference(t_wall);
   b.Reference(t_wall);
   const std::vector<Eigen::Vector3d> wall = Strip(now.p_W + Eigen::Vector3d(1.0, 0, 0), 0.0);
-  for (int frame = 0; frame < 3; ++frame) a.OnDepthFrame(t_wall, now.p_W, wall);
+  SeeThrice(&a, t_wall, now.p_W, wall);
   const std::vector<std::uint8_t> stop_a = a.CheckFlownPlan(t_wall);
   ASSERT_FALSE(stop_a.empty());
   a.OnStopMessage(rb.stop);
