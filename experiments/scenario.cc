@@ -305,11 +305,11 @@ void VisitFields(V& v, PlannerSection& s) {
   v.Enum("consensus", a.consensus, kConsensusModeNames);
   v.Field("lead_time", a.lead_time, Range{1e-3, 10.0});
   v.Field("goal_reached_distance", a.goal_reached_distance, kPositive);
-  v.Field("brake_clearance", a.brake_clearance, kNonNegative);
-  v.Field("brake_acceleration", a.brake_acceleration, kPositive);
+  v.Field("brake_clearance", a.safety.brake_clearance, kNonNegative);
+  v.Field("brake_acceleration", a.safety.brake_acceleration, kPositive);
   v.Field("swarm_filter_radius", a.swarm_filter_radius, kNonNegative);
-  v.Field("stop_clearance", a.stop_clearance, kNonNegative);
-  v.Field("stop_horizon", a.stop_horizon, Range{1e-3, 60.0});
+  v.Field("stop_clearance", a.safety.stop_clearance, kNonNegative);
+  v.Field("stop_horizon", a.safety.stop_horizon, Range{1e-3, 60.0});
   v.Field("residual_loss", a.residual_loss, Range{1e-9, 0.5});
   v.Field("max_message_copies", a.max_message_copies, Range{1, 64});
   v.Field("loss_window_ticks", a.loss_window_ticks, Range{1, 1000});

@@ -23,22 +23,12 @@ double NowMs() {
 
 constexpr double kPriorSampleStep = 0.1;  // s between samples of the prior centre path
 
-SafetyParams SafetyParamsOf(const AutopilotParams& p) {
-  SafetyParams s;
-  s.stop_clearance = p.stop_clearance;
-  s.stop_horizon = p.stop_horizon;
-  s.brake_clearance = p.brake_clearance;
-  s.lead_time = p.lead_time;
-  s.brake_acceleration = p.brake_acceleration;
-  s.planner = p.planner;
-  return s;
-}
-
 }  // namespace
 
 void AutopilotParams::Validate() const {
   map.Validate();
   planner.Validate();
+  safety.Validate();
   yaw.Validate();
   camera.Validate();
   auto positive = [](const char* name, double v) {
@@ -50,7 +40,6 @@ void AutopilotParams::Validate() const {
   positive("lead_time", lead_time);
   positive("yaw_plan_spacing", yaw_plan_spacing);
   positive("max_yaw_rate", max_yaw_rate);
-  positive("brake_acceleration", brake_acceleration);
   positive("goal_reached_distance", goal_reached_distance);
   if (yaw_plan_points < 1) {
     throw std::invalid_argument("AutopilotParams: yaw_plan_points = " +
@@ -60,12 +49,6 @@ void AutopilotParams::Validate() const {
   positive("band_above", band_above);
   if (!(recenter_distance >= 0.0)) {
     throw std::invalid_argument("AutopilotParams: recenter_distance must be >= 0");
-  }
-  if (!(stop_clearance >= 0.0)) {
-    throw std::invalid_argument("AutopilotParams: stop_clearance must be >= 0");
-  }
-  if (!(stop_horizon > 0.0)) {
-    throw std::invalid_argument("AutopilotParams: stop_horizon must be > 0");
   }
   if (!(swarm_filter_radius >= 0.0)) {
     throw std::invalid_argument("AutopilotParams: swarm_filter_radius must be >= 0");
@@ -80,9 +63,6 @@ void AutopilotParams::Validate() const {
     throw std::invalid_argument("AutopilotParams: loss_window_ticks must be >= 1");
   }
   positive("start_tolerance", start_tolerance);
-  if (!(brake_clearance >= 0.0)) {
-    throw std::invalid_argument("AutopilotParams: brake_clearance must be >= 0");
-  }
 }
 
 Autopilot::Autopilot(int id, const formation::Formation& formation, const Eigen::Vector3d& goal_W,
@@ -100,7 +80,7 @@ Autopilot::Autopilot(int id, const formation::Formation& formation, const Eigen:
       }()),
       map_rng_(Rng::ForStream(seed, rng_streams::kMapFit + static_cast<std::uint64_t>(id))),
       schedule_(start_positions_W, start_yaw),
-      safety_(SafetyParamsOf(params)) {
+      safety_(params.safety, params.lead_time, params.planner) {
   formation_.Validate();
   params_.Validate();
   CANOPY_REQUIRE(static_cast<int>(start_positions_W.size()) == formation_.num_agents(),

@@ -45,9 +45,7 @@ struct AutopilotParams {
   int yaw_plan_points = 5;        ///< m: yaw decision times along the trajectories, >= 1.
   double yaw_plan_spacing = 0.5;  ///< Time between yaw decision times, s, > 0.
   double max_yaw_rate = 1.5;      ///< Yaw reference rate limit, rad/s, > 0.
-  double brake_acceleration = 6.0;  ///< Peak deceleration of a brake, m/s^2, > 0: an emergency
-                                    ///< manoeuvre, twice the plans' max_acceleration (the 0.98 kg
-                                    ///< airframe gives about 10 m/s^2 at its 0.8 rad tilt limit).
+  SafetyParams safety;            ///< Emergency stops and brakes (SafetyMonitor).
   double residual_loss = 0.005;   ///< Candidates, declines and stops go out in as many copies
                                   ///< as bring the packet loss this UAV measures on the start-
                                   ///< state messages (loss_window_ticks) down to this, (0, 1).
@@ -56,8 +54,6 @@ struct AutopilotParams {
   double start_tolerance = 0.05;  ///< A candidate whose agents start farther than this from
                                   ///< the tick's start states (a UAV that flies another plan)
                                   ///< stops the swarm instead of being adopted, m, > 0.
-  double brake_clearance = 0.35;  ///< Brake when the flown trajectory comes closer than this to
-                                  ///< an obstacle of the own map, m, >= 0.
   double goal_reached_distance = 0.5;  ///< Formation centre within this of the goal: no more
                                        ///< planning, m, > 0.
   double band_below = 1.0;        ///< Virtual floor of the planner's distance field this far
@@ -68,12 +64,6 @@ struct AutopilotParams {
   double swarm_filter_radius = 0.6;  ///< Depth points within this of another agent's planned
                                      ///< position are dropped before fitting (its body is no
                                      ///< obstacle; J_r keeps the agents apart), m, >= 0.
-  double stop_clearance = 0.3;    ///< Between ticks, at every own depth frame: an occupied cell
-                                  ///< of the own map closer than this to any agent's flown
-                                  ///< trajectory within stop_horizon stops the whole swarm (a
-                                  ///< stop message; the next tick replans), m, >= 0 (0: off);
-                                  ///< the vehicle's collision radius: a plan that would touch.
-  double stop_horizon = 1.0;      ///< See stop_clearance, s, > 0.
   double recenter_distance = 2.0; ///< The map window follows the formation centre once it is
                                   ///< this far from the window centre (xy), m, >= 0; a move
                                   ///< recomputes the whole ESDF, so not every tick.

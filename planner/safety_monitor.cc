@@ -1,7 +1,10 @@
 #include "planner/safety_monitor.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 #include "common/check.h"
 
@@ -18,7 +21,25 @@ constexpr double kStopSlack = 0.1;
 
 }  // namespace
 
-SafetyMonitor::SafetyMonitor(const SafetyParams& params) : params_(params) {}
+void SafetyParams::Validate() const {
+  if (!(stop_clearance >= 0.0)) {
+    throw std::invalid_argument("AutopilotParams: stop_clearance must be >= 0");
+  }
+  if (!(stop_horizon > 0.0)) {
+    throw std::invalid_argument("AutopilotParams: stop_horizon must be > 0");
+  }
+  if (!(brake_clearance >= 0.0)) {
+    throw std::invalid_argument("AutopilotParams: brake_clearance must be >= 0");
+  }
+  if (!(brake_acceleration > 0.0) || !std::isfinite(brake_acceleration)) {
+    throw std::invalid_argument("AutopilotParams: brake_acceleration = " +
+                                std::to_string(brake_acceleration) + " must be > 0");
+  }
+}
+
+SafetyMonitor::SafetyMonitor(const SafetyParams& params, double lead_time,
+                             const formation::FormationPlannerParams& planner)
+    : params_(params), lead_time_(lead_time), planner_(planner) {}
 
 bool SafetyMonitor::FlownPlanBlocked(const PlanSchedule& schedule,
                                      const mapping::OccupancyGrid& grid, double t) const {
@@ -28,7 +49,7 @@ bool SafetyMonitor::FlownPlanBlocked(const PlanSchedule& schedule,
   }
   // The planner's clearance rule with stop_clearance as its minimum: an agent already closer
   // (leaving a trunk the swarm braked next to) must move away at the escape rate.
-  formation::ClearanceRule rule = params_.planner.clearance;
+  formation::ClearanceRule rule = planner_.clearance;
   rule.min_clearance = params_.stop_clearance;
   rule.start_slack = kStopSlack;
   const double cap = params_.stop_clearance;
@@ -73,7 +94,7 @@ std::optional<SwarmPlan> SafetyMonitor::Brake(const PlanSchedule& schedule, doub
   plan.PlanTime(t, &tau, &d1, &d2, &d3);
   // The warp's deceleration peaks at 1.5 |p'(tau)| / T: T from the fastest agent over the plan
   // time the brake covers (tau .. tau + T / 2; T grows with the speed, so twice).
-  double duration = params_.planner.min_segment_duration;
+  double duration = planner_.min_segment_duration;
   for (int round = 0; round < 2; ++round) {
     double speed = 0.0;
     for (const formation::UniformBspline& s : plan.trajectories) {
@@ -97,7 +118,7 @@ void SafetyMonitor::OnStop(double t_stop, double t_brake) {
 }
 
 bool SafetyMonitor::MayAdopt(double t_plan) const {
-  return stop_time_ < t_plan - 2.0 * params_.lead_time;
+  return stop_time_ < t_plan - 2.0 * lead_time_;
 }
 
 }  // namespace canopy::planner

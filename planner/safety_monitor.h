@@ -12,14 +12,20 @@
 
 namespace canopy::planner {
 
-/// What the safety monitor needs of AutopilotParams.
+/// The emergency logic's settings (AutopilotParams::safety).
 struct SafetyParams {
-  double stop_clearance = 0.3;   ///< See AutopilotParams::stop_clearance, m (0: off).
-  double stop_horizon = 1.0;     ///< See AutopilotParams::stop_horizon, s.
-  double brake_clearance = 0.35; ///< See AutopilotParams::brake_clearance, m.
-  double lead_time = 0.25;       ///< See AutopilotParams::lead_time, s.
-  double brake_acceleration = 6.0;  ///< See AutopilotParams::brake_acceleration, m/s^2.
-  formation::FormationPlannerParams planner;  ///< Limits of the brake.
+  double stop_clearance = 0.3;    ///< Between ticks, at every own depth frame: an occupied cell
+                                  ///< of the own map closer than this to any agent's flown
+                                  ///< trajectory within stop_horizon stops the whole swarm (a
+                                  ///< stop message; the next tick replans), m, >= 0 (0: off);
+                                  ///< the vehicle's collision radius: a plan that would touch.
+  double stop_horizon = 1.0;      ///< See stop_clearance, s, > 0.
+  double brake_clearance = 0.35;  ///< Brake when the flown trajectory comes closer than this to
+                                  ///< an obstacle of the own map, m, >= 0.
+  double brake_acceleration = 6.0;  ///< Peak deceleration of a brake, m/s^2, > 0: an emergency
+                                    ///< manoeuvre, twice the plans' max_acceleration (the 0.98 kg
+                                    ///< airframe gives about 10 m/s^2 at its 0.8 rad tilt limit).
+  void Validate() const;  ///< Throws std::invalid_argument naming the bad field.
 };
 
 /// One UAV's safety monitor over the swarm plan it flies, the one home of the emergency logic:
@@ -29,7 +35,10 @@ struct SafetyParams {
 /// Every UAV that holds the same plan and hears the same stop decides alike.
 class SafetyMonitor {
  public:
-  explicit SafetyMonitor(const SafetyParams& params);
+  /// `lead_time`: AutopilotParams::lead_time, s; `planner`: the plans' limits (the brake's
+  /// shortest duration, the clearance rule).
+  SafetyMonitor(const SafetyParams& params, double lead_time,
+                const formation::FormationPlannerParams& planner);
 
   /// Between ticks: an agent's flown trajectory within stop_horizon of t comes closer than
   /// stop_clearance to an occupied cell of `grid` (an agent already inside stop_clearance must
@@ -72,6 +81,8 @@ class SafetyMonitor {
 
  private:
   SafetyParams params_;
+  double lead_time_;
+  formation::FormationPlannerParams planner_;
   bool braking_ = false;
   double stop_time_ = -std::numeric_limits<double>::infinity();  ///< Last brake start, s.
   double stop_plan_time_ = -std::numeric_limits<double>::infinity();

@@ -42,9 +42,16 @@ SafetyParams Params() {
   return p;
 }
 
+constexpr double kLeadTime = 0.25;  // s, the autopilot's default
+
+// A monitor with that lead time and the planner's default limits.
+SafetyMonitor Monitor(const SafetyParams& params) {
+  return SafetyMonitor(params, kLeadTime, formation::FormationPlannerParams{});
+}
+
 TEST(SafetyMonitorTest, StopsForAnObstacleWithinTheHorizonOnly) {
   const PlanSchedule s = Flying();
-  SafetyMonitor m(Params());
+  SafetyMonitor m = Monitor(Params());
   // At 1 m/s the horizon reaches 1 m ahead of x(t).
   EXPECT_TRUE(m.FlownPlanBlocked(s, WallAt(s.AgentReference(0, 2.0).p_W.x() + 0.9), 2.0));
   EXPECT_FALSE(m.FlownPlanBlocked(s, WallAt(s.AgentReference(0, 2.0).p_W.x() + 1.6), 2.0));
@@ -55,23 +62,23 @@ TEST(SafetyMonitorTest, StopsForAnObstacleWithinTheHorizonOnly) {
   SafetyParams off = Params();
   off.stop_clearance = 0.0;
   const mapping::OccupancyGrid near = WallAt(s.AgentReference(0, 2.0).p_W.x() + 0.9);
-  EXPECT_FALSE(SafetyMonitor(off).FlownPlanBlocked(s, near, 2.0));
+  EXPECT_FALSE(Monitor(off).FlownPlanBlocked(s, near, 2.0));
 }
 
 TEST(SafetyMonitorTest, NoAdoptionRightAfterAStop) {
-  SafetyMonitor m(Params());
+  SafetyMonitor m = Monitor(Params());
   EXPECT_TRUE(m.MayAdopt(1.0));
   m.OnStop(5.0, 5.0);
   EXPECT_TRUE(m.braking());
   EXPECT_FALSE(m.MayAdopt(5.25));  // the tick's candidates may start from the stopped plan
-  EXPECT_TRUE(m.MayAdopt(5.0 + 2 * Params().lead_time + 0.01));
+  EXPECT_TRUE(m.MayAdopt(5.0 + 2 * kLeadTime + 0.01));
   m.OnAdopt();
   EXPECT_FALSE(m.braking());
 }
 
 TEST(SafetyMonitorTest, TheBrakeStopsEveryAgentOnItsPlannedPath) {
   PlanSchedule s = Flying();
-  SafetyMonitor m(Params());
+  SafetyMonitor m = Monitor(Params());
   const std::optional<SwarmPlan> brake = m.Brake(s, 2.0, 7, 1);
   ASSERT_TRUE(brake.has_value());
   EXPECT_TRUE(std::isinf(brake->cost));
@@ -115,7 +122,7 @@ TEST(SafetyMonitorTest, APlanThroughAnObstacleIsUnsafeAtTheTick) {
   mapping::OccupancyGrid grid = WallAt(6.0);
   mapping::Esdf esdf(ep, grid);
   esdf.UpdateAll(grid);
-  SafetyMonitor m(Params());
+  SafetyMonitor m = Monitor(Params());
   EXPECT_TRUE(m.FlownPlanUnsafe(s, esdf, 1.0));   // the plan runs to x = 11 m, through the wall
   const mapping::OccupancyGrid far = WallAt(20.0);
   mapping::Esdf clear(ep, far);

@@ -175,7 +175,7 @@ TEST(AutopilotTest, AnObstacleAheadBetweenTicksStopsTheSwarm) {
   EXPECT_LT((a.Reference(t).p_W - now.p_W).norm(), 1e-9);
   double max_x = -1e9;
   for (double tau = t; tau <= t + 3.0; tau += 0.01) max_x = std::max(max_x, a.Reference(tau).p_W.x());
-  EXPECT_LT(max_x, wall_x - params.stop_clearance);
+  EXPECT_LT(max_x, wall_x - params.safety.stop_clearance);
   EXPECT_LT(a.Reference(t + 3.0).v_W.norm(), 1e-9);
   // b brakes from the same planned states: the same trajectories.
   b.OnStopMessage(stop);
