@@ -134,7 +134,7 @@ void FormationMission::Perception(double t) {
     const vehicles::DepthFrame frame =
         camera_.Capture(*physics_, u.vehicle->state(), u.vehicle->body(), t,
                         &camera_rngs_[static_cast<size_t>(u.index)]);
-    planner::FrameResult fitted = a.OnDepthFrame(t, frame.origin_W, frame.points_W);
+    planner::FrameResult fitted = a.OnDepthFrame(t, frame.origin_W, frame.points_W, frame.free_W);
     gmm_fit_.Add(fitted.map_ms);
     const std::vector<std::uint8_t> stop = a.CheckFlownPlan(t);
     if (!stop.empty()) {

@@ -111,10 +111,12 @@ std::vector<Eigen::Vector3d> Autopilot::WithoutOtherAgents(
 }
 
 FrameResult Autopilot::OnDepthFrame(double t, const Eigen::Vector3d& origin_W,
-                                    std::span<const Eigen::Vector3d> points_W) {
+                                    std::span<const Eigen::Vector3d> points_W,
+                                    std::span<const Eigen::Vector3d> free_ends_W) {
   const double t0 = NowMs();
   FrameResult out;
-  out.message = map_.OnOwnFrame(t, origin_W, WithoutOtherAgents(t, points_W), &map_rng_);
+  out.message =
+      map_.OnOwnFrame(t, origin_W, WithoutOtherAgents(t, points_W), &map_rng_, free_ends_W);
   out.map_ms = NowMs() - t0 + map_.last_reused_ms();
   return out;
 }

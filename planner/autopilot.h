@@ -131,9 +131,11 @@ class Autopilot {
 
   // Perception.
   /// Drops the points on other agents (swarm_filter_radius about their planned positions at t),
-  /// fits the frame, inserts it; returns the map message to broadcast.
+  /// fits the frame, inserts it with its free rays (MapBuilder::OnOwnFrame); returns the map
+  /// message to broadcast.
   FrameResult OnDepthFrame(double t, const Eigen::Vector3d& origin_W,
-                           std::span<const Eigen::Vector3d> points_W);
+                           std::span<const Eigen::Vector3d> points_W,
+                           std::span<const Eigen::Vector3d> free_ends_W = {});
   /// A received map message (malformed ones are counted and ignored); returns the wall time of
   /// its insert, ms.
   double OnMapMessage(std::span<const std::uint8_t> bytes);

@@ -9,6 +9,11 @@
 #include <stdexcept>
 
 namespace canopy::vehicles {
+
+namespace {
+// A removed ground return's free ray ends this far before the return, m (two 0.1 m cells).
+constexpr double kGroundRayShortening = 0.2;
+}  // namespace
 namespace {
 
 [[noreturn]] void Fail(const char* field, const std::string& what, double value) {
@@ -127,9 +132,14 @@ void DepthCamera::Capture(const physics::World& world, const physics::BodyState&
   }
   frame.depth.assign(n, 0.0f);
   frame.points_W.clear();
+  frame.free_W.clear();
   const double min_z = world.ground_z() + params_.ground_clearance;
   for (std::size_t i = 0; i < n; ++i) {
-    if (!std::isfinite(hits[i].distance)) continue;
+    if (!std::isfinite(hits[i].distance)) {
+      // No return within max_range: the ray's whole length is free.
+      frame.free_W.push_back(frame.origin_W + R_WC * dirs_C_[i] * params_.max_range);
+      continue;
+    }
     double z = hits[i].distance * dirs_C_[i].z();
     if (noisy) {
       if (params_.dropout_probability > 0.0 && rng->Bernoulli(params_.dropout_probability)) {
@@ -144,6 +154,9 @@ void DepthCamera::Capture(const physics::World& world, const physics::BodyState&
     const Eigen::Vector3d dir_W = R_WC * dirs_C_[i];  // as the tile's ray was cast
     const Eigen::Vector3d p_W = frame.origin_W + dir_W * (z / dirs_C_[i].z());
     if (params_.remove_ground && (hits[i].hit_id == world_gen::kGroundId || p_W.z() < min_z)) {
+      // Free up to a little short of the return, so that a trunk's foot is not cleared.
+      const double free_length = (p_W - frame.origin_W).norm() - kGroundRayShortening;
+      if (free_length > 0.0) frame.free_W.push_back(frame.origin_W + dir_W * free_length);
       continue;
     }
     frame.points_W.push_back(p_W);

@@ -41,6 +41,10 @@ struct DepthFrame {
   std::vector<float> depth;
   /// Returns in W, m (ground points removed when asked), row-major pixel order.
   std::vector<Eigen::Vector3d> points_W;
+  /// Ends of the rays that met nothing to map, W, m, row-major pixel order: a pixel without a
+  /// return ends at max_range, a removed ground return where it met the ground (space the ray
+  /// crossed is free either way). Dropped pixels (dropout) are in neither list.
+  std::vector<Eigen::Vector3d> free_W;
 };
 
 /// A pinhole depth camera that casts one exact ray per pixel centre through

@@ -38,7 +38,8 @@ MapBuilder::MapBuilder(const MapBuilderParams& params, const Eigen::Vector3d& ce
 
 std::vector<std::uint8_t> MapBuilder::OnOwnFrame(double t, const Eigen::Vector3d& origin_W,
                                                  std::span<const Eigen::Vector3d> points_W,
-                                                 canopy::Rng* rng) {
+                                                 canopy::Rng* rng,
+                                                 std::span<const Eigen::Vector3d> free_ends_W) {
   CANOPY_REQUIRE(std::isfinite(t), "t is not finite: " << t);
   CANOPY_REQUIRE(origin_W.allFinite(), "origin_W is not finite");
   ++stats_.own_frames;
@@ -47,7 +48,12 @@ std::vector<std::uint8_t> MapBuilder::OnOwnFrame(double t, const Eigen::Vector3d
   stats_.last_num_points = static_cast<std::int64_t>(points.size());
   stats_.last_num_components = 0;
   stats_.last_em_iterations = 0;
-  if (points.empty()) return {};
+  if (points.empty()) {
+    if (oracle_ == nullptr && params_.own_frames_raw && !free_ends_W.empty()) {
+      grid_.InsertRays(origin_W, {}, VoxelDownsample(free_ends_W, params_.voxel_size));
+    }
+    return {};
+  }
   CANOPY_REQUIRE(points.size() <= kMaxMessagePoints, "too many points: " << points.size());
   const std::uint32_t sequence = next_sequence_++;
   std::vector<std::uint8_t> bytes;
@@ -77,7 +83,7 @@ std::vector<std::uint8_t> MapBuilder::OnOwnFrame(double t, const Eigen::Vector3d
   if (oracle_ != nullptr) {
     // The grid is the truth: the frame only makes its message.
   } else if (params_.own_frames_raw) {
-    grid_.InsertRays(origin_W, points);
+    grid_.InsertRays(origin_W, points, VoxelDownsample(free_ends_W, params_.voxel_size));
   } else {
     // Our own frame goes in exactly as every receiver will insert it.
     const std::optional<wire::ParseError> error = InsertParsed(bytes);

@@ -101,11 +101,15 @@ class MapBuilder {
   /// kGmm: fit (draws from rng), build the message, insert its resampled points and return its
   /// bytes; kRawCloud: insert the downsampled cloud as received from the float32 message and
   /// return the raw message; kNone: insert the downsampled cloud, return nothing. A frame with
-  /// no points returns nothing and changes nothing. Throws std::invalid_argument on a null rng
-  /// (kGmm) or non-finite input.
+  /// no points returns nothing and changes nothing but its free rays. `free_ends_W` are the
+  /// ends of the frame's rays that met nothing to map (vehicles::DepthFrame::free_W): with
+  /// own_frames_raw they clear the own grid along their rays (downsampled as the points are);
+  /// they are never shared. Throws std::invalid_argument on a null rng (kGmm) or non-finite
+  /// input.
   std::vector<std::uint8_t> OnOwnFrame(double t, const Eigen::Vector3d& origin_W,
                                        std::span<const Eigen::Vector3d> points_W,
-                                       canopy::Rng* rng);
+                                       canopy::Rng* rng,
+                                       std::span<const Eigen::Vector3d> free_ends_W = {});
 
   /// A message received from another UAV (GMM or raw cloud): parse, resample (GMM), raycast
   /// from its sensor origin. Malformed bytes are counted in stats().messages_rejected and

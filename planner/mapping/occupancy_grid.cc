@@ -381,19 +381,23 @@ void OccupancyGrid::AssignWindow(std::span<const Eigen::Vector3i> occupied) {
 }
 
 void OccupancyGrid::MarkScan(const Eigen::Vector3d& origin_W,
-                             std::span<const Eigen::Vector3d> points_W) {
+                             std::span<const Eigen::Vector3d> points_W,
+                             std::span<const Eigen::Vector3d> free_ends_W) {
   CANOPY_REQUIRE(origin_W.allFinite(), "origin_W is not finite");
   // One loop compiled per mode (the walks differ in direction and in their stop test).
   if (params_.stop_at_cleared) {
-    MarkScan<true>(origin_W, points_W);
+    MarkScan<true>(origin_W, points_W, true);
+    MarkScan<true>(origin_W, free_ends_W, false);
   } else {
-    MarkScan<false>(origin_W, points_W);
+    MarkScan<false>(origin_W, points_W, true);
+    MarkScan<false>(origin_W, free_ends_W, false);
   }
 }
 
 void OccupancyGrid::InsertRays(const Eigen::Vector3d& origin_W,
-                               std::span<const Eigen::Vector3d> points_W) {
-  MarkScan(origin_W, points_W);
+                               std::span<const Eigen::Vector3d> points_W,
+                               std::span<const Eigen::Vector3d> free_ends_W) {
+  MarkScan(origin_W, points_W, free_ends_W);
   std::uint8_t* update_flag = update_flag_.data();
   UpdateCells(touched_, [update_flag](std::size_t, int idx) CANOPY_ALWAYS_INLINE_LAMBDA {
     const std::uint8_t flag = update_flag[idx];
@@ -405,7 +409,7 @@ void OccupancyGrid::InsertRays(const Eigen::Vector3d& origin_W,
 
 ScanMarks OccupancyGrid::MarkRays(const Eigen::Vector3d& origin_W,
                                   std::span<const Eigen::Vector3d> points_W) {
-  MarkScan(origin_W, points_W);
+  MarkScan(origin_W, points_W, {});
   ScanMarks marks;
   marks.window_origin = origin_;
   marks.cells = touched_;
@@ -445,8 +449,9 @@ template <class FlagOf>
     if (i + kAhead < count) CANOPY_PREFETCH_FOR_WRITE(log_odds + cells[i + kAhead]);
     const int idx = cells[i];
     const std::uint8_t flag = flag_of(i, idx);
-    // An inferred hit is for never-observed cells only, and leaves them unknown.
-    if (flag == 3 && known[idx] != 0) continue;
+    // An inferred hit is for never-observed cells only, and leaves them unknown; so is a miss
+    // near the end of a ray (flag 4), which makes them observed.
+    if ((flag == 3 || flag == 4) && known[idx] != 0) continue;
     const float before = log_odds[idx];
     const float l =
         std::clamp(before + (flag == 2 || flag == 3 ? hit_step : miss_step), lo_clamp, hi_clamp);
@@ -458,7 +463,7 @@ template <class FlagOf>
 
 template <bool kStopAtCleared>
 void OccupancyGrid::MarkScan(const Eigen::Vector3d& origin_W,
-                             std::span<const Eigen::Vector3d> points_W) {
+                             std::span<const Eigen::Vector3d> points_W, bool hits) {
   const double res = params_.resolution;
   const double eps = 1e-6 * res;
   const Eigen::Vector3d lo = WindowMin().array() + eps;
@@ -466,7 +471,7 @@ void OccupancyGrid::MarkScan(const Eigen::Vector3d& origin_W,
   for (const Eigen::Vector3d& p : points_W) {
     if (!p.allFinite()) continue;
     Eigen::Vector3d d = p - origin_W;
-    bool hit = true;
+    bool hit = hits;
     const double length = d.norm();
     if (length > params_.max_range) {
       d *= params_.max_range / length;
@@ -513,6 +518,15 @@ void OccupancyGrid::MarkScan(const Eigen::Vector3d& origin_W,
         const Eigen::Vector3i cell(x, y, z);
         if (((cell.cast<double>().array() + 0.5) * res - end.array()).matrix().squaredNorm() <
             skip2) {
+          // Near the end only cells never observed get the miss (flag 4): the ray's evidence
+          // is still that they are free, and only observed surfaces need the protection.
+          std::uint8_t& flag = update_flag_[idx];
+          if (flag == 0) {
+            touched_.push_back(idx);
+            flag = 4;
+          } else if (flag == 3) {
+            flag = 4;
+          }
           return false;
         }
       }
@@ -520,7 +534,7 @@ void OccupancyGrid::MarkScan(const Eigen::Vector3d& origin_W,
       if (flag == 0) touched_.push_back(idx);
       if (is_hit) {
         flag = 2;
-      } else if (flag == 0 || flag == 3) {
+      } else if (flag == 0 || flag == 3 || flag == 4) {
         flag = 1;
       } else {
         return flag == 1;

@@ -60,7 +60,8 @@ struct CellBox {
 struct ScanMarks {
   Eigen::Vector3i window_origin = Eigen::Vector3i::Zero();
   std::vector<int> cells;  ///< Storage indices, each once.
-  /// Per cell: 1 miss, 2 hit, 3 inferred hit (hit_thickness; applies to unknown cells only).
+  /// Per cell: 1 miss, 2 hit, 3 inferred hit (hit_thickness; applies to unknown cells only),
+  /// 4 miss within miss_skip_distance of a hit (applies to unknown cells only).
   std::vector<std::uint8_t> flags;
 };
 
@@ -83,7 +84,10 @@ class OccupancyGrid : public OccupancyQuery {
   /// (a hit wins over a miss); with stop_at_cleared a ray ends at a cell already cleared. Rays are
   /// clipped to the window; a ray longer than max_range is cut there and only misses; a point
   /// outside the window gives no hit. Non-finite points are skipped. W, m.
-  void InsertRays(const Eigen::Vector3d& origin_W, std::span<const Eigen::Vector3d> points_W);
+  /// `free_ends_W`: rays of the same scan that saw nothing up to their end (a depth pixel
+  /// without a return, cut at the camera's range): their cells get a miss and nothing else.
+  void InsertRays(const Eigen::Vector3d& origin_W, std::span<const Eigen::Vector3d> points_W,
+                  std::span<const Eigen::Vector3d> free_ends_W = {});
   /// The marks InsertRays(origin_W, points_W) would apply, without applying them.
   ScanMarks MarkRays(const Eigen::Vector3d& origin_W, std::span<const Eigen::Vector3d> points_W);
   /// Applies marks made by a grid with the same params (the caller's to ensure) and returns
@@ -158,9 +162,12 @@ class OccupancyGrid : public OccupancyQuery {
 
  private:
   /// Marks the scan's cells in update_flag_ and touched_.
+  /// `hits`: the points end their rays in a hit (false: the rays only clear).
   template <bool kStopAtCleared>
-  void MarkScan(const Eigen::Vector3d& origin_W, std::span<const Eigen::Vector3d> points_W);
-  void MarkScan(const Eigen::Vector3d& origin_W, std::span<const Eigen::Vector3d> points_W);
+  void MarkScan(const Eigen::Vector3d& origin_W, std::span<const Eigen::Vector3d> points_W,
+                bool hits);
+  void MarkScan(const Eigen::Vector3d& origin_W, std::span<const Eigen::Vector3d> points_W,
+                std::span<const Eigen::Vector3d> free_ends_W);
   /// Updates cells[i] by the flag flag_of(i, cells[i]) returns.
   template <class FlagOf>
   void UpdateCells(std::span<const int> cells, FlagOf&& flag_of);

@@ -140,6 +140,40 @@ TEST(DepthCameraTest, RemovesGroundAndIgnoresItsOwnBody) {
   EXPECT_GT(g.points_W.size(), f.points_W.size() + 4000);
 }
 
+// Every pixel is either a return or a free ray: a pixel without a return within max_range ends
+// its free ray at max_range along its direction, a removed ground return 0.2 m short of the
+// ground (two 0.1 m cells, so that no surface the ray met is cleared).
+TEST(DepthCameraTest, PixelsWithoutAReturnAndGroundReturnsAreFreeRays) {
+  world_gen::WorldDescription w = world_gen::GenerateEmpty({}).world;
+  physics::World world(w);
+  physics::RigidBodyParams body;
+  const int own = world.AddBody(body, Pose(Eigen::Vector3d(0, 0, 1), 0.0));
+  DepthCameraParams p;
+  const DepthCamera camera(p);
+  const DepthFrame f = camera.Capture(world, world.GetBodyState(own), own, 0.0, nullptr);
+  ASSERT_TRUE(f.points_W.empty());  // an empty world: nothing but ground
+  EXPECT_EQ(f.free_W.size(), f.depth.size());
+  int at_range = 0, short_of_ground = 0;
+  for (const Eigen::Vector3d& e : f.free_W) {
+    const double length = (e - f.origin_W).norm();
+    if (std::abs(length - p.max_range) < 1e-6) {
+      ++at_range;
+    } else {
+      // On the ray to the ground: 0.2 m before z = 0 along it.
+      const Eigen::Vector3d dir = (e - f.origin_W) / length;
+      ASSERT_LT(dir.z(), 0.0);
+      const double to_ground = -f.origin_W.z() / dir.z();
+      EXPECT_NEAR(length, to_ground - 0.2, 1e-6);
+      ++short_of_ground;
+    }
+  }
+  int ground_pixels = 0;
+  for (float z : f.depth) ground_pixels += z > 0.0f;
+  EXPECT_EQ(short_of_ground, ground_pixels);
+  EXPECT_EQ(at_range + ground_pixels, static_cast<int>(f.depth.size()));
+  EXPECT_GT(at_range, 0);
+}
+
 TEST(DepthCameraTest, NoiseAndDropoutAreSeededAndScaleWithRange) {
   world_gen::WorldDescription w = world_gen::GenerateEmpty({}).world;
   w.boxes.push_back({});

@@ -320,6 +320,40 @@ TEST(MapBuilderTest, ModesReturnTheirMessages) {
   EXPECT_THROW(gmm.OnOwnFrame(0.0, f.origin_W, f.points_W, nullptr), std::invalid_argument);
 }
 
+// A frame's free rays clear the own grid (downsampled, with own_frames_raw) and change nothing
+// of what is shared: the message is that of the frame without them.
+TEST(MapBuilderTest, FreeRaysClearTheOwnGridOnlyAndAreNotShared) {
+  const Eigen::Vector3d origin(0.05, 0.05, 1.05);
+  std::vector<Eigen::Vector3d> points;  // a patch of wall at x = 2.05, away from y = 0.75
+  for (int j = -3; j <= 2; ++j) {
+    for (int k = -2; k <= 2; ++k) points.emplace_back(2.05, 0.05 + 0.1 * j, 1.05 + 0.1 * k);
+  }
+  // Two free rays along y = 1, one a hair from the other (one voxel after downsampling).
+  const std::vector<Eigen::Vector3d> free_ends{Eigen::Vector3d(3.05, 1.05, 1.05),
+                                               Eigen::Vector3d(3.06, 1.05, 1.05)};
+  MapBuilderParams p;
+  Rng rng_a(3), rng_b(3);
+  MapBuilder with(p, origin), without(p, origin);
+  const std::vector<std::uint8_t> a = with.OnOwnFrame(0.0, origin, points, &rng_a, free_ends);
+  const std::vector<std::uint8_t> b = without.OnOwnFrame(0.0, origin, points, &rng_b);
+  EXPECT_EQ(a, b);
+  const Eigen::Vector3d on_free_ray(2.05, 0.75, 1.05);  // (0.05 + 3 * 2/3, 0.05 + 1 * 2/3)
+  EXPECT_TRUE(with.grid().IsKnown(on_free_ray));
+  EXPECT_LT(with.grid().LogOdds(on_free_ray), 0.0);
+  EXPECT_FALSE(without.grid().IsKnown(on_free_ray));
+  EXPECT_TRUE(with.grid().IsOccupied(points[0]) == without.grid().IsOccupied(points[0]));
+  // A frame with free rays only sends nothing and still clears.
+  MapBuilder open(p, origin);
+  EXPECT_TRUE(open.OnOwnFrame(0.0, origin, {}, &rng_a, free_ends).empty());
+  EXPECT_TRUE(open.grid().IsKnown(on_free_ray));
+  // Not through the own message: free rays are the camera's, the message's receivers never get
+  // them, and a grid built from the own message stays that of every receiver.
+  p.own_frames_raw = false;
+  MapBuilder through_message(p, origin);
+  through_message.OnOwnFrame(0.0, origin, points, &rng_b, free_ends);
+  EXPECT_FALSE(through_message.grid().IsKnown(on_free_ray));
+}
+
 TEST(MapBuilderTest, MalformedMessagesAreCountedAndIgnored) {
   MapBuilder builder(MapBuilderParams{});
   const OccupancyGrid before = builder.grid();

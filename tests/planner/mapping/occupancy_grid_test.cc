@@ -197,6 +197,56 @@ TEST(OccupancyGridTest, MissSkipKeepsSurfacesBeforeARaysEnd) {
   }
 }
 
+// A never-observed cell (here inferred occupied behind a hit) lies within miss_skip_distance
+// before a later ray's end: the ray still clears it, as it would any cell it crossed, while an
+// observed surface in the same place keeps its hits.
+TEST(OccupancyGridTest, MissSkipProtectsObservedCellsOnly) {
+  OccupancyGridParams params = SmallGrid();
+  params.miss_skip_distance = 0.2;
+  params.hit_thickness = 0.3;
+  const double hit = Logit(0.65);
+  const double miss = Logit(0.35);
+  const Eigen::Vector3d origin = C(0, 0, 0);
+  OccupancyGrid grid(params);
+  // Three hits on cell 10 infer cells 11-13 occupied, never observed.
+  for (int k = 0; k < 3; ++k) grid.InsertRays(origin, std::vector<Eigen::Vector3d>{C(10, 0, 0)});
+  ASSERT_TRUE(grid.IsOccupied(C(12, 0, 0)));
+  ASSERT_FALSE(grid.IsKnown(C(12, 0, 0)));
+  // A ray from the side ends in cell (12, -1): cell 12 lies 0.1 m before its end.
+  grid.InsertRays(C(12, 8, 0), std::vector<Eigen::Vector3d>{C(12, -1, 0)});
+  EXPECT_TRUE(grid.IsKnown(C(12, 0, 0)));
+  EXPECT_NEAR(grid.LogOdds(C(12, 0, 0)), 3 * hit + miss, 1e-6);
+  EXPECT_FALSE(grid.IsOccupied(C(12, 0, 0)));
+  // The same ray over the observed hit cell 10: kept.
+  grid.InsertRays(C(10, 8, 0), std::vector<Eigen::Vector3d>{C(10, -1, 0)});
+  EXPECT_NEAR(grid.LogOdds(C(10, 0, 0)), 3 * hit, 1e-6);
+}
+
+// Rays that returned nothing (free ends) clear every cell they cross, their end included, and
+// hit nothing; within one scan a hit still wins over their misses.
+TEST(OccupancyGridTest, FreeRaysOnlyClearAndHitsOfTheSameScanWin) {
+  OccupancyGridParams params = SmallGrid();
+  params.hit_thickness = 0.3;
+  const double hit = Logit(0.65);
+  const double miss = Logit(0.35);
+  OccupancyGrid grid(params);
+  const Eigen::Vector3d origin = C(0, 5, 0);
+  const std::vector<Eigen::Vector3d> hits{C(10, 5, 0)};
+  const std::vector<Eigen::Vector3d> free_ends{C(18, 5, 0), C(18, 0, 0)};  // window: x < 20
+  grid.InsertRays(origin, hits, free_ends);
+  EXPECT_NEAR(grid.LogOdds(C(10, 5, 0)), hit, 1e-6);   // the hit wins over the free ray
+  EXPECT_NEAR(grid.LogOdds(C(12, 5, 0)), miss, 1e-6);  // free ray beyond it: cleared, known
+  EXPECT_TRUE(grid.IsKnown(C(12, 5, 0)));
+  EXPECT_NEAR(grid.LogOdds(C(18, 5, 0)), miss, 1e-6);  // a free end is no hit
+  EXPECT_NEAR(grid.LogOdds(C(18, 0, 0)), miss, 1e-6);
+  EXPECT_FALSE(grid.IsKnown(C(19, 5, 0)));             // nothing beyond a free end
+  // The same scan as hits alone: the cells past the hit are then unknown, inferred occupied.
+  OccupancyGrid hits_only(params);
+  hits_only.InsertRays(origin, hits);
+  EXPECT_FALSE(hits_only.IsKnown(C(12, 5, 0)));
+  EXPECT_NEAR(hits_only.LogOdds(C(12, 5, 0)), hit, 1e-6);
+}
+
 TEST(OccupancyGridTest, OccupiedDistanceToTheNearestOccupiedCellCentreCapped) {
   OccupancyGrid grid(SmallGrid());
   const Eigen::Vector3d origin = C(0, 0, 0);
