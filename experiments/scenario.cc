@@ -308,6 +308,9 @@ void VisitFields(V& v, PlannerSection& s) {
   v.Field("brake_clearance", a.safety.brake_clearance, kNonNegative);
   v.Field("brake_acceleration", a.safety.brake_acceleration, kPositive);
   v.Field("swarm_filter_radius", a.swarm_filter_radius, kNonNegative);
+  v.Field("blocked_radius", a.blocked_radius, Range{0.0, 5.0});
+  v.Field("blocked_lifetime", a.blocked_lifetime, Range{1e-3, 1e4});
+  v.Field("max_blocked_points", a.max_blocked_points, Range{1, 1000});
   v.Field("stop_clearance", a.safety.stop_clearance, kNonNegative);
   v.Field("stop_horizon", a.safety.stop_horizon, Range{1e-3, 60.0});
   v.Field("residual_loss", a.residual_loss, Range{1e-9, 0.5});

@@ -47,6 +47,15 @@ void AutopilotParams::Validate() const {
   }
   positive("band_below", band_below);
   positive("band_above", band_above);
+  if (!(blocked_radius >= 0.0 && blocked_radius <= 5.0)) {
+    throw std::invalid_argument("AutopilotParams: blocked_radius must be in [0, 5]");
+  }
+  if (!(blocked_lifetime > 0.0 && blocked_lifetime <= 1e4)) {
+    throw std::invalid_argument("AutopilotParams: blocked_lifetime must be in (0, 1e4]");
+  }
+  if (max_blocked_points < 1 || max_blocked_points > 1000) {
+    throw std::invalid_argument("AutopilotParams: max_blocked_points must be in [1, 1000]");
+  }
   if (!(recenter_distance >= 0.0)) {
     throw std::invalid_argument("AutopilotParams: recenter_distance must be >= 0");
   }
@@ -234,13 +243,22 @@ SolveResult Autopilot::PlanTick(std::uint32_t tick) {
   const FlightBandField band(&map_.esdf(), map_centre_W_.z() - params_.band_below,
                              map_centre_W_.z() + params_.band_above, params_.area_min,
                              params_.area_max);
-  request.map = &band;
+  while (!blocked_times_.empty() &&
+         tick_t_start_ - blocked_times_.front() > params_.blocked_lifetime) {
+    blocked_times_.erase(blocked_times_.begin());
+    blocked_points_.erase(blocked_points_.begin());
+  }
+  const BlockedPointsField blocked(&band, blocked_points_, params_.blocked_radius);
+  request.map = blocked_points_.empty() ? static_cast<const DistanceField*>(&band) : &blocked;
   Rng rng = Rng::ForStream(seed_, (static_cast<std::uint64_t>(tick) << 16) ^
                                       (rng_streams::kPlanner + static_cast<std::uint64_t>(id_)));
   const double t1 = NowMs();
   formation::FormationPlan plan = formation::PlanFormation(request, params_.planner, &rng);
   out.plan_ms = NowMs() - t1;
   last_own_plan_ = plan;
+  if (plan.status == formation::PlanStatus::kUnsafe && plan.clearance_margin < 0.0) {
+    BlockTightestPoint(plan.tightest_point, request.starts);
+  }
   // Only safe results become candidates: an unsafe one is no better than keeping the current
   // plan (or braking, when that has become unsafe too).
   if (plan.trajectories.empty() || plan.status != formation::PlanStatus::kOk ||
@@ -253,6 +271,22 @@ SolveResult Autopilot::PlanTick(std::uint32_t tick) {
   candidates_.push_back(own);
   out.candidate = formation::SerializeFormationCandidate(own);
   return out;
+}
+
+void Autopilot::BlockTightestPoint(const Eigen::Vector3d& point,
+                                   std::span<const formation::AgentStartState> starts) {
+  if (!(params_.blocked_radius > 0.0) || !point.allFinite()) return;
+  // A post must not make an agent's start unsafe: the swarm has to be able to leave.
+  const double keep_out = params_.blocked_radius + params_.planner.clearance.min_clearance;
+  for (const formation::AgentStartState& s : starts) {
+    if ((s.p_W - point).head<2>().norm() < keep_out) return;
+  }
+  if (static_cast<int>(blocked_points_.size()) >= params_.max_blocked_points) {
+    blocked_points_.erase(blocked_points_.begin());
+    blocked_times_.erase(blocked_times_.begin());
+  }
+  blocked_points_.push_back(point);
+  blocked_times_.push_back(tick_t_start_);
 }
 
 void Autopilot::OnCandidateMessage(std::span<const std::uint8_t> bytes) {

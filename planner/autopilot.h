@@ -64,6 +64,12 @@ struct AutopilotParams {
   double swarm_filter_radius = 0.6;  ///< Depth points within this of another agent's planned
                                      ///< position are dropped before fitting (its body is no
                                      ///< obstacle; J_r keeps the agents apart), m, >= 0.
+  /// Where an own result is unsafe for clearance, a virtual post of this radius stands at its
+  /// tightest point in the following solves (BlockedPointsField): they look for another gap
+  /// instead of failing in the same one. 0: no posts, m, >= 0.
+  double blocked_radius = 0.3;
+  double blocked_lifetime = 10.0;  ///< A post stands this long, s, > 0.
+  int max_blocked_points = 8;      ///< Most posts at once (the oldest goes first), >= 1.
   double recenter_distance = 2.0; ///< The map window follows the formation centre once it is
                                   ///< this far from the window centre (xy), m, >= 0; a move
                                   ///< recomputes the whole ESDF, so not every tick.
@@ -218,7 +224,13 @@ class Autopilot {
   Rng map_rng_;
   PlanSchedule schedule_;
   SafetyMonitor safety_;
+  /// Places a virtual post at `point` unless it would stand within reach of a start.
+  void BlockTightestPoint(const Eigen::Vector3d& point,
+                          std::span<const formation::AgentStartState> starts);
   std::optional<formation::FormationPlan> last_own_plan_;
+  /// Virtual posts (blocked_radius) and the start times of the ticks that placed them.
+  std::vector<Eigen::Vector3d> blocked_points_;
+  std::vector<double> blocked_times_;
   std::uint32_t tick_ = 0;
   double tick_t_start_ = 0.0;
   std::map<int, formation::AgentStartState> tick_states_;

@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <limits>
+#include <span>
 
 #include "planner/map_interfaces.h"
 
@@ -61,6 +62,51 @@ class FlightBandField final : public DistanceField {
   double ceiling_z_;
   Eigen::Vector2d area_min_;
   Eigen::Vector2d area_max_;
+};
+
+/// A distance field with virtual vertical posts of radius `radius` about given xy points:
+/// min(field(p), |p_xy - c_xy| - radius over the posts c). The autopilot places one where its
+/// last solves found no safe way through (the tightest point of the unsafe result), so that the
+/// next solves look for another gap, a topologically different path, instead of failing in the
+/// same one tick after tick. Gradient: that of whichever term is smallest.
+class BlockedPointsField final : public DistanceField {
+ public:
+  /// `field` non-null; `points` (W) and the field must outlive this; `radius` > 0, m.
+  BlockedPointsField(const DistanceField* field, std::span<const Eigen::Vector3d> points,
+                     double radius)
+      : field_(field), points_(points), radius_(radius) {}
+
+  double Distance(const Eigen::Vector3d& p_W) const override {
+    Eigen::Vector3d unused;
+    return Block(p_W, field_->Distance(p_W), &unused);
+  }
+
+  double DistanceAndGradient(const Eigen::Vector3d& p_W,
+                             Eigen::Vector3d* gradient_W) const override {
+    return Block(p_W, field_->DistanceAndGradient(p_W, gradient_W), gradient_W);
+  }
+
+  bool InMap(const Eigen::Vector3d& p_W) const override { return field_->InMap(p_W); }
+  Eigen::Vector3d MapMin() const override { return field_->MapMin(); }
+  Eigen::Vector3d MapMax() const override { return field_->MapMax(); }
+
+ private:
+  double Block(const Eigen::Vector3d& p, double d, Eigen::Vector3d* gradient) const {
+    for (const Eigen::Vector3d& c : points_) {
+      const Eigen::Vector2d offset = p.head<2>() - c.head<2>();
+      const double r = offset.norm();
+      if (r - radius_ < d) {
+        d = r - radius_;
+        *gradient = r > 0.0 ? Eigen::Vector3d(offset.x() / r, offset.y() / r, 0.0)
+                            : Eigen::Vector3d::UnitX();
+      }
+    }
+    return d;
+  }
+
+  const DistanceField* field_;
+  std::span<const Eigen::Vector3d> points_;
+  double radius_;
 };
 
 }  // namespace canopy::planner

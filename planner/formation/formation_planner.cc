@@ -254,16 +254,19 @@ SafetySample SampleSafety(const DistanceField& map, const std::vector<UniformBsp
     start_clearance[i] = map.Distance(trajectories[i].Position(0.0));
   }
   std::vector<Eigen::Vector3d> p(trajectories.size());
+  double tightest = std::numeric_limits<double>::infinity();
   for (int k = 0; k < num_samples; ++k) {
     const double t = first.duration() * k / std::max(1, num_samples - 1);
     for (size_t i = 0; i < trajectories.size(); ++i) {
       p[i] = trajectories[i].Position(t);
       const double d = map.Distance(p[i]);
-      out.min_clearance = std::min(out.min_clearance, d);
-      if (rule != nullptr) {
-        out.clearance_margin =
-            std::min(out.clearance_margin, d - rule->Required(start_clearance[i], t));
+      const double margin = rule != nullptr ? d - rule->Required(start_clearance[i], t) : d;
+      if (margin < tightest) {
+        tightest = margin;
+        out.tightest_point = p[i];
       }
+      out.min_clearance = std::min(out.min_clearance, d);
+      if (rule != nullptr) out.clearance_margin = std::min(out.clearance_margin, margin);
       out.peak_speed = std::max(out.peak_speed, trajectories[i].Velocity(t).norm());
       out.peak_acceleration =
           std::max(out.peak_acceleration, trajectories[i].Acceleration(t).norm());
@@ -425,6 +428,7 @@ bool CheckSafety(const DistanceField& map, const FormationPlannerParams& params,
   plan->peak_speed = s.peak_speed;
   plan->peak_acceleration = s.peak_acceleration;
   plan->clearance_margin = s.clearance_margin;
+  plan->tightest_point = s.tightest_point;
   return s.clearance_margin >= 0.0 && s.min_separation >= params.min_separation &&
          DynamicsOk(*plan, params);
 }

@@ -115,6 +115,8 @@ struct FormationPlan {
   double min_separation = 0.0;               ///< Smallest sampled agent-agent distance, m.
   double peak_speed = 0.0;                   ///< Largest sampled speed of any agent, m/s.
   double peak_acceleration = 0.0;            ///< Largest sampled acceleration, m/s^2.
+  /// Where the sampled clearance margin is smallest (SafetySample::tightest_point), W, m.
+  Eigen::Vector3d tightest_point = Eigen::Vector3d::Zero();
   OptimizerStatus optimizer_status = OptimizerStatus::kFailure;  ///< Of the last run.
   int num_evaluations = 0;    ///< Cost evaluations over all runs.
   int num_retries = 0;        ///< Re-optimisations performed (the slow second solve counts
@@ -163,6 +165,8 @@ struct SafetySample {
   double peak_acceleration = 0.0;  ///< Largest acceleration of any agent, m/s^2.
   double clearance_margin = 0.0;   ///< Smallest distance less what `rule` requires there
                                    ///< (+infinity without a rule), m.
+  /// Where the clearance margin is smallest (without a rule: the clearance), W, m.
+  Eigen::Vector3d tightest_point = Eigen::Vector3d::Zero();
 };
 SafetySample SampleSafety(const DistanceField& map, const std::vector<UniformBspline>& trajectories,
                           int samples_per_interval, const ClearanceRule* rule = nullptr);

@@ -478,6 +478,15 @@ TEST(AutopilotTest, RejectsBadConstruction) {
   bad.lead_time = -1.0;
   EXPECT_THROW(Autopilot(0, f, {6, 0, 1}, {{0, 0.6, 1}, {0, -0.6, 1}}, 0.0, bad, 1),
                std::invalid_argument);
+  for (int k = 0; k < 3; ++k) {
+    bad = TestParams();
+    if (k == 0) bad.blocked_radius = -0.1;
+    if (k == 1) bad.blocked_lifetime = 0.0;
+    if (k == 2) bad.max_blocked_points = 0;
+    EXPECT_THROW(Autopilot(0, f, {6, 0, 1}, {{0, 0.6, 1}, {0, -0.6, 1}}, 0.0, bad, 1),
+                 std::invalid_argument)
+        << k;
+  }
 }
 
 }  // namespace

@@ -99,7 +99,12 @@ TEST(SampleSafety, ClearanceSeparationAndPeaksOfStraightFlights) {
   rule.min_clearance = 0.4;
   EXPECT_NEAR(SampleSafety(map, t, 4, &rule).clearance_margin, 0.1, 1e-3);
   rule.min_clearance = 0.6;
-  EXPECT_NEAR(SampleSafety(map, t, 4, &rule).clearance_margin, -0.1, 1e-3);
+  const SafetySample tight = SampleSafety(map, t, 4, &rule);
+  EXPECT_NEAR(tight.clearance_margin, -0.1, 1e-3);
+  // The tightest point: agent 1 abreast of the trunk, 0.5 m from its surface.
+  EXPECT_NEAR(tight.tightest_point.x(), 5.0, 0.04);
+  EXPECT_NEAR(tight.tightest_point.y(), 1.0, 1e-9);
+  EXPECT_NEAR(map.Distance(tight.tightest_point), tight.clearance_margin + 0.6, 1e-9);
 }
 
 // Inside min_clearance at the start the requirement starts at the start's clearance less the
