@@ -102,10 +102,10 @@ class MapBuilder {
   /// bytes; kRawCloud: insert the downsampled cloud as received from the float32 message and
   /// return the raw message; kNone: insert the downsampled cloud, return nothing. A frame with
   /// no points returns nothing and changes nothing but its free rays. `free_ends_W` are the
-  /// ends of the frame's rays that met nothing to map (vehicles::DepthFrame::free_W): with
-  /// own_frames_raw they clear the own grid along their rays (downsampled as the points are);
-  /// they are never shared. Throws std::invalid_argument on a null rng (kGmm) or non-finite
-  /// input.
+  /// ends of the frame's rays that met nothing to map (pixels without a return within the
+  /// camera's range, removed ground returns): with own_frames_raw they clear the own grid along
+  /// their rays (downsampled as the points are); they are never shared. Throws
+  /// std::invalid_argument on a null rng (kGmm) or non-finite input.
   std::vector<std::uint8_t> OnOwnFrame(double t, const Eigen::Vector3d& origin_W,
                                        std::span<const Eigen::Vector3d> points_W,
                                        canopy::Rng* rng,
