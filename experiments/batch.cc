@@ -30,7 +30,19 @@ std::string TrialName(int k) {
   return buf;
 }
 
-bool TrialDone(const fs::path& dir) { return fs::exists(dir / "metrics.json"); }
+// A trial is done when its metrics.json parses to an object with a boolean "success": an empty
+// or corrupt file (a full disk, a crash while writing) is run again, not counted and then
+// failed on at every summary.
+bool TrialDone(const fs::path& dir) {
+  std::ifstream in(dir / "metrics.json");
+  if (!in) return false;
+  try {
+    const json j = json::parse(in);
+    return j.is_object() && j.contains("success") && j["success"].is_boolean();
+  } catch (const json::exception&) {
+    return false;
+  }
+}
 
 std::string ShellQuote(const std::string& s) {
   std::string out = "'";

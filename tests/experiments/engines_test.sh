@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Batch engines: local, GNU parallel and a single-node Slurm on loopback give identical
-# summaries for the same seeds, and a resumed batch equals an uninterrupted one.
+# summaries for the same seeds, and a resumed batch equals an uninterrupted one, also when a
+# trial's metrics.json is empty or corrupt.
 #   engines_test.sh CANOPY_EXE
 set -euo pipefail
 canopy="$1"
@@ -35,6 +36,13 @@ stamp=$(stat -c %Y "$work/resumed/trial_0000/metrics.json")
 grep -q "resuming, 2 trials already done" "$work/resume.log" || fail "resume not detected"
 [[ $(stat -c %Y "$work/resumed/trial_0000/metrics.json") == "$stamp" ]] || fail "trial 0 was rerun"
 cmp "$work/local/summary.csv" "$work/resumed/summary.csv" || fail "resumed != uninterrupted"
+
+# A corrupt or empty metrics.json is no finished trial: the resume runs it again.
+: > "$work/resumed/trial_0001/metrics.json"
+echo '{"success": "yes"' > "$work/resumed/trial_0002/metrics.json"
+"$canopy" batch "$scenario" --trials 4 --engine local --out "$work/resumed" 2> "$work/resume2.log"
+grep -q "resuming, 2 trials already done" "$work/resume2.log" || fail "corrupt trials counted done"
+cmp "$work/local/summary.csv" "$work/resumed/summary.csv" || fail "rerun corrupt != uninterrupted"
 
 # GNU parallel.
 if ! command -v parallel >/dev/null; then fail "GNU parallel not installed (scripts/setup.sh)"; fi
