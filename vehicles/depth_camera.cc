@@ -9,12 +9,10 @@
 #include <stdexcept>
 
 namespace canopy::vehicles {
-
 namespace {
+
 // A removed ground return's free ray ends this far before the return, m (two 0.1 m cells).
 constexpr double kGroundRayShortening = 0.2;
-}  // namespace
-namespace {
 
 [[noreturn]] void Fail(const char* field, const std::string& what, double value) {
   std::ostringstream s;
