@@ -458,7 +458,6 @@ void RatesSpec::Validate() const {
 
 namespace {
 
-
 void CheckScenario(const Scenario& s, const YamlReader& root) {
   if (s.world.generator == WorldGenerator::kFile && s.world.file.empty()) {
     root.Fail(YAML::Node(), "world.file", "required when world.generator is 'file'");
