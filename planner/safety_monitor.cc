@@ -23,16 +23,16 @@ constexpr double kStopSlack = 0.1;
 
 void SafetyParams::Validate() const {
   if (!(stop_clearance >= 0.0)) {
-    throw std::invalid_argument("AutopilotParams: stop_clearance must be >= 0");
+    throw std::invalid_argument("AutopilotParams.safety: stop_clearance must be >= 0");
   }
   if (!(stop_horizon > 0.0)) {
-    throw std::invalid_argument("AutopilotParams: stop_horizon must be > 0");
+    throw std::invalid_argument("AutopilotParams.safety: stop_horizon must be > 0");
   }
   if (!(brake_clearance >= 0.0)) {
-    throw std::invalid_argument("AutopilotParams: brake_clearance must be >= 0");
+    throw std::invalid_argument("AutopilotParams.safety: brake_clearance must be >= 0");
   }
   if (!(brake_acceleration > 0.0) || !std::isfinite(brake_acceleration)) {
-    throw std::invalid_argument("AutopilotParams: brake_acceleration = " +
+    throw std::invalid_argument("AutopilotParams.safety: brake_acceleration = " +
                                 std::to_string(brake_acceleration) + " must be > 0");
   }
 }
