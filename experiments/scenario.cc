@@ -247,6 +247,8 @@ void VisitFields(V& v, planner::formation::FrontEndParams& p) {
   v.Field("squeeze_window", p.squeeze_window, kNonNegative);
   v.Field("prior_discount", p.prior_discount, Range{0.0, 0.99});
   v.Field("prior_radius", p.prior_radius, kNonNegative);
+  v.Field("detour_clearance", p.detour_clearance, kNonNegative);
+  v.Field("max_detour_ratio", p.max_detour_ratio, kNonNegative);
 }
 
 template <class V>

@@ -170,6 +170,9 @@ void FrontEndParams::Validate() const {
   RequireParam(squeeze_window >= 0.0, "squeeze_window", squeeze_window);
   RequireParam(prior_discount >= 0.0 && prior_discount < 1.0, "prior_discount", prior_discount);
   RequireParam(prior_radius >= 0.0, "prior_radius", prior_radius);
+  RequireParam(detour_clearance >= 0.0 && std::isfinite(detour_clearance), "detour_clearance",
+               detour_clearance);
+  RequireParam(max_detour_ratio >= 0.0, "max_detour_ratio", max_detour_ratio);
 }
 
 const char* ToString(FrontEndStatus status) {
@@ -409,7 +412,128 @@ class ArcPath {
   std::vector<double> arc_;
 };
 
+// Smallest obstacle distance along the segment a-b, sampled every half cell.
+double SegmentClearance(const DistanceField& map, const Eigen::Vector3d& a,
+                        const Eigen::Vector3d& b, double resolution) {
+  const int steps = std::max(1, static_cast<int>(std::ceil((b - a).norm() / (0.5 * resolution))));
+  double c = std::numeric_limits<double>::infinity();
+  for (int k = 0; k <= steps; ++k) {
+    c = std::min(c, map.Distance(a + (b - a) * (static_cast<double>(k) / steps)));
+  }
+  return c;
+}
+
+double PolylineLength(const std::vector<Eigen::Vector3d>& points) {
+  double length = 0.0;
+  for (size_t k = 1; k < points.size(); ++k) length += (points[k] - points[k - 1]).norm();
+  return length;
+}
+
+// The polyline cut into exactly `pieces` straight pieces (>= its own count): a straight segment
+// evenly, a detour by halving its longest piece until there are enough (its corners stay).
+std::vector<Eigen::Vector3d> SplitInto(std::vector<Eigen::Vector3d> points, int pieces) {
+  if (points.size() == 2) {
+    std::vector<Eigen::Vector3d> out;
+    for (int j = 0; j <= pieces; ++j) {
+      out.push_back(points[0] + (points[1] - points[0]) * (static_cast<double>(j) / pieces));
+    }
+    return out;
+  }
+  while (static_cast<int>(points.size()) - 1 < pieces) {
+    size_t longest = 0;
+    for (size_t k = 1; k + 1 < points.size(); ++k) {
+      if ((points[k + 1] - points[k]).squaredNorm() >
+          (points[longest + 1] - points[longest]).squaredNorm()) {
+        longest = k;
+      }
+    }
+    points.insert(points.begin() + static_cast<std::ptrdiff_t>(longest) + 1,
+                  0.5 * (points[longest] + points[longest + 1]));
+  }
+  return points;
+}
+
+// A* route of one agent's leg a -> b around what blocks it (FindCenterPath from a to b at
+// `inflation`): its corners, a first and b last; empty when there is none short enough.
+std::vector<Eigen::Vector3d> LegDetour(const DistanceField& map, const Eigen::Vector3d& a,
+                                       const Eigen::Vector3d& b, double inflation,
+                                       const FrontEndParams& params) {
+  // Unlike the centre's search from the formation's start, the route must keep its clearance
+  // right from the leg's start (it may be a slot in a gap): no escape radius beyond one cell.
+  FrontEndParams search = params;
+  search.start_escape_radius = std::min(params.start_escape_radius, params.resolution);
+  FrontEndResult route;
+  FindCenterPath(map, a, b, inflation, params.agent_clearance + params.safety_margin, search,
+                 &route);
+  if (route.status != FrontEndStatus::kOk || !route.reached_goal ||
+      route.turning_points.size() < 2) {
+    return {};
+  }
+  std::vector<Eigen::Vector3d> corners = route.turning_points;
+  corners.front() = a;
+  corners.back() = b;
+  if (PolylineLength(corners) > params.max_detour_ratio * (b - a).norm() + 1.0) return {};
+  return corners;
+}
+
 }  // namespace
+
+bool RouteBlockedLegs(const DistanceField& map, const FrontEndParams& params,
+                      FrontEndResult* result) {
+  params.Validate();
+  CANOPY_REQUIRE(result != nullptr, "result is null");
+  FrontEndResult& r = *result;
+  CANOPY_REQUIRE(!r.waypoints.empty() && r.waypoint_yaws.size() == r.waypoints.size() &&
+                     r.waypoint_scales.size() == r.waypoints.size() &&
+                     r.waypoint_squeezes.size() == r.waypoints.size(),
+                 "result holds no placement");
+  for (const auto& path : r.agent_paths) {
+    CANOPY_REQUIRE(path.size() == r.waypoints.size(), "agent path and waypoints differ in size");
+  }
+  if (!(params.max_detour_ratio > 0.0)) return false;
+  bool routed = false;
+  const size_t num_agents = r.agent_paths.size();
+  for (size_t k = r.waypoints.size() - 1; k >= 1; --k) {
+    std::vector<std::vector<Eigen::Vector3d>> legs(num_agents);
+    int pieces = 1;
+    for (size_t i = 0; i < num_agents; ++i) {
+      const Eigen::Vector3d& a = r.agent_paths[i][k - 1];
+      const Eigen::Vector3d& b = r.agent_paths[i][k];
+      legs[i] = {a, b};
+      const double ends = std::min(map.Distance(a), map.Distance(b));
+      const double threshold = std::min(params.agent_clearance, ends);
+      if (!(threshold > 0.0) ||
+          SegmentClearance(map, a, b, params.resolution) >= params.detour_clearance) {
+        continue;
+      }
+      std::vector<Eigen::Vector3d> detour = LegDetour(map, a, b, threshold, params);
+      if (detour.empty()) continue;
+      pieces = std::max(pieces, static_cast<int>(detour.size()) - 1);
+      legs[i] = std::move(detour);
+    }
+    if (pieces == 1) continue;
+    routed = true;
+    const auto at = static_cast<std::ptrdiff_t>(k);
+    for (size_t i = 0; i < num_agents; ++i) {
+      const std::vector<Eigen::Vector3d> split = SplitInto(legs[i], pieces);
+      r.agent_paths[i].insert(r.agent_paths[i].begin() + at, split.begin() + 1, split.end() - 1);
+    }
+    std::vector<Eigen::Vector3d> centre;
+    std::vector<double> yaws, scales, squeezes;
+    for (int j = 1; j < pieces; ++j) {
+      const double f = static_cast<double>(j) / pieces;
+      centre.push_back(r.waypoints[k - 1] + f * (r.waypoints[k] - r.waypoints[k - 1]));
+      yaws.push_back(r.waypoint_yaws[k]);
+      scales.push_back((1.0 - f) * r.waypoint_scales[k - 1] + f * r.waypoint_scales[k]);
+      squeezes.push_back(std::min(r.waypoint_squeezes[k - 1], r.waypoint_squeezes[k]));
+    }
+    r.waypoints.insert(r.waypoints.begin() + at, centre.begin(), centre.end());
+    r.waypoint_yaws.insert(r.waypoint_yaws.begin() + at, yaws.begin(), yaws.end());
+    r.waypoint_scales.insert(r.waypoint_scales.begin() + at, scales.begin(), scales.end());
+    r.waypoint_squeezes.insert(r.waypoint_squeezes.begin() + at, squeezes.begin(), squeezes.end());
+  }
+  return routed;
+}
 
 void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
                      const std::vector<Eigen::Vector3d>& agent_starts_W,

@@ -66,6 +66,14 @@ struct FrontEndParams {
                                      ///< less, so a replan keeps its gap unless another is
                                      ///< clearly better, [0, 1).
   double prior_radius = 0.6;         ///< See prior_discount, m, >= 0.
+  /// An agent's leg between two of its placed points that comes closer to an obstacle than
+  /// this (0: that runs into one) is routed around it by A*, at agent_clearance or its ends'
+  /// clearance if smaller: from inside an obstacle the optimiser's distance gradient may hold the
+  /// trajectory there or push it out on the wrong side, m.
+  double detour_clearance = 0.0;
+  /// A detour longer than this times the straight leg (plus 1 m) is not taken; 0 turns detours
+  /// off, >= 0.
+  double max_detour_ratio = 3.0;
   void Validate() const;             ///< Throws std::invalid_argument naming the bad field.
 };
 
@@ -120,6 +128,15 @@ void FindCenterPath(const DistanceField& map, const Eigen::Vector3d& start_W,
 void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
                      const std::vector<Eigen::Vector3d>& agent_starts_W,
                      const FrontEndParams& params, FrontEndResult* result);
+
+/// Routes every agent leg of a placement (result->agent_paths, waypoint k-1 to k) that comes
+/// closer to an obstacle than detour_clearance around it by A*, at agent_clearance (less where
+/// the leg's ends are tighter). Every agent's leg k is then cut into as many pieces as the most
+/// bent detour of that leg needs, so that the waypoints of all agents stay aligned; the new
+/// waypoints' centre, yaw and scale are interpolated between the leg's ends and their squeeze is
+/// the smaller one. Starts and slots stay where they were. Returns whether any leg was routed.
+bool RouteBlockedLegs(const DistanceField& map, const FrontEndParams& params,
+                      FrontEndResult* result);
 
 /// The full front end for a formation whose agents start at `agent_starts_W` (one per agent, in
 /// the formation's agent order): centre path from their centroid towards goal_W (formation

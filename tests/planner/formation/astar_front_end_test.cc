@@ -187,6 +187,85 @@ TEST(AstarFrontEnd, SqueezesIntoAColumnThroughANarrowGap) {
   EXPECT_EQ(order.back(), start_order.back());
 }
 
+// Smallest obstacle distance along a-b, sampled every centimetre.
+double LegClearance(const DistanceField& map, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const int steps = std::max(1, static_cast<int>(std::ceil((b - a).norm() / 0.01)));
+  double c = 1e9;
+  for (int k = 0; k <= steps; ++k) c = std::min(c, map.Distance(a + (b - a) * (1.0 * k / steps)));
+  return c;
+}
+
+TEST(AstarFrontEnd, RoutesAnAgentsLegAroundATrunkInItsWay) {
+  // The line closes into a column for a 1.2 m gap in a fence at x = 0; a trunk stands on the
+  // outer agent's straight leg from its start to its first slot.
+  world_gen::WorldDescription world;
+  for (int k = 0; k < 14; ++k) {
+    for (double sign : {-1.0, 1.0}) {
+      world_gen::Cylinder c;
+      c.center_W = Eigen::Vector2d(0.0, sign * (0.9 + 0.7 * k));
+      c.radius = 0.3;
+      world.cylinders.push_back(c);
+    }
+  }
+  world_gen::Cylinder trunk;
+  trunk.center_W = Eigen::Vector2d(-3.5, 1.2);
+  trunk.radius = 0.3;
+  world.cylinders.push_back(trunk);
+  const testing::WorldDistanceField map(world, {-10, -10, 0}, {10, 10, 3});
+  const Formation f = Line();
+  FrontEndParams params;
+  params.max_path_length = 100.0;
+  params.waypoint_spacing = 3.0;
+  // Legs that run into an obstacle, and the smallest clearance of agent 0's legs less what they
+  // must keep (agent_clearance, or less where a leg's end is tighter).
+  auto legs_inside = [&](const FrontEndResult& r) {
+    int inside = 0;
+    for (const auto& path : r.agent_paths) {
+      for (size_t k = 1; k < path.size(); ++k) {
+        inside += LegClearance(map, path[k - 1], path[k]) < 0.0 ? 1 : 0;
+      }
+    }
+    return inside;
+  };
+  auto agent0_margin = [&](const FrontEndResult& r, size_t legs) {
+    double margin = 1e9;
+    for (size_t k = 1; k <= legs; ++k) {
+      const Eigen::Vector3d& a = r.agent_paths[0][k - 1];
+      const Eigen::Vector3d& b = r.agent_paths[0][k];
+      const double ends = std::min({params.agent_clearance, map.Distance(a), map.Distance(b)});
+      margin = std::min(margin, LegClearance(map, a, b) - ends);
+    }
+    return margin;
+  };
+  const FrontEndResult before = PlanFrontEnd(map, f, Starts(f, {-5, 0, 1}), {5, 0, 1}, params);
+  ASSERT_EQ(before.status, FrontEndStatus::kOk) << ToString(before.status);
+  ASSERT_GE(legs_inside(before), 1);  // the trunk is in the way of the straight legs
+  ASSERT_LT(LegClearance(map, before.agent_paths[0][0], before.agent_paths[0][1]), 0.0);
+
+  FrontEndResult r = before;
+  FrontEndParams off = params;
+  off.max_detour_ratio = 0.0;
+  EXPECT_FALSE(RouteBlockedLegs(map, off, &r));
+  EXPECT_EQ(r.waypoints.size(), before.waypoints.size());
+  ASSERT_TRUE(RouteBlockedLegs(map, params, &r));
+  EXPECT_EQ(legs_inside(r), 0);
+  const size_t added = r.waypoints.size() - before.waypoints.size();
+  ASSERT_GT(r.waypoints.size(), before.waypoints.size());
+  // Agent 0's first leg now runs round the trunk at the clearance A* keeps at cell centres (a
+  // straight piece between two of them may cut 3 cm), and reaches the same first slot.
+  EXPECT_GE(agent0_margin(r, 1 + added), -0.03);
+  EXPECT_LT((r.agent_paths[0][1 + added] - before.agent_paths[0][1]).norm(), 1e-12);
+  for (const auto* v : {&r.waypoint_yaws, &r.waypoint_scales, &r.waypoint_squeezes}) {
+    EXPECT_EQ(v->size(), r.waypoints.size());
+  }
+  for (size_t i = 0; i < r.agent_paths.size(); ++i) {
+    ASSERT_EQ(r.agent_paths[i].size(), r.waypoints.size());
+    // The detours keep every slot: the same start and the same end.
+    EXPECT_LT((r.agent_paths[i].front() - before.agent_paths[i].front()).norm(), 1e-12);
+    EXPECT_LT((r.agent_paths[i].back() - before.agent_paths[i].back()).norm(), 1e-12);
+  }
+}
+
 TEST(AstarFrontEnd, StopsAtTheMapBoundaryTowardsAFarGoal) {
   const WallField map({2.0, -1.0}, {2.4, 1.0}, {-10, -10, 0}, {10, 10, 3});
   const Formation f = Line();
