@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <regex>
+#include <set>
 #include <sstream>
 
 namespace canopy::experiments {
@@ -12,6 +14,17 @@ std::string Describe(const YAML::Node& n) {
   if (n.IsSequence()) return "a list";
   if (n.IsMap()) return "a map";
   return "null";
+}
+
+// A quoted scalar ('3' or "3") is a string to YAML, whatever its text.
+bool IsQuoted(const YAML::Node& n) { return n.Tag() == "!"; }
+
+// Numbers must be written in decimal: YAML 1.1 readers take 010 for octal 8 and 0x10 for 16,
+// which a scenario's author rarely means; a leading zero is refused rather than guessed at.
+bool IsDecimal(const std::string& text, bool integer) {
+  static const std::regex kInteger(R"([-+]?(0|[1-9][0-9]*))");
+  static const std::regex kReal(R"([-+]?((0|[1-9][0-9]*)(\.[0-9]*)?|\.[0-9]+)([eE][-+]?[0-9]+)?)");
+  return std::regex_match(text, integer ? kInteger : kReal);
 }
 
 std::string FormatRange(Range r) {
@@ -72,17 +85,30 @@ YAML::Node YamlReader::Take(const char* key) {
 }
 
 void YamlReader::Finish() const {
+  // YAML keeps every copy of a repeated key and a lookup finds only the first, so a second
+  // `mission:` would be ignored without a word.
+  std::set<std::string> seen;
   for (auto it = node_.begin(); it != node_.end(); ++it) {
-    const std::string key = it->first.as<std::string>();
+    if (!it->first.IsScalar()) {
+      Fail(it->first, "", "expected a plain key, got " + Describe(it->first));
+    }
+    const std::string key = it->first.Scalar();
+    if (!seen.insert(key).second) Fail(it->first, key, "duplicate key");
     if (!visited_.count(key)) Fail(it->first, key, "unknown key");
   }
 }
 
 double YamlReader::Number(const YAML::Node& n, const char* key, Range range) const {
-  if (!n.IsScalar()) Fail(n, key, "expected a number, got " + Describe(n));
+  if (!n.IsScalar() || IsQuoted(n)) {
+    Fail(n, key, "expected a number, got " + std::string(IsQuoted(n) ? "the string " : "") +
+                     Describe(n));
+  }
   double v = 0.0;
   if (!YAML::convert<double>::decode(n, v)) Fail(n, key, "expected a number, got " + Describe(n));
   if (!std::isfinite(v)) Fail(n, key, "must be finite, got " + n.Scalar());
+  if (!IsDecimal(n.Scalar(), false)) {
+    Fail(n, key, "expected a number in decimal, got " + Describe(n));
+  }
   if (v < range.min || v > range.max) {
     Fail(n, key, "value " + n.Scalar() + " out of range " + FormatRange(range));
   }
@@ -98,8 +124,12 @@ void YamlReader::Field(const char* key, int& value, Range range) {
   const YAML::Node n = Take(key);
   if (!n) return;
   long long v = 0;
-  if (!n.IsScalar() || !YAML::convert<long long>::decode(n, v)) {
-    Fail(n, key, "expected an integer, got " + Describe(n));
+  if (!n.IsScalar() || IsQuoted(n) || !YAML::convert<long long>::decode(n, v)) {
+    Fail(n, key, "expected an integer, got " + std::string(IsQuoted(n) ? "the string " : "") +
+                     Describe(n));
+  }
+  if (!IsDecimal(n.Scalar(), true)) {
+    Fail(n, key, "expected an integer in decimal, got " + Describe(n));
   }
   if (v < range.min || v > range.max || v < std::numeric_limits<int>::min() ||
       v > std::numeric_limits<int>::max()) {
@@ -111,8 +141,8 @@ void YamlReader::Field(const char* key, int& value, Range range) {
 void YamlReader::Field(const char* key, std::uint64_t& value) {
   const YAML::Node n = Take(key);
   if (!n) return;
-  if (!n.IsScalar() || n.Scalar().empty() || n.Scalar()[0] == '-' ||
-      !YAML::convert<std::uint64_t>::decode(n, value)) {
+  if (!n.IsScalar() || IsQuoted(n) || n.Scalar().empty() || n.Scalar()[0] == '-' ||
+      !IsDecimal(n.Scalar(), true) || !YAML::convert<std::uint64_t>::decode(n, value)) {
     Fail(n, key, "expected a non-negative integer, got " + Describe(n));
   }
 }

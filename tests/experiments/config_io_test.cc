@@ -64,6 +64,32 @@ TEST(YamlReaderTest, ReadsValuesAndKeepsDefaults) {
   EXPECT_EQ(o.inner.count, 3);
 }
 
+TEST(YamlReaderTest, RepeatedKeysAreAnErrorAtTheSecond) {
+  ExpectError("mode: a\nflag: true\nmode: b\n", "f.yaml:3: mode: duplicate key");
+  ExpectError("inner:\n  gain: 1\n  gain: 2\n", "f.yaml:3: inner.gain: duplicate key");
+  // A repeated section too: the second is not silently ignored.
+  ExpectError("inner:\n  gain: 1\ninner:\n  count: 4\n", "f.yaml:3: inner: duplicate key");
+  ExpectError("? [1, 2]\n: 3\n", "f.yaml:1: <root>: expected a plain key");
+}
+
+TEST(YamlReaderTest, NumbersAreDecimalAndUnquoted) {
+  EXPECT_DOUBLE_EQ(Read("inner:\n  gain: 2.5e-1\n").inner.gain, 0.25);
+  EXPECT_DOUBLE_EQ(Read("inner:\n  gain: .5\n").inner.gain, 0.5);
+  EXPECT_DOUBLE_EQ(Read("inner:\n  gain: +3.\n").inner.gain, 3.0);
+  EXPECT_EQ(Read("inner:\n  count: 10\n").inner.count, 10);
+  ExpectError("inner:\n  count: 010\n",
+              "f.yaml:2: inner.count: expected an integer in decimal, got '010'");
+  ExpectError("inner:\n  count: 0x10\n", "f.yaml:2: inner.count: expected an integer");
+  ExpectError("inner:\n  count: 0o10\n", "f.yaml:2: inner.count: expected an integer");
+  ExpectError("inner:\n  count: \"3\"\n",
+              "f.yaml:2: inner.count: expected an integer, got the string '3'");
+  ExpectError("inner:\n  gain: 0x10\n", "f.yaml:2: inner.gain: expected a");
+  ExpectError("inner:\n  gain: 010.5\n", "f.yaml:2: inner.gain: expected a number in decimal");
+  ExpectError("inner:\n  gain: '3'\n",
+              "f.yaml:2: inner.gain: expected a number, got the string '3'");
+  ExpectError("inner:\n  gain: 1_000\n", "f.yaml:2: inner.gain: expected a");
+}
+
 TEST(YamlReaderTest, ErrorsNameFileLineAndKey) {
   ExpectError("mode: a\nbogus: 1\n", "f.yaml:2: bogus: unknown key");
   ExpectError("mode: c\n", "f.yaml:1: mode: 'c' is not one of: a, b");
