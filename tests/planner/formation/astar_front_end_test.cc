@@ -140,8 +140,8 @@ TEST(AstarFrontEnd, FindsAPathAroundAWall) {
   EXPECT_LT(smallest, 1.0);
 }
 
-TEST(AstarFrontEnd, SqueezesIntoAColumnThroughANarrowGap) {
-  // A fence of trunks across x = 0 with one 1.2 m gap at y = 0; elsewhere 0.1 m gaps.
+// A fence of trunks (0.3 m) across x = 0 with one 1.2 m gap at y = 0; elsewhere 0.1 m gaps.
+world_gen::WorldDescription FenceWithOneGap() {
   world_gen::WorldDescription world;
   for (int k = 0; k < 14; ++k) {
     for (double sign : {-1.0, 1.0}) {
@@ -151,6 +151,11 @@ TEST(AstarFrontEnd, SqueezesIntoAColumnThroughANarrowGap) {
       world.cylinders.push_back(c);
     }
   }
+  return world;
+}
+
+TEST(AstarFrontEnd, SqueezesIntoAColumnThroughANarrowGap) {
+  const world_gen::WorldDescription world = FenceWithOneGap();
   const testing::WorldDistanceField map(world, {-10, -10, 0}, {10, 10, 3});
   const Formation f = Diamond();
   FrontEndParams params;
@@ -198,15 +203,7 @@ double LegClearance(const DistanceField& map, const Eigen::Vector3d& a, const Ei
 TEST(AstarFrontEnd, RoutesAnAgentsLegAroundATrunkInItsWay) {
   // The line closes into a column for a 1.2 m gap in a fence at x = 0; a trunk stands on the
   // outer agent's straight leg from its start to its first slot.
-  world_gen::WorldDescription world;
-  for (int k = 0; k < 14; ++k) {
-    for (double sign : {-1.0, 1.0}) {
-      world_gen::Cylinder c;
-      c.center_W = Eigen::Vector2d(0.0, sign * (0.9 + 0.7 * k));
-      c.radius = 0.3;
-      world.cylinders.push_back(c);
-    }
-  }
+  world_gen::WorldDescription world = FenceWithOneGap();
   world_gen::Cylinder trunk;
   trunk.center_W = Eigen::Vector2d(-3.5, 1.2);
   trunk.radius = 0.3;
