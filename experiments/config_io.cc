@@ -9,8 +9,31 @@
 namespace canopy::experiments {
 namespace {
 
+// A value as an error message shows it: control characters escaped, and cut after 40 bytes
+// (at a character boundary), so that a 100 KB value or a raw newline cannot flood the message.
+std::string Shorten(const std::string& text) {
+  constexpr size_t kMaxBytes = 40;
+  std::string out;
+  size_t i = 0;
+  for (; i < text.size(); ++i) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (out.size() >= kMaxBytes && (c & 0xc0) != 0x80) break;
+    if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\t') {
+      out += "\\t";
+    } else if (c < 0x20 || c == 0x7f) {
+      out += fmt::format("\\x{:02x}", c);
+    } else {
+      out += text[i];
+    }
+  }
+  if (i < text.size()) out += fmt::format("... ({} bytes)", text.size());
+  return out;
+}
+
 std::string Describe(const YAML::Node& n) {
-  if (n.IsScalar()) return "'" + n.Scalar() + "'";
+  if (n.IsScalar()) return "'" + Shorten(n.Scalar()) + "'";
   if (n.IsSequence()) return "a list";
   if (n.IsMap()) return "a map";
   return "null";
@@ -105,12 +128,12 @@ double YamlReader::Number(const YAML::Node& n, const char* key, Range range) con
   }
   double v = 0.0;
   if (!YAML::convert<double>::decode(n, v)) Fail(n, key, "expected a number, got " + Describe(n));
-  if (!std::isfinite(v)) Fail(n, key, "must be finite, got " + n.Scalar());
+  if (!std::isfinite(v)) Fail(n, key, "must be finite, got " + Shorten(n.Scalar()));
   if (!IsDecimal(n.Scalar(), false)) {
     Fail(n, key, "expected a number in decimal, got " + Describe(n));
   }
   if (v < range.min || v > range.max) {
-    Fail(n, key, "value " + n.Scalar() + " out of range " + FormatRange(range));
+    Fail(n, key, "value " + Shorten(n.Scalar()) + " out of range " + FormatRange(range));
   }
   return v;
 }
@@ -133,7 +156,7 @@ void YamlReader::Field(const char* key, int& value, Range range) {
   }
   if (v < range.min || v > range.max || v < std::numeric_limits<int>::min() ||
       v > std::numeric_limits<int>::max()) {
-    Fail(n, key, "value " + n.Scalar() + " out of range " + FormatRange(range));
+    Fail(n, key, "value " + Shorten(n.Scalar()) + " out of range " + FormatRange(range));
   }
   value = static_cast<int>(v);
 }
@@ -178,7 +201,7 @@ void YamlReader::Choice(const char* key, std::string& value,
   }
   std::string list;
   for (const std::string& c : choices) list += (list.empty() ? "" : ", ") + c;
-  Fail(n, key, "'" + n.Scalar() + "' is not one of: " + list);
+  Fail(n, key, Describe(n) + " is not one of: " + list);
 }
 
 void YamlReader::Field(const char* key, Eigen::Vector2d& value, Range range) {

@@ -90,6 +90,19 @@ TEST(YamlReaderTest, NumbersAreDecimalAndUnquoted) {
   ExpectError("inner:\n  gain: 1_000\n", "f.yaml:2: inner.gain: expected a");
 }
 
+TEST(YamlReaderTest, MessagesShowLongOrControlValuesShortened) {
+  const std::string huge(100000, '7');
+  try {
+    Read("inner:\n  count: " + huge + "\n");
+    FAIL() << "accepted a 100 KB count";
+  } catch (const ScenarioError& e) {
+    const std::string what = e.what();
+    EXPECT_LT(what.size(), 200u) << what.substr(0, 300);
+    EXPECT_NE(what.find("7777777777... (100000 bytes)"), std::string::npos) << what;
+  }
+  ExpectError("mode: \"a\\nb\\tc\\x01\"\n", "f.yaml:1: mode: 'a\\nb\\tc\\x01' is not one of");
+}
+
 TEST(YamlReaderTest, ErrorsNameFileLineAndKey) {
   ExpectError("mode: a\nbogus: 1\n", "f.yaml:2: bogus: unknown key");
   ExpectError("mode: c\n", "f.yaml:1: mode: 'c' is not one of: a, b");
