@@ -106,6 +106,11 @@ class YamlReader {
   }
   [[noreturn]] void Fail(const YAML::Node& at, const std::string& key, const std::string& what) const;
   bool Has(const char* key) const { return static_cast<bool>(node_[key]); }
+  /// The value node of `key` in this map (undefined when absent), for a Fail at its line.
+  YAML::Node At(const char* key) const {
+    const YAML::Node& map = node_;
+    return map[key];
+  }
   int line() const { return node_.Mark().line + 1; }
   const std::string& file() const { return file_; }
 

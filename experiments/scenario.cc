@@ -464,6 +464,11 @@ void CheckScenario(const Scenario& s, const YamlReader& root) {
   if (s.world.generator == WorldGenerator::kFile && s.world.file.empty()) {
     root.Fail(YAML::Node(), "world.file", "required when world.generator is 'file'");
   }
+  // A world file holds no start or goal; say so before anything runs, at the world's line.
+  if (s.world.generator == WorldGenerator::kFile && (!s.start_W || !s.goal_W)) {
+    root.Fail(root.At("world"), s.start_W ? "goal" : "start",
+              "required when world.generator is 'file'");
+  }
   if (s.formation.shape == FormationShape::kPoints && s.formation.points.size() < 2) {
     root.Fail(YAML::Node(), "formation.points", "shape 'points' needs at least 2 points");
   }

@@ -40,6 +40,11 @@ TEST(ScenarioTest, ResolvedYamlRoundTrips) {
 
 TEST(ScenarioTest, RejectsBadInputWithKeyAndLine) {
   ExpectRejected("name: x\nsede: 3\n", "s.yaml:2: sede: unknown key");
+  // A world file has no start or goal: the scenario must give both, and says so at parse time.
+  ExpectRejected("name: x\nworld: {generator: file, file: w.json}\n",
+                 "s.yaml:2: start: required when world.generator is 'file'");
+  ExpectRejected("name: x\nworld:\n  generator: file\n  file: w.json\nstart: [0, 0, 1]\n",
+                 "s.yaml:3: goal: required when world.generator is 'file'");
   ExpectRejected("name: x\nseed: -3\n", "s.yaml:2: seed: expected a non-negative integer");
   ExpectRejected("world:\n  generator: jungle\n", "s.yaml:2: world.generator: 'jungle' is not one of");
   ExpectRejected("world:\n  forest:\n    num_trees: many\n",
