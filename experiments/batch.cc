@@ -11,6 +11,7 @@
 #include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -33,16 +34,20 @@ std::string TrialName(int k) {
 // A trial is done when its metrics.json parses to an object with a boolean "success": an empty
 // or corrupt file (a full disk, a crash while writing) is run again, not counted and then
 // failed on at every summary.
-bool TrialDone(const fs::path& dir) {
+// Returns the trial's success, or nothing when it is not done.
+std::optional<bool> TrialOutcome(const fs::path& dir) {
   std::ifstream in(dir / "metrics.json");
-  if (!in) return false;
+  if (!in) return std::nullopt;
   try {
     const json j = json::parse(in);
-    return j.is_object() && j.contains("success") && j["success"].is_boolean();
+    if (!j.is_object() || !j.contains("success") || !j["success"].is_boolean()) return std::nullopt;
+    return j["success"].get<bool>();
   } catch (const json::exception&) {
-    return false;
+    return std::nullopt;
   }
 }
+
+bool TrialDone(const fs::path& dir) { return TrialOutcome(dir).has_value(); }
 
 std::string ShellQuote(const std::string& s) {
   std::string out = "'";
@@ -64,8 +69,14 @@ struct Trial {
 
 class Progress {
  public:
-  Progress(int total, int already, bool quiet)
-      : total_(total), done_(already), quiet_(quiet), start_(std::chrono::steady_clock::now()) {}
+  // `already` trials were done before this session, `already_successes` of them successes: the
+  // progress line counts the whole batch.
+  Progress(int total, int already, int already_successes, bool quiet)
+      : total_(total),
+        done_(already),
+        quiet_(quiet),
+        successes_(already_successes),
+        start_(std::chrono::steady_clock::now()) {}
   void Finished(bool ok, bool success) {
     ++done_;
     ++finished_now_;
@@ -87,16 +98,6 @@ class Progress {
   int finished_now_ = 0, errors_ = 0, successes_ = 0;
   std::chrono::steady_clock::time_point start_;
 };
-
-bool TrialSucceeded(const fs::path& dir) {
-  std::ifstream in(dir / "metrics.json");
-  if (!in) return false;
-  try {
-    return json::parse(in).value("success", false);
-  } catch (const json::exception&) {
-    return false;
-  }
-}
 
 std::vector<std::string> TrialArgs(const BatchOptions& o, const fs::path& scenario_file,
                                    const Trial& t) {
@@ -123,7 +124,7 @@ void RunLocal(const BatchOptions& o, const fs::path& scenario_file, const std::v
     auto it = running.find(pid);
     if (it == running.end()) continue;
     const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0 && TrialDone(it->second.dir);
-    progress->Finished(ok, ok && TrialSucceeded(it->second.dir));
+    progress->Finished(ok, ok && TrialOutcome(it->second.dir).value_or(false));
     running.erase(it);
   }
 }
@@ -237,16 +238,18 @@ int RunBatch(const BatchOptions& o) {
   const std::uint64_t first_seed = o.first_seed.value_or(s.seed);
   std::vector<Trial> todo;
   int already = 0;
+  int already_successes = 0;
   for (int k = 0; k < o.trials; ++k) {
     Trial t{k, first_seed + static_cast<std::uint64_t>(k), fs::absolute(o.out_dir / TrialName(k))};
-    if (TrialDone(t.dir)) {
+    if (const std::optional<bool> success = TrialOutcome(t.dir)) {
       ++already;
+      already_successes += *success ? 1 : 0;
     } else {
       todo.push_back(t);
     }
   }
   if (!o.quiet && already) std::cerr << "batch: resuming, " << already << " trials already done\n";
-  Progress progress(o.trials, already, o.quiet);
+  Progress progress(o.trials, already, already_successes, o.quiet);
   if (!todo.empty()) {
     BatchOptions opts = o;
     opts.out_dir = fs::absolute(o.out_dir);

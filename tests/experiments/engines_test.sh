@@ -43,6 +43,10 @@ echo '{"success": "yes"' > "$work/resumed/trial_0002/metrics.json"
 "$canopy" batch "$scenario" --trials 4 --engine local --out "$work/resumed" 2> "$work/resume2.log"
 grep -q "resuming, 2 trials already done" "$work/resume2.log" || fail "corrupt trials counted done"
 cmp "$work/local/summary.csv" "$work/resumed/summary.csv" || fail "rerun corrupt != uninterrupted"
+# The progress line counts the successes of the whole batch, the kept trials' included.
+successes=$(tail -n +2 "$work/resumed/summary.csv" | awk -F, '$4 == 1' | wc -l)
+grep -q "batch: 4/4 done, $successes successes so far" "$work/resume2.log" ||
+  fail "progress does not count the kept trials' successes ($successes in the summary)"
 
 # GNU parallel.
 if ! command -v parallel >/dev/null; then fail "GNU parallel not installed (scripts/setup.sh)"; fi
