@@ -33,13 +33,59 @@ METRICS = [
 ]
 
 
+class BadData(Exception):
+    """A batch file that cannot be reported on; the message names the file (and line)."""
+
+
+def load_json(path):
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except json.JSONDecodeError as e:
+        raise BadData(f"{path}:{e.lineno}: not valid JSON ({e.msg})") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise BadData(f"{path}: cannot be read ({e})") from None
+
+
+def number(value, where):
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise BadData(f"{where}: expected a number, got {str(value)[:40]!r}") from None
+    if math.isinf(x):
+        raise BadData(f"{where}: expected a finite number, got {str(value)[:40]!r}")
+    return x
+
+
 def load_batch(path):
-    with open(os.path.join(path, "summary.json")) as f:
-        summary = json.load(f)
+    summary_path = os.path.join(path, "summary.json")
+    summary = load_json(summary_path)
+    if not isinstance(summary, dict) or not isinstance(summary.get("success"), dict):
+        raise BadData(f"{summary_path}: expected an object with a 'success' object")
+    trials = summary.get("trials")
+    if not isinstance(trials, int) or isinstance(trials, bool) or trials < 0:
+        raise BadData(f"{summary_path}: 'trials' must be a non-negative integer")
+    for key in ("rate", "wilson95_low", "wilson95_high"):
+        number(summary["success"].get(key), f"{summary_path}: success.{key}")
+    causes = summary.get("failure_causes", {})
+    if not isinstance(causes, dict) or not all(isinstance(v, int) for v in causes.values()):
+        raise BadData(f"{summary_path}: 'failure_causes' must map causes to counts")
+    csv_path = os.path.join(path, "summary.csv")
     rows = []
-    with open(os.path.join(path, "summary.csv")) as f:
-        for row in csv.DictReader(f):
-            rows.append(row)
+    try:
+        with open(csv_path, newline="") as f:
+            reader = csv.DictReader(f)
+            for row in reader:
+                if None in row or None in row.values():
+                    raise BadData(f"{csv_path}:{reader.line_num}: wrong number of columns")
+                for key, _ in METRICS:
+                    if row.get(key, "") != "":
+                        number(row[key], f"{csv_path}:{reader.line_num}: {key}")
+                rows.append(row)
+    except csv.Error as e:
+        raise BadData(f"{csv_path}: not valid CSV ({e})") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise BadData(f"{csv_path}: cannot be read ({e})") from None
     return summary, rows
 
 
@@ -79,8 +125,9 @@ def main(argv):
         return 2
     paper = {}
     if os.path.exists(os.path.join(root, "paper.json")):
-        with open(os.path.join(root, "paper.json")) as f:
-            paper = json.load(f)
+        paper = load_json(os.path.join(root, "paper.json"))
+        if not isinstance(paper, dict) or not all(isinstance(v, dict) for v in paper.values()):
+            raise BadData(f"{os.path.join(root, 'paper.json')}: expected an object of variants")
     plots = os.path.join(root, "plots")
     os.makedirs(plots, exist_ok=True)
     names = list(batches)
@@ -178,4 +225,8 @@ def main(argv):
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv))
+    try:
+        sys.exit(main(sys.argv))
+    except BadData as e:
+        sys.stderr.write(f"report: {e}\n")
+        sys.exit(2)

@@ -74,4 +74,22 @@ cp -r "$work/parallel" "$work/set/parallel"
 [[ -s "$work/set/report.md" ]] || fail "no report.md"
 [[ -s "$work/set/plots/success.png" ]] || fail "no success plot"
 grep -q "| local | 4 |" "$work/set/report.md" || fail "report lacks the local row"
+
+# A corrupt summary is bad input: exit 2 with the file named, no Python traceback.
+expect_bad_report() {  # DESCRIPTION FILE_SUFFIX
+  local rc=0
+  "$canopy" report "$work/bad" 2> "$work/bad.log" || rc=$?
+  [[ $rc == 2 ]] || fail "report on $1 exited $rc: $(cat "$work/bad.log")"
+  grep -q "$work/bad/$2" "$work/bad.log" || fail "report on $1 does not name $2: $(cat "$work/bad.log")"
+  if grep -q Traceback "$work/bad.log"; then fail "report on $1 gave a traceback"; fi
+}
+rm -rf "$work/bad"; cp -r "$work/local" "$work/bad"
+echo '{"trials": 4, "success": ' > "$work/bad/summary.json"
+expect_bad_report "a truncated summary.json" "summary.json:"
+rm -rf "$work/bad"; cp -r "$work/local" "$work/bad"
+sed -i '3s/,[^,]*//' "$work/bad/summary.csv"   # a row one column short
+expect_bad_report "a short summary.csv row" "summary.csv:3"
+rm -rf "$work/bad"; cp -r "$work/local" "$work/bad"
+sed -i '2s/\([^,]*,[^,]*,[^,]*,[^,]*,[^,]*,[^,]*,\)[^,]*/\1fast/' "$work/bad/summary.csv"
+expect_bad_report "a word for a number in summary.csv" "summary.csv:2"
 echo "engines_test: 1 passed, 0 failed"
