@@ -1,5 +1,6 @@
 #include "experiments/scenario.h"
 
+#include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
 #include <filesystem>
@@ -8,6 +9,7 @@
 
 #include "common/angles.h"
 #include "experiments/config_io.h"
+#include "planner/formation/formation.h"
 #include "world_gen/world_io.h"
 
 namespace canopy::experiments {
@@ -123,8 +125,9 @@ void VisitFields(V& v, ReferenceSpec& r) {
 template <class V>
 void VisitFields(V& v, FormationSpec& f) {
   v.Enum("shape", f.shape, kFormationShapeNames);
-  v.Field("points", f.points);
-  v.Field("scale", f.scale, kPositive);
+  v.Field("points", f.points, Range{-1e3, 1e3});
+  // From a formation of a few centimetres to one tens of metres across.
+  v.Field("scale", f.scale, Range{0.01, 100.0});
 }
 
 template <class V>
@@ -463,6 +466,28 @@ namespace {
 void CheckScenario(const Scenario& s, const YamlReader& root) {
   if (s.world.generator == WorldGenerator::kFile && s.world.file.empty()) {
     root.Fail(YAML::Node(), "world.file", "required when world.generator is 'file'");
+  }
+  // Two slots closer than two collision radii start their UAVs in contact (or in one place).
+  if (s.mission.mode == MissionMode::kFormation &&
+      (s.formation.shape != FormationShape::kPoints || s.formation.points.size() >= 2)) {
+    const std::vector<Eigen::Vector3d> points =
+        s.formation.shape == FormationShape::kPoints
+            ? s.formation.points
+            : planner::formation::FormationByName(NameOf(s.formation.shape, kFormationShapeNames))
+                  .points_ref;
+    const double contact = 2.0 * s.vehicle.params.collision_radius;
+    for (size_t i = 0; i < points.size(); ++i) {
+      for (size_t j = i + 1; j < points.size(); ++j) {
+        const double d = s.formation.scale * (points[i] - points[j]).norm();
+        if (d < contact) {
+          const bool listed = s.formation.shape == FormationShape::kPoints;
+          root.Fail(root.At("formation"), listed ? "formation.points" : "formation.scale",
+                    fmt::format("slots {} and {} are {:.3g} m apart (at scale {:g}), closer than "
+                                "two collision radii ({:g} m): their UAVs would start in contact",
+                                i, j, d, s.formation.scale, contact));
+        }
+      }
+    }
   }
   // A world file holds no start or goal; say so before anything runs, at the world's line.
   if (s.world.generator == WorldGenerator::kFile && (!s.start_W || !s.goal_W)) {

@@ -40,6 +40,13 @@ TEST(ScenarioTest, ResolvedYamlRoundTrips) {
 
 TEST(ScenarioTest, RejectsBadInputWithKeyAndLine) {
   ExpectRejected("name: x\nsede: 3\n", "s.yaml:2: sede: unknown key");
+  // Slots closer than two collision radii (0.6 m by default) would start the UAVs in contact.
+  ExpectRejected("name: x\nformation:\n  shape: points\n  points: [[0, 0, 0], [0, 0, 0]]\n",
+                 "s.yaml:3: formation.points: slots 0 and 1 are 0 m apart");
+  ExpectRejected("name: x\nformation: {shape: line, scale: 0.4}\n",
+                 "s.yaml:2: formation.scale: slots 0 and 2 are 0.48 m apart (at scale 0.4)");
+  ExpectRejected("name: x\nformation: {shape: diamond, scale: 1e-300}\n",
+                 "s.yaml:2: formation.scale: value 1e-300 out of range");
   // A world file has no start or goal: the scenario must give both, and says so at parse time.
   ExpectRejected("name: x\nworld: {generator: file, file: w.json}\n",
                  "s.yaml:2: start: required when world.generator is 'file'");
