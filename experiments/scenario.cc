@@ -22,8 +22,9 @@ constexpr Range kPosition{-1e5, 1e5};
 
 template <class V>
 void VisitFields(V& v, world_gen::ForestParams& p) {
-  v.Field("area_min", p.area_min);
-  v.Field("area_max", p.area_max);
+  // A forest up to 2 km across; dart throwing at most 1e7 attempts (seconds, not minutes).
+  v.Field("area_min", p.area_min, Range{-1e3, 1e3});
+  v.Field("area_max", p.area_max, Range{-1e3, 1e3});
   v.Field("num_trees", p.num_trees, Range{0, 100000});
   v.Field("density", p.density, Range{0, 10});
   v.Field("min_diameter", p.min_diameter, kPositive);
@@ -36,7 +37,7 @@ void VisitFields(V& v, world_gen::ForestParams& p) {
   v.Field("goal", p.goal_W, kPosition);
   v.Field("keep_out_radius", p.keep_out_radius, kNonNegative);
   v.Field("margin", p.margin, kNonNegative);
-  v.Field("max_attempts", p.max_attempts, Range{1, 1e8});
+  v.Field("max_attempts", p.max_attempts, Range{1, 1e7});
 }
 
 template <class V>
@@ -50,7 +51,7 @@ void VisitFields(V& v, world_gen::SharpCornerParams& p) {
   v.Field("obstacle_diameter", p.obstacle_diameter, kPositive);
   v.Field("obstacle_zone", p.obstacle_zone, kPositive);
   v.Field("flight_height", p.flight_height);
-  v.Field("max_attempts", p.max_attempts, Range{1, 1e8});
+  v.Field("max_attempts", p.max_attempts, Range{1, 1e7});
 }
 
 template <class V>
@@ -212,6 +213,14 @@ void VisitFields(V& v, planner::mapping::OccupancyGridParams& p) {
   v.Field("size_m", size_m, Range{0.2, 1000.0});
   if constexpr (V::kReading) {
     p.size_cells = (size_m / p.resolution).array().round().cast<int>().matrix();
+    // Every UAV holds grids of this size: 2^24 cells (ten times the default window) at most.
+    constexpr double kMaxCells = 16777216.0;
+    const double cells = p.size_cells.cast<double>().prod();
+    if (cells > kMaxCells) {
+      v.Fail(v.At("size_m"), "size_m",
+             fmt::format("{:.3g} cells at resolution {:g} m; at most {:.0f} (2^24)", cells,
+                         p.resolution, kMaxCells));
+    }
   }
   v.Field("p_hit", p.p_hit, kUnit);
   v.Field("p_miss", p.p_miss, kUnit);
@@ -466,6 +475,11 @@ namespace {
 void CheckScenario(const Scenario& s, const YamlReader& root) {
   if (s.world.generator == WorldGenerator::kFile && s.world.file.empty()) {
     root.Fail(YAML::Node(), "world.file", "required when world.generator is 'file'");
+  }
+  constexpr size_t kMaxUavs = 64;
+  if (s.formation.points.size() > kMaxUavs) {
+    root.Fail(root.At("formation"), "formation.points",
+              fmt::format("{} points; at most {} UAVs", s.formation.points.size(), kMaxUavs));
   }
   // Two slots closer than two collision radii start their UAVs in contact (or in one place).
   if (s.mission.mode == MissionMode::kFormation &&

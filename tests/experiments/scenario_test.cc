@@ -47,6 +47,16 @@ TEST(ScenarioTest, RejectsBadInputWithKeyAndLine) {
                  "s.yaml:2: formation.scale: slots 0 and 2 are 0.48 m apart (at scale 0.4)");
   ExpectRejected("name: x\nformation: {shape: diamond, scale: 1e-300}\n",
                  "s.yaml:2: formation.scale: value 1e-300 out of range");
+  // Limits that keep what validates bounded in memory and time.
+  ExpectRejected("name: x\nmapping:\n  grid: {size_m: [102.4, 102.4, 102.4]}\n",
+                 "s.yaml:3: mapping.grid.size_m: 1.07e+09 cells at resolution 0.1 m; at most");
+  ExpectRejected("name: x\nworld:\n  forest: {area_max: [1e308, 10]}\n",
+                 "s.yaml:3: world.forest.area_max: value 1e308 out of range");
+  ExpectRejected("name: x\nworld:\n  forest: {max_attempts: 100000000}\n",
+                 "s.yaml:3: world.forest.max_attempts: value 100000000 out of range");
+  std::string many = "name: x\nformation:\n  shape: points\n  points: [";
+  for (int i = 0; i < 65; ++i) many += (i ? ", [" : "[") + std::to_string(i) + ", 0, 0]";
+  ExpectRejected(many + "]\n", "s.yaml:3: formation.points: 65 points; at most 64 UAVs");
   // A world file has no start or goal: the scenario must give both, and says so at parse time.
   ExpectRejected("name: x\nworld: {generator: file, file: w.json}\n",
                  "s.yaml:2: start: required when world.generator is 'file'");
