@@ -127,7 +127,13 @@ double YamlReader::Number(const YAML::Node& n, const char* key, Range range) con
                      Describe(n));
   }
   double v = 0.0;
-  if (!YAML::convert<double>::decode(n, v)) Fail(n, key, "expected a number, got " + Describe(n));
+  if (!YAML::convert<double>::decode(n, v)) {
+    // A decimal beyond a double's range (1.8e308) is a number, only too large.
+    if (IsDecimal(n.Scalar(), false)) {
+      Fail(n, key, "value " + Shorten(n.Scalar()) + " out of range " + FormatRange(range));
+    }
+    Fail(n, key, "expected a number, got " + Describe(n));
+  }
   if (!std::isfinite(v)) Fail(n, key, "must be finite, got " + Shorten(n.Scalar()));
   if (!IsDecimal(n.Scalar(), false)) {
     Fail(n, key, "expected a number in decimal, got " + Describe(n));

@@ -87,15 +87,16 @@ void VisitFields(V& v, WorldSpec& w) {
 
 template <class V>
 void VisitFields(V& v, vehicles::QuadrotorParams& p) {
+  // From a 1 g micro quadrotor to a 1 t one; the presets sit well inside every range.
   v.Field("mass", p.mass, Range{1e-3, 1e3});
-  v.Field("inertia", p.inertia_B, kPositive);
-  v.Field("arm_length", p.arm_length, kPositive);
-  v.Field("thrust_coefficient_rpm", p.thrust_coefficient_rpm, kPositive);
-  v.Field("torque_coefficient_rpm", p.torque_coefficient_rpm, kPositive);
-  v.Field("min_speed_rpm", p.min_speed_rpm, kNonNegative);
-  v.Field("max_speed_rpm", p.max_speed_rpm, kPositive);
-  v.Field("motor_time_constant", p.motor_time_constant, kPositive);
-  v.Field("linear_drag", p.linear_drag_B, kNonNegative);
+  v.Field("inertia", p.inertia_B, Range{1e-9, 1e4});
+  v.Field("arm_length", p.arm_length, Range{1e-3, 10.0});
+  v.Field("thrust_coefficient_rpm", p.thrust_coefficient_rpm, Range{1e-15, 1.0});
+  v.Field("torque_coefficient_rpm", p.torque_coefficient_rpm, Range{1e-17, 1.0});
+  v.Field("min_speed_rpm", p.min_speed_rpm, Range{0.0, 1e6});
+  v.Field("max_speed_rpm", p.max_speed_rpm, Range{1.0, 1e6});
+  v.Field("motor_time_constant", p.motor_time_constant, Range{1e-4, 10.0});
+  v.Field("linear_drag", p.linear_drag_B, Range{0.0, 1e3});
   v.Field("collision_radius", p.collision_radius, Range{1e-3, 5.0});
   v.Field("collision_height", p.collision_height, Range{1e-3, 5.0});
 }

@@ -88,6 +88,8 @@ TEST(YamlReaderTest, NumbersAreDecimalAndUnquoted) {
   ExpectError("inner:\n  gain: '3'\n",
               "f.yaml:2: inner.gain: expected a number, got the string '3'");
   ExpectError("inner:\n  gain: 1_000\n", "f.yaml:2: inner.gain: expected a");
+  // Past a double's range: a number, too large.
+  ExpectError("inner:\n  gain: 1.8e308\n", "f.yaml:2: inner.gain: value 1.8e308 out of range");
 }
 
 TEST(YamlReaderTest, MessagesShowLongOrControlValuesShortened) {

@@ -47,6 +47,11 @@ TEST(ScenarioTest, RejectsBadInputWithKeyAndLine) {
                  "s.yaml:2: formation.scale: slots 0 and 2 are 0.48 m apart (at scale 0.4)");
   ExpectRejected("name: x\nformation: {shape: diamond, scale: 1e-300}\n",
                  "s.yaml:2: formation.scale: value 1e-300 out of range");
+  ExpectRejected("vehicle:\n  overrides:\n    thrust_coefficient_rpm: 1.8e308\n",
+                 "s.yaml:3: vehicle.overrides.thrust_coefficient_rpm: value 1.8e308 out of range "
+                 "[1e-15, 1]");
+  ExpectRejected("vehicle:\n  overrides:\n    motor_time_constant: 1e-300\n",
+                 "s.yaml:3: vehicle.overrides.motor_time_constant: value 1e-300 out of range");
   // Limits that keep what validates bounded in memory and time.
   ExpectRejected("name: x\nmapping:\n  grid: {size_m: [102.4, 102.4, 102.4]}\n",
                  "s.yaml:3: mapping.grid.size_m: 1.07e+09 cells at resolution 0.1 m; at most");
