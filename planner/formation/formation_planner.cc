@@ -502,33 +502,34 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
   const ClearanceRule& rule = params.clearance;
   ControlPoints q;
   FormationCostProblem problem;
-  bool finite =
-      SolveAtSpeed(request, params, setup, rule, params.cruise_speed, &plan, &q, &problem);
-  bool safe = finite && CheckSafety(*request.map, params, rule, &plan);
-  if (!safe && params.slow_retry_factor < 1.0) {
-    // Unsafe at cruise speed (typically: squeezing into a column from a hover right before a
-    // narrow gap): once more with a slower allocation, which gives the agents time to line up.
-    ++plan.num_retries;
-    finite = SolveAtSpeed(request, params, setup, rule,
-                          params.slow_retry_factor * params.cruise_speed, &plan, &q, &problem);
+  bool finite = false;
+  bool safe = false;
+  auto solve = [&](const SolveSetup& attempt, double speed) {
+    finite = SolveAtSpeed(request, params, attempt, rule, speed, &plan, &q, &problem);
     safe = finite && CheckSafety(*request.map, params, rule, &plan);
+  };
+  // Unsafe at cruise speed (typically: squeezing into a column from a hover right before a
+  // narrow gap): once more with a slower allocation, which gives the agents time to line up.
+  std::vector<double> speeds = {params.cruise_speed};
+  if (params.slow_retry_factor < 1.0) {
+    speeds.push_back(params.slow_retry_factor * params.cruise_speed);
+  }
+  solve(setup, speeds[0]);
+  for (size_t k = 1; k < speeds.size() && !safe; ++k) {
+    ++plan.num_retries;
+    solve(setup, speeds[k]);
   }
   if (!safe) {
     // Still unsafe: an agent's straight leg to its slot may run through a trunk, from where the
     // distance gradient can keep its trajectory inside or push it out on the wrong side. The
-    // same slots once more, with such legs routed round by A* (at cruise speed, then slower).
+    // same slots once more, with such legs routed round by A* (at the same speeds).
     FrontEndResult routed = plan.front_end;
     if (RouteBlockedLegs(*request.map, params.front_end, &routed)) {
       plan.front_end = std::move(routed);
       const SolveSetup routed_setup = MakeSolveSetup(request, plan.front_end);
-      std::vector<double> speeds = {params.cruise_speed};
-      if (params.slow_retry_factor < 1.0) {
-        speeds.push_back(params.slow_retry_factor * params.cruise_speed);
-      }
       for (size_t k = 0; k < speeds.size() && !safe; ++k) {
         ++plan.num_retries;
-        finite = SolveAtSpeed(request, params, routed_setup, rule, speeds[k], &plan, &q, &problem);
-        safe = finite && CheckSafety(*request.map, params, rule, &plan);
+        solve(routed_setup, speeds[k]);
       }
     }
   }
