@@ -31,10 +31,9 @@ std::string TrialName(int k) {
   return buf;
 }
 
-// A trial is done when its metrics.json parses to an object with a boolean "success": an empty
-// or corrupt file (a full disk, a crash while writing) is run again, not counted and then
-// failed on at every summary.
-// Returns the trial's success, or nothing when it is not done.
+// A trial's success, or nothing when it is not done. It is done when its metrics.json parses
+// to an object with a boolean "success": an empty or corrupt file (a full disk, a crash while
+// writing) is run again, not counted and then failed on at every summary.
 std::optional<bool> TrialOutcome(const fs::path& dir) {
   std::ifstream in(dir / "metrics.json");
   if (!in) return std::nullopt;
@@ -123,8 +122,9 @@ void RunLocal(const BatchOptions& o, const fs::path& scenario_file, const std::v
     if (pid < 0) throw std::runtime_error("batch: waitpid failed");
     auto it = running.find(pid);
     if (it == running.end()) continue;
-    const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0 && TrialDone(it->second.dir);
-    progress->Finished(ok, ok && TrialOutcome(it->second.dir).value_or(false));
+    const std::optional<bool> outcome = TrialOutcome(it->second.dir);
+    const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0 && outcome.has_value();
+    progress->Finished(ok, ok && *outcome);
     running.erase(it);
   }
 }
