@@ -9,7 +9,6 @@
 
 #include "common/angles.h"
 #include "experiments/config_io.h"
-#include "planner/formation/formation.h"
 #include "world_gen/world_io.h"
 
 namespace canopy::experiments {
@@ -482,26 +481,32 @@ void CheckScenario(const Scenario& s, const YamlReader& root) {
     root.Fail(root.At("formation"), "formation.points",
               fmt::format("{} points; at most {} UAVs", s.formation.points.size(), kMaxUavs));
   }
-  // Two slots closer than two collision radii start their UAVs in contact (or in one place).
+  // Two slots closer than two collision radii start their UAVs in contact (or in one place);
+  // the slots are numbered as the scenario lists them.
   if (s.mission.mode == MissionMode::kFormation &&
       (s.formation.shape != FormationShape::kPoints || s.formation.points.size() >= 2)) {
+    const bool listed = s.formation.shape == FormationShape::kPoints;
+    const char* key = listed ? "formation.points" : "formation.scale";
+    const std::string shape = NameOf(s.formation.shape, kFormationShapeNames);
     const std::vector<Eigen::Vector3d> points =
-        s.formation.shape == FormationShape::kPoints
-            ? s.formation.points
-            : planner::formation::FormationByName(NameOf(s.formation.shape, kFormationShapeNames))
-                  .points_ref;
+        listed ? s.formation.points : planner::formation::FormationByName(shape).points_ref;
     const double contact = 2.0 * s.vehicle.params.collision_radius;
     for (size_t i = 0; i < points.size(); ++i) {
       for (size_t j = i + 1; j < points.size(); ++j) {
         const double d = s.formation.scale * (points[i] - points[j]).norm();
         if (d < contact) {
-          const bool listed = s.formation.shape == FormationShape::kPoints;
-          root.Fail(root.At("formation"), listed ? "formation.points" : "formation.scale",
+          root.Fail(root.At("formation"), key,
                     fmt::format("slots {} and {} are {:.3g} m apart (at scale {:g}), closer than "
                                 "two collision radii ({:g} m): their UAVs would start in contact",
                                 i, j, d, s.formation.scale, contact));
         }
       }
+    }
+    // And the formation as the run builds it (two slots apart only in height, for one).
+    try {
+      MakeFormation(s.formation);
+    } catch (const std::invalid_argument& e) {
+      root.Fail(root.At("formation"), key, e.what());
     }
   }
   // A world file holds no start or goal; say so before anything runs, at the world's line.
@@ -515,6 +520,16 @@ void CheckScenario(const Scenario& s, const YamlReader& root) {
 }
 
 }  // namespace
+
+planner::formation::Formation MakeFormation(const FormationSpec& spec) {
+  planner::formation::Formation f =
+      spec.shape == FormationShape::kPoints
+          ? planner::formation::FromPoints("points", spec.points)
+          : planner::formation::FormationByName(NameOf(spec.shape, kFormationShapeNames));
+  for (Eigen::Vector3d& p : f.points_ref) p *= spec.scale;
+  f.Validate();
+  return f;
+}
 
 Scenario ParseScenario(const std::string& yaml_text, const std::string& file_name) {
   YAML::Node root;

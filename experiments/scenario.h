@@ -9,6 +9,7 @@
 
 #include "experiments/enum_names.h"
 #include "planner/autopilot.h"
+#include "planner/formation/formation.h"
 #include "vehicles/depth_camera.h"
 #include "vehicles/network.h"
 #include "vehicles/quadrotor_model.h"
@@ -199,6 +200,10 @@ struct Scenario {
 
 /// The frustum of a scenario's depth camera, as the yaw planner and the renderer see it.
 planner::active_sensing::CameraFrustum CameraFrustumOf(const vehicles::DepthCameraParams& camera);
+
+/// The reference formation of a scenario (a built-in shape or its points, times its scale).
+/// Throws std::invalid_argument for points the formation planner cannot use.
+planner::formation::Formation MakeFormation(const FormationSpec& spec);
 
 /// Parses a scenario. Throws ScenarioError ("file:line: key: what is wrong") on any bad input.
 Scenario ParseScenario(const std::string& yaml_text, const std::string& file_name);

@@ -13,16 +13,6 @@ constexpr double kTakeoffClearance = 1e-3;
 
 }  // namespace
 
-planner::formation::Formation MakeFormation(const FormationSpec& spec) {
-  planner::formation::Formation f =
-      spec.shape == FormationShape::kPoints
-          ? planner::formation::FromPoints("points", spec.points)
-          : planner::formation::FormationByName(NameOf(spec.shape, kFormationShapeNames));
-  for (Eigen::Vector3d& p : f.points_ref) p *= spec.scale;
-  f.Validate();
-  return f;
-}
-
 double StartYaw(const world_gen::GeneratedWorld& w) {
   const Eigen::Vector3d heading = w.goal_W - w.start_W;
   return heading.head<2>().norm() > 1e-9 ? std::atan2(heading.y(), heading.x()) : 0.0;

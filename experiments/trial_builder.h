@@ -16,9 +16,6 @@
 
 namespace canopy::experiments {
 
-/// The reference formation of a scenario (a built-in shape or its points, times its scale).
-planner::formation::Formation MakeFormation(const FormationSpec& spec);
-
 /// Heading from the start towards the goal, rad (0 when they share xy).
 double StartYaw(const world_gen::GeneratedWorld& world);
 

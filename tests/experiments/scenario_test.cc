@@ -45,6 +45,9 @@ TEST(ScenarioTest, RejectsBadInputWithKeyAndLine) {
                  "s.yaml:3: formation.points: slots 0 and 1 are 0 m apart");
   ExpectRejected("name: x\nformation: {shape: line, scale: 0.4}\n",
                  "s.yaml:2: formation.scale: slots 0 and 2 are 0.48 m apart (at scale 0.4)");
+  // Slots apart only in height: the formation planner needs its first two apart in xy.
+  ExpectRejected("name: x\nformation:\n  shape: points\n  points: [[0, 0, 0], [0, 0, 1]]\n",
+                 "s.yaml:3: formation.points: Formation::Validate: agents 0 and 1 share");
   ExpectRejected("name: x\nformation: {shape: diamond, scale: 1e-300}\n",
                  "s.yaml:2: formation.scale: value 1e-300 out of range");
   ExpectRejected("vehicle:\n  overrides:\n    thrust_coefficient_rpm: 1.8e308\n",
