@@ -348,8 +348,8 @@ bool RunFrontEnd(const FormationPlanRequest& request, const FormationPlannerPara
   return true;
 }
 
-// What every solve of a request shares: each agent's waypoints, the longest agent leg of each
-// piece, the formation's start speed and the end points of J_e.
+// What every solve of a request shares: each agent's waypoints, the length each piece is timed
+// by, the formation's start speed and the end points of J_e.
 struct SolveSetup {
   std::vector<Eigen::Matrix3Xd> waypoints;
   std::vector<double> piece_length;
@@ -357,7 +357,8 @@ struct SolveSetup {
   std::vector<Eigen::Vector3d> end_points;
 };
 
-SolveSetup MakeSolveSetup(const FormationPlanRequest& request, const FrontEndResult& fe) {
+SolveSetup MakeSolveSetup(const FormationPlanRequest& request, const FormationPlannerParams& params,
+                          const FrontEndResult& fe) {
   const int num_agents = request.formation.num_agents();
   const size_t num_wp = fe.waypoints.size();
   SolveSetup setup;
@@ -368,12 +369,21 @@ SolveSetup MakeSolveSetup(const FormationPlanRequest& request, const FrontEndRes
     }
     setup.end_points.push_back(fe.agent_paths[i].back());
   }
+  // The formation's centre is to fly each piece at cruise speed; an agent that has more ground
+  // to cover (it moves to its slot, or the formation turns about it) may fly faster, up to
+  // max_velocity on its straight leg. So each piece is as long as its centroid leg or its longest
+  // agent leg scaled by cruise_speed / max_velocity, whichever is longer.
+  const double agent_scale = params.cruise_speed / params.max_velocity;
   setup.piece_length.assign(num_wp - 1, 0.0);
   for (size_t k = 0; k + 1 < num_wp; ++k) {
+    Eigen::Vector3d centroid_leg = Eigen::Vector3d::Zero();
+    double longest_leg = 0.0;
     for (int i = 0; i < num_agents; ++i) {
-      setup.piece_length[k] = std::max(
-          setup.piece_length[k], (setup.waypoints[i].col(k + 1) - setup.waypoints[i].col(k)).norm());
+      const Eigen::Vector3d leg = setup.waypoints[i].col(k + 1) - setup.waypoints[i].col(k);
+      centroid_leg += leg / num_agents;
+      longest_leg = std::max(longest_leg, leg.norm());
     }
+    setup.piece_length[k] = std::max(centroid_leg.norm(), agent_scale * longest_leg);
   }
   Eigen::Vector3d start_velocity = Eigen::Vector3d::Zero();
   for (const AgentStartState& s : request.starts) start_velocity += s.v_W / num_agents;
@@ -383,10 +393,10 @@ SolveSetup MakeSolveSetup(const FormationPlanRequest& request, const FrontEndRes
 
 // Common time allocation at a cruise speed: one trapezoidal speed profile along the waypoints
 // (from the formation's start speed up to cruise_speed and down to rest at the horizon, at half
-// the acceleration limit) over each piece's longest agent leg; then the segments where any
-// agent's polynomial grossly exceeds the limits (the start velocity may point away from the
-// path; a squeeze into a column moves agents sideways) are stretched, each by its own ratio, so
-// the rest of the flight keeps its speed. Returns the durations and every agent's polynomial.
+// the acceleration limit) over each piece's timed length (MakeSolveSetup); then the segments
+// where any agent's polynomial grossly exceeds the limits (the start velocity may point away
+// from the path; a squeeze into a column moves agents sideways) are stretched, each by its own
+// ratio, so the rest of the flight keeps its speed. Returns the durations and every agent's polynomial.
 std::vector<double> AllocateTimes(const FormationPlanRequest& request, const SolveSetup& setup,
                                   const FormationPlannerParams& params, double cruise_speed,
                                   std::vector<MinAccelPolynomial>* polys) {
@@ -498,7 +508,7 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
   if (!front_end_ok) return plan;
 
   const auto t1 = std::chrono::steady_clock::now();
-  const SolveSetup setup = MakeSolveSetup(request, plan.front_end);
+  const SolveSetup setup = MakeSolveSetup(request, params, plan.front_end);
   const ClearanceRule& rule = params.clearance;
   ControlPoints q;
   FormationCostProblem problem;
@@ -526,7 +536,7 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
     FrontEndResult routed = plan.front_end;
     if (RouteBlockedLegs(*request.map, params.front_end, &routed)) {
       plan.front_end = std::move(routed);
-      const SolveSetup routed_setup = MakeSolveSetup(request, plan.front_end);
+      const SolveSetup routed_setup = MakeSolveSetup(request, params, plan.front_end);
       for (size_t k = 0; k < speeds.size() && !safe; ++k) {
         ++plan.num_retries;
         solve(routed_setup, speeds[k]);

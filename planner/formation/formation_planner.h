@@ -37,7 +37,8 @@ struct FormationPlannerParams {
   double dt = 0.3;                    ///< Nominal knot interval (<=), s, > 0.
   double max_velocity = 2.5;          ///< v_max of Eq. (10), m/s, > 0.
   double max_acceleration = 3.0;      ///< a_max of Eq. (10), m/s^2, > 0.
-  double cruise_speed = 1.8;          ///< Speed of the time allocation, m/s, (0, max_velocity].
+  double cruise_speed = 1.8;          ///< Speed of the formation centre in the time allocation,
+                                      ///< m/s, (0, max_velocity].
   double min_segment_duration = 0.4;  ///< Shortest plan (and braking manoeuvre), s, > 0.
   double safety_distance = 0.7;       ///< D of Eq. (12), m, > 0.
   double reciprocal_distance = 0.9;   ///< D_r of Eq. (13), m, > 0.
