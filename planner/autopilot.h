@@ -174,12 +174,10 @@ class Autopilot {
   /// loss_window_ticks ticks' start-state messages down to residual_loss (at most
   /// max_message_copies, which is also the count before the first measurement).
   int message_copies() const;
-  /// Copies of a stop message: max_message_copies whenever the link has lost anything (or
-  /// nothing is measured yet), else 1. A stop that does not arrive leaves UAVs on different
-  /// plans, and at 28 bytes its copies cost next to nothing.
-  int stop_copies() const {
-    return message_copies() > 1 ? params_.max_message_copies : 1;
-  }
+  /// Copies of a stop message: always max_message_copies. A stop that does not arrive leaves
+  /// UAVs on different plans, a window of ticks without a loss proves nothing about the next
+  /// message, and at 28 bytes the copies cost next to nothing.
+  int stop_copies() const { return params_.max_message_copies; }
 
   // Yaw.
   /// The yaw planning problem over the plan adopted at the last tick (null map: fill in).

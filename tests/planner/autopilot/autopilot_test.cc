@@ -438,7 +438,8 @@ TEST(AutopilotTest, ACandidateFromOtherStartStatesStopsTheSwarm) {
 }
 
 // Consensus messages go out in as many copies as the measured start-state loss needs: one on a
-// lossless link, ceil(log(residual) / log(loss)) at 30 % loss, the cap when nothing arrives.
+// lossless link, ceil(log(residual) / log(loss)) at 30 % loss, the cap when nothing arrives;
+// stops always in the cap.
 TEST(AutopilotTest, MessageCopiesFollowTheMeasuredLoss) {
   const formation::Formation f = formation::FromPoints("pair", {{0, 0.6, 0}, {0, -0.6, 0}});
   const std::vector<Eigen::Vector3d> starts = {{0, 0.6, 1}, {0, -0.6, 1}};
@@ -454,6 +455,9 @@ TEST(AutopilotTest, MessageCopiesFollowTheMeasuredLoss) {
       if (arrived[k]) a.OnStateMessage(state);
     }
     a.BeginTick(static_cast<std::uint32_t>(arrived.size()), 0.2 + arrived.size());
+    // A stop goes out in every copy whatever the window shows: ten lossless ticks do not
+    // prove that the next message arrives, and a missed stop leaves UAVs on different plans.
+    EXPECT_EQ(a.stop_copies(), params.max_message_copies);
     return a.message_copies();
   };
   EXPECT_EQ(copies_after({}), params.max_message_copies);  // nothing measured yet
