@@ -109,8 +109,9 @@ void RunLocal(const BatchOptions& o, const fs::path& scenario_file, const std::v
   std::map<pid_t, Trial> running;
   size_t next = 0;
   fs::create_directories(o.out_dir / "logs");
-  while (next < todo.size() || !running.empty()) {
-    while (next < todo.size() && static_cast<int>(running.size()) < o.jobs) {
+  auto stopping = [] { return ChildSignalGuard::pending() != 0; };
+  while ((next < todo.size() && !stopping()) || !running.empty()) {
+    while (next < todo.size() && !stopping() && static_cast<int>(running.size()) < o.jobs) {
       const Trial& t = todo[next++];
       ProcessIo io;
       io.stdout_path = (o.out_dir / "logs" / (TrialName(t.index) + ".log")).string();
@@ -118,10 +119,16 @@ void RunLocal(const BatchOptions& o, const fs::path& scenario_file, const std::v
       running.emplace(SpawnProcess(TrialArgs(o, scenario_file, t), io), t);
     }
     int status = 0;
-    const pid_t pid = waitpid(-1, &status, 0);
-    if (pid < 0) throw std::runtime_error("batch: waitpid failed");
+    std::vector<pid_t> children;
+    for (const auto& entry : running) children.push_back(entry.first);
+    const pid_t pid = WaitAnyChild(children, &status);
     auto it = running.find(pid);
     if (it == running.end()) continue;
+    if (stopping()) {
+      RemoveDeadWritersFolders(it->second.dir);  // what the stopped trial left half-written
+      running.erase(it);
+      continue;
+    }
     const std::optional<bool> outcome = TrialOutcome(it->second.dir);
     const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0 && outcome.has_value();
     progress->Finished(ok, ok && *outcome);
@@ -251,6 +258,9 @@ int RunBatch(const BatchOptions& o) {
   if (!o.quiet && already) std::cerr << "batch: resuming, " << already << " trials already done\n";
   Progress progress(o.trials, already, already_successes, o.quiet);
   if (!todo.empty()) {
+    // Stopping the batch stops its trials: a signal is forwarded to them, and once they are
+    // gone the batch ends with that signal (a resume continues where it stopped).
+    ChildSignalGuard guard;
     BatchOptions opts = o;
     opts.out_dir = fs::absolute(o.out_dir);
     if (o.engine == "local") {
@@ -260,6 +270,7 @@ int RunBatch(const BatchOptions& o) {
     } else {
       RunSlurm(opts, scenario_file, todo);
     }
+    guard.Reraise();
   }
   SummariseBatch(o.out_dir);
   int missing = 0;

@@ -1,11 +1,14 @@
 #include "experiments/process.h"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <csignal>
+#include <iterator>
 #include <cstring>
 #include <stdexcept>
 
@@ -37,9 +40,70 @@ pid_t SpawnProcess(const std::vector<std::string>& argv, const ProcessIo& io) {
   return pid;
 }
 
+namespace {
+
+constexpr int kForwarded[] = {SIGINT, SIGTERM, SIGHUP};
+volatile std::sig_atomic_t g_pending_signal = 0;
+int g_guards = 0;
+
+extern "C" void NoteSignal(int sig) { g_pending_signal = sig; }
+
+// Sends the pending signal to `children` once per wait.
+void Forward(const std::vector<pid_t>& children, bool* forwarded) {
+  if (*forwarded || g_pending_signal == 0) return;
+  for (pid_t c : children) ::kill(c, g_pending_signal);
+  *forwarded = true;
+}
+
+}  // namespace
+
+struct ChildSignalGuard::Saved {
+  struct sigaction old[std::size(kForwarded)];
+};
+
+ChildSignalGuard::ChildSignalGuard() : saved_(new Saved) {
+  if (g_guards++ == 0) g_pending_signal = 0;
+  struct sigaction sa {};
+  sa.sa_handler = NoteSignal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;  // no SA_RESTART: a blocked waitpid returns EINTR
+  for (size_t k = 0; k < std::size(kForwarded); ++k) ::sigaction(kForwarded[k], &sa, &saved_->old[k]);
+}
+
+ChildSignalGuard::~ChildSignalGuard() {
+  for (size_t k = 0; k < std::size(kForwarded); ++k) ::sigaction(kForwarded[k], &saved_->old[k], nullptr);
+  --g_guards;
+  delete saved_;
+}
+
+int ChildSignalGuard::pending() { return g_pending_signal; }
+
+void ChildSignalGuard::Reraise() {
+  const int sig = g_pending_signal;
+  if (sig == 0) return;
+  for (size_t k = 0; k < std::size(kForwarded); ++k) ::sigaction(kForwarded[k], &saved_->old[k], nullptr);
+  ::signal(sig, SIG_DFL);
+  ::raise(sig);
+}
+
+pid_t WaitAnyChild(const std::vector<pid_t>& children, int* status) {
+  bool forwarded = false;
+  while (true) {
+    Forward(children, &forwarded);
+    const pid_t pid = ::waitpid(-1, status, 0);
+    if (pid >= 0) return pid;
+    if (errno != EINTR) {
+      throw std::runtime_error("waitpid failed: " + std::string(std::strerror(errno)));
+    }
+  }
+}
+
 int WaitProcess(pid_t pid) {
   int status = 0;
-  while (::waitpid(pid, &status, 0) < 0) {
+  bool forwarded = false;
+  while (true) {
+    Forward({pid}, &forwarded);
+    if (::waitpid(pid, &status, 0) >= 0) break;
     if (errno != EINTR) throw std::runtime_error("waitpid failed: " + std::string(std::strerror(errno)));
   }
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;

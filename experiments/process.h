@@ -25,4 +25,28 @@ int WaitProcess(pid_t pid);
 /// SpawnProcess, then WaitProcess.
 int RunProcess(const std::vector<std::string>& argv, const ProcessIo& io = {});
 
+/// While one is alive, SIGINT, SIGTERM and SIGHUP do not end this process at once: they are
+/// noted, WaitProcess and WaitAnyChild forward them to the children they wait for, and the
+/// waiter ends the process with the same signal once its children are gone (Reraise), so
+/// killing a batch never leaves its trials running as orphans.
+class ChildSignalGuard {
+ public:
+  ChildSignalGuard();
+  ~ChildSignalGuard();  ///< Restores the previous handlers.
+  ChildSignalGuard(const ChildSignalGuard&) = delete;
+  ChildSignalGuard& operator=(const ChildSignalGuard&) = delete;
+  /// The signal noted since the guard was made, or 0.
+  static int pending();
+  /// Restores the handlers and raises the pending signal (returns when there is none).
+  void Reraise();
+
+ private:
+  struct Saved;
+  Saved* saved_;
+};
+
+/// Waits for any child; its pid and *status. On a pending signal (ChildSignalGuard) sends it to
+/// every pid of `children` first, once. Throws std::runtime_error when waitpid fails.
+pid_t WaitAnyChild(const std::vector<pid_t>& children, int* status);
+
 }  // namespace canopy::experiments

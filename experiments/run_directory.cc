@@ -1,6 +1,9 @@
 #include "experiments/run_directory.h"
 
+#include <signal.h>
 #include <unistd.h>
+
+#include <cerrno>
 
 #include <algorithm>
 #include <array>
@@ -27,13 +30,51 @@ bool IsPlainName(const std::string& name) {
   return !name.empty() && name != "." && name != ".." && name.find('/') == std::string::npos;
 }
 
-// A fresh directory "<parent>/.<name><tag>XXXXXX" that nobody else can have made.
+// A fresh directory "<parent>/.<name><tag><pid>-XXXXXX" that nobody else can have made; the
+// pid lets a later run tell a writer that died (SIGKILL, power loss) from a live one.
 fs::path MakeUniqueDirectory(const fs::path& parent, const std::string& name, const char* tag) {
-  std::string pattern = (parent / ("." + name + tag + "XXXXXX")).string();
+  std::string pattern =
+      (parent / ("." + name + tag + std::to_string(::getpid()) + "-XXXXXX")).string();
   if (::mkdtemp(pattern.data()) == nullptr) {
     throw std::runtime_error("cannot create a temporary directory in " + parent.string());
   }
   return pattern;
+}
+
+// The pid in a temporary directory's name "." + name + tag + "<pid>-XXXXXX", or 0 when the
+// name is not of that form.
+pid_t WriterPid(const std::string& entry, const std::string& name, const char* tag) {
+  const std::string prefix = "." + name + tag;
+  if (entry.rfind(prefix, 0) != 0) return 0;
+  const std::string rest = entry.substr(prefix.size());
+  const size_t dash = rest.find('-');
+  if (dash == 0 || dash == std::string::npos || rest.size() != dash + 7) return 0;
+  pid_t pid = 0;
+  for (size_t k = 0; k < dash; ++k) {
+    if (rest[k] < '0' || rest[k] > '9' || pid > 100000000) return 0;
+    pid = pid * 10 + (rest[k] - '0');
+  }
+  return pid;
+}
+
+// See RemoveDeadWritersFolders.
+void RemoveDeadWriters(const fs::path& final_dir) {
+  std::error_code ec;
+  const std::string name = final_dir.filename().string();
+  for (fs::directory_iterator it(final_dir.parent_path(), ec), end; !ec && it != end;
+       it.increment(ec)) {
+    const pid_t pid = WriterPid(it->path().filename().string(), name, ".partial-");
+    if (pid <= 0 || pid == ::getpid() || !fs::is_directory(it->symlink_status())) continue;
+    if (::kill(pid, 0) == 0 || errno != ESRCH) continue;  // alive, or not ours to judge
+    bool plain = true;
+    std::error_code list_ec;
+    for (fs::directory_iterator f(it->path(), list_ec), fend; !list_ec && f != fend;
+         f.increment(list_ec)) {
+      plain = plain && fs::is_regular_file(f->symlink_status());
+    }
+    std::error_code rm_ec;
+    if (plain && !list_ec) fs::remove_all(it->path(), rm_ec);
+  }
 }
 
 // Reads the manifest of `dir` into *files; false when it has none. *damaged: the manifest is
@@ -115,6 +156,10 @@ std::string WhyNotReplaceable(const fs::path& dir) {
   return "";
 }
 
+void RemoveDeadWritersFolders(const fs::path& final_dir) {
+  RemoveDeadWriters(fs::absolute(final_dir).lexically_normal());
+}
+
 std::string SafePathComponent(const std::string& name) {
   std::string out;
   for (char c : name) {
@@ -140,6 +185,7 @@ RunDirectoryWriter::RunDirectoryWriter(fs::path final_dir)
   }
   const fs::path parent = final_dir_.parent_path();
   fs::create_directories(parent);
+  RemoveDeadWriters(final_dir_);
   temp_dir_ = MakeUniqueDirectory(parent, final_dir_.filename().string(), ".partial-");
 }
 

@@ -25,6 +25,10 @@ std::string WhyNotReplaceable(const std::filesystem::path& dir);
 /// `dir` has no intact manifest.
 void AddToRunManifest(const std::filesystem::path& dir, const std::string& name);
 
+/// Removes the temporary folders of earlier RunDirectoryWriters of `final_dir` whose process has
+/// died (killed before it could clean up); only folders that hold nothing but plain files.
+void RemoveDeadWritersFolders(const std::filesystem::path& final_dir);
+
 /// `name` made safe as one path component: bytes outside [A-Za-z0-9._-] become '_', leading
 /// dots are dropped, at most 100 bytes; "unnamed" when nothing is left.
 std::string SafePathComponent(const std::string& name);
@@ -33,7 +37,8 @@ std::string SafePathComponent(const std::string& name);
 /// reader never sees a half-written run. Never removes anything it did not create: the target
 /// must not exist or be a run directory of Canopy (WhyNotReplaceable), checked when the writer
 /// is made and again on Commit; a replaced run loses only the files its manifest lists.
-/// Destroying an uncommitted writer removes its temporary folder.
+/// Destroying an uncommitted writer removes its temporary folder; a new writer removes those of
+/// earlier writers of the same target whose process has died.
 class RunDirectoryWriter {
  public:
   /// Throws std::runtime_error when `final_dir` may not be replaced or the temporary folder

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Batch engines: local, GNU parallel and a single-node Slurm on loopback give identical
 # summaries for the same seeds, and a resumed batch equals an uninterrupted one, also when a
-# trial's metrics.json is empty or corrupt.
+# trial's metrics.json is empty or corrupt. A killed batch leaves no trial running, and the
+# folders of writers that died are cleaned up.
 #   engines_test.sh CANOPY_EXE
 set -euo pipefail
 canopy="$1"
@@ -47,6 +48,41 @@ cmp "$work/local/summary.csv" "$work/resumed/summary.csv" || fail "rerun corrupt
 successes=$(tail -n +2 "$work/resumed/summary.csv" | awk -F, '$4 == 1' | wc -l)
 grep -q "batch: 4/4 done, $successes successes so far" "$work/resume2.log" ||
   fail "progress does not count the kept trials' successes ($successes in the summary)"
+
+# Killing a batch stops its trials (no orphans keep running) and the batch ends by the signal.
+long="$work/long.yaml"
+sed -e 's/time_limit_s: 1.0/time_limit_s: 3000.0/' -e 's/engines_short/engines_long/' \
+  "$scenario" > "$long"
+children_of() { awk -v p="$1" '$4 == p {print $1}' /proc/[0-9]*/stat 2>/dev/null || true; }
+"$canopy" batch "$long" --trials 4 --jobs 2 --engine local --out "$work/killed" 2>/dev/null &
+batch_pid=$!
+children=""
+for _ in $(seq 100); do
+  children=$(children_of "$batch_pid")
+  [[ $(echo "$children" | wc -w) -ge 2 ]] && break
+  sleep 0.1
+done
+[[ $(echo "$children" | wc -w) -ge 2 ]] || fail "the batch started no two trials"
+kill -TERM "$batch_pid"
+rc=0
+wait "$batch_pid" || rc=$?
+[[ $rc -eq 143 ]] || fail "a batch killed by SIGTERM exited $rc, not 143"
+for c in $children; do
+  for _ in $(seq 50); do kill -0 "$c" 2>/dev/null || break; sleep 0.1; done
+  kill -0 "$c" 2>/dev/null && fail "trial process $c outlived its batch"
+done
+
+# A trial's temporary folder left by a writer that died is removed by the next writer of that
+# trial; a live writer's, or one holding more than plain files, is left alone.
+true & dead=$!
+wait "$dead"
+mkdir -p "$work/stale" "$work/stale/.trial_0000.partial-${dead}-abcdef" \
+  "$work/stale/.trial_0001.partial-$$-abcdef" "$work/stale/.trial_0002.partial-${dead}-ghijkl/sub"
+echo half > "$work/stale/.trial_0000.partial-${dead}-abcdef/trajectory.csv"
+"$canopy" batch "$scenario" --trials 3 --engine local --out "$work/stale" 2>/dev/null
+[[ ! -e "$work/stale/.trial_0000.partial-${dead}-abcdef" ]] || fail "dead writer's folder kept"
+[[ -d "$work/stale/.trial_0001.partial-$$-abcdef" ]] || fail "a live writer's folder was removed"
+[[ -d "$work/stale/.trial_0002.partial-${dead}-ghijkl/sub" ]] || fail "a non-plain folder removed"
 
 # GNU parallel.
 if ! command -v parallel >/dev/null; then fail "GNU parallel not installed (scripts/setup.sh)"; fi
