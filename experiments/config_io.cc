@@ -7,11 +7,8 @@
 #include <sstream>
 
 namespace canopy::experiments {
-namespace {
 
-// A value as an error message shows it: control characters escaped, and cut after 40 bytes
-// (at a character boundary), so that a 100 KB value or a raw newline cannot flood the message.
-std::string Shorten(const std::string& text) {
+std::string PrintableValue(const std::string& text) {
   constexpr size_t kMaxBytes = 40;
   std::string out;
   size_t i = 0;
@@ -32,8 +29,10 @@ std::string Shorten(const std::string& text) {
   return out;
 }
 
+namespace {
+
 std::string Describe(const YAML::Node& n) {
-  if (n.IsScalar()) return "'" + Shorten(n.Scalar()) + "'";
+  if (n.IsScalar()) return "'" + PrintableValue(n.Scalar()) + "'";
   if (n.IsSequence()) return "a list";
   if (n.IsMap()) return "a map";
   return "null";
@@ -130,16 +129,16 @@ double YamlReader::Number(const YAML::Node& n, const char* key, Range range) con
   if (!YAML::convert<double>::decode(n, v)) {
     // A decimal beyond a double's range (1.8e308) is a number, only too large.
     if (IsDecimal(n.Scalar(), false)) {
-      Fail(n, key, "value " + Shorten(n.Scalar()) + " out of range " + FormatRange(range));
+      Fail(n, key, "value " + PrintableValue(n.Scalar()) + " out of range " + FormatRange(range));
     }
     Fail(n, key, "expected a number, got " + Describe(n));
   }
-  if (!std::isfinite(v)) Fail(n, key, "must be finite, got " + Shorten(n.Scalar()));
+  if (!std::isfinite(v)) Fail(n, key, "must be finite, got " + PrintableValue(n.Scalar()));
   if (!IsDecimal(n.Scalar(), false)) {
     Fail(n, key, "expected a number in decimal, got " + Describe(n));
   }
   if (v < range.min || v > range.max) {
-    Fail(n, key, "value " + Shorten(n.Scalar()) + " out of range " + FormatRange(range));
+    Fail(n, key, "value " + PrintableValue(n.Scalar()) + " out of range " + FormatRange(range));
   }
   return v;
 }
@@ -162,7 +161,7 @@ void YamlReader::Field(const char* key, int& value, Range range) {
   }
   if (v < range.min || v > range.max || v < std::numeric_limits<int>::min() ||
       v > std::numeric_limits<int>::max()) {
-    Fail(n, key, "value " + Shorten(n.Scalar()) + " out of range " + FormatRange(range));
+    Fail(n, key, "value " + PrintableValue(n.Scalar()) + " out of range " + FormatRange(range));
   }
   value = static_cast<int>(v);
 }

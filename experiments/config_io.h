@@ -33,6 +33,11 @@ class ScenarioError : public std::runtime_error {
   std::string key_;
 };
 
+/// A value as an error message shows it: control characters escaped, and cut after 40 bytes
+/// (at a character boundary, "... (N bytes)" added), so that a 100 KB value or a raw newline
+/// cannot flood the message.
+std::string PrintableValue(const std::string& text);
+
 /// True when `text` is well-formed UTF-8 without control characters (what a name or path in a
 /// scenario, and the JSON and YAML written from it, can hold).
 bool IsPrintableUtf8(const std::string& text);

@@ -6,7 +6,10 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <fmt/format.h>
+
 #include "common/angles.h"
+#include "experiments/config_io.h"
 #include "experiments/simulation.h"
 #include "render/topdown_figure.h"
 #include "world_gen/world_io.h"
@@ -30,13 +33,20 @@ std::string Slurp(const std::filesystem::path& p) {
 }  // namespace
 
 LoggedFlight ParseTrajectoryCsv(const std::string& text, const std::string& source) {
+  // Columns by index (FlightRecorder's header): t, agent, p (3), v (3), q (w x y z), body rates
+  // (3), rotor speeds (4), ref p (3), ref yaw, crashed, e_dist, fov_overlap_rate. The last two
+  // and the reference yaw may be "nan" (not defined for the sample); everything else must be a
+  // finite number within what a flight can log.
+  constexpr size_t kRefYaw = 22, kCrashed = 23, kEDist = 24;
+  constexpr double kMaxCoordinate = 1e6;  // m (scenarios stay within +-1 km)
+  constexpr double kMaxRate = 1e5;        // m/s, rad/s
   LoggedFlight f;
   std::istringstream in(text);
   std::string line;
   int line_no = 0;
   std::vector<std::string> header;
   auto fail = [&](const std::string& what) {
-    throw std::runtime_error(source + ":" + std::to_string(line_no) + ": " + what);
+    throw std::invalid_argument(source + ":" + std::to_string(line_no) + ": " + what);
   };
   while (std::getline(in, line)) {
     ++line_no;
@@ -55,24 +65,54 @@ LoggedFlight ParseTrajectoryCsv(const std::string& text, const std::string& sour
     if (cells.size() != header.size()) fail("expected " + std::to_string(header.size()) + " cells");
     std::vector<double> v(cells.size());
     for (size_t i = 0; i < cells.size(); ++i) {
+      const std::string column = "column " + header[i] + ": ";
+      const bool may_be_nan = i == kRefYaw || i >= kEDist;
+      if (may_be_nan && (cells[i] == "nan" || cells[i] == "-nan")) {
+        v[i] = std::numeric_limits<double>::quiet_NaN();
+        continue;
+      }
+      size_t used = 0;
+      const bool decimal = cells[i].find_first_not_of("0123456789+-.eE") == std::string::npos;
       try {
-        v[i] = cells[i] == "nan" ? std::numeric_limits<double>::quiet_NaN() : std::stod(cells[i]);
+        if (decimal) v[i] = std::stod(cells[i], &used);  // no hex, inf or nan spellings
       } catch (const std::exception&) {
-        fail("column " + header[i] + ": not a number: '" + cells[i] + "'");
+        used = 0;
+      }
+      if (used == 0 || used != cells[i].size()) {
+        fail(column + "not a number: '" + PrintableValue(cells[i]) + "'");
+      }
+      const double limit = (i >= 5 && i <= 7) || (i >= 12 && i <= 18) ? kMaxRate : kMaxCoordinate;
+      if (!std::isfinite(v[i]) || std::abs(v[i]) > limit) {
+        fail(column + "'" + PrintableValue(cells[i]) + "' is not a finite value within +-" +
+             fmt::format("{:g}", limit));
       }
     }
     LoggedSample s;
     s.t = v[0];
+    if (s.t < 0.0) fail("column t: negative time " + fmt::format("{:g}", s.t));
+    if (!f.times.empty() && s.t < f.times.back()) {
+      fail("column t: time runs backwards (" + fmt::format("{:g}", s.t) + " after " +
+           fmt::format("{:g}", f.times.back()) + ")");
+    }
+    if (v[1] != std::floor(v[1]) || v[1] < 0.0 || v[1] > 1000.0) {
+      fail("column agent: '" + PrintableValue(cells[1]) + "' is not a UAV index in [0, 1000]");
+    }
+    if (v[kCrashed] != 0.0 && v[kCrashed] != 1.0) {
+      fail("column crashed: '" + PrintableValue(cells[kCrashed]) + "' is neither 0 nor 1");
+    }
     s.agent = static_cast<int>(v[1]);
     s.p_W = Eigen::Vector3d(v[2], v[3], v[4]);
     s.v_W = Eigen::Vector3d(v[5], v[6], v[7]);
     s.q_WB = Eigen::Quaterniond(v[8], v[9], v[10], v[11]);
+    if (std::abs(s.q_WB.norm() - 1.0) > 1e-3) {
+      fail("columns qw..qz: not a unit quaternion (norm " + fmt::format("{:g}", s.q_WB.norm()) +
+           ")");
+    }
     for (int r = 0; r < 4; ++r) s.rotor_speed[static_cast<size_t>(r)] = v[15 + static_cast<size_t>(r)];
     s.ref_p_W = Eigen::Vector3d(v[19], v[20], v[21]);
-    s.crashed = v[23] != 0.0;
-    s.e_dist = header.size() > 24 ? v[24] : std::numeric_limits<double>::quiet_NaN();
+    s.crashed = v[kCrashed] != 0.0;
+    s.e_dist = header.size() > kEDist ? v[kEDist] : std::numeric_limits<double>::quiet_NaN();
     s.overlap_rate = header.size() > 25 ? v[25] : std::numeric_limits<double>::quiet_NaN();
-    if (s.agent < 0 || s.agent > 1000) fail("agent out of range");
     if (f.times.empty() || s.t > f.times.back()) {
       f.times.push_back(s.t);
       f.samples.emplace_back();

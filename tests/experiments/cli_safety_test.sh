@@ -59,4 +59,12 @@ for name in "x';touch INJECTED;'" "it's" 'a "b" $(touch INJECTED2)'; do
   [[ -s "$name/report.md" ]] || fail "report of '$name' wrote no report.md"
 done
 [[ ! -e INJECTED && ! -e INJECTED2 ]] || fail "a directory name was run as a command"
+# 5. canopy render refuses a damaged log with its file and line, exit 2, and writes nothing.
+"$canopy" run short.yaml --out damaged 2>/dev/null
+awk -F, -v OFS=, 'NR == 3 {$3 = "nan"} {print}' damaged/trajectory.csv > damaged/t.csv
+mv damaged/t.csv damaged/trajectory.csv
+rc=$(status "$canopy" render damaged --view top --out damaged/frame.png)
+[[ $rc == 2 ]] || fail "render of a NaN position exited $rc: $(cat "$log")"
+grep -q "trajectory.csv:3: column px" "$log" || fail "render: no file:line: $(cat "$log")"
+[[ ! -e damaged/frame.png ]] || fail "render of a damaged log wrote a frame"
 echo "cli_safety_test: passed"

@@ -78,5 +78,66 @@ TEST(FlightRecorderTest, TheLogReadsBackToTheSamples) {
   }
 }
 
+
+// A damaged log is refused with its line and column, never drawn: NaN, inf and huge
+// positions, a number with trailing garbage, a fractional UAV index, a zero quaternion, a
+// crashed flag that is not 0/1, and time running backwards.
+TEST(FlightRecorderTest, ADamagedLogIsRefusedWithItsLine) {
+  FlightRecorder r;
+  for (int k = 0; k < 2; ++k) r.Add(Step(0.02 * k, 2));
+  const std::string good = r.csv();
+  ASSERT_NO_THROW(ParseTrajectoryCsv(good, "trajectory.csv"));
+  std::vector<std::string> lines;
+  {
+    std::istringstream in(good);
+    for (std::string l; std::getline(in, l);) lines.push_back(l);
+  }
+  ASSERT_EQ(lines.size(), 5u);  // header, 2 steps x 2 UAVs
+  auto cells_of = [](const std::string& l) {
+    std::vector<std::string> c;
+    std::stringstream ls(l);
+    for (std::string x; std::getline(ls, x, ',');) c.push_back(x);
+    return c;
+  };
+  const std::vector<std::string> header = cells_of(lines[0]);
+  auto column = [&](const std::string& name) {
+    for (size_t i = 0; i < header.size(); ++i) {
+      if (header[i] == name) return i;
+    }
+    ADD_FAILURE() << "no column " << name;
+    return size_t{0};
+  };
+  // File line `at` (4: the second step's first UAV) with `name` set to `value` must fail there.
+  auto expect_refused_at = [&](size_t at, const std::string& name, const std::string& value) {
+    std::vector<std::string> c = cells_of(lines[at - 1]);
+    c[column(name)] = value;
+    std::string row;
+    for (size_t i = 0; i < c.size(); ++i) row += (i ? "," : "") + c[i];
+    std::string text;
+    for (size_t i = 0; i < lines.size(); ++i) text += (i == at - 1 ? row : lines[i]) + "\n";
+    try {
+      ParseTrajectoryCsv(text, "trajectory.csv");
+      ADD_FAILURE() << name << " = " << value << " was accepted";
+    } catch (const std::invalid_argument& e) {
+      const std::string where = "trajectory.csv:" + std::to_string(at) + ": ";
+      EXPECT_EQ(std::string(e.what()).rfind(where, 0), 0u) << e.what();
+    }
+  };
+  auto expect_refused = [&](const std::string& name, const std::string& value) {
+    expect_refused_at(4, name, value);
+  };
+  for (const char* bad : {"nan", "inf", "-inf", "1e308", "1.5abc", "", "0x10"}) {
+    expect_refused("px", bad);
+  }
+  expect_refused("t", "nan");
+  expect_refused("t", "-0.01");
+  expect_refused_at(5, "t", "0.01");  // after line 4's 0.02 s: time runs backwards
+  expect_refused("agent", "0.5");
+  expect_refused("agent", "-1");
+  expect_refused("qw", "0");  // with qx = qy = qz = 0: a zero quaternion
+  expect_refused("crashed", "0.5");
+  expect_refused("rotor0_radps", "1e300");
+}
+
 }  // namespace
 }  // namespace canopy::experiments
