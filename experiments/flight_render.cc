@@ -22,9 +22,12 @@ constexpr double kTopViewHalfWidth = 12.0;  // m of the world around the formati
 
 double VerticalFov(const Scenario& s) { return CameraFrustumOf(s.camera).VerticalFov(); }
 
+// A run directory's file; a missing or unreadable one is bad input (exit 2), naming the file.
 std::string Slurp(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot open " + p.string());
+  if (!in) {
+    throw std::invalid_argument(p.string() + ": cannot be read (not a complete run directory)");
+  }
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
@@ -252,6 +255,7 @@ std::string RenderRunDirectory(const std::filesystem::path& run_dir, VideoView v
                                const std::filesystem::path& out, double png_time) {
   const Scenario scenario =
       ParseScenario(Slurp(run_dir / "scenario.yaml"), (run_dir / "scenario.yaml").string());
+  if (!std::filesystem::is_regular_file(run_dir / "world.json")) Slurp(run_dir / "world.json");
   const world_gen::WorldDescription world = world_gen::LoadWorld((run_dir / "world.json").string());
   const LoggedFlight flight =
       ParseTrajectoryCsv(Slurp(run_dir / "trajectory.csv"), (run_dir / "trajectory.csv").string());

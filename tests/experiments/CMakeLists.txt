@@ -20,3 +20,9 @@ set_tests_properties(experiments_batch_engines PROPERTIES TIMEOUT 600 RUN_SERIAL
 add_test(NAME experiments_cli_safety
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_safety_test.sh $<TARGET_FILE:canopy>)
 set_tests_properties(experiments_cli_safety PROPERTIES TIMEOUT 300)
+
+# Seeded mutants of a resolved built-in scenario, and damaged run directories fed to render
+# and report: exit 2 with the file (and line), or a run to finite outputs; no crash, no hang.
+add_test(NAME experiments_scenario_fuzz
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/scenario_fuzz.py $<TARGET_FILE:canopy> 120 1)
+set_tests_properties(experiments_scenario_fuzz PROPERTIES TIMEOUT 900)
