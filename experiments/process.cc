@@ -8,8 +8,9 @@
 
 #include <cerrno>
 #include <csignal>
-#include <iterator>
 #include <cstring>
+#include <iterator>
+#include <memory>
 #include <stdexcept>
 
 extern char** environ;
@@ -59,21 +60,34 @@ void Forward(const std::vector<pid_t>& children, bool* forwarded) {
 
 struct ChildSignalGuard::Saved {
   struct sigaction old[std::size(kForwarded)];
+  bool installed[std::size(kForwarded)] = {};
 };
 
-ChildSignalGuard::ChildSignalGuard() : saved_(new Saved) {
+ChildSignalGuard::ChildSignalGuard() : saved_(std::make_unique<Saved>()) {
   if (g_guards++ == 0) g_pending_signal = 0;
   struct sigaction sa {};
   sa.sa_handler = NoteSignal;
   sigemptyset(&sa.sa_mask);
   sa.sa_flags = 0;  // no SA_RESTART: a blocked waitpid returns EINTR
-  for (size_t k = 0; k < std::size(kForwarded); ++k) ::sigaction(kForwarded[k], &sa, &saved_->old[k]);
+  for (size_t k = 0; k < std::size(kForwarded); ++k) {
+    ::sigaction(kForwarded[k], nullptr, &saved_->old[k]);
+    // A signal the caller ignores (SIGHUP under nohup) stays ignored.
+    if (saved_->old[k].sa_handler == SIG_IGN) continue;
+    ::sigaction(kForwarded[k], &sa, nullptr);
+    saved_->installed[k] = true;
+  }
+}
+
+void ChildSignalGuard::Restore() {
+  for (size_t k = 0; k < std::size(kForwarded); ++k) {
+    if (saved_->installed[k]) ::sigaction(kForwarded[k], &saved_->old[k], nullptr);
+    saved_->installed[k] = false;
+  }
 }
 
 ChildSignalGuard::~ChildSignalGuard() {
-  for (size_t k = 0; k < std::size(kForwarded); ++k) ::sigaction(kForwarded[k], &saved_->old[k], nullptr);
+  Restore();
   --g_guards;
-  delete saved_;
 }
 
 int ChildSignalGuard::pending() { return g_pending_signal; }
@@ -81,11 +95,13 @@ int ChildSignalGuard::pending() { return g_pending_signal; }
 void ChildSignalGuard::Reraise() {
   const int sig = g_pending_signal;
   if (sig == 0) return;
-  for (size_t k = 0; k < std::size(kForwarded); ++k) ::sigaction(kForwarded[k], &saved_->old[k], nullptr);
+  Restore();
   ::signal(sig, SIG_DFL);
   ::raise(sig);
 }
 
+// A signal that lands between the pending check and waitpid's start is forwarded once the next
+// child exits on its own: the window is a few instructions wide.
 pid_t WaitAnyChild(const std::vector<pid_t>& children, int* status) {
   bool forwarded = false;
   while (true) {

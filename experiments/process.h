@@ -2,6 +2,7 @@
 
 #include <sys/types.h>
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -25,10 +26,10 @@ int WaitProcess(pid_t pid);
 /// SpawnProcess, then WaitProcess.
 int RunProcess(const std::vector<std::string>& argv, const ProcessIo& io = {});
 
-/// While one is alive, SIGINT, SIGTERM and SIGHUP do not end this process at once: they are
-/// noted, WaitProcess and WaitAnyChild forward them to the children they wait for, and the
-/// waiter ends the process with the same signal once its children are gone (Reraise), so
-/// killing a batch never leaves its trials running as orphans.
+/// While one is alive, SIGINT, SIGTERM and SIGHUP (unless ignored, as under nohup) do not end
+/// this process at once: they are noted, WaitProcess and WaitAnyChild forward them to the
+/// children they wait for, and the waiter ends the process with the same signal once its
+/// children are gone (Reraise), so killing a batch never leaves its trials running as orphans.
 class ChildSignalGuard {
  public:
   ChildSignalGuard();
@@ -42,7 +43,8 @@ class ChildSignalGuard {
 
  private:
   struct Saved;
-  Saved* saved_;
+  void Restore();
+  std::unique_ptr<Saved> saved_;
 };
 
 /// Waits for any child; its pid and *status. On a pending signal (ChildSignalGuard) sends it to

@@ -396,7 +396,8 @@ SolveSetup MakeSolveSetup(const FormationPlanRequest& request, const FormationPl
 // the acceleration limit) over each piece's timed length (MakeSolveSetup); then the segments
 // where any agent's polynomial grossly exceeds the limits (the start velocity may point away
 // from the path; a squeeze into a column moves agents sideways) are stretched, each by its own
-// ratio, so the rest of the flight keeps its speed. Returns the durations and every agent's polynomial.
+// ratio, so the rest of the flight keeps its speed. Returns the durations and every agent's
+// polynomial.
 std::vector<double> AllocateTimes(const FormationPlanRequest& request, const SolveSetup& setup,
                                   const FormationPlannerParams& params, double cruise_speed,
                                   std::vector<MinAccelPolynomial>* polys) {

@@ -72,6 +72,17 @@ for c in $children; do
   kill -0 "$c" 2>/dev/null && fail "trial process $c outlived its batch"
 done
 
+# Under nohup a SIGHUP stays ignored: the batch goes on.
+nohup "$canopy" batch "$long" --trials 4 --jobs 2 --engine local --out "$work/nohup" \
+  >/dev/null 2>&1 &
+batch_pid=$!
+sleep 0.5
+kill -HUP "$batch_pid"
+sleep 0.5
+kill -0 "$batch_pid" 2>/dev/null || fail "a SIGHUP stopped a batch started under nohup"
+kill -TERM "$batch_pid"
+wait "$batch_pid" || true
+
 # A trial's temporary folder left by a writer that died is removed by the next writer of that
 # trial; a live writer's, or one holding more than plain files, is left alone.
 true & dead=$!
