@@ -14,6 +14,16 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 option(CANOPY_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(CANOPY_BUILD_BENCH "Build canopy_bench (Google Benchmark)" ON)
 option(CANOPY_WERROR "Treat warnings as errors" OFF)
+option(CANOPY_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+if(CANOPY_SANITIZE)
+  # Every UB report is an error (no recovery), so a test that trips one fails.
+  # GCC 12 reports maybe-uninitialized falsely inside std::regex and std::function once the
+  # sanitizers instrument them; those warnings stay errors in the normal build.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -Wno-maybe-uninitialized)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(CanopyHelpers)
