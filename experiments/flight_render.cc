@@ -255,8 +255,8 @@ std::string RenderRunDirectory(const std::filesystem::path& run_dir, VideoView v
                                const std::filesystem::path& out, double png_time) {
   const Scenario scenario =
       ParseScenario(Slurp(run_dir / "scenario.yaml"), (run_dir / "scenario.yaml").string());
-  if (!std::filesystem::is_regular_file(run_dir / "world.json")) Slurp(run_dir / "world.json");
-  const world_gen::WorldDescription world = world_gen::LoadWorld((run_dir / "world.json").string());
+  const world_gen::WorldDescription world =
+      world_gen::WorldFromJson(Slurp(run_dir / "world.json"), (run_dir / "world.json").string());
   const LoggedFlight flight =
       ParseTrajectoryCsv(Slurp(run_dir / "trajectory.csv"), (run_dir / "trajectory.csv").string());
   const Eigen::Vector3d goal = scenario.goal_W.value_or(Eigen::Vector3d::Zero());

@@ -56,6 +56,21 @@ void Forward(const std::vector<pid_t>& children, bool* forwarded) {
   *forwarded = true;
 }
 
+// waitpid(which) (-1: any child), retried on EINTR; a pending signal goes to `children` first.
+// A signal that lands between the pending check and waitpid's start is forwarded once the next
+// child exits on its own: the window is a few instructions wide.
+pid_t WaitForwarding(pid_t which, const std::vector<pid_t>& children, int* status) {
+  bool forwarded = false;
+  while (true) {
+    Forward(children, &forwarded);
+    const pid_t pid = ::waitpid(which, status, 0);
+    if (pid >= 0) return pid;
+    if (errno != EINTR) {
+      throw std::runtime_error("waitpid failed: " + std::string(std::strerror(errno)));
+    }
+  }
+}
+
 }  // namespace
 
 struct ChildSignalGuard::Saved {
@@ -100,28 +115,13 @@ void ChildSignalGuard::Reraise() {
   ::raise(sig);
 }
 
-// A signal that lands between the pending check and waitpid's start is forwarded once the next
-// child exits on its own: the window is a few instructions wide.
 pid_t WaitAnyChild(const std::vector<pid_t>& children, int* status) {
-  bool forwarded = false;
-  while (true) {
-    Forward(children, &forwarded);
-    const pid_t pid = ::waitpid(-1, status, 0);
-    if (pid >= 0) return pid;
-    if (errno != EINTR) {
-      throw std::runtime_error("waitpid failed: " + std::string(std::strerror(errno)));
-    }
-  }
+  return WaitForwarding(-1, children, status);
 }
 
 int WaitProcess(pid_t pid) {
   int status = 0;
-  bool forwarded = false;
-  while (true) {
-    Forward({pid}, &forwarded);
-    if (::waitpid(pid, &status, 0) >= 0) break;
-    if (errno != EINTR) throw std::runtime_error("waitpid failed: " + std::string(std::strerror(errno)));
-  }
+  WaitForwarding(pid, {pid}, &status);
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
