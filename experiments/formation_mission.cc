@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -60,6 +61,12 @@ FormationSchedule MakeFormationSchedule(const Scenario& s) {
   out.first_tick_step = std::lround(s.planning.first_tick_s * hz);
   out.state_offset = static_cast<int>(std::lround(s.planning.state_wait_s * hz));
   out.adopt_offset = static_cast<int>(std::lround(s.planning.consensus_wait_s * hz));
+  if (s.planning.recovery_ticks) {
+    out.slots = std::max(1, out.tick_every / (out.adopt_offset + 1));
+    out.slot_every = out.tick_every / out.slots;
+  } else {
+    out.slot_every = out.tick_every;
+  }
   return out;
 }
 
@@ -150,43 +157,60 @@ void FormationMission::PlanningStep(std::int64_t step, double t) {
   const std::int64_t since = step - schedule_.first_tick_step;
   if (since < 0) return;
   const std::int64_t phase = since % schedule_.tick_every;
+  const auto slots = static_cast<std::uint32_t>(schedule_.slots);
   if (phase == 0) {
-    tick_ = static_cast<std::uint32_t>(since / schedule_.tick_every);
+    std::vector<int> all;
     for (const SimUav& u : *uavs_) {
-      if (u.crashed) continue;
-      comms_->Broadcast(u.index, vehicles::Channel::kState, t,
-                        autopilots_[static_cast<size_t>(u.index)]->BeginTick(tick_, t), *uavs_);
+      if (!u.crashed) all.push_back(u.index);
+    }
+    StartTick(step, t, static_cast<std::uint32_t>(since / schedule_.tick_every) * slots,
+              std::move(all));
+  } else if (phase % schedule_.slot_every == 0 && phase / schedule_.slot_every < slots &&
+             step > tick_step_ + schedule_.adopt_offset) {
+    std::vector<int> wanting;
+    for (const SimUav& u : *uavs_) {
+      if (!u.crashed && autopilots_[static_cast<size_t>(u.index)]->WantsRecoveryTick(t)) {
+        wanting.push_back(u.index);
+      }
+    }
+    if (!wanting.empty()) {
+      const auto tick = static_cast<std::uint32_t>(since / schedule_.tick_every) * slots +
+                        static_cast<std::uint32_t>(phase / schedule_.slot_every);
+      log_->Add(t, "recovery_tick", wanting.front(), -1,
+                fmt::format("tick={} uavs={}", tick, wanting.size()));
+      StartTick(step, t, tick, std::move(wanting));
     }
   }
-  if (phase == schedule_.state_offset) {
-    for (const SimUav& u : *uavs_) {
-      if (u.crashed) continue;
-      planner::Autopilot& a = *autopilots_[static_cast<size_t>(u.index)];
+  const std::int64_t in_tick = step - tick_step_;
+  if (in_tick == schedule_.state_offset) {
+    for (const int i : participants_) {
+      if ((*uavs_)[static_cast<size_t>(i)].crashed) continue;
+      planner::Autopilot& a = *autopilots_[static_cast<size_t>(i)];
       const planner::SolveResult solve = a.PlanTick(tick_);
       if (!solve.solved) {
-        BroadcastConsensus(u.index, t, solve.decline, /*is_stop=*/false);
+        BroadcastConsensus(i, t, solve.decline, /*is_stop=*/false);
         continue;
       }
       esdf_update_.Add(solve.esdf_ms);
       formation_plan_.Add(solve.plan_ms);
       const auto& plan = a.last_own_plan();
       if (plan && plan->status != planner::formation::PlanStatus::kOk) {
-        log_->Add(t, "plan_status", u.index, -1, PlanStatusDetail(*plan));
+        log_->Add(t, "plan_status", i, -1, PlanStatusDetail(*plan));
       }
-      if (scenario_.outputs.plans) LogPlan(t, u.index);
-      BroadcastConsensus(u.index, t, solve.candidate.empty() ? solve.decline : solve.candidate,
+      if (scenario_.outputs.plans) LogPlan(t, i);
+      BroadcastConsensus(i, t, solve.candidate.empty() ? solve.decline : solve.candidate,
                          /*is_stop=*/false);
     }
   }
-  if (phase == schedule_.adopt_offset) {
+  if (in_tick == schedule_.adopt_offset) {
     bool any = false;
-    for (const SimUav& u : *uavs_) {
-      if (u.crashed) continue;
-      planner::Autopilot& a = *autopilots_[static_cast<size_t>(u.index)];
+    for (const int i : participants_) {
+      if ((*uavs_)[static_cast<size_t>(i)].crashed) continue;
+      planner::Autopilot& a = *autopilots_[static_cast<size_t>(i)];
       const planner::AdoptResult r = a.Adopt(tick_);
       if (r.adopted) {
         any = true;
-        log_->Add(t, "adopt", u.index, static_cast<int>(r.sender),
+        log_->Add(t, "adopt", i, static_cast<int>(r.sender),
                   fmt::format("tick={} cost={:.6g} candidates={}", tick_, r.cost,
                               r.num_candidates));
       } else if (r.braking) {
@@ -194,14 +218,25 @@ void FormationMission::PlanningStep(std::int64_t step, double t) {
                           : r.conflict  ? "conflict"
                           : r.stop.empty() ? "stopped"
                                            : "unsafe";
-        log_->Add(t, "brake", u.index, -1,
+        log_->Add(t, "brake", i, -1,
                   fmt::format("tick={} reason={} heard={}", tick_, why, r.num_heard));
-        BroadcastConsensus(u.index, t, r.stop, /*is_stop=*/true);
+        BroadcastConsensus(i, t, r.stop, /*is_stop=*/true);
       } else if (!a.goal_reached()) {
-        log_->Add(t, "no_candidate", u.index, -1, fmt::format("tick={}", tick_));
+        log_->Add(t, "no_candidate", i, -1, fmt::format("tick={}", tick_));
       }
     }
     if (any) PlanYaws(tick_);
+  }
+}
+
+void FormationMission::StartTick(std::int64_t step, double t, std::uint32_t tick,
+                                 std::vector<int> participants) {
+  tick_ = tick;
+  tick_step_ = step;
+  participants_ = std::move(participants);
+  for (const int i : participants_) {
+    comms_->Broadcast(i, vehicles::Channel::kState, t,
+                      autopilots_[static_cast<size_t>(i)]->BeginTick(tick_, t), *uavs_);
   }
 }
 
@@ -258,10 +293,11 @@ void FormationMission::LogPlan(double t, int uav) {
 
 void FormationMission::PlanYaws(std::uint32_t tick) {
   const planner::AutopilotParams& ap = autopilots_.front()->params();
+  auto flying = [&](int i) { return !(*uavs_)[static_cast<size_t>(i)].crashed; };
   if (ap.yaw_policy == planner::YawPolicy::kVelocity) {
-    for (const SimUav& u : *uavs_) {
-      if (u.crashed) continue;
-      planner::Autopilot& a = *autopilots_[static_cast<size_t>(u.index)];
+    for (const int i : participants_) {
+      if (!flying(i)) continue;
+      planner::Autopilot& a = *autopilots_[static_cast<size_t>(i)];
       const auto req = a.MakeYawRequest();
       if (req) {
         a.SetYawPlan(planner::active_sensing::VelocityYawPlan(*req, ap.yaw.min_speed));
@@ -271,19 +307,13 @@ void FormationMission::PlanYaws(std::uint32_t tick) {
   }
   // DPSO (Alg. 1): every UAV's particle group runs, exchanging group bests over the network's
   // loss model; the exchange is simulated inside the tick (its compute time is not charged in
-  // sim time). The problem is posed on the lowest-id flying UAV's plan and map: under STGO
+  // sim time). The problem is posed on the lowest-id flying participant's plan and map: under STGO
   // every UAV holds the same plan, and with map sharing nearly the same map (each inserts its
   // own frames raw and the others' as resampled GMMs); the per-agent-map variant of
   // PlanYawsDpso poses each group on its own map at four times the simulation cost.
-  const SimUav* poser = nullptr;
-  for (const SimUav& u : *uavs_) {
-    if (!u.crashed) {
-      poser = &u;
-      break;
-    }
-  }
-  if (!poser) return;
-  const auto req = autopilots_[static_cast<size_t>(poser->index)]->MakeYawRequest();
+  const auto poser = std::find_if(participants_.begin(), participants_.end(), flying);
+  if (poser == participants_.end()) return;
+  const auto req = autopilots_[static_cast<size_t>(*poser)]->MakeYawRequest();
   if (!req) return;
   Rng rng = Rng::ForStream(scenario_.seed, rng_streams::kDpsoParticles + tick);
   const double t0 = WallMs();
@@ -292,8 +322,8 @@ void FormationMission::PlanYaws(std::uint32_t tick) {
       comms_->DpsoLinks(tick));
   dpso_.Add(WallMs() - t0);
   comms_->AddDpsoTraffic(round.bytes_per_agent);
-  for (const SimUav& u : *uavs_) {
-    if (!u.crashed) autopilots_[static_cast<size_t>(u.index)]->SetYawPlan(round.plan);
+  for (const int i : participants_) {
+    if (flying(i)) autopilots_[static_cast<size_t>(i)]->SetYawPlan(round.plan);
   }
 }
 

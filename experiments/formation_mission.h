@@ -24,6 +24,12 @@ struct FormationSchedule {
   std::int64_t first_tick_step = 0; ///< Step of tick 0.
   int state_offset = 0;             ///< Steps after a tick: solve (start states exchanged).
   int adopt_offset = 0;             ///< Steps after a tick: adopt the lowest cost.
+  /// Slots per regular tick period: a recovery tick (Autopilot::WantsRecoveryTick) may begin at
+  /// the start of slots 1 .. slots - 1 and ends (adopts) before the next slot. Tick ids count
+  /// slots (regular tick k is slots * k), so that they increase with time and every UAV derives
+  /// the same id from the clock. 1: no recovery ticks.
+  int slots = 1;
+  int slot_every = 1;               ///< Steps per slot.
 };
 FormationSchedule MakeFormationSchedule(const Scenario& scenario);
 
@@ -51,6 +57,8 @@ class FormationMission : public Mission {
  private:
   void Perception(double t);
   void PlanningStep(std::int64_t step, double t);
+  /// Begins tick `tick` at `step` for the UAVs in `participants`.
+  void StartTick(std::int64_t step, double t, std::uint32_t tick, std::vector<int> participants);
   void PlanYaws(std::uint32_t tick);
   void LogPlan(double t, int uav);
   /// Broadcasts a consensus message (none when empty) in the sender's message_copies(), or
@@ -71,6 +79,8 @@ class FormationMission : public Mission {
   std::vector<Rng> camera_rngs_;
   std::unique_ptr<SwarmComms> comms_;
   std::uint32_t tick_ = 0;
+  std::int64_t tick_step_ = 0;      ///< Step at which tick_ began.
+  std::vector<int> participants_;   ///< The UAVs that take part in tick_.
   std::string plans_jsonl_;
   TimingStats gmm_fit_, occupancy_insert_, esdf_update_, formation_plan_, dpso_;
 };

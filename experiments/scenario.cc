@@ -316,6 +316,7 @@ void VisitFields(V& v, PlannerSection& s) {
   v.Field("first_tick_s", sp.first_tick_s, kNonNegative);
   v.Field("state_wait_s", sp.state_wait_s, kNonNegative);
   v.Field("consensus_wait_s", sp.consensus_wait_s, kPositive);
+  v.Field("recovery_ticks", sp.recovery_ticks);
   v.Enum("consensus", a.consensus, kConsensusModeNames);
   v.Field("lead_time", a.lead_time, Range{1e-3, 10.0});
   v.Field("goal_reached_distance", a.goal_reached_distance, kPositive);

@@ -165,6 +165,10 @@ struct PlanningSpec {
                                     ///< > state_wait_s and < lead_time. As late as the plan
                                     ///< start allows: the consensus holds under one-way
                                     ///< latencies up to consensus_wait_s - state_wait_s.
+  bool recovery_ticks = true;       ///< After an emergency stop the swarm replans at the next
+                                    ///< free slot of the tick period (a slot: the shortest
+                                    ///< whole fraction of the period longer than
+                                    ///< consensus_wait_s) instead of at the next regular tick.
   void Validate() const;
 };
 

@@ -187,10 +187,10 @@ std::vector<std::uint8_t> Autopilot::BeginTick(std::uint32_t tick, double t_tick
   heard_.clear();
   std::erase_if(candidates_, [&](const formation::FormationCandidate& c) { return c.tick != tick; });
   // The loss window: this tick and the loss_window_ticks before it.
-  std::erase_if(states_heard_, [&](const auto& entry) {
-    return entry.first + static_cast<std::uint32_t>(params_.loss_window_ticks) < tick;
-  });
   states_heard_.try_emplace(tick, 0);
+  while (states_heard_.size() > static_cast<size_t>(params_.loss_window_ticks) + 1) {
+    states_heard_.erase(states_heard_.begin());
+  }
   const formation::AgentStartState own = schedule_.AgentState(id_, tick_t_start_);
   tick_states_[id_] = own;
   return SerializeStateMessage(static_cast<std::uint32_t>(id_), tick, tick_t_start_, own.p_W,
@@ -306,6 +306,11 @@ void Autopilot::OnDeclineMessage(std::span<const std::uint8_t> bytes) {
   const wire::Parsed<DeclineMessage> m = ParseDeclineMessage(bytes);
   if (!m || m->tick != tick_ || static_cast<int>(m->sender) >= num_agents()) return;
   heard_.insert(static_cast<int>(m->sender));
+}
+
+bool Autopilot::WantsRecoveryTick(double t_tick) const {
+  return !goal_reached_ && safety_.braking() && !safety_.MayAdopt(tick_t_start_) &&
+         safety_.MayAdopt(t_tick + params_.lead_time);
 }
 
 int Autopilot::message_copies() const {

@@ -155,7 +155,8 @@ class Autopilot {
   void OnStopMessage(std::span<const std::uint8_t> bytes);
 
   // Planning tick.
-  /// Starts tick `tick` at time t_tick; returns the own start-state message to broadcast.
+  /// Starts tick `tick` at time t_tick (ids increase from tick to tick, not necessarily by one);
+  /// returns the own start-state message to broadcast.
   std::vector<std::uint8_t> BeginTick(std::uint32_t tick, double t_tick);
   void OnStateMessage(std::span<const std::uint8_t> bytes);
   /// Recentres the map, updates the ESDF and solves for all agents; returns the candidate
@@ -163,6 +164,14 @@ class Autopilot {
   SolveResult PlanTick(std::uint32_t tick);
   void OnCandidateMessage(std::span<const std::uint8_t> bytes);
   void OnDeclineMessage(std::span<const std::uint8_t> bytes);
+  /// Whether this UAV takes part in an extra tick beginning at t_tick, between the regular
+  /// ones: after an emergency stop that kept the last tick from adopting (or came after it),
+  /// once a tick may adopt again (SafetyMonitor::MayAdopt). The swarm then replans from the
+  /// brake on the map that stopped it instead of hovering until the next regular tick. One per
+  /// stop: a tick that could adopt and found nothing does not ask for another. Every UAV that
+  /// heard the same stops decides alike; one that did not stays out, and the others, missing
+  /// its candidate, keep braking.
+  bool WantsRecoveryTick(double t_tick) const;
   /// Adopts the lowest-cost candidate held for `tick` (ties: lowest sender). Without a safe
   /// candidate, when the flown plan has turned unsafe on the own map, the swarm brakes from the
   /// tick's plan start: an emergency stop at that time, whose message the result carries (the
@@ -234,7 +243,9 @@ class Autopilot {
   std::map<int, formation::AgentStartState> tick_states_;
   std::vector<formation::FormationCandidate> candidates_;
   std::set<int> heard_;  ///< UAVs whose candidate or decline for tick_ is held (own included).
-  std::map<std::uint32_t, int> states_heard_;  ///< Other UAVs' start states received per tick.
+  /// Other UAVs' start states received per tick, for this tick and the loss_window_ticks
+  /// ticks before it (tick ids need not be consecutive).
+  std::map<std::uint32_t, int> states_heard_;
   std::map<int, std::optional<StateMessage>> last_states_;  ///< Newest start state per UAV.
   bool goal_reached_ = false;
   Eigen::Vector3d map_centre_W_ = Eigen::Vector3d::Zero();

@@ -2,15 +2,18 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
 
+#include "experiments/formation_mission.h"
 #include "world_gen/world_io.h"
 
 namespace canopy::experiments {
@@ -156,6 +159,53 @@ TEST(ClosedLoopTest, DiamondCrossesASparseForest) { ExpectCrossing("sparse_fores
 // The main job's dense 200-tree default forest, seed 5 (crossed in 33 s; not every seed is,
 // docs/results.md). A regression test of the whole closed loop on a fixed seed.
 TEST(ClosedLoopTest, DiamondCrossesTheDefaultForestOnSeed5) { ExpectCrossing("forest_diamond", 5); }
+
+// The default schedule has room for recovery ticks: slots that each hold a whole consensus
+// (adopt before the next slot), the last one done before the next regular tick; without
+// recovery ticks one slot per period.
+TEST(FormationScheduleTest, RecoverySlotsFitBetweenRegularTicks) {
+  for (const double rate : {0.5, 1.0, 2.0}) {
+    Scenario s = LoadScenario("forest_diamond");
+    s.planning.rate_hz = rate;
+    const FormationSchedule f = MakeFormationSchedule(s);
+    EXPECT_GT(f.slots, 1) << rate;
+    EXPECT_GT(f.slot_every, f.adopt_offset) << rate;
+    EXPECT_LT((f.slots - 1) * f.slot_every + f.adopt_offset, f.tick_every) << rate;
+    EXPECT_LE(f.slots * f.slot_every, f.tick_every) << rate;
+    s.planning.recovery_ticks = false;
+    EXPECT_EQ(MakeFormationSchedule(s).slots, 1) << rate;
+  }
+}
+
+// In the main job's forest on seed 5 an emergency stop is followed by a recovery tick between
+// regular ticks (ids not a multiple of the slot count), and every UAV adopts its plan.
+TEST(ClosedLoopTest, AStopIsFollowedByARecoveryTickThatAdopts) {
+  Scenario s = LoadScenario("forest_diamond");
+  s.seed = 5;
+  const int slots = MakeFormationSchedule(s).slots;
+  Simulation sim(s);
+  sim.Run();
+  const std::string events = sim.events_csv();
+  std::istringstream lines(events);
+  std::string line;
+  int recovery = 0, adopted = 0;
+  std::vector<std::string> ticks;
+  while (std::getline(lines, line)) {
+    const size_t at = line.find("tick=");
+    if (at == std::string::npos) continue;
+    const std::string tick = line.substr(at + 5, line.find(' ', at) - at - 5);
+    if (line.find(",recovery_tick,") != std::string::npos) {
+      ++recovery;
+      EXPECT_NE(std::stoi(tick) % slots, 0) << line;
+      ticks.push_back(tick);
+    } else if (line.find(",adopt,") != std::string::npos &&
+               std::find(ticks.begin(), ticks.end(), tick) != ticks.end()) {
+      ++adopted;
+    }
+  }
+  ASSERT_GT(recovery, 0) << events.substr(0, 2000);
+  EXPECT_GE(adopted, sim.num_uavs());  // at least one recovery tick adopted by every UAV
+}
 
 TEST(ClosedLoopTest, SameSeedGivesBitIdenticalLogs) {
   Scenario s = LoadScenario("forest_diamond");

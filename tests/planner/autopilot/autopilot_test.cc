@@ -210,6 +210,68 @@ TEST(AutopilotTest, AStopJustBeforeATickRefusesThatTick) {
   EXPECT_TRUE(r.braking);
 }
 
+// After a stop between ticks both UAVs want a recovery tick once one may adopt again (a stop
+// more than lead_time before it), not earlier; the recovery tick replans around the obstacle
+// from the brake, and once it adopted, or once a tick that could adopt found nothing, no UAV
+// asks for another.
+TEST(AutopilotTest, AStopAsksForOneRecoveryTick) {
+  FlyingPair pair;
+  Autopilot& a = pair.a;
+  Autopilot& b = pair.b;
+  const double t = pair.t;
+  const double lead = pair.params.lead_time;
+  EXPECT_FALSE(a.WantsRecoveryTick(t));  // flying, no stop
+  const TrackingReference now = a.Reference(t);
+  const std::vector<Eigen::Vector3d> post = Strip(now.p_W + Eigen::Vector3d(1.0, 0, 0), 0.0);
+  SeeThrice(&a, t, now.p_W, post);
+  SeeThrice(&b, t, now.p_W, post);
+  const std::vector<std::uint8_t> stop = a.CheckFlownPlan(t);
+  ASSERT_FALSE(stop.empty());
+  b.OnStopMessage(stop);
+  for (const Autopilot* ap : {&a, &b}) {
+    EXPECT_FALSE(ap->WantsRecoveryTick(t + 0.5 * lead));  // the stop may not have arrived
+    EXPECT_FALSE(ap->WantsRecoveryTick(t + 0.9 * lead));
+    EXPECT_TRUE(ap->WantsRecoveryTick(t + 1.01 * lead));
+  }
+  const double t_tick = t + 1.01 * lead;
+  a.OnStateMessage(b.BeginTick(5, t_tick));
+  b.OnStateMessage(a.BeginTick(5, t_tick));
+  const SolveResult sa = a.PlanTick(5);
+  const SolveResult sb = b.PlanTick(5);
+  ASSERT_FALSE(sa.candidate.empty());  // a way past the post from the brake
+  ASSERT_FALSE(sb.candidate.empty());
+  a.OnCandidateMessage(sb.candidate);
+  b.OnCandidateMessage(sa.candidate);
+  EXPECT_TRUE(a.Adopt(5).adopted);
+  EXPECT_TRUE(b.Adopt(5).adopted);
+  EXPECT_FALSE(a.WantsRecoveryTick(t_tick + 0.5));
+  // Then a wall across the whole map window: the stop asks for a recovery tick, which finds no
+  // way (a declines, b's decline arrives) and could adopt: the swarm keeps braking to hover and
+  // asks for no further recovery tick.
+  Autopilot& c = pair.a;
+  const double t2 = t_tick + lead + 1.0;
+  const TrackingReference now2 = c.Reference(t2);
+  ASSERT_GT(now2.v_W.x(), 0.3);
+  std::vector<Eigen::Vector3d> wall;
+  for (double y = -11.0; y <= 11.0; y += 0.05) {
+    for (double z = 0.5; z <= 1.5; z += 0.05) wall.emplace_back(now2.p_W.x() + 1.0, y, z);
+  }
+  for (double y = -9.0; y <= 9.0; y += 3.0) {
+    SeeThrice(&c, t2, Eigen::Vector3d(now2.p_W.x(), y, 1.0), wall);
+  }
+  ASSERT_FALSE(c.CheckFlownPlan(t2).empty());
+  const double t3 = t2 + 1.01 * lead;
+  ASSERT_TRUE(c.WantsRecoveryTick(t3));
+  c.BeginTick(9, t3);
+  c.OnDeclineMessage(SerializeDeclineMessage(1, 9, t3 + lead));
+  EXPECT_TRUE(c.PlanTick(9).candidate.empty());
+  const AdoptResult r = c.Adopt(9);
+  EXPECT_FALSE(r.adopted);
+  EXPECT_TRUE(c.braking());
+  EXPECT_FALSE(c.WantsRecoveryTick(t3 + 0.5));
+  EXPECT_FALSE(c.WantsRecoveryTick(t3 + 5.0));
+}
+
 // At a tick without a candidate, a UAV whose own map shows the flown plan running into a wall far
 // ahead (beyond the stop horizon) brakes from the tick's plan start and returns the stop message;
 // a UAV whose map does not show the wall keeps flying until that message makes it brake along
