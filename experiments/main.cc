@@ -15,6 +15,7 @@
 #include "experiments/process.h"
 #include "experiments/run_directory.h"
 #include "experiments/scenario.h"
+#include "experiments/simulation.h"
 #include "experiments/trial.h"
 
 namespace {
@@ -37,7 +38,8 @@ int CmdList() {
 
 int CmdValidate(const std::string& scenario_arg) {
   const auto s = canopy::experiments::LoadScenario(scenario_arg);
-  canopy::experiments::BuildWorld(s);
+  // Everything a run builds (world, physics, vehicles, planners), so that what validates flies.
+  canopy::experiments::BuildSimulation(s);
   std::cout << scenario_arg << ": ok\n";
   return kExitOk;
 }

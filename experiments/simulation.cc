@@ -3,8 +3,10 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "common/angles.h"
+#include "experiments/config_io.h"
 #include "experiments/trial_builder.h"
 #include "planner/active_sensing/fov_geometry.h"
 #include "planner/formation/formation_distortion.h"
@@ -238,6 +240,17 @@ void Simulation::Finish() {
   r.collision_radius = model_->params().collision_radius;
   metrics_ = ComputeMetrics(r);
   mission_->AddFigures(r.sim_time_s, &metrics_);
+}
+
+std::unique_ptr<Simulation> BuildSimulation(const Scenario& scenario) {
+  try {
+    return std::make_unique<Simulation>(scenario);
+  } catch (const ScenarioError&) {
+    throw;
+  } catch (const std::invalid_argument& e) {
+    throw ScenarioError(scenario.source_file, 1, "<scenario>",
+                        std::string("validates but cannot be flown: ") + e.what());
+  }
 }
 
 }  // namespace canopy::experiments

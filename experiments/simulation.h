@@ -106,6 +106,12 @@ class Simulation {
   Metrics metrics_;
 };
 
+/// Builds a trial's simulation (world, physics, vehicles, mission with its onboard stacks), as
+/// `canopy run` and `canopy validate` do. A constructor that refuses what the scenario schema
+/// let through (std::invalid_argument) is reported as a ScenarioError naming the scenario's file
+/// (the schema holds no line for it: line 1, key "<scenario>"), so it exits 2 as bad input.
+std::unique_ptr<Simulation> BuildSimulation(const Scenario& scenario);
+
 /// Heading of a body's x axis in the W xy plane, rad.
 double HeadingOf(const Eigen::Quaterniond& q_WB);
 

@@ -57,7 +57,8 @@ Metrics RunTrial(const Scenario& scenario, const TrialOptions& options) {
   Scenario resolved = scenario;
   if (options.video) resolved.outputs.video = *options.video;
   RunDirectoryWriter dir(options.out_dir);
-  Simulation sim(resolved);
+  const std::unique_ptr<Simulation> built = BuildSimulation(resolved);
+  Simulation& sim = *built;
   // The resolved scenario spells out the generated start and goal too.
   resolved.start_W = sim.world().start_W;
   resolved.goal_W = sim.world().goal_W;

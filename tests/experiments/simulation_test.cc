@@ -13,6 +13,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "experiments/config_io.h"
 #include "experiments/formation_mission.h"
 #include "world_gen/world_io.h"
 
@@ -35,6 +36,23 @@ TEST(SimulationTest, HoverHoldsWithoutCrash) {
     EXPECT_LT((u.state.p_W - u.reference.p_W).norm(), 0.01);
     EXPECT_LT(u.state.v_W.norm(), 0.01);
   }
+}
+
+// A value the schema let through but a constructor refuses comes out as bad input naming the
+// scenario's file (what `canopy validate` and `canopy run` report, exit 2).
+TEST(SimulationTest, AConstructionErrorNamesTheScenarioFile) {
+  Scenario s = LoadScenario("step");
+  s.source_file = "mine.yaml";
+  s.vehicle.params.mass = -1.0;  // set behind the schema's back
+  try {
+    BuildSimulation(s);
+    ADD_FAILURE() << "built a vehicle of negative mass";
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(e.file(), "mine.yaml");
+    EXPECT_NE(std::string(e.what()).find("mass"), std::string::npos) << e.what();
+  }
+  s.vehicle.params.mass = 0.98;
+  EXPECT_NE(BuildSimulation(s), nullptr);
 }
 
 TEST(SimulationTest, SameSeedGivesBitIdenticalLogs) {
