@@ -414,48 +414,6 @@ planner::active_sensing::CameraFrustum CameraFrustumOf(const vehicles::DepthCame
   return f;
 }
 
-planner::AutopilotParams DefaultAutopilotParams() {
-  planner::AutopilotParams p;
-  // Deterministic: the evaluation cap binds, never the wall-clock cap (which would make a
-  // trial depend on the machine's speed).
-  p.planner.lbfgs.max_time_s = 10.0;
-  p.yaw_policy = planner::YawPolicy::kVelocity;
-  // Yaw decisions at 3 instants 0.7 s apart, group bests broadcast every 5 iterations as
-  // float32: a tenth of the exchange of broadcasting every iteration, same consensus.
-  // The 0.98 kg airframe's collision disc is 0.3 m in radius: a sampled trajectory is safe
-  // only with that plus a margin for map error (GMM resampling, 0.1 m cells) to spare, and the
-  // obstacle cost starts well before it.
-  // The default forest's widest crossing has 0.5-0.6 m of clearance for most seeds
-  // (docs/results.md): the centre path needs only 0.4 m (a 0.3 m disc with 0.1 m to spare; the
-  // soft narrow cost still prefers wide gaps), and a sampled trajectory is safe at 0.36 m.
-  p.planner.front_end.agent_clearance = 0.4;
-  p.planner.fallback_inflation = 0.35;
-  // Waypoints 3 m apart: 1 m placements made every replan demand a new squeeze 1 m ahead,
-  // and the formation crawled (0.8 m/s; 3 m: 1.1 m/s, docs/results.md).
-  p.planner.front_end.waypoint_spacing = 3.0;
-  p.planner.safety_distance = 0.8;
-  // Two such discs touch at 0.6 m between centres: plans keep 0.75 and the reciprocal cost
-  // starts at 1.0.
-  p.planner.min_separation = 0.75;
-  // A hit fills 0.5 m of unseen space behind it (trunks are 0.25-1.05 m thick: the far side
-  // of a trunk seen from the front is not free space), and rays do not carve the last 0.2 m
-  // before their end (grazing rays and points resampled behind a surface eroded trunks that
-  // the swarm then hit).
-  p.map.grid.hit_thickness = 0.5;
-  p.map.grid.miss_skip_distance = 0.2;
-  // Depth points on other agents: the 0.3 m airframe plus tracking error, not more (0.6 m
-  // dropped trunk points next to agents passing them).
-  p.swarm_filter_radius = 0.4;
-  // The velocity-direction term at 1.5 (paper's weights unpublished; 0.5 let the cameras turn
-  // away from where the agents fly, and they hit trunks nobody had seen).
-  p.yaw.weights.velocity = 1.5;
-  p.planner.reciprocal_distance = 1.0;
-  p.yaw_plan_points = 3;
-  p.yaw_plan_spacing = 0.7;
-  p.yaw.dpso.broadcast_every = 5;
-  p.yaw.dpso.yaw_encoding = planner::active_sensing::DpsoYawEncoding::kFloat32;
-  return p;
-}
 
 void ReferenceSpec::Validate() const {
   if (type == ReferenceType::kCircle || type == ReferenceType::kFigureEight) {

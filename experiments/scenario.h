@@ -150,9 +150,6 @@ struct OutputsSpec {
                                ///< cells of its map near the flight height.
 };
 
-/// Onboard defaults as Canopy flies them: deterministic optimiser caps (evaluation count, not
-/// wall time) and a map window that holds the formation's horizon.
-planner::AutopilotParams DefaultAutopilotParams();
 
 /// Formation planning schedule (the parameters of the solve and the consensus mode live in
 /// AutopilotParams).
@@ -193,7 +190,7 @@ struct Scenario {
   MissionSpec mission;
   vehicles::DepthCameraParams camera;
   vehicles::NetworkParams network;
-  planner::AutopilotParams autopilot = DefaultAutopilotParams();  ///< Onboard stack.
+  planner::AutopilotParams autopilot;  ///< Onboard stack (its defaults are the ones flown).
   PlanningSpec planning;
   MappingSpec mapping;
   RatesSpec rates;

@@ -40,10 +40,11 @@ struct AutopilotParams {
   active_sensing::YawPlannerConfig yaw;            ///< Active sensing (DPSO and weights).
   active_sensing::CameraFrustum camera;            ///< The camera the yaw planner reasons about.
   ConsensusMode consensus = ConsensusMode::kStgo;  ///< See ConsensusMode.
-  YawPolicy yaw_policy = YawPolicy::kDpso;         ///< See YawPolicy.
+  YawPolicy yaw_policy = YawPolicy::kVelocity;     ///< See YawPolicy (the paper's system
+                                                   ///< flies kDpso; scenarios name it).
   double lead_time = 0.25;        ///< A tick's plan starts this long after the tick, s, > 0.
-  int yaw_plan_points = 5;        ///< m: yaw decision times along the trajectories, >= 1.
-  double yaw_plan_spacing = 0.5;  ///< Time between yaw decision times, s, > 0.
+  int yaw_plan_points = 3;        ///< m: yaw decision times along the trajectories, >= 1.
+  double yaw_plan_spacing = 0.7;  ///< Time between yaw decision times, s, > 0.
   double max_yaw_rate = 1.5;      ///< Yaw reference rate limit, rad/s, > 0.
   SafetyParams safety;            ///< Emergency stops and brakes (SafetyMonitor).
   double residual_loss = 0.005;   ///< Candidates, declines and stops go out in as many copies
@@ -61,9 +62,11 @@ struct AutopilotParams {
   double band_above = 1.5;        ///< Virtual ceiling this far above the start height, m, > 0.
   Eigen::Vector2d area_min = Eigen::Vector2d::Constant(-1e9);  ///< Operating area, W xy, m: the
   Eigen::Vector2d area_max = Eigen::Vector2d::Constant(1e9);   ///< planner keeps inside it.
-  double swarm_filter_radius = 0.6;  ///< Depth points within this of another agent's planned
+  double swarm_filter_radius = 0.4;  ///< Depth points within this of another agent's planned
                                      ///< position are dropped before fitting (its body is no
-                                     ///< obstacle; J_r keeps the agents apart), m, >= 0.
+                                     ///< obstacle; J_r keeps the agents apart): the 0.3 m
+                                     ///< airframe plus tracking error, not more, or trunk
+                                     ///< points next to a passing agent go too, m, >= 0.
   /// Where an own result is unsafe for clearance, a virtual post of this radius stands at its
   /// tightest point in the following solves (BlockedPointsField): they look for another gap
   /// instead of failing in the same one. 0: no posts, m, >= 0.

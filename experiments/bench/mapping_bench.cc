@@ -47,8 +47,8 @@ double MeanSize(const std::vector<std::vector<std::uint8_t>>& messages) {
 }
 
 // Receiving one message: parse, resample (GMM) and raycast into the grid.
-// `hit_thickness`, `miss_skip`: OccupancyGridParams::hit_thickness and miss_skip_distance (the
-// scenarios fly with 0.5 m and 0.2 m).
+// `hit_thickness`, `miss_skip`: OccupancyGridParams::hit_thickness and miss_skip_distance (0 and
+// 0: the plain inverse sensor model; the defaults, as flown, are 0.5 m and 0.2 m).
 void RunInsert(benchmark::State& state, const std::vector<std::vector<std::uint8_t>>& messages,
                double hit_thickness = 0.0, double miss_skip = 0.0) {
   const Prepared& data = Data();
@@ -74,7 +74,7 @@ void BM_OccupancyInsert_GmmMessage(benchmark::State& state) {
 BENCHMARK(BM_OccupancyInsert_GmmMessage)->Unit(benchmark::kMillisecond);
 
 void BM_OccupancyInsert_GmmMessage_Thickness(benchmark::State& state) {
-  RunInsert(state, Data().gmm_messages, 0.5, 0.2);  // as the scenarios fly
+  RunInsert(state, Data().gmm_messages, 0.5, 0.2);  // as flown
 }
 BENCHMARK(BM_OccupancyInsert_GmmMessage_Thickness)->Unit(benchmark::kMillisecond);
 

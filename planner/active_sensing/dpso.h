@@ -35,13 +35,14 @@ struct DpsoParams {
   double cognitive = 1.5;     ///< c1, pull to the particle's own best, >= 0.
   double social = 1.5;        ///< c2, pull to the group best, >= 0.
   double max_velocity = 1.0;  ///< Per-angle velocity clamp, rad per iteration, (0, pi].
-  int broadcast_every = 1;    ///< Broadcast the group best every this many iterations, >= 1.
+  int broadcast_every = 5;    ///< Broadcast the group best every this many iterations, >= 1
+                              ///< (every 5th: a fifth of the exchange, the same consensus).
   /// Flooding rounds after the last iteration in RunDpsoRound, >= 0: every UAV rebroadcasts the
   /// best it holds, and a received better one replaces it. All UAVs end with the same Theta when
   /// the overall best reaches each of them along delivered links within this many rounds (N - 1
   /// rounds when every round's delivered links form a strongly connected graph).
   int consensus_rounds = 10;
-  DpsoYawEncoding yaw_encoding = DpsoYawEncoding::kFloat64;  ///< Broadcast precision.
+  DpsoYawEncoding yaw_encoding = DpsoYawEncoding::kFloat32;  ///< Broadcast precision.
   void Validate() const;  ///< Throws std::invalid_argument naming the bad field.
 };
 

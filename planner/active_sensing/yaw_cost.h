@@ -20,7 +20,9 @@ namespace canopy::planner::active_sensing {
 /// typically changes f_ol / A and f_pv / (n ln 2) by 0.1 to 1.
 struct YawCostWeights {
   double overlap = 1.0;     ///< l1, per triangle area of overlap (normalised f_ol), >= 0.
-  double velocity = 0.5;    ///< l2, per rad^2 of f_v, >= 0.
+  double velocity = 1.5;    ///< l2, per rad^2 of f_v, >= 0 (the paper's weights are not
+                            ///< published; lower lets the cameras turn away from where the
+                            ///< agents fly).
   double perception = 1.0;  ///< l3, per frustum of unknown cells (normalised f_pv), >= 0.
   double smoothness = 0.1;  ///< l4, per rad^2 of f_s, >= 0.
   void Validate() const;    ///< Throws std::invalid_argument naming the bad field.

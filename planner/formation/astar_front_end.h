@@ -47,12 +47,15 @@ struct FrontEndParams {
                                      ///< only when nothing of that kind is reachable, [-1, 1].
   double max_path_length = 8.0;      ///< Planning horizon: the centre path is cut after this
                                      ///< length (receding horizon), m, > 0.
-  double agent_clearance = 0.5;      ///< Hard clearance of the centre path: one agent passes, m,
-                                     ///< > 0.
+  double agent_clearance = 0.4;      ///< Hard clearance of the centre path: one agent passes
+                                     ///< (a 0.3 m disc with 0.1 m to spare; the narrow cost
+                                     ///< still prefers wide gaps), m, > 0.
   double narrow_cost = 4.0;          ///< Extra A* cost per metre through a cell whose clearance is
                                      ///< below the preferred clearance, times the relative
                                      ///< deficit, >= 0.
-  double waypoint_spacing = 1.0;     ///< Most distance between the placed waypoints, m, > 0.
+  double waypoint_spacing = 3.0;     ///< Most distance between the placed waypoints, m, > 0
+                                     ///< (closer placements demand a new squeeze at every
+                                     ///< replan, and the formation slows down).
   double slot_clearance = 0.45;      ///< Clearance left to the outermost slot beside the centre,
                                      ///< m, >= 0; sets each waypoint's scale and squeeze.
   double column_spacing = 0.9;       ///< Distance between agents in a column, m, > 0.

@@ -78,8 +78,8 @@ struct FormationCostProblem {
   double dt = 0.3;                          ///< Knot interval, s.
   double max_velocity = 2.5;                ///< v_max of g_v, m/s.
   double max_acceleration = 3.0;            ///< a_max of g_a, m/s^2.
-  double safety_distance = 0.6;             ///< D of Eq. (12), m.
-  double reciprocal_distance = 0.9;         ///< D_r of Eq. (13), m.
+  double safety_distance = 0.8;             ///< D of Eq. (12), m.
+  double reciprocal_distance = 1.0;         ///< D_r of Eq. (13), m.
   int reciprocal_samples_per_interval = 2;  ///< Samples t_k per knot interval for J_r.
   std::vector<Eigen::Vector3d> end_points;  ///< p_hat_end^i from the front end, W, m.
   /// w_j of J_f and J_b per control point (empty: all 1).

@@ -40,17 +40,19 @@ struct FormationPlannerParams {
   double cruise_speed = 1.8;          ///< Speed of the formation centre in the time allocation,
                                       ///< m/s, (0, max_velocity].
   double min_segment_duration = 0.4;  ///< Shortest plan (and braking manoeuvre), s, > 0.
-  double safety_distance = 0.7;       ///< D of Eq. (12), m, > 0.
-  double reciprocal_distance = 0.9;   ///< D_r of Eq. (13), m, > 0.
+  double safety_distance = 0.8;       ///< D of Eq. (12), m, > 0: the obstacle cost starts well
+                                      ///< before the 0.3 m airframe disc and its map error.
+  double reciprocal_distance = 1.0;   ///< D_r of Eq. (13), m, > 0.
   int reciprocal_samples_per_interval = 2;  ///< t_k per knot interval of Eq. (13), >= 1.
   int fit_samples_per_interval = 4;         ///< Polynomial samples per interval in the fit, >= 1.
   double perturbation_stddev = 0.2;     ///< Std-dev of the seeded xy perturbation of the interior
                                         ///< turning points (distributed multi-start), m, >= 0.
   ClearanceRule clearance;              ///< A result is unsafe when a sampled position of any agent
                                         ///< breaks this rule.
-  double min_separation = 0.5;          ///< ... or two agents come closer than this, m, >= 0.
+  double min_separation = 0.75;         ///< ... or two agents come closer than this, m, >= 0
+                                        ///< (two 0.3 m discs touch at 0.6 m).
   int safety_samples_per_interval = 4;  ///< Samples per knot interval of the safety check, >= 1.
-  double fallback_inflation = 0.5;      ///< Centre-path inflation of a second A* when the first
+  double fallback_inflation = 0.35;     ///< Centre-path inflation of a second A* when the first
                                         ///< (shrunk radius + margin) finds no path, m, > 0.
   double dynamic_slack = 1.5;           ///< ... or its peak speed exceeds this times max_velocity,
                                         ///< or its peak acceleration this squared times

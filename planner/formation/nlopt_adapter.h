@@ -8,7 +8,8 @@ namespace canopy::planner::formation {
 /// Options of the L-BFGS run (NLopt LD_LBFGS).
 struct LbfgsOptions {
   int max_evaluations = 300;         ///< Cap on cost evaluations, > 0.
-  double max_time_s = 0.05;          ///< Wall-clock cap, s, > 0. Hitting it makes the result
+  double max_time_s = 10.0;          ///< Wall-clock cap, s, > 0: a backstop, far above what
+                                     ///< max_evaluations takes, since hitting it makes the result
                                      ///< depend on the machine's speed (not bit-reproducible).
   double relative_tolerance = 1e-5;  ///< Stop on this relative change of the cost, >= 0.
   int vector_storage = 8;            ///< L-BFGS memory (set_vector_storage), > 0.

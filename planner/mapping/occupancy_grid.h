@@ -28,12 +28,12 @@ struct OccupancyGridParams {
   /// A hit also counts for the never-observed cells up to this far behind it along the ray
   /// (obstacles are assumed at least this thick), so the unseen side of a trunk is not free
   /// space to the planner; observed cells are never changed this way and these inferred cells
-  /// stay unknown. 0 disables, m, in [0, 2].
-  double hit_thickness = 0.0;
+  /// stay unknown. 0 disables, m, in [0, 2]; trunks are 0.25-1.05 m thick.
+  double hit_thickness = 0.5;
   /// Cells of a hit ray closer than this to its end point get no miss: a ray that grazes a
   /// surface, or ends on a point resampled from a Gaussian a little behind it, does not carve
   /// the surface away. 0 disables, m, in [0, 1].
-  double miss_skip_distance = 0.0;
+  double miss_skip_distance = 0.2;
   /// Rays are walked from their end back towards the sensor and stop at the first cell that an
   /// earlier ray of the same scan already cleared, as ego-planner's raycastProcess does: the
   /// rays of a scan converge on the sensor, so the cells beyond are nearly all cleared already

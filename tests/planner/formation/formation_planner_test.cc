@@ -286,13 +286,7 @@ TEST_P(ForestCrossing, DiamondStaysClearOfTrees) {
   const world_gen::GeneratedWorld g =
       world_gen::GenerateForest(world_gen::ForestParams{}, GetParam());
   const Formation f = Diamond();
-  FormationPlannerParams params;
-  params.lbfgs.max_time_s = 10.0;  // evaluation cap only: deterministic
-  // The forest settings of the scenarios (experiments/scenario.cc DefaultAutopilotParams).
-  params.clearance.min_clearance = 0.36;
-  params.front_end.agent_clearance = 0.4;
-  params.fallback_inflation = 0.35;
-  params.front_end.waypoint_spacing = 3.0;
+  const FormationPlannerParams params;  // the defaults, as the scenarios fly them
   std::vector<AgentStartState> states = StartsAt(f, g.start_W);
   canopy::Rng rng(GetParam());
   constexpr double kStep = 1.0;

@@ -17,9 +17,13 @@ namespace {
 
 double Logit(double p) { return std::log(p / (1.0 - p)); }
 
+// A small window with the plain inverse sensor model: no inferred thickness behind a hit and
+// no miss skipped before it (the tests of those two set them).
 OccupancyGridParams SmallGrid() {
   OccupancyGridParams p;
   p.size_cells = Eigen::Vector3i(40, 30, 20);
+  p.hit_thickness = 0.0;
+  p.miss_skip_distance = 0.0;
   return p;
 }
 
