@@ -197,6 +197,145 @@ double PreferredClearance(const Formation& formation, const FrontEndParams& para
   return FormationRadius(formation) + params.safety_margin;
 }
 
+namespace {
+
+// What the A* over the search grid found: the cell it ends at (-1: none) and every expanded
+// cell's parent.
+struct CellSearch {
+  int end_index = -1;
+  bool expansion_limit = false;  ///< Stopped by max_expansions with no side boundary reached.
+  std::vector<int> parent;
+};
+
+// A* from start_xy to the goal cell (goal_known) or to the window's boundary towards the goal
+// (else the side boundary cell nearest the goal, if that is all it reaches).
+// `grid` fills its clearance cache as cells are expanded.
+CellSearch SearchCells(SearchGrid& grid, const Eigen::Vector2d& start_xy,
+                       const Eigen::Vector2d& goal_xy, bool goal_known,
+                       const Eigen::Vector2i& goal_cell, const FrontEndParams& params,
+                       int* num_expansions) {
+  const int nx = grid.nx();
+  const int ny = grid.ny();
+  const size_t num_cells = static_cast<size_t>(nx) * ny;
+  CellSearch out;
+  out.parent.assign(num_cells, -1);
+  std::vector<double> g(num_cells, std::numeric_limits<double>::infinity());
+  std::vector<char> closed(num_cells, 0);
+  std::priority_queue<OpenNode, std::vector<OpenNode>, std::greater<>> open;
+  const Eigen::Vector2i s = grid.CellOf(start_xy);
+  const int start_index = s.y() * nx + s.x();
+  std::uint64_t order = 0;
+  g[start_index] = 0.0;
+  open.push({params.heuristic_weight * (grid.Center(s.x(), s.y()) - goal_xy).norm(), order++,
+             start_index});
+  int best_side = -1;
+  double best_side_h = 0.0;
+  const Eigen::Vector2d goal_dir = (goal_xy - start_xy).normalized();
+  static constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
+  static constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
+  while (!open.empty()) {
+    const OpenNode node = open.top();
+    open.pop();
+    if (closed[node.index]) continue;
+    closed[node.index] = 1;
+    ++*num_expansions;
+    const int ix = node.index % nx;
+    const int iy = node.index / nx;
+    const bool on_boundary = ix == 0 || iy == 0 || ix == nx - 1 || iy == ny - 1;
+    if (goal_known && ix == goal_cell.x() && iy == goal_cell.y()) {
+      out.end_index = node.index;
+      return out;
+    }
+    if (!goal_known && on_boundary && node.index != start_index) {
+      // Only the boundary towards the goal ends the search at once; a side boundary reached
+      // first is remembered in case nothing better is reachable.
+      const Eigen::Vector2d d = grid.Center(ix, iy) - start_xy;
+      const double h = (grid.Center(ix, iy) - goal_xy).norm();
+      if (d.dot(goal_dir) >= params.boundary_cone_cos * d.norm()) {
+        out.end_index = node.index;
+        return out;
+      }
+      if (best_side < 0 || h < best_side_h) {
+        best_side = node.index;
+        best_side_h = h;
+      }
+    }
+    if (*num_expansions >= params.max_expansions) {
+      out.end_index = best_side;
+      out.expansion_limit = best_side < 0;
+      return out;
+    }
+    for (int k = 0; k < 8; ++k) {
+      const int jx = ix + kDx[k];
+      const int jy = iy + kDy[k];
+      if (jx < 0 || jy < 0 || jx >= nx || jy >= ny) continue;
+      const int j = jy * nx + jx;
+      if (closed[j] || !grid.FreeCell(jx, jy)) continue;
+      const double step =
+          (k < 4 ? 1.0 : std::sqrt(2.0)) * params.resolution * grid.StepFactor(jx, jy);
+      const double gj = g[node.index] + step;
+      if (gj < g[j]) {
+        g[j] = gj;
+        out.parent[j] = node.index;
+        open.push(
+            {gj + params.heuristic_weight * (grid.Center(jx, jy) - goal_xy).norm(), order++, j});
+      }
+    }
+  }
+  out.end_index = best_side;
+  return out;
+}
+
+// Cuts the polyline after max_path_length (the receding horizon); whether it was cut.
+bool CutToLength(double max_path_length, std::vector<Eigen::Vector2d>* cells) {
+  double length = 0.0;
+  for (size_t k = 1; k < cells->size(); ++k) {
+    const double step = ((*cells)[k] - (*cells)[k - 1]).norm();
+    if (length + step > max_path_length) {
+      const double f = (max_path_length - length) / step;
+      (*cells)[k] = (*cells)[k - 1] + f * ((*cells)[k] - (*cells)[k - 1]);
+      cells->resize(k + 1);
+      return true;
+    }
+    length += step;
+  }
+  return false;
+}
+
+// Line-of-sight pruning: from each kept point jump to the farthest path point it sees at the
+// clearance of the stretch it replaces (capped at the preferred inflation), so a shortcut never
+// runs through a narrower gap than the one the search chose. Returns the indices kept (first
+// and last included).
+std::vector<size_t> PruneByLineOfSight(const SearchGrid& grid,
+                                       const std::vector<Eigen::Vector2d>& cells,
+                                       double resolution) {
+  std::vector<double> cell_clearance(cells.size());
+  for (size_t k = 0; k < cells.size(); ++k) cell_clearance[k] = grid.PointClearance(cells[k]);
+  std::vector<double> stretch_min(cells.size());  // min clearance over cells (cur, k]
+  size_t cur = 0;
+  std::vector<size_t> kept = {0};
+  while (cur + 1 < cells.size()) {
+    size_t next = cur + 1;
+    stretch_min[cur] = grid.preferred();
+    for (size_t k = cur + 1; k < cells.size(); ++k) {
+      stretch_min[k] = std::min(stretch_min[k - 1], cell_clearance[k]);
+    }
+    for (size_t k = cells.size() - 1; k > cur + 1; --k) {
+      // Half a cell of slack: the segment passes between cell centres.
+      const double threshold = std::max(grid.inflation(), stretch_min[k] - 0.5 * resolution);
+      if (grid.LineOfSight(cells[cur], cells[k], threshold)) {
+        next = k;
+        break;
+      }
+    }
+    kept.push_back(next);
+    cur = next;
+  }
+  return kept;
+}
+
+}  // namespace
+
 void FindCenterPath(const DistanceField& map, const Eigen::Vector3d& start_W,
                     const Eigen::Vector3d& goal_W, double inflation, double preferred_inflation,
                     const FrontEndParams& params, FrontEndResult* result,
@@ -223,127 +362,29 @@ void FindCenterPath(const DistanceField& map, const Eigen::Vector3d& start_W,
     result->status = FrontEndStatus::kGoalInCollision;
     return;
   }
-  const int nx = grid.nx();
-  const int ny = grid.ny();
-  const size_t num_cells = static_cast<size_t>(nx) * ny;
-  std::vector<double> g(num_cells, std::numeric_limits<double>::infinity());
-  std::vector<int> parent(num_cells, -1);
-  std::vector<char> closed(num_cells, 0);
-  std::priority_queue<OpenNode, std::vector<OpenNode>, std::greater<>> open;
-  const Eigen::Vector2i s = grid.CellOf(start_xy);
-  const int start_index = s.y() * nx + s.x();
-  std::uint64_t order = 0;
-  g[start_index] = 0.0;
-  open.push({params.heuristic_weight * (grid.Center(s.x(), s.y()) - goal_xy).norm(), order++,
-             start_index});
-  int end_index = -1;
-  int best_side = -1;
-  double best_side_h = 0.0;
-  const Eigen::Vector2d goal_dir = (goal_xy - start_xy).normalized();
-  static constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
-  static constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
-  while (!open.empty()) {
-    const OpenNode node = open.top();
-    open.pop();
-    if (closed[node.index]) continue;
-    closed[node.index] = 1;
-    ++result->num_expansions;
-    const int ix = node.index % nx;
-    const int iy = node.index / nx;
-    const bool on_boundary = ix == 0 || iy == 0 || ix == nx - 1 || iy == ny - 1;
-    if (goal_known && ix == goal_cell.x() && iy == goal_cell.y()) {
-      end_index = node.index;
-      break;
-    }
-    if (!goal_known && on_boundary && node.index != start_index) {
-      // Only the boundary towards the goal ends the search at once; a side boundary reached
-      // first is remembered in case nothing better is reachable.
-      const Eigen::Vector2d d = grid.Center(ix, iy) - start_xy;
-      const double h = (grid.Center(ix, iy) - goal_xy).norm();
-      if (d.dot(goal_dir) >= params.boundary_cone_cos * d.norm()) {
-        end_index = node.index;
-        break;
-      }
-      if (best_side < 0 || h < best_side_h) {
-        best_side = node.index;
-        best_side_h = h;
-      }
-    }
-    if (result->num_expansions >= params.max_expansions) {
-      if (best_side >= 0) {
-        end_index = best_side;
-        break;
-      }
-      result->status = FrontEndStatus::kExpansionLimit;
-      return;
-    }
-    for (int k = 0; k < 8; ++k) {
-      const int jx = ix + kDx[k];
-      const int jy = iy + kDy[k];
-      if (jx < 0 || jy < 0 || jx >= nx || jy >= ny) continue;
-      const int j = jy * nx + jx;
-      if (closed[j] || !grid.FreeCell(jx, jy)) continue;
-      const double step =
-          (k < 4 ? 1.0 : std::sqrt(2.0)) * params.resolution * grid.StepFactor(jx, jy);
-      const double gj = g[node.index] + step;
-      if (gj < g[j]) {
-        g[j] = gj;
-        parent[j] = node.index;
-        open.push(
-            {gj + params.heuristic_weight * (grid.Center(jx, jy) - goal_xy).norm(), order++, j});
-      }
-    }
+  const CellSearch search = SearchCells(grid, start_xy, goal_xy, goal_known, goal_cell, params,
+                                        &result->num_expansions);
+  if (search.expansion_limit) {
+    result->status = FrontEndStatus::kExpansionLimit;
+    return;
   }
-  if (end_index < 0) end_index = best_side;
-  if (end_index < 0) {
+  if (search.end_index < 0) {
     result->status = start_blocked ? FrontEndStatus::kStartInCollision : FrontEndStatus::kNoPath;
     return;
   }
+  const int nx = grid.nx();
   std::vector<Eigen::Vector2d> cells;
-  for (int i = end_index; i >= 0; i = parent[i]) cells.push_back(grid.Center(i % nx, i / nx));
+  for (int i = search.end_index; i >= 0; i = search.parent[static_cast<size_t>(i)]) {
+    cells.push_back(grid.Center(i % nx, i / nx));
+  }
   std::reverse(cells.begin(), cells.end());
   cells.front() = start_xy;
   if (goal_known) cells.back() = goal_xy;
-  bool cut = false;
-  double length = 0.0;
-  for (size_t k = 1; k < cells.size(); ++k) {
-    const double step = (cells[k] - cells[k - 1]).norm();
-    if (length + step > params.max_path_length) {
-      const double f = (params.max_path_length - length) / step;
-      cells[k] = cells[k - 1] + f * (cells[k] - cells[k - 1]);
-      cells.resize(k + 1);
-      cut = true;
-      break;
-    }
-    length += step;
-  }
+  const bool cut = CutToLength(params.max_path_length, &cells);
   if (cells.size() == 1) cells.push_back(cells.front());
   for (const Eigen::Vector2d& c : cells) result->center_path.push_back(grid.Point3(c));
-  // Line-of-sight pruning: from each kept point jump to the farthest path point it sees at the
-  // clearance of the stretch it replaces (capped at the preferred inflation), so a shortcut never
-  // runs through a narrower gap than the one the search chose.
-  std::vector<double> cell_clearance(cells.size());
-  for (size_t k = 0; k < cells.size(); ++k) cell_clearance[k] = grid.PointClearance(cells[k]);
-  std::vector<double> stretch_min(cells.size());  // min clearance over cells (cur, k]
-  size_t cur = 0;
-  result->turning_points.push_back(result->center_path.front());
-  while (cur + 1 < cells.size()) {
-    size_t next = cur + 1;
-    stretch_min[cur] = grid.preferred();
-    for (size_t k = cur + 1; k < cells.size(); ++k) {
-      stretch_min[k] = std::min(stretch_min[k - 1], cell_clearance[k]);
-    }
-    for (size_t k = cells.size() - 1; k > cur + 1; --k) {
-      // Half a cell of slack: the segment passes between cell centres.
-      const double threshold =
-          std::max(grid.inflation(), stretch_min[k] - 0.5 * params.resolution);
-      if (grid.LineOfSight(cells[cur], cells[k], threshold)) {
-        next = k;
-        break;
-      }
-    }
-    result->turning_points.push_back(result->center_path[next]);
-    cur = next;
+  for (const size_t k : PruneByLineOfSight(grid, cells, params.resolution)) {
+    result->turning_points.push_back(result->center_path[k]);
   }
   result->reached_goal = goal_known && !cut;
   result->status = FrontEndStatus::kOk;
@@ -535,6 +576,67 @@ bool RouteBlockedLegs(const DistanceField& map, const FrontEndParams& params,
   return routed;
 }
 
+namespace {
+
+// Waypoints along the turning points: every turning point, each segment cut into pieces of at
+// most `spacing`. Returns each waypoint's arc length along `path` (first: 0).
+std::vector<double> PlaceWaypoints(const ArcPath& path, const std::vector<Eigen::Vector3d>& tp,
+                                   double spacing, std::vector<Eigen::Vector3d>* waypoints) {
+  std::vector<double> sigma = {0.0};
+  *waypoints = {tp.front()};
+  for (size_t k = 0; k + 1 < tp.size(); ++k) {
+    const double len = path.ArcAt(k + 1) - path.ArcAt(k);
+    const int pieces = std::max(1, static_cast<int>(std::ceil(len / spacing - 1e-9)));
+    for (int j = 1; j <= pieces; ++j) {
+      const double f = static_cast<double>(j) / pieces;
+      sigma.push_back(path.ArcAt(k) + f * len);
+      waypoints->push_back(tp[k] + f * (tp[k + 1] - tp[k]));
+    }
+  }
+  return sigma;
+}
+
+// Each agent's offset along the path in the column: front to back along the first leg (heading
+// `first_yaw`), by the agents' start positions (ties: the left one first, then the lower
+// index), so agents never swap places inside the column.
+std::vector<double> ColumnOffsets(const std::vector<Eigen::Vector3d>& agent_starts_W,
+                                  double first_yaw, double column_spacing) {
+  const int num_agents = static_cast<int>(agent_starts_W.size());
+  const Eigen::Vector2d forward(std::cos(first_yaw), std::sin(first_yaw));
+  const Eigen::Vector2d left(-forward.y(), forward.x());
+  std::vector<int> order(num_agents);
+  for (int i = 0; i < num_agents; ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    const Eigen::Vector2d pa = agent_starts_W[a].head<2>();
+    const Eigen::Vector2d pb = agent_starts_W[b].head<2>();
+    const double fa = pa.dot(forward), fb = pb.dot(forward);
+    if (std::abs(fa - fb) > 1e-6) return fa > fb;
+    return pa.dot(left) > pb.dot(left) + 1e-6;
+  });
+  std::vector<double> column(num_agents);
+  for (int r = 0; r < num_agents; ++r) {
+    column[order[r]] = (0.5 * (num_agents - 1) - r) * column_spacing;
+  }
+  return column;
+}
+
+// Smallest scale at which the formation's slots keep slot_separation apart (at least
+// shrink_scale, at most 1).
+double MinSlotScale(const Formation& formation, const FrontEndParams& params) {
+  const int num_agents = formation.num_agents();
+  double closest = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < num_agents; ++i) {
+    for (int j = i + 1; j < num_agents; ++j) {
+      closest = std::min(closest, (formation.points_ref[i] - formation.points_ref[j]).norm());
+    }
+  }
+  return std::isfinite(closest) && closest > 0.0
+             ? std::clamp(params.slot_separation / closest, params.shrink_scale, 1.0)
+             : params.shrink_scale;
+}
+
+}  // namespace
+
 void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
                      const std::vector<Eigen::Vector3d>& agent_starts_W,
                      const FrontEndParams& params, FrontEndResult* result_out) {
@@ -550,18 +652,8 @@ void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
   const ArcPath path(tp);
   const int num_agents = formation.num_agents();
 
-  // Waypoints: every turning point, each segment cut into pieces of at most waypoint_spacing.
-  std::vector<double> sigma = {0.0};
-  result.waypoints = {tp.front()};
-  for (size_t k = 0; k + 1 < tp.size(); ++k) {
-    const double len = path.ArcAt(k + 1) - path.ArcAt(k);
-    const int pieces = std::max(1, static_cast<int>(std::ceil(len / params.waypoint_spacing - 1e-9)));
-    for (int j = 1; j <= pieces; ++j) {
-      const double f = static_cast<double>(j) / pieces;
-      sigma.push_back(path.ArcAt(k) + f * len);
-      result.waypoints.push_back(tp[k] + f * (tp[k + 1] - tp[k]));
-    }
-  }
+  const std::vector<double> sigma = PlaceWaypoints(path, tp, params.waypoint_spacing,
+                                                   &result.waypoints);
   const size_t num_wp = result.waypoints.size();
 
   // Centre clearance along the path, sampled at the search resolution.
@@ -579,36 +671,11 @@ void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
     return c;
   };
 
-  // Column order: front to back along the first leg, by the agents' start positions (ties: the
-  // left one first, then the lower index), so agents never swap places inside the column.
   const double first_yaw = path.Heading(0.5, 0.0);
-  const Eigen::Vector2d forward(std::cos(first_yaw), std::sin(first_yaw));
-  const Eigen::Vector2d left(-forward.y(), forward.x());
-  std::vector<int> order(num_agents);
-  for (int i = 0; i < num_agents; ++i) order[i] = i;
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-    const Eigen::Vector2d pa = agent_starts_W[a].head<2>();
-    const Eigen::Vector2d pb = agent_starts_W[b].head<2>();
-    const double fa = pa.dot(forward), fb = pb.dot(forward);
-    if (std::abs(fa - fb) > 1e-6) return fa > fb;
-    return pa.dot(left) > pb.dot(left) + 1e-6;
-  });
-  std::vector<double> column(num_agents);
-  for (int r = 0; r < num_agents; ++r) {
-    column[order[r]] = (0.5 * (num_agents - 1) - r) * params.column_spacing;
-  }
+  const std::vector<double> column =
+      ColumnOffsets(agent_starts_W, first_yaw, params.column_spacing);
   const double radius = FormationRadius(formation);
-  // Smallest scale at which the slots keep slot_separation apart.
-  double closest = std::numeric_limits<double>::infinity();
-  for (int i = 0; i < num_agents; ++i) {
-    for (int j = i + 1; j < num_agents; ++j) {
-      closest = std::min(closest, (formation.points_ref[i] - formation.points_ref[j]).norm());
-    }
-  }
-  const double min_scale =
-      std::isfinite(closest) && closest > 0.0
-          ? std::clamp(params.slot_separation / closest, params.shrink_scale, 1.0)
-          : params.shrink_scale;
+  const double min_scale = MinSlotScale(formation, params);
   double half_width = 0.0;  // largest lateral offset of a slot at unit scale
   for (const Eigen::Vector3d& r : formation.points_ref) half_width = std::max(half_width, std::abs(r.y()));
 
