@@ -461,6 +461,29 @@ template <class FlagOf>
   }
 }
 
+namespace {
+
+// Clips the segment origin + t d, t in [t0, t1], to the box [lo, hi] (slab method); false when
+// nothing of it is inside.
+bool ClipToBox(const Eigen::Vector3d& origin, const Eigen::Vector3d& d, const Eigen::Vector3d& lo,
+               const Eigen::Vector3d& hi, double* t0, double* t1) {
+  for (int i = 0; i < 3; ++i) {
+    if (d[i] == 0.0) {
+      if (origin[i] < lo[i] || origin[i] > hi[i]) return false;
+      continue;
+    }
+    double ta = (lo[i] - origin[i]) / d[i];
+    double tb = (hi[i] - origin[i]) / d[i];
+    if (ta > tb) std::swap(ta, tb);
+    *t0 = std::max(*t0, ta);
+    *t1 = std::min(*t1, tb);
+    if (*t0 > *t1) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
 template <bool kStopAtCleared>
 void OccupancyGrid::MarkScan(const Eigen::Vector3d& origin_W,
                              std::span<const Eigen::Vector3d> points_W, bool hits) {
@@ -477,23 +500,9 @@ void OccupancyGrid::MarkScan(const Eigen::Vector3d& origin_W,
       d *= params_.max_range / length;
       hit = false;
     }
-    // Clip the segment origin + t d, t in [0, 1], to the window (slab method).
     double t0 = 0.0;
     double t1 = 1.0;
-    bool outside = false;
-    for (int i = 0; i < 3 && !outside; ++i) {
-      if (d[i] == 0.0) {
-        outside = origin_W[i] < lo[i] || origin_W[i] > hi[i];
-        continue;
-      }
-      double ta = (lo[i] - origin_W[i]) / d[i];
-      double tb = (hi[i] - origin_W[i]) / d[i];
-      if (ta > tb) std::swap(ta, tb);
-      t0 = std::max(t0, ta);
-      t1 = std::min(t1, tb);
-      outside = t0 > t1;
-    }
-    if (outside) continue;
+    if (!ClipToBox(origin_W, d, lo, hi, &t0, &t1)) continue;
     if (t1 < 1.0) hit = false;
     const Eigen::Vector3d start = origin_W + t0 * d;
     const Eigen::Vector3d end = origin_W + t1 * d;
@@ -554,21 +563,25 @@ void OccupancyGrid::MarkScan(const Eigen::Vector3d& origin_W,
         mark(idx, x, y, z, hit && steps_left == 0, steps_left <= near_steps);
       });
     }
-    if (hit && params_.hit_thickness > 0.0) {
-      const Eigen::Vector3d behind = end + d.normalized() * params_.hit_thickness;
-      // The walk starts in end_cell, where the ray ended: nothing to do there.
-      WalkStorage<false>(end, behind, [&](int idx, int x, int y, int z, int) {
-        // Observed cells too: whether the mark applies is UpdateCells' test, so that the marks
-        // do not depend on the cells' state.
-        if (idx < 0 || (x == ex && y == ey && z == ez)) return;
-        std::uint8_t& flag = update_flag_[idx];
-        if (flag == 0) {
-          touched_.push_back(idx);
-          flag = 3;
-        }
-      });
-    }
+    if (hit && params_.hit_thickness > 0.0) MarkBehindHit(end, d.normalized(), end_cell);
   }
+}
+
+void OccupancyGrid::MarkBehindHit(const Eigen::Vector3d& end, const Eigen::Vector3d& direction,
+                                  const Eigen::Vector3i& end_cell) {
+  const Eigen::Vector3d behind = end + direction * params_.hit_thickness;
+  const int ex = end_cell.x(), ey = end_cell.y(), ez = end_cell.z();
+  // The walk starts in end_cell, where the ray ended: nothing to do there.
+  WalkStorage<false>(end, behind, [&](int idx, int x, int y, int z, int) {
+    // Observed cells too: whether the mark applies is UpdateCells' test, so that the marks
+    // do not depend on the cells' state.
+    if (idx < 0 || (x == ex && y == ey && z == ez)) return;
+    std::uint8_t& flag = update_flag_[idx];
+    if (flag == 0) {
+      touched_.push_back(idx);
+      flag = 3;
+    }
+  });
 }
 
 }  // namespace canopy::planner::mapping

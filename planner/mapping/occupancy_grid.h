@@ -168,6 +168,10 @@ class OccupancyGrid : public OccupancyQuery {
                 bool hits);
   void MarkScan(const Eigen::Vector3d& origin_W, std::span<const Eigen::Vector3d> points_W,
                 std::span<const Eigen::Vector3d> free_ends_W);
+  /// Marks the never-observed cells up to hit_thickness behind a hit that ended in end_cell at
+  /// `end`, along the ray's unit `direction` (flag 3).
+  void MarkBehindHit(const Eigen::Vector3d& end, const Eigen::Vector3d& direction,
+                     const Eigen::Vector3i& end_cell);
   /// Updates cells[i] by the flag flag_of(i, cells[i]) returns.
   template <class FlagOf>
   void UpdateCells(std::span<const int> cells, FlagOf&& flag_of);
