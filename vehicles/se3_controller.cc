@@ -63,7 +63,8 @@ ControlOutput ComputeControl(const QuadrotorModel& model, const Se3ControllerPar
   if (f_des.z() < 0.1 * m * kGravity) f_des.z() = 0.1 * m * kGravity;
   const double horizontal = f_des.head<2>().norm();
   const double max_horizontal = f_des.z() * std::tan(gains.max_tilt);
-  if (horizontal > max_horizontal) f_des.head<2>() *= max_horizontal / horizontal;
+  const bool tilt_limited = horizontal > max_horizontal;
+  if (tilt_limited) f_des.head<2>() *= max_horizontal / horizontal;
   const double f_norm = f_des.norm();
   const Eigen::Vector3d b3 = f_des / f_norm;
   const Eigen::Vector3d b1c(std::cos(ref.yaw), std::sin(ref.yaw), 0.0);
@@ -75,7 +76,12 @@ ControlOutput ComputeControl(const QuadrotorModel& model, const Se3ControllerPar
 
   // Feed-forward body rates of the desired frame from jerk and yaw rate (differential
   // flatness): h = m / f (j - (b3 . j) b3), p = -h . b2, q = h . b1, r = yaw_rate (e3 . b3).
-  const Eigen::Vector3d h = (m / f_norm) * (ref.j_W - b3.dot(ref.j_W) * b3);
+  // Not while the tilt is limited: the desired frame then follows the clamp, not the reference,
+  // and the reference's jerk (a brake taken up late, far from the vehicle) would turn it the
+  // wrong way.
+  const Eigen::Vector3d h = tilt_limited ? Eigen::Vector3d::Zero()
+                                         : Eigen::Vector3d((m / f_norm) *
+                                                           (ref.j_W - b3.dot(ref.j_W) * b3));
   const Eigen::Vector3d w_d(-h.dot(b2), h.dot(b1), ref.yaw_rate * b3.z());
 
   // Attitude errors and torque, Lee et al. Eq. (16), desired angular acceleration taken as 0.

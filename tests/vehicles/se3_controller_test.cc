@@ -4,7 +4,11 @@
 
 #include <cmath>
 #include <cstring>
+#include <fstream>
 #include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "common/angles.h"
 #include "tests/vehicles/closed_loop.h"
@@ -155,6 +159,64 @@ TEST(Se3ControllerFeedForwardTest, JerkGivesTheFlatnessBodyRate) {
   const Eigen::Vector3d gyro = s.w_B.cross(model.inertia_B().cwiseProduct(s.w_B)) -
                                model.inertia_B().cwiseProduct(s.w_B.cross(s.w_B));
   EXPECT_NEAR((u2.torque_B - gyro).norm(), 0.0, 1e-12);
+}
+
+// Numbers of a whitespace-separated text file, '#' lines skipped, one vector per line.
+std::vector<std::vector<double>> ReadRows(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::vector<double>> rows;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream fields(line);
+    std::vector<double> row;
+    for (double v; fields >> v;) row.push_back(v);
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+// A brake taken up late, from a traced flight: a stop message arrived 0.2 s after the brake it
+// orders began, so the reference jumped back 5 cm and from 1.5 to 0.75 m/s while the vehicle
+// flew at 1.6 m/s, and the brake's jerk then rose to 50 m/s^3. With the tilt saturated, the
+// jerk's feed-forward body rate turned the vehicle the wrong way: it flew on 0.77 m past its
+// resting reference (into another UAV). It must stop and come back instead.
+TEST(Se3ControllerLateBrakeTest, ALateBrakeFromATracedFlightStopsTheVehicle) {
+  const std::vector<std::vector<double>> rows =
+      ReadRows(std::string(CANOPY_SOURCE_DIR) + "/tests/vehicles/data/late_brake_trace.txt");
+  ASSERT_GT(rows.size(), 300u);
+  const std::vector<double>& s0 = rows.front();
+  ASSERT_EQ(s0.size(), 17u);
+  const auto model = std::make_shared<const QuadrotorModel>(QuadrotorParams::Default980g());
+  const Se3ControllerParams gains = Se3ControllerParams::For(*model);
+  physics::World world(world_gen::GenerateEmpty({}).world);
+  physics::BodyState start;
+  start.p_W = Eigen::Vector3d(s0[0], s0[1], s0[2]);
+  start.v_W = Eigen::Vector3d(s0[3], s0[4], s0[5]);
+  start.q_WB = Eigen::Quaterniond(s0[6], s0[7], s0[8], s0[9]);
+  start.w_B = Eigen::Vector3d(s0[10], s0[11], s0[12]);
+  Quadrotor q(model, &world, start);
+  q.SetRotorSpeeds(Eigen::Vector4d(s0[13], s0[14], s0[15], s0[16]));
+  auto ref = [&](double t) {  // one row per 2 ms control step, then the last one held
+    const size_t k = std::min(rows.size() - 1, 1 + static_cast<size_t>(std::lround(t / 2e-3)));
+    const std::vector<double>& r = rows[k];
+    FlatOutput f;
+    f.p_W = Eigen::Vector3d(r[0], r[1], r[2]);
+    f.v_W = Eigen::Vector3d(r[3], r[4], r[5]);
+    f.a_W = Eigen::Vector3d(r[6], r[7], r[8]);
+    f.j_W = Eigen::Vector3d(r[9], r[10], r[11]);
+    f.yaw = r[12];
+    f.yaw_rate = r[13];
+    return f;
+  };
+  const auto log = FlyClosedLoop(&world, &q, gains, ref, 2.0);
+  double max_error = 0.0;
+  for (std::size_t k = 0; k < log.t.size(); ++k) {
+    max_error = std::max(max_error, (log.states[k].p_W - log.refs[k].p_W).norm());
+  }
+  EXPECT_LT(max_error, 0.45);
+  EXPECT_LT((log.states.back().p_W - log.refs.back().p_W).norm(), 0.05);
+  EXPECT_LT(log.states.back().v_W.norm(), 0.1);
 }
 
 TEST(Se3ControllerParamsTest, RejectsNonPositiveGainsNamingThem) {
