@@ -514,14 +514,22 @@ Scenario LoadScenario(const std::string& name_or_path) {
       return s;
     }
   }
-  std::ifstream in(name_or_path);
+  std::ifstream in(name_or_path, std::ios::binary);
   if (!in) {
     throw ScenarioError(name_or_path, 0, "<file>",
                         "no such file and no built-in scenario of that name (see `canopy list`)");
   }
-  std::ostringstream text;
-  text << in.rdbuf();
-  Scenario s = ParseScenario(text.str(), name_or_path);
+  // Read at most one byte past the limit: a device or pipe that never ends (/dev/zero) is
+  // refused like a file that is too large.
+  std::string text(kMaxScenarioBytes + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  text.resize(static_cast<size_t>(in.gcount()));
+  if (text.size() > kMaxScenarioBytes) {
+    throw ScenarioError(name_or_path, 0, "<file>",
+                        "larger than " + std::to_string(kMaxScenarioBytes >> 20) +
+                            " MiB: not a scenario");
+  }
+  Scenario s = ParseScenario(text, name_or_path);
   s.source_dir = std::filesystem::path(name_or_path).parent_path().string();
   return s;
 }

@@ -2,6 +2,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -205,6 +206,9 @@ planner::active_sensing::CameraFrustum CameraFrustumOf(const vehicles::DepthCame
 /// The reference formation of a scenario (a built-in shape or its points, times its scale).
 /// Throws std::invalid_argument for points the formation planner cannot use.
 planner::formation::Formation MakeFormation(const FormationSpec& spec);
+
+/// Largest scenario file LoadScenario reads, bytes (scenarios are a few kilobytes).
+inline constexpr std::size_t kMaxScenarioBytes = std::size_t{1} << 20;
 
 /// Parses a scenario. Throws ScenarioError ("file:line: key: what is wrong") on any bad input.
 Scenario ParseScenario(const std::string& yaml_text, const std::string& file_name);

@@ -67,4 +67,8 @@ rc=$(status "$canopy" render damaged --view top --out damaged/frame.png)
 [[ $rc == 2 ]] || fail "render of a NaN position exited $rc: $(cat "$log")"
 grep -q "trajectory.csv:3: column px" "$log" || fail "render: no file:line: $(cat "$log")"
 [[ ! -e damaged/frame.png ]] || fail "render of a damaged log wrote a frame"
+# 6. A scenario "file" that never ends is refused after a bounded read, exit 2.
+rc=$(status timeout 20 "$canopy" validate /dev/zero)
+[[ $rc == 2 ]] || fail "validate /dev/zero exited $rc: $(cat "$log")"
+grep -q "/dev/zero:0: <file>: larger than 1 MiB" "$log" || fail "validate /dev/zero: $(cat "$log")"
 echo "cli_safety_test: passed"
