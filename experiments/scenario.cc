@@ -5,9 +5,11 @@
 
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include "common/angles.h"
+#include "common/bounded_read.h"
 #include "experiments/config_io.h"
 #include "world_gen/world_io.h"
 
@@ -519,17 +521,13 @@ Scenario LoadScenario(const std::string& name_or_path) {
     throw ScenarioError(name_or_path, 0, "<file>",
                         "no such file and no built-in scenario of that name (see `canopy list`)");
   }
-  // Read at most one byte past the limit: a device or pipe that never ends (/dev/zero) is
-  // refused like a file that is too large.
-  std::string text(kMaxScenarioBytes + 1, '\0');
-  in.read(text.data(), static_cast<std::streamsize>(text.size()));
-  text.resize(static_cast<size_t>(in.gcount()));
-  if (text.size() > kMaxScenarioBytes) {
+  const std::optional<std::string> text = ReadAtMost(in, kMaxScenarioBytes);
+  if (!text) {
     throw ScenarioError(name_or_path, 0, "<file>",
                         "larger than " + std::to_string(kMaxScenarioBytes >> 20) +
                             " MiB: not a scenario");
   }
-  Scenario s = ParseScenario(text, name_or_path);
+  Scenario s = ParseScenario(*text, name_or_path);
   s.source_dir = std::filesystem::path(name_or_path).parent_path().string();
   return s;
 }
@@ -564,6 +562,10 @@ world_gen::GeneratedWorld BuildWorld(const Scenario& s) {
     case WorldGenerator::kFile: {
       std::filesystem::path p(s.world.file);
       if (p.is_relative() && !s.source_dir.empty()) p = std::filesystem::path(s.source_dir) / p;
+      // A world file that is missing or unreadable is bad input, like a bad value.
+      if (!std::ifstream(p, std::ios::binary)) {
+        throw ScenarioError(s.source_file, 0, "world.file", "cannot read '" + p.string() + "'");
+      }
       g.world = world_gen::LoadWorld(p.string());
       g.start_W = Eigen::Vector3d::Zero();
       g.goal_W = Eigen::Vector3d::Zero();

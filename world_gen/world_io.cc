@@ -3,9 +3,12 @@
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <stdexcept>
+
+#include "common/bounded_read.h"
 
 namespace canopy::world_gen {
 namespace {
@@ -112,7 +115,7 @@ WorldDescription WorldFromJson(const std::string& text, const std::string& sourc
   json j;
   try {
     j = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // syntax, and numbers out of range ('1e999')
     r.Fail("<document>", std::string("not valid JSON: ") + e.what());
   }
   r.ExpectKeys(j, "world",
@@ -178,9 +181,12 @@ void SaveWorld(const WorldDescription& world, const std::string& path) {
 WorldDescription LoadWorld(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error("LoadWorld: cannot open " + path);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return WorldFromJson(text.str(), path);
+  const std::optional<std::string> text = ReadAtMost(in, kMaxWorldFileBytes);
+  if (!text) {
+    throw std::invalid_argument(path + ": <document>: larger than " +
+                                std::to_string(kMaxWorldFileBytes >> 20) + " MiB");
+  }
+  return WorldFromJson(*text, path);
 }
 
 }  // namespace canopy::world_gen

@@ -71,4 +71,13 @@ grep -q "trajectory.csv:3: column px" "$log" || fail "render: no file:line: $(ca
 rc=$(status timeout 20 "$canopy" validate /dev/zero)
 [[ $rc == 2 ]] || fail "validate /dev/zero exited $rc: $(cat "$log")"
 grep -q "/dev/zero:0: <file>: larger than 1 MiB" "$log" || fail "validate /dev/zero: $(cat "$log")"
+# 7. A world file that is missing, never ends, or holds a number out of range: exit 2, named.
+printf '{"format_version": 1, "name": "x", "ground_z": 1e999}\n' > bad_world.json
+for world in missing.json /dev/zero bad_world.json; do
+  printf 'name: w\nworld: {generator: file, file: %s}\nstart: [0, 0, 1]\ngoal: [5, 0, 1]\n' \
+    "$world" > world_file.yaml
+  rc=$(status timeout 60 "$canopy" validate world_file.yaml)
+  [[ $rc == 2 ]] || fail "validate with world file $world exited $rc: $(cat "$log")"
+  grep -q "$(basename "$world")" "$log" || fail "world file $world not named: $(cat "$log")"
+done
 echo "cli_safety_test: passed"
