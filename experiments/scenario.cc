@@ -7,6 +7,7 @@
 #include <fstream>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 
 #include "common/angles.h"
 #include "common/bounded_read.h"
@@ -543,18 +544,37 @@ std::string ScenarioToYaml(const Scenario& scenario) {
   return std::string(out.c_str()) + "\n";
 }
 
+namespace {
+
+// A generator that cannot place what the scenario asks for on this seed (std::runtime_error:
+// too many trees for the area, say) is bad input, exit 2, named by the section.
+template <class Generate>
+world_gen::GeneratedWorld Generated(const Scenario& s, const char* section, Generate&& generate) {
+  try {
+    return generate();
+  } catch (const std::runtime_error& e) {
+    throw ScenarioError(s.source_file, 0, section, std::string("cannot be generated: ") + e.what());
+  }
+}
+
+}  // namespace
+
 world_gen::GeneratedWorld BuildWorld(const Scenario& s) {
   world_gen::GeneratedWorld g;
   const std::uint64_t seed = s.seed;
   switch (s.world.generator) {
     case WorldGenerator::kForest:
-      g = world_gen::GenerateForest(s.world.forest, seed);
+      g = Generated(s, "world.forest",
+                    [&] { return world_gen::GenerateForest(s.world.forest, seed); });
       break;
     case WorldGenerator::kSharpCorner:
-      g = world_gen::GenerateSharpCorner(s.world.sharp_corner, seed);
+      g = Generated(s, "world.sharp_corner",
+                    [&] { return world_gen::GenerateSharpCorner(s.world.sharp_corner, seed); });
       break;
     case WorldGenerator::kNarrowCorridor:
-      g = world_gen::GenerateNarrowCorridor(s.world.narrow_corridor, seed);
+      g = Generated(s, "world.narrow_corridor", [&] {
+        return world_gen::GenerateNarrowCorridor(s.world.narrow_corridor, seed);
+      });
       break;
     case WorldGenerator::kEmpty:
       g = world_gen::GenerateEmpty(s.world.empty);

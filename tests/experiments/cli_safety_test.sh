@@ -80,4 +80,9 @@ for world in missing.json /dev/zero bad_world.json; do
   [[ $rc == 2 ]] || fail "validate with world file $world exited $rc: $(cat "$log")"
   grep -q "$(basename "$world")" "$log" || fail "world file $world not named: $(cat "$log")"
 done
+# 8. A forest that cannot be placed (more trees than fit): exit 2, naming the section.
+printf 'name: f\nworld: {generator: forest, forest: {num_trees: 5000}}\n' > crowded.yaml
+rc=$(status "$canopy" validate crowded.yaml)
+[[ $rc == 2 ]] || fail "validate of an unplaceable forest exited $rc: $(cat "$log")"
+grep -q "crowded.yaml:0: world.forest: cannot be generated" "$log" || fail "forest: $(cat "$log")"
 echo "cli_safety_test: passed"
