@@ -157,15 +157,18 @@ void FormationMission::PlanningStep(std::int64_t step, double t) {
   const std::int64_t since = step - schedule_.first_tick_step;
   if (since < 0) return;
   const std::int64_t phase = since % schedule_.tick_every;
-  const auto slots = static_cast<std::uint32_t>(schedule_.slots);
+  // This period's regular tick id; its recovery ticks follow it (ids count slots).
+  const auto period_tick =
+      static_cast<std::uint32_t>(since / schedule_.tick_every) *
+      static_cast<std::uint32_t>(schedule_.slots);
+  const std::int64_t slot = phase / schedule_.slot_every;
   if (phase == 0) {
     std::vector<int> all;
     for (const SimUav& u : *uavs_) {
       if (!u.crashed) all.push_back(u.index);
     }
-    StartTick(step, t, static_cast<std::uint32_t>(since / schedule_.tick_every) * slots,
-              std::move(all));
-  } else if (phase % schedule_.slot_every == 0 && phase / schedule_.slot_every < slots &&
+    StartTick(step, t, period_tick, std::move(all));
+  } else if (phase % schedule_.slot_every == 0 && slot < schedule_.slots &&
              step > tick_step_ + schedule_.adopt_offset) {
     std::vector<int> wanting;
     for (const SimUav& u : *uavs_) {
@@ -174,8 +177,7 @@ void FormationMission::PlanningStep(std::int64_t step, double t) {
       }
     }
     if (!wanting.empty()) {
-      const auto tick = static_cast<std::uint32_t>(since / schedule_.tick_every) * slots +
-                        static_cast<std::uint32_t>(phase / schedule_.slot_every);
+      const std::uint32_t tick = period_tick + static_cast<std::uint32_t>(slot);
       log_->Add(t, "recovery_tick", wanting.front(), -1,
                 fmt::format("tick={} uavs={}", tick, wanting.size()));
       StartTick(step, t, tick, std::move(wanting));

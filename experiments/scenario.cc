@@ -582,11 +582,11 @@ world_gen::GeneratedWorld BuildWorld(const Scenario& s) {
     case WorldGenerator::kFile: {
       std::filesystem::path p(s.world.file);
       if (p.is_relative() && !s.source_dir.empty()) p = std::filesystem::path(s.source_dir) / p;
-      // A world file that is missing or unreadable is bad input, like a bad value.
-      if (!std::ifstream(p, std::ios::binary)) {
+      try {
+        g.world = world_gen::LoadWorld(p.string());
+      } catch (const std::runtime_error&) {  // cannot be opened: bad input, like a bad value
         throw ScenarioError(s.source_file, 0, "world.file", "cannot read '" + p.string() + "'");
       }
-      g.world = world_gen::LoadWorld(p.string());
       g.start_W = Eigen::Vector3d::Zero();
       g.goal_W = Eigen::Vector3d::Zero();
       if (!s.start_W || !s.goal_W) {
