@@ -8,6 +8,7 @@ canopy_add_library(experiments
     event_log.cc
     flight_recorder.cc
     crash_monitor.cc
+    scan_memo.cc
     swarm_comms.cc
     world_oracle.cc
     reference_mission.cc

@@ -10,12 +10,8 @@ SwarmComms::SwarmComms(const std::vector<std::unique_ptr<planner::Autopilot>>& a
                        const planner::mapping::OccupancyGridParams& grid)
     : autopilots_(autopilots),
       network_(static_cast<int>(autopilots.size()), params, seed),
-      seed_(seed) {
-  // Every UAV receives the same messages and (nearly always) holds its window at the same
-  // place: one walk per message and window serves all receivers (exact; see ScanMemo).
-  auto memo = std::make_shared<planner::mapping::ScanMemo>(grid);
-  for (const auto& a : autopilots_) a->mutable_map().ShareScans(memo);
-}
+      seed_(seed),
+      scans_(grid) {}
 
 void SwarmComms::Broadcast(int sender, vehicles::Channel channel, double t,
                            std::vector<std::uint8_t> bytes, const std::vector<SimUav>& uavs) {
@@ -33,7 +29,7 @@ void SwarmComms::Deliver(double t, const std::vector<SimUav>& uavs, TimingStats*
     const std::span<const std::uint8_t> bytes(*d.bytes);
     switch (d.channel) {
       case vehicles::Channel::kMap:
-        insert_ms->Add(r.OnMapMessage(bytes));
+        insert_ms->Add(scans_.Insert(bytes, &r).map_ms);
         break;
       case vehicles::Channel::kState:
         r.OnStateMessage(bytes);

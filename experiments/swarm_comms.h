@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "experiments/metrics.h"
+#include "experiments/scan_memo.h"
 #include "experiments/sim_uav.h"
 #include "planner/active_sensing/dpso.h"
 #include "planner/autopilot.h"
@@ -19,8 +20,8 @@ namespace canopy::experiments {
 /// model.
 class SwarmComms {
  public:
-  /// `share_scans`: the UAVs' map builders share the walks of received scans (they run in one
-  /// process; ScanMemo).
+  /// The UAVs' maps share the walks of received scans (they run in one process; ScanMemo), for
+  /// maps with these grid params.
   SwarmComms(const std::vector<std::unique_ptr<planner::Autopilot>>& autopilots,
              const vehicles::NetworkParams& params, std::uint64_t seed,
              const planner::mapping::OccupancyGridParams& grid);
@@ -45,6 +46,7 @@ class SwarmComms {
   const std::vector<std::unique_ptr<planner::Autopilot>>& autopilots_;
   vehicles::Network network_;
   std::uint64_t seed_;
+  ScanMemo scans_;
 };
 
 }  // namespace canopy::experiments

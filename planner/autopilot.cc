@@ -126,15 +126,24 @@ FrameResult Autopilot::OnDepthFrame(double t, const Eigen::Vector3d& origin_W,
   FrameResult out;
   out.message =
       map_.OnOwnFrame(t, origin_W, WithoutOtherAgents(t, points_W), &map_rng_, free_ends_W);
-  out.map_ms = NowMs() - t0 + map_.last_reused_ms();
+  out.map_ms = NowMs() - t0;
   return out;
 }
 
-double Autopilot::OnMapMessage(std::span<const std::uint8_t> bytes) {
+MapMessageResult Autopilot::OnMapMessage(std::span<const std::uint8_t> bytes) {
   const double t0 = NowMs();
-  map_.OnMessage(bytes);
-  // A walk taken from a shared memo counts as if done here: the figure is this UAV's cost.
-  return NowMs() - t0 + map_.last_reused_ms();
+  MapMessageResult out;
+  out.inserted = map_.OnMessage(bytes);
+  out.map_ms = NowMs() - t0;
+  return out;
+}
+
+MapMessageResult Autopilot::OnMapScan(const mapping::ScanMarks& marks) {
+  const double t0 = NowMs();
+  MapMessageResult out;
+  out.inserted = map_.InsertScan(marks);
+  out.map_ms = NowMs() - t0;
+  return out;
 }
 
 std::vector<std::uint8_t> Autopilot::CheckFlownPlan(double t) {

@@ -100,6 +100,12 @@ struct FrameResult {
   double map_ms = 0.0;                ///< Wall time of the filter, fit and insert, ms.
 };
 
+/// What a received map message did.
+struct MapMessageResult {
+  bool inserted = false;  ///< False: malformed (counted and ignored), or marks for another window.
+  double map_ms = 0.0;    ///< Wall time of the parse, resample and insert, ms.
+};
+
 /// What a planning tick's solve gave.
 struct SolveResult {
   std::vector<std::uint8_t> candidate;  ///< Candidate to broadcast (empty: none was safe).
@@ -145,9 +151,14 @@ class Autopilot {
   FrameResult OnDepthFrame(double t, const Eigen::Vector3d& origin_W,
                            std::span<const Eigen::Vector3d> points_W,
                            std::span<const Eigen::Vector3d> free_ends_W = {});
-  /// A received map message (malformed ones are counted and ignored); returns the wall time of
-  /// its insert, ms.
-  double OnMapMessage(std::span<const std::uint8_t> bytes);
+  /// A received map message (malformed ones are counted and ignored).
+  MapMessageResult OnMapMessage(std::span<const std::uint8_t> bytes);
+  /// OnMapMessage in two steps (mapping::MapBuilder::ScanMessage and InsertScan), for a
+  /// simulator that walks each message once for all UAVs whose windows are at the same place.
+  wire::Parsed<mapping::ScanMarks> ScanMapMessage(std::span<const std::uint8_t> bytes) {
+    return map_.ScanMessage(bytes);
+  }
+  MapMessageResult OnMapScan(const mapping::ScanMarks& marks);
   /// Emergency check of the plan being flown against the own map as it is now (new trunks
   /// appear between planning ticks; SafetyMonitor::FlownPlanBlocked): when it fails, every
   /// agent brakes to hover from its planned state at t, and the stop message to broadcast is
@@ -207,7 +218,6 @@ class Autopilot {
     map_.UseOracle(std::move(oracle));
   }
   const mapping::MapBuilder& map() const { return map_; }
-  mapping::MapBuilder& mutable_map() { return map_; }
   const PlanSchedule& schedule() const { return schedule_; }
   const std::optional<formation::FormationPlan>& last_own_plan() const { return last_own_plan_; }
   bool goal_reached() const { return goal_reached_; }

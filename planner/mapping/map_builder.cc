@@ -1,7 +1,6 @@
 #include "planner/mapping/map_builder.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <string>
 
@@ -43,7 +42,6 @@ std::vector<std::uint8_t> MapBuilder::OnOwnFrame(double t, const Eigen::Vector3d
   CANOPY_REQUIRE(std::isfinite(t), "t is not finite: " << t);
   CANOPY_REQUIRE(origin_W.allFinite(), "origin_W is not finite");
   ++stats_.own_frames;
-  last_reused_ms_ = 0.0;
   const std::vector<Eigen::Vector3d> points = VoxelDownsample(points_W, params_.voxel_size);
   stats_.last_num_points = static_cast<std::int64_t>(points.size());
   stats_.last_num_components = 0;
@@ -93,80 +91,48 @@ std::vector<std::uint8_t> MapBuilder::OnOwnFrame(double t, const Eigen::Vector3d
   return bytes;
 }
 
-ScanMemo::ScanMemo(const OccupancyGridParams& grid, int capacity)
-    : grid_(grid), capacity_(static_cast<std::size_t>(capacity)) {
-  grid_.Validate();
-  CANOPY_REQUIRE(capacity >= 1, "capacity = " << capacity);
-  entries_.reserve(capacity_);
-}
-
-const ScanMemo::Entry* ScanMemo::Find(std::span<const std::uint8_t> bytes,
-                                      const Eigen::Vector3i& window_origin) {
-  for (const Entry& e : entries_) {
-    if (e.marks.window_origin == window_origin && e.bytes.size() == bytes.size() &&
-        std::equal(e.bytes.begin(), e.bytes.end(), bytes.begin())) {
-      ++hits_;
-      return &e;
-    }
-  }
-  ++misses_;
-  return nullptr;
-}
-
-void ScanMemo::Add(Entry entry) {
-  if (entries_.size() < capacity_) {
-    entries_.push_back(std::move(entry));
-  } else {
-    entries_[next_] = std::move(entry);
-    next_ = (next_ + 1) % capacity_;
-  }
-}
-
-void MapBuilder::ShareScans(std::shared_ptr<ScanMemo> memo) {
-  CANOPY_REQUIRE(memo == nullptr || memo->grid_params() == params_.grid,
-                 "the memo's grid params are not this map's");
-  memo_ = std::move(memo);
-}
-
-std::optional<wire::ParseError> MapBuilder::InsertParsed(std::span<const std::uint8_t> bytes) {
-  last_reused_ms_ = 0.0;
-  if (memo_ != nullptr && oracle_ == nullptr) {
-    if (const ScanMemo::Entry* e = memo_->Find(bytes, grid_.window_origin())) {
-      grid_.ApplyScan(e->marks);  // same window origin: applies
-      last_reused_ms_ = e->walk_ms;
-      return std::nullopt;
-    }
-  }
-  const auto start = std::chrono::steady_clock::now();
-  Eigen::Vector3d origin_W;
-  std::vector<Eigen::Vector3d> points;
+wire::Parsed<MapBuilder::ReceivedScan> MapBuilder::ParseScan(
+    std::span<const std::uint8_t> bytes) {
   const wire::Parsed<MessageType> type = PeekMessageType(bytes);
   if (!type) return type.error();
+  ReceivedScan scan;
   if (*type == MessageType::kGmm) {
     const wire::Parsed<MapMessage> message = ParseMapMessage(bytes);
     if (!message) return message.error();
-    origin_W = message->sensor_origin.cast<double>();
-    points = ResampleMessage(*message);
+    scan.origin_W = message->sensor_origin.cast<double>();
+    scan.points_W = ResampleMessage(*message);
   } else {
     const wire::Parsed<RawCloudMessage> message = ParseRawCloudMessage(bytes);
     if (!message) return message.error();
-    origin_W = message->sensor_origin.cast<double>();
-    points.reserve(message->points.size());
-    for (const Eigen::Vector3f& p : message->points) points.push_back(p.cast<double>());
+    scan.origin_W = message->sensor_origin.cast<double>();
+    scan.points_W.reserve(message->points.size());
+    for (const Eigen::Vector3f& p : message->points) scan.points_W.push_back(p.cast<double>());
   }
-  if (oracle_ != nullptr) return std::nullopt;  // parsed and counted only
-  if (memo_ == nullptr) {
-    grid_.InsertRays(origin_W, points);
-    return std::nullopt;
+  return scan;
+}
+
+std::optional<wire::ParseError> MapBuilder::InsertParsed(std::span<const std::uint8_t> bytes) {
+  const wire::Parsed<ReceivedScan> scan = ParseScan(bytes);
+  if (!scan) return scan.error();
+  if (oracle_ == nullptr) grid_.InsertRays(scan->origin_W, scan->points_W);
+  return std::nullopt;  // in oracle mode parsed and counted only
+}
+
+wire::Parsed<ScanMarks> MapBuilder::ScanMessage(std::span<const std::uint8_t> bytes) {
+  CANOPY_REQUIRE(oracle_ == nullptr, "ScanMessage in oracle mode");
+  const wire::Parsed<ReceivedScan> scan = ParseScan(bytes);
+  if (!scan) {
+    ++stats_.messages_rejected;
+    return scan.error();
   }
-  ScanMemo::Entry entry;
-  entry.marks = grid_.MarkRays(origin_W, points);
-  entry.walk_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-  entry.bytes.assign(bytes.begin(), bytes.end());
-  grid_.ApplyScan(entry.marks);
-  memo_->Add(std::move(entry));
-  return std::nullopt;
+  return grid_.MarkRays(scan->origin_W, scan->points_W);
+}
+
+bool MapBuilder::InsertScan(const ScanMarks& marks) {
+  CANOPY_REQUIRE(oracle_ == nullptr, "InsertScan in oracle mode");
+  if (!grid_.ApplyScan(marks)) return false;
+  ++stats_.messages_inserted;
+  return true;
 }
 
 bool MapBuilder::OnMessage(std::span<const std::uint8_t> bytes) {

@@ -53,40 +53,6 @@ struct MapBuilderStats {
   std::int64_t last_num_points = 0;    ///< Points after downsampling of the last own frame.
 };
 
-/// Marks of received scans shared by the map builders of UAVs that run in one process (a
-/// simulator): the first receiver of a message walks its rays (ScanMarks), and every other
-/// receiver whose window is at the same place applies those marks instead of parsing,
-/// resampling and walking the message again. Exact: the marks depend only on the message bytes,
-/// the grid params and the window origin, all three compared in full. On a real UAV there is
-/// nobody to share with, and a map builder without a memo walks every message itself. Not
-/// synchronised: the map builders sharing one memo run on one thread (a trial does).
-class ScanMemo {
- public:
-  struct Entry {
-    std::vector<std::uint8_t> bytes;  ///< The message, as received.
-    ScanMarks marks;
-    double walk_ms = 0.0;  ///< Wall time to parse, resample and mark it, ms.
-  };
-  /// Holds the last `capacity` (>= 1) scans made for grids with these params.
-  explicit ScanMemo(const OccupancyGridParams& grid, int capacity = 32);
-
-  /// The entry for these bytes made in a window at window_origin, or null.
-  const Entry* Find(std::span<const std::uint8_t> bytes, const Eigen::Vector3i& window_origin);
-  /// Stores an entry, replacing the oldest when full.
-  void Add(Entry entry);
-
-  const OccupancyGridParams& grid_params() const { return grid_; }
-  std::int64_t hits() const { return hits_; }
-  std::int64_t misses() const { return misses_; }
-
- private:
-  OccupancyGridParams grid_;
-  std::vector<Entry> entries_;
-  std::size_t capacity_;
-  std::size_t next_ = 0;  ///< Entry Add replaces next once full.
-  std::int64_t hits_ = 0, misses_ = 0;
-};
-
 /// One UAV's map (the mapping part of planner::Autopilot): its own frames go in as the
 /// downsampled cloud (own_frames_raw; or through its own GMM exactly as a receiver rebuilds
 /// them, and then every UAV that received the same messages in the same order holds a
@@ -116,12 +82,15 @@ class MapBuilder {
   /// ignored. Returns true when the message was inserted.
   bool OnMessage(std::span<const std::uint8_t> bytes);
 
-  /// Shares received scans with the other map builders holding `memo` (null: none). Throws
-  /// std::invalid_argument when the memo's grid params are not this map's.
-  void ShareScans(std::shared_ptr<ScanMemo> memo);
-  /// Wall time of the parse, resample and walk that the last OnMessage took from the memo
-  /// instead of doing them (0 when it did them itself), ms: what the call would have cost.
-  double last_reused_ms() const { return last_reused_ms_; }
+  /// The two steps of OnMessage apart, for a caller that walks a message once for several
+  /// maps with the same grid params and window origin (UAVs simulated in one process): the
+  /// marks of a received message's scan in the current window, without changing a cell, or the
+  /// parse error (counted in stats().messages_rejected). Not in oracle mode.
+  wire::Parsed<ScanMarks> ScanMessage(std::span<const std::uint8_t> bytes);
+  /// Applies the marks of a received message (from ScanMessage of a map with the same grid
+  /// params) and counts it as inserted; false, and nothing changes, when they were made for
+  /// another window origin.
+  bool InsertScan(const ScanMarks& marks);
 
   /// Moves the map window (OccupancyGrid::Recenter); the next UpdateEsdf recomputes it all.
   void Recenter(const Eigen::Vector3d& center_W);
@@ -140,8 +109,14 @@ class MapBuilder {
   std::uint32_t next_sequence() const { return next_sequence_; }
 
  private:
-  /// Parses a map message and inserts its scan (from the memo when it holds the same bytes);
-  /// the parse error when the bytes are malformed (nothing is inserted then).
+  /// A received message's sensor origin and points (GMM: resampled), W.
+  struct ReceivedScan {
+    Eigen::Vector3d origin_W;
+    std::vector<Eigen::Vector3d> points_W;
+  };
+  static wire::Parsed<ReceivedScan> ParseScan(std::span<const std::uint8_t> bytes);
+  /// Parses a map message and inserts its scan; the parse error when the bytes are malformed
+  /// (nothing is inserted then).
   std::optional<wire::ParseError> InsertParsed(std::span<const std::uint8_t> bytes);
 
   MapBuilderParams params_;
@@ -151,9 +126,7 @@ class MapBuilder {
   std::uint32_t next_sequence_ = 0;
   /// Fills the window from oracle_.
   void FillFromOracle();
-  std::shared_ptr<ScanMemo> memo_;
   std::shared_ptr<const OccupancyOracle> oracle_;
-  double last_reused_ms_ = 0.0;
 };
 
 }  // namespace canopy::planner::mapping

@@ -55,8 +55,8 @@ struct CellBox {
 /// What one scan does to a grid, before any cell is updated: the cells its rays mark and how,
 /// by storage index in the window at `window_origin`. It depends on the grid's params and window
 /// origin only, not on what the cells hold, so a grid with the same params and window origin gets
-/// exactly InsertRays' result from ApplyScan (simulated UAVs that receive the same message share
-/// one walk; see ScanMemo).
+/// exactly InsertRays' result from ApplyScan (a simulator whose UAVs receive the same message
+/// walks it once).
 struct ScanMarks {
   Eigen::Vector3i window_origin = Eigen::Vector3i::Zero();
   std::vector<int> cells;  ///< Storage indices, each once.

@@ -9,7 +9,8 @@ canopy_add_test(experiments_test
     flight_recorder_test.cc
     crash_monitor_test.cc
     world_oracle_test.cc
-  DEPS canopy::experiments)
+    scan_memo_test.cc
+  DEPS canopy::experiments canopy::test_support)
 
 # Batch engines end to end (local, GNU parallel, single-node Slurm on loopback) and the report.
 add_test(NAME experiments_batch_engines

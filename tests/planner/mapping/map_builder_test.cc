@@ -190,81 +190,52 @@ TEST_F(ForestFlightTest, BuildersThatReceivedTheSameMessagesHoldIdenticalGrids) 
   EXPECT_EQ(uav0.esdf().Distance(probe), uav2.esdf().Distance(probe));
 }
 
-// Three receivers sharing a memo hold the grids of three that do not, bit for bit: GMM and raw
-// messages, one receiver's window elsewhere for part of the flight (it walks those itself).
-TEST_F(ForestFlightTest, ReceiversSharingAScanMemoHoldTheGridsOfReceiversThatDoNot) {
+// The two steps of OnMessage apart give OnMessage's grid, bit for bit, own frames in between
+// included; ScanMessage changes no cell, and marks made for another window are refused and
+// change nothing.
+TEST_F(ForestFlightTest, ScanMessageThenInsertScanIsOnMessage) {
   for (const ShareMode mode : {ShareMode::kGmm, ShareMode::kRawCloud}) {
-    MapBuilderParams sender_params;
-    sender_params.share_mode = mode;
-    sender_params.grid.hit_thickness = 0.5;
-    sender_params.grid.miss_skip_distance = 0.2;
-    MapBuilder sender(sender_params, flight_->center_W);
-    MapBuilderParams params = sender_params;
+    MapBuilderParams params;
+    params.share_mode = mode;
+    params.grid.hit_thickness = 0.5;
+    params.grid.miss_skip_distance = 0.2;
+    MapBuilder sender(params, flight_->center_W);
     params.sender_id = 1;
-    auto memo = std::make_shared<ScanMemo>(params.grid, 4);
-    std::vector<std::unique_ptr<MapBuilder>> shared, alone;
-    for (int k = 0; k < 3; ++k) {
-      shared.push_back(std::make_unique<MapBuilder>(params, flight_->center_W));
-      alone.push_back(std::make_unique<MapBuilder>(params, flight_->center_W));
-      shared.back()->ShareScans(memo);
-    }
-    Rng rng(5), shared_rng(6), alone_rng(6);
+    MapBuilder whole(params, flight_->center_W), split(params, flight_->center_W);
+    MapBuilder elsewhere(params, flight_->center_W + Eigen::Vector3d(0.55, 0.0, 0.0));
+    Rng rng(5), whole_rng(6), split_rng(6);
     const std::size_t n = flight_->frames.size();
     for (std::size_t i = 0; i < n; ++i) {
-      const auto& f = flight_->frames[i];
-      if (i == n / 3) {  // receiver 2 moves its window away, and back at 2n/3
-        shared[2]->Recenter(flight_->center_W + Eigen::Vector3d(0.55, 0.0, 0.0));
-        alone[2]->Recenter(flight_->center_W + Eigen::Vector3d(0.55, 0.0, 0.0));
-      } else if (i == 2 * n / 3) {
-        shared[2]->Recenter(flight_->center_W);
-        alone[2]->Recenter(flight_->center_W);
-      }
-      // Every third frame, the first two receivers' own cameras see something else (their maps
-      // differ, so the marks must not depend on what a map holds).
       if (i % 3 == 0) {
         const auto& g = flight_->frames[n - 1 - i];
-        for (int k = 0; k < 2; ++k) {
-          shared[k]->OnOwnFrame(0.1 * i, g.origin_W, g.points_W, &shared_rng);
-          alone[k]->OnOwnFrame(0.1 * i, g.origin_W, g.points_W, &alone_rng);
-        }
+        whole.OnOwnFrame(0.1 * i, g.origin_W, g.points_W, &whole_rng);
+        split.OnOwnFrame(0.1 * i, g.origin_W, g.points_W, &split_rng);
       }
+      const auto& f = flight_->frames[i];
       const std::vector<std::uint8_t> m = sender.OnOwnFrame(0.1 * i, f.origin_W, f.points_W, &rng);
       ASSERT_FALSE(m.empty());
-      for (int k = 0; k < 3; ++k) {
-        ASSERT_TRUE(shared[k]->OnMessage(m));
-        EXPECT_EQ(shared[k]->last_reused_ms() > 0.0,
-                  k > 0 && (k < 2 || i < n / 3 || i >= 2 * n / 3));
-        ASSERT_TRUE(alone[k]->OnMessage(m));
-      }
+      ASSERT_TRUE(whole.OnMessage(m));
+      const std::vector<float> before(split.grid().log_odds_storage().begin(),
+                                      split.grid().log_odds_storage().end());
+      const wire::Parsed<ScanMarks> marks = split.ScanMessage(m);
+      ASSERT_TRUE(marks.ok());
+      ASSERT_TRUE(std::equal(before.begin(), before.end(),
+                             split.grid().log_odds_storage().begin(),
+                             split.grid().log_odds_storage().end()));
+      ASSERT_TRUE(split.InsertScan(*marks));
+      EXPECT_FALSE(elsewhere.InsertScan(*marks));
     }
-    for (int k = 0; k < 3; ++k) {
-      const OccupancyGrid& a = shared[k]->grid();
-      const OccupancyGrid& b = alone[k]->grid();
-      EXPECT_TRUE(std::equal(a.log_odds_storage().begin(), a.log_odds_storage().end(),
-                             b.log_odds_storage().begin(), b.log_odds_storage().end()))
-          << k;
-      EXPECT_TRUE(std::equal(a.known_storage().begin(), a.known_storage().end(),
-                             b.known_storage().begin(), b.known_storage().end()))
-          << k;
-    }
-    EXPECT_FALSE(shared[0]->grid().OccupiedCells().empty());
-    // Receiver 0 walks each message, receiver 1 always reuses it, receiver 2 while it is at
-    // the same place; own frames never go through the memo.
-    const std::int64_t away = static_cast<std::int64_t>(2 * n / 3 - n / 3);
-    EXPECT_EQ(memo->hits(), static_cast<std::int64_t>(2 * n) - away);
-    EXPECT_EQ(memo->misses(), static_cast<std::int64_t>(n) + away);
+    EXPECT_TRUE(std::equal(whole.grid().log_odds_storage().begin(),
+                           whole.grid().log_odds_storage().end(),
+                           split.grid().log_odds_storage().begin(),
+                           split.grid().log_odds_storage().end()));
+    EXPECT_TRUE(std::equal(whole.grid().known_storage().begin(), whole.grid().known_storage().end(),
+                           split.grid().known_storage().begin(), split.grid().known_storage().end()));
+    EXPECT_FALSE(split.grid().OccupiedCells().empty());
+    EXPECT_EQ(split.stats().messages_inserted, static_cast<std::int64_t>(n));
+    EXPECT_EQ(elsewhere.stats().messages_inserted, 0);
+    EXPECT_TRUE(elsewhere.grid().OccupiedCells().empty());
   }
-}
-
-TEST(MapBuilderTest, AScanMemoForOtherGridParamsIsRejected) {
-  MapBuilderParams params;
-  MapBuilder map(params);
-  OccupancyGridParams other = params.grid;
-  other.hit_thickness = 0.1;
-  EXPECT_THROW(map.ShareScans(std::make_shared<ScanMemo>(other)), std::invalid_argument);
-  EXPECT_NO_THROW(map.ShareScans(std::make_shared<ScanMemo>(params.grid)));
-  EXPECT_NO_THROW(map.ShareScans(nullptr));
-  EXPECT_THROW(ScanMemo(params.grid, 0), std::invalid_argument);
 }
 
 TEST_F(ForestFlightTest, EsdfFollowsTheMapIncrementally) {
