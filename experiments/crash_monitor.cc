@@ -21,12 +21,12 @@ void CrashMonitor::Crash(double t, SimUav* u, const std::string& reason, int oth
   u->vehicle->MarkCrashed();
   crashed_agents_.push_back(u->index);
   last_crash_time_ = t;
-  log->Add(t, "crash", u->index, other, reason);
+  log->Add(t, EventType::kCrash, u->index, other, reason);
 }
 
 void CrashMonitor::AddCollision(const Collision& c, const std::string& detail, EventLog* log) {
   collisions_.push_back(c);
-  log->Add(c.t, "collision", c.uav, c.other_uav, detail);
+  log->Add(c.t, EventType::kCollision, c.uav, c.other_uav, detail);
 }
 
 void CrashMonitor::Update(double t, const std::vector<physics::ContactEvent>& contacts,

@@ -145,7 +145,7 @@ void FormationMission::Perception(double t) {
     gmm_fit_.Add(fitted.map_ms);
     const std::vector<std::uint8_t> stop = a.CheckFlownPlan(t);
     if (!stop.empty()) {
-      log_->Add(t, "stop", u.index, -1, fmt::format("tick={}", tick_));
+      log_->Add(t, EventType::kStop, u.index, -1, fmt::format("tick={}", tick_));
       BroadcastConsensus(u.index, t, stop, /*is_stop=*/true);
     }
     if (fitted.message.empty()) continue;
@@ -178,7 +178,7 @@ void FormationMission::PlanningStep(std::int64_t step, double t) {
     }
     if (!wanting.empty()) {
       const std::uint32_t tick = period_tick + static_cast<std::uint32_t>(slot);
-      log_->Add(t, "recovery_tick", wanting.front(), -1,
+      log_->Add(t, EventType::kRecoveryTick, wanting.front(), -1,
                 fmt::format("tick={} uavs={}", tick, wanting.size()));
       StartTick(step, t, tick, std::move(wanting));
     }
@@ -197,7 +197,7 @@ void FormationMission::PlanningStep(std::int64_t step, double t) {
       formation_plan_.Add(solve.plan_ms);
       const auto& plan = a.last_own_plan();
       if (plan && plan->status != planner::formation::PlanStatus::kOk) {
-        log_->Add(t, "plan_status", i, -1, PlanStatusDetail(*plan));
+        log_->Add(t, EventType::kPlanStatus, i, -1, PlanStatusDetail(*plan));
       }
       if (scenario_.outputs.plans) LogPlan(t, i);
       BroadcastConsensus(i, t, solve.candidate.empty() ? solve.decline : solve.candidate,
@@ -212,7 +212,7 @@ void FormationMission::PlanningStep(std::int64_t step, double t) {
       const planner::AdoptResult r = a.Adopt(tick_);
       if (r.adopted) {
         any = true;
-        log_->Add(t, "adopt", i, static_cast<int>(r.sender),
+        log_->Add(t, EventType::kAdopt, i, static_cast<int>(r.sender),
                   fmt::format("tick={} cost={:.6g} candidates={}", tick_, r.cost,
                               r.num_candidates));
       } else if (r.braking) {
@@ -220,11 +220,11 @@ void FormationMission::PlanningStep(std::int64_t step, double t) {
                           : r.conflict  ? "conflict"
                           : r.stop.empty() ? "stopped"
                                            : "unsafe";
-        log_->Add(t, "brake", i, -1,
+        log_->Add(t, EventType::kBrake, i, -1,
                   fmt::format("tick={} reason={} heard={}", tick_, why, r.num_heard));
         BroadcastConsensus(i, t, r.stop, /*is_stop=*/true);
       } else if (!a.goal_reached()) {
-        log_->Add(t, "no_candidate", i, -1, fmt::format("tick={}", tick_));
+        log_->Add(t, EventType::kNoCandidate, i, -1, fmt::format("tick={}", tick_));
       }
     }
     if (any) PlanYaws(tick_);

@@ -68,8 +68,8 @@ FailureCause TimeOutCause(const TrialRecord& r) {
   if (r.events) {
     for (const Event& e : *r.events) {
       if (e.t < from) continue;
-      f.failed_solves += e.type == "plan_status" ? 1 : 0;
-      f.held_ticks += (e.type == "no_candidate" || e.type == "brake") ? 1 : 0;
+      f.failed_solves += e.type == EventType::kPlanStatus ? 1 : 0;
+      f.held_ticks += (e.type == EventType::kNoCandidate || e.type == EventType::kBrake) ? 1 : 0;
     }
   }
   f.cause = f.progress_m && *f.progress_m >= kStallProgress ? "too_slow" : "stalled";
@@ -102,7 +102,7 @@ FailureCause DiagnoseFailure(const TrialRecord& r, const Metrics& m) {
     f.uav = m.crashed_agents.front();
     if (r.events) {
       for (const Event& e : *r.events) {
-        if (e.type == "crash" && e.agent == f.uav) {
+        if (e.type == EventType::kCrash && e.agent == f.uav) {
           f.t_s = e.t;
           break;
         }

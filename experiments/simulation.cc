@@ -136,7 +136,7 @@ void Simulation::Record() {
     if ((u.vehicle->state().p_W - world_.goal_W).norm() < scenario_.mission.goal_radius) {
       u.arrived = true;
       u.arrival_time = step.t;
-      log_.Add(step.t, "arrived", u.index, -1, "");
+      log_.Add(step.t, EventType::kArrived, u.index, -1, "");
     }
   }
   if (mission_->has_goal() && arrived_since_ < 0.0) {

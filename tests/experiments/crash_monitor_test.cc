@@ -46,8 +46,8 @@ TEST_F(CrashMonitorTest, ObstacleContactCrashesOnce) {
   EXPECT_FALSE(uavs_[1].crashed);
   EXPECT_DOUBLE_EQ(m.last_crash_time(), 1.0);
   ASSERT_EQ(log_.events().size(), 2u);
-  EXPECT_EQ(log_.events()[0].type, "collision");
-  EXPECT_EQ(log_.events()[1].type, "crash");
+  EXPECT_EQ(log_.events()[0].type, EventType::kCollision);
+  EXPECT_EQ(log_.events()[1].type, EventType::kCrash);
 }
 
 TEST_F(CrashMonitorTest, CentreDistanceBelowTwoRadiiIsAUavCollision) {
