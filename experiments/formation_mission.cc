@@ -329,20 +329,22 @@ void FormationMission::PlanYaws(std::uint32_t tick) {
   }
 }
 
-void FormationMission::AddFigures(double duration_s, Metrics* m) const {
-  m->gmm_fit = gmm_fit_;
-  m->occupancy_insert = occupancy_insert_;
-  m->esdf_update = esdf_update_;
-  m->formation_plan = formation_plan_;
-  m->dpso = dpso_;
-  m->bandwidth_map_kbps = comms_->MeanKbps(vehicles::Channel::kMap, duration_s);
-  m->bandwidth_consensus_kbps = comms_->MeanKbps(vehicles::Channel::kConsensus, duration_s);
-  m->bandwidth_dpso_kbps = comms_->MeanKbps(vehicles::Channel::kDpso, duration_s);
+MissionFigures FormationMission::Figures(double duration_s) const {
+  MissionFigures f;
+  f.gmm_fit = gmm_fit_;
+  f.occupancy_insert = occupancy_insert_;
+  f.esdf_update = esdf_update_;
+  f.formation_plan = formation_plan_;
+  f.dpso = dpso_;
+  f.bandwidth_map_kbps = comms_->MeanKbps(vehicles::Channel::kMap, duration_s);
+  f.bandwidth_consensus_kbps = comms_->MeanKbps(vehicles::Channel::kConsensus, duration_s);
+  f.bandwidth_dpso_kbps = comms_->MeanKbps(vehicles::Channel::kDpso, duration_s);
   double total = 0.0;
   for (int c = 0; c < vehicles::kNumChannels; ++c) {
     total += comms_->MeanKbps(static_cast<vehicles::Channel>(c), duration_s);
   }
-  m->bandwidth_total_kbps = total;
+  f.bandwidth_total_kbps = total;
+  return f;
 }
 
 }  // namespace canopy::experiments

@@ -51,7 +51,7 @@ class FormationMission : public Mission {
   std::vector<Eigen::Vector3d> PlannedPath(int uav, double t) const override;
   bool Braking(int uav) const override;
   std::optional<double> MapClearance(int uav, const Eigen::Vector3d& p_W) const override;
-  void AddFigures(double duration_s, Metrics* metrics) const override;
+  MissionFigures Figures(double duration_s) const override;
   const std::string& plans_jsonl() const override { return plans_jsonl_; }
 
  private:

@@ -163,6 +163,15 @@ Metrics ComputeMetrics(const TrialRecord& r) {
   m.crashed_agents = r.crashed_agents;
   m.sim_time_s = r.sim_time_s;
   m.wall_time_s = r.wall_time_s;
+  m.gmm_fit = r.mission.gmm_fit;
+  m.occupancy_insert = r.mission.occupancy_insert;
+  m.esdf_update = r.mission.esdf_update;
+  m.formation_plan = r.mission.formation_plan;
+  m.dpso = r.mission.dpso;
+  m.bandwidth_map_kbps = r.mission.bandwidth_map_kbps;
+  m.bandwidth_consensus_kbps = r.mission.bandwidth_consensus_kbps;
+  m.bandwidth_dpso_kbps = r.mission.bandwidth_dpso_kbps;
+  m.bandwidth_total_kbps = r.mission.bandwidth_total_kbps;
   const size_t n = r.arrival_time_s.size();
   std::vector<double> path(n, 0.0);
   std::vector<Eigen::Vector3d> last(n, Eigen::Vector3d::Zero());

@@ -22,6 +22,16 @@ struct TimingStats {
   std::optional<double> Max() const;
 };
 
+/// What only the mission knows of a trial: the onboard stacks' timings and the swarm's traffic
+/// (mean per UAV over the trial). Empty for a mission without them.
+struct MissionFigures {
+  TimingStats gmm_fit, occupancy_insert, esdf_update, formation_plan, dpso;
+  std::optional<double> bandwidth_map_kbps;
+  std::optional<double> bandwidth_consensus_kbps;
+  std::optional<double> bandwidth_dpso_kbps;
+  std::optional<double> bandwidth_total_kbps;
+};
+
 /// Why a trial failed (metrics.json "failure"): the first collision, or how the swarm ran out
 /// of time.
 struct FailureCause {
@@ -88,10 +98,10 @@ struct TrialRecord {
   const std::vector<CollisionContext>* collision_context = nullptr;  ///< One per collision.
   const std::vector<Event>* events = nullptr;   ///< The event log (may be null).
   Eigen::Vector3d goal_W = Eigen::Vector3d::Zero();  ///< Formation centre goal.
+  MissionFigures mission;                       ///< Timings and bandwidth (Mission::Figures).
 };
 
-/// The trial's figures as a pure function of its record (bandwidth and onboard timings come
-/// from the mission, Mission::AddFigures).
+/// The trial's figures as a pure function of its record.
 Metrics ComputeMetrics(const TrialRecord& record);
 
 /// metrics.json text. `include_wall_time` false drops wall-clock figures (for bit-identical

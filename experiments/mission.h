@@ -50,9 +50,9 @@ class Mission {
     static const std::string kNone;
     return kNone;
   }
-  /// Adds the mission's own figures at the end of a trial of `duration_s` (bandwidth, onboard
+  /// The mission's own figures at the end of a trial of `duration_s` (bandwidth, onboard
   /// timings).
-  virtual void AddFigures(double /*duration_s*/, Metrics* /*metrics*/) const {}
+  virtual MissionFigures Figures(double /*duration_s*/) const { return {}; }
 };
 
 }  // namespace canopy::experiments

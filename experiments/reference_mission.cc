@@ -11,8 +11,10 @@ vehicles::FlatOutput ReferenceMission::Reference(int uav, double t) {
   return references_.at(static_cast<size_t>(uav)).Evaluate(t);
 }
 
-void ReferenceMission::AddFigures(double, Metrics* metrics) const {
-  metrics->bandwidth_total_kbps = 0.0;
+MissionFigures ReferenceMission::Figures(double) const {
+  MissionFigures f;
+  f.bandwidth_total_kbps = 0.0;
+  return f;
 }
 
 }  // namespace canopy::experiments

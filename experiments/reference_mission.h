@@ -19,7 +19,7 @@ class ReferenceMission : public Mission {
   vehicles::FlatOutput Reference(int uav, double t) override;
   bool has_goal() const override { return false; }
   /// No traffic at all: the total bandwidth is 0 kbps.
-  void AddFigures(double duration_s, Metrics* metrics) const override;
+  MissionFigures Figures(double duration_s) const override;
 
  private:
   std::vector<ReferenceTrajectory> references_;

@@ -238,8 +238,8 @@ void Simulation::Finish() {
   r.wall_time_s = WallSeconds() - wall_start_;
   r.world = &world_.world;
   r.collision_radius = model_->params().collision_radius;
+  r.mission = mission_->Figures(r.sim_time_s);
   metrics_ = ComputeMetrics(r);
-  mission_->AddFigures(r.sim_time_s, &metrics_);
 }
 
 std::unique_ptr<Simulation> BuildSimulation(const Scenario& scenario) {

@@ -98,6 +98,22 @@ TEST(ComputeMetricsTest, FiguresOfAKnownFlight) {
   EXPECT_TRUE(m.failure_reason.empty());
 }
 
+// The mission's timings and traffic come from the record too: the same record, the same
+// metrics.json, bit for bit.
+TEST(ComputeMetricsTest, TheMissionsFiguresComeFromTheRecord) {
+  const StraightFlight f = MakeStraightFlight();
+  TrialRecord r = f.Record(true);
+  r.mission.bandwidth_map_kbps = 4.5;
+  r.mission.bandwidth_total_kbps = 6.0;
+  for (double ms : {2.0, 1.0, 3.0}) r.mission.formation_plan.Add(ms);
+  const Metrics m = ComputeMetrics(r);
+  EXPECT_DOUBLE_EQ(*m.bandwidth_map_kbps, 4.5);
+  EXPECT_DOUBLE_EQ(*m.bandwidth_total_kbps, 6.0);
+  EXPECT_FALSE(m.bandwidth_dpso_kbps.has_value());
+  EXPECT_DOUBLE_EQ(*m.formation_plan.Median(), 2.0);
+  EXPECT_EQ(MetricsToJson(m), MetricsToJson(ComputeMetrics(r)));
+}
+
 TEST(ComputeMetricsTest, CrashesAndMissingArrivalsFail) {
   StraightFlight f = MakeStraightFlight();
   // UAV 1 crashes at t = 5 s: its path stops there, and its samples leave the tracking error.
