@@ -3,12 +3,16 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <map>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
+#include <variant>
 
 #include <fmt/format.h>
 
 #include "common/angles.h"
+#include "common/bounded_read.h"
 #include "experiments/config_io.h"
 #include "experiments/simulation.h"
 #include "render/topdown_figure.h"
@@ -22,25 +26,86 @@ constexpr double kTopViewHalfWidth = 12.0;  // m of the world around the formati
 
 double VerticalFov(const Scenario& s) { return CameraFrustumOf(s.camera).VerticalFov(); }
 
-// A run directory's file; a missing or unreadable one is bad input (exit 2), naming the file.
+// A run directory's file; a missing, unreadable or endless one is bad input (exit 2), naming
+// the file. The limit is far above any trial's log (a minute of four UAVs is about 4 MB).
+constexpr std::size_t kMaxRunFileBytes = std::size_t{1} << 30;
 std::string Slurp(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
   if (!in) {
     throw std::invalid_argument(p.string() + ": cannot be read (not a complete run directory)");
   }
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  std::optional<std::string> text = ReadAtMost(in, kMaxRunFileBytes);
+  if (!text) {
+    throw std::invalid_argument(p.string() + ": larger than " +
+                                std::to_string(kMaxRunFileBytes >> 20) + " MiB");
+  }
+  return std::move(*text);
+}
+
+}  // namespace
+
+namespace {
+
+// Where trajectory.csv's columns are, looked up by FlightRecorder's names in the file's header.
+struct TrajectoryColumns {
+  std::size_t t, agent, p[3], v[3], q[4], rotor[4], ref_p[3], crashed;
+  std::optional<std::size_t> e_dist, overlap;  // absent in logs of reference missions
+};
+
+// The columns a reader relies on, from the header's names; nullopt names the missing one.
+std::variant<TrajectoryColumns, std::string> FindColumns(const std::vector<std::string>& header) {
+  std::map<std::string, std::size_t> at;
+  for (std::size_t i = 0; i < header.size(); ++i) at.emplace(header[i], i);
+  std::string missing;
+  auto need = [&](const char* name) -> std::size_t {
+    const auto it = at.find(name);
+    if (it != at.end()) return it->second;
+    if (missing.empty()) missing = name;
+    return 0;
+  };
+  auto maybe = [&](const char* name) -> std::optional<std::size_t> {
+    const auto it = at.find(name);
+    return it == at.end() ? std::nullopt : std::optional<std::size_t>(it->second);
+  };
+  TrajectoryColumns c{};
+  c.t = need("t");
+  c.agent = need("agent");
+  const char* p[] = {"px", "py", "pz"};
+  const char* v[] = {"vx", "vy", "vz"};
+  const char* ref[] = {"ref_px", "ref_py", "ref_pz"};
+  for (int i = 0; i < 3; ++i) {
+    c.p[i] = need(p[i]);
+    c.v[i] = need(v[i]);
+    c.ref_p[i] = need(ref[i]);
+  }
+  const char* q[] = {"qw", "qx", "qy", "qz"};
+  const char* rotor[] = {"rotor0_radps", "rotor1_radps", "rotor2_radps", "rotor3_radps"};
+  for (int i = 0; i < 4; ++i) {
+    c.q[i] = need(q[i]);
+    c.rotor[i] = need(rotor[i]);
+  }
+  c.crashed = need("crashed");
+  c.e_dist = maybe("e_dist");
+  c.overlap = maybe("fov_overlap_rate");
+  if (!missing.empty()) return missing;
+  return c;
+}
+
+// Columns that may read "nan" (not defined for the sample), and the rates (velocities, body
+// rates, rotor speeds), whose bound is kMaxRate rather than a coordinate's.
+bool MayBeNan(const std::string& name) {
+  return name == "ref_yaw" || name == "e_dist" || name == "fov_overlap_rate";
+}
+bool IsRate(const std::string& name) {
+  return name == "vx" || name == "vy" || name == "vz" || name == "wx" || name == "wy" ||
+         name == "wz" || name.rfind("rotor", 0) == 0;
 }
 
 }  // namespace
 
 LoggedFlight ParseTrajectoryCsv(const std::string& text, const std::string& source) {
-  // Columns by index (FlightRecorder's header): t, agent, p (3), v (3), q (w x y z), body rates
-  // (3), rotor speeds (4), ref p (3), ref yaw, crashed, e_dist, fov_overlap_rate. The last two
-  // and the reference yaw may be "nan" (not defined for the sample); everything else must be a
-  // finite number within what a flight can log.
-  constexpr size_t kRefYaw = 22, kCrashed = 23, kEDist = 24;
+  // Columns by FlightRecorder's names. Every cell must be a finite number within what a flight
+  // can log, except that the reference yaw, e_dist and the overlap rate may be "nan".
   constexpr double kMaxCoordinate = 1e6;  // m (scenarios stay within +-1 km)
   constexpr double kMaxRate = 1e5;        // m/s, rad/s
   LoggedFlight f;
@@ -48,6 +113,7 @@ LoggedFlight ParseTrajectoryCsv(const std::string& text, const std::string& sour
   std::string line;
   int line_no = 0;
   std::vector<std::string> header;
+  std::optional<TrajectoryColumns> col;
   auto fail = [&](const std::string& what) {
     throw std::invalid_argument(source + ":" + std::to_string(line_no) + ": " + what);
   };
@@ -60,17 +126,21 @@ LoggedFlight ParseTrajectoryCsv(const std::string& text, const std::string& sour
     while (std::getline(ls, cell, ',')) cells.push_back(cell);
     if (header.empty()) {
       header = cells;
-      if (header.size() < 24 || header[0] != "t" || header[1] != "agent") {
+      if (header.size() < 2 || header[0] != "t" || header[1] != "agent") {
         fail("not a Canopy trajectory.csv header");
       }
+      auto found = FindColumns(header);
+      if (const std::string* missing = std::get_if<std::string>(&found)) {
+        fail("not a Canopy trajectory.csv header: no column " + *missing);
+      }
+      col = std::get<TrajectoryColumns>(found);
       continue;
     }
     if (cells.size() != header.size()) fail("expected " + std::to_string(header.size()) + " cells");
     std::vector<double> v(cells.size());
     for (size_t i = 0; i < cells.size(); ++i) {
       const std::string column = "column " + header[i] + ": ";
-      const bool may_be_nan = i == kRefYaw || i >= kEDist;
-      if (may_be_nan && (cells[i] == "nan" || cells[i] == "-nan")) {
+      if (MayBeNan(header[i]) && (cells[i] == "nan" || cells[i] == "-nan")) {
         v[i] = std::numeric_limits<double>::quiet_NaN();
         continue;
       }
@@ -84,38 +154,40 @@ LoggedFlight ParseTrajectoryCsv(const std::string& text, const std::string& sour
       if (used == 0 || used != cells[i].size()) {
         fail(column + "not a number: '" + PrintableValue(cells[i]) + "'");
       }
-      const double limit = (i >= 5 && i <= 7) || (i >= 12 && i <= 18) ? kMaxRate : kMaxCoordinate;
+      const double limit = IsRate(header[i]) ? kMaxRate : kMaxCoordinate;
       if (!std::isfinite(v[i]) || std::abs(v[i]) > limit) {
         fail(column + "'" + PrintableValue(cells[i]) + "' is not a finite value within +-" +
              fmt::format("{:g}", limit));
       }
     }
+    const TrajectoryColumns& c = *col;
     LoggedSample s;
-    s.t = v[0];
+    s.t = v[c.t];
     if (s.t < 0.0) fail("column t: negative time " + fmt::format("{:g}", s.t));
     if (!f.times.empty() && s.t < f.times.back()) {
       fail("column t: time runs backwards (" + fmt::format("{:g}", s.t) + " after " +
            fmt::format("{:g}", f.times.back()) + ")");
     }
-    if (v[1] != std::floor(v[1]) || v[1] < 0.0 || v[1] > 1000.0) {
-      fail("column agent: '" + PrintableValue(cells[1]) + "' is not a UAV index in [0, 1000]");
+    const double agent = v[c.agent];
+    if (agent != std::floor(agent) || agent < 0.0 || agent > 1000.0) {
+      fail("column agent: '" + PrintableValue(cells[c.agent]) + "' is not a UAV index in [0, 1000]");
     }
-    if (v[kCrashed] != 0.0 && v[kCrashed] != 1.0) {
-      fail("column crashed: '" + PrintableValue(cells[kCrashed]) + "' is neither 0 nor 1");
+    if (v[c.crashed] != 0.0 && v[c.crashed] != 1.0) {
+      fail("column crashed: '" + PrintableValue(cells[c.crashed]) + "' is neither 0 nor 1");
     }
-    s.agent = static_cast<int>(v[1]);
-    s.p_W = Eigen::Vector3d(v[2], v[3], v[4]);
-    s.v_W = Eigen::Vector3d(v[5], v[6], v[7]);
-    s.q_WB = Eigen::Quaterniond(v[8], v[9], v[10], v[11]);
+    s.agent = static_cast<int>(agent);
+    s.p_W = Eigen::Vector3d(v[c.p[0]], v[c.p[1]], v[c.p[2]]);
+    s.v_W = Eigen::Vector3d(v[c.v[0]], v[c.v[1]], v[c.v[2]]);
+    s.q_WB = Eigen::Quaterniond(v[c.q[0]], v[c.q[1]], v[c.q[2]], v[c.q[3]]);
     if (std::abs(s.q_WB.norm() - 1.0) > 1e-3) {
       fail("columns qw..qz: not a unit quaternion (norm " + fmt::format("{:g}", s.q_WB.norm()) +
            ")");
     }
-    for (int r = 0; r < 4; ++r) s.rotor_speed[static_cast<size_t>(r)] = v[15 + static_cast<size_t>(r)];
-    s.ref_p_W = Eigen::Vector3d(v[19], v[20], v[21]);
-    s.crashed = v[kCrashed] != 0.0;
-    s.e_dist = header.size() > kEDist ? v[kEDist] : std::numeric_limits<double>::quiet_NaN();
-    s.overlap_rate = header.size() > 25 ? v[25] : std::numeric_limits<double>::quiet_NaN();
+    for (size_t r = 0; r < 4; ++r) s.rotor_speed[r] = v[c.rotor[r]];
+    s.ref_p_W = Eigen::Vector3d(v[c.ref_p[0]], v[c.ref_p[1]], v[c.ref_p[2]]);
+    s.crashed = v[c.crashed] != 0.0;
+    s.e_dist = c.e_dist ? v[*c.e_dist] : std::numeric_limits<double>::quiet_NaN();
+    s.overlap_rate = c.overlap ? v[*c.overlap] : std::numeric_limits<double>::quiet_NaN();
     if (f.times.empty() || s.t > f.times.back()) {
       f.times.push_back(s.t);
       f.samples.emplace_back();

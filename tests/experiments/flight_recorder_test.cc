@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <sstream>
 
 #include "experiments/flight_render.h"
@@ -78,6 +79,58 @@ TEST(FlightRecorderTest, TheLogReadsBackToTheSamples) {
   }
 }
 
+
+// Columns are found by name: a log with its columns in another order reads the same, and one
+// without a column a reader needs is refused, naming it.
+TEST(FlightRecorderTest, ColumnsAreReadByName) {
+  FlightRecorder r;
+  for (int k = 0; k < 2; ++k) r.Add(Step(0.02 * k, 2));
+  std::vector<std::vector<std::string>> rows;
+  {
+    std::istringstream in(r.csv());
+    for (std::string l; std::getline(in, l);) {
+      std::vector<std::string> c;
+      std::stringstream ls(l);
+      for (std::string x; std::getline(ls, x, ',');) c.push_back(x);
+      rows.push_back(c);
+    }
+  }
+  auto text_of = [&](const std::vector<std::vector<std::string>>& table) {
+    std::string text;
+    for (const auto& c : table) {
+      for (size_t i = 0; i < c.size(); ++i) text += (i ? "," : "") + c[i];
+      text += "\n";
+    }
+    return text;
+  };
+  std::vector<std::vector<std::string>> reordered = rows;
+  for (auto& c : reordered) std::reverse(c.begin() + 2, c.end());  // t and agent stay first
+  const LoggedFlight a = ParseTrajectoryCsv(r.csv(), "trajectory.csv");
+  const LoggedFlight b = ParseTrajectoryCsv(text_of(reordered), "trajectory.csv");
+  ASSERT_EQ(a.times, b.times);
+  for (size_t k = 0; k < a.samples.size(); ++k) {
+    for (size_t i = 0; i < a.samples[k].size(); ++i) {
+      const LoggedSample& x = a.samples[k][i];
+      const LoggedSample& y = b.samples[k][i];
+      EXPECT_EQ(x.p_W, y.p_W);
+      EXPECT_EQ(x.v_W, y.v_W);
+      EXPECT_EQ(x.ref_p_W, y.ref_p_W);
+      EXPECT_EQ(x.q_WB.coeffs(), y.q_WB.coeffs());
+      EXPECT_EQ(x.rotor_speed, y.rotor_speed);
+      EXPECT_EQ(x.e_dist, y.e_dist);
+      EXPECT_EQ(x.overlap_rate, y.overlap_rate);
+    }
+  }
+  std::vector<std::vector<std::string>> without = rows;
+  for (auto& c : without) c.erase(c.begin() + 9);  // qx
+  try {
+    ParseTrajectoryCsv(text_of(without), "trajectory.csv");
+    ADD_FAILURE() << "a log without qx was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("trajectory.csv:1: "), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("no column qx"), std::string::npos) << e.what();
+  }
+}
 
 // A damaged log is refused with its line and column, never drawn: NaN, inf and huge
 // positions, a number with trailing garbage, a fractional UAV index, a zero quaternion, a
