@@ -85,4 +85,9 @@ printf 'name: f\nworld: {generator: forest, forest: {num_trees: 5000}}\n' > crow
 rc=$(status "$canopy" validate crowded.yaml)
 [[ $rc == 2 ]] || fail "validate of an unplaceable forest exited $rc: $(cat "$log")"
 grep -q "crowded.yaml:0: world.forest: cannot be generated" "$log" || fail "forest: $(cat "$log")"
+# 9. A run directory whose log never ends is refused after a bounded read, exit 2.
+cp -r damaged endless && rm endless/trajectory.csv && ln -s /dev/zero endless/trajectory.csv
+rc=$(status timeout 120 "$canopy" render endless --view top --out endless/frame.png)
+[[ $rc == 2 ]] || fail "render of an endless log exited $rc: $(cat "$log")"
+grep -q "trajectory.csv: larger than" "$log" || fail "render of an endless log: $(cat "$log")"
 echo "cli_safety_test: passed"
