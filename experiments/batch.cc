@@ -15,6 +15,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "experiments/config_io.h"
 #include "experiments/process.h"
 #include "experiments/run_directory.h"
 #include "experiments/scenario.h"
@@ -216,10 +217,10 @@ Proportion WilsonInterval(int successes, int trials) {
 }
 
 int RunBatch(const BatchOptions& o) {
-  if (o.trials < 1) throw std::invalid_argument("--trials: must be >= 1");
-  if (o.jobs < 1) throw std::invalid_argument("--jobs: must be >= 1");
+  if (o.trials < 1) throw InputError("--trials: must be >= 1");
+  if (o.jobs < 1) throw InputError("--jobs: must be >= 1");
   if (o.engine != "local" && o.engine != "parallel" && o.engine != "slurm") {
-    throw std::invalid_argument("--engine: '" + o.engine + "' is not one of local, parallel, slurm");
+    throw InputError("--engine: '" + o.engine + "' is not one of local, parallel, slurm");
   }
   Scenario s = LoadScenario(o.scenario);  // bad input surfaces here, before anything is written
   BuildWorld(s);
@@ -236,7 +237,7 @@ int RunBatch(const BatchOptions& o) {
     std::ostringstream old;
     old << in.rdbuf();
     if (old.str() != text) {
-      throw std::invalid_argument(o.out_dir.string() +
+      throw InputError(o.out_dir.string() +
                                   ": holds a batch of a different scenario; use another --out");
     }
   } else {

@@ -17,11 +17,19 @@
 
 namespace canopy::experiments {
 
+/// Bad input from the user: a command-line option, a file of a run or batch directory, a
+/// scenario (ScenarioError). The front end exits 2 on it; every other exception is an internal
+/// error, exit 1. The message names the option or the file (and the line where there is one).
+class InputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 /// Bad input in a scenario: what() is "file:line: key: what is wrong".
-class ScenarioError : public std::runtime_error {
+class ScenarioError : public InputError {
  public:
   ScenarioError(const std::string& file, int line, const std::string& key, const std::string& what)
-      : std::runtime_error(file + ":" + std::to_string(line) + ": " + key + ": " + what),
+      : InputError(file + ":" + std::to_string(line) + ": " + key + ": " + what),
         file_(file), line_(line), key_(key) {}
   const std::string& file() const { return file_; }
   int line() const { return line_; }

@@ -32,11 +32,11 @@ constexpr std::size_t kMaxRunFileBytes = std::size_t{1} << 30;
 std::string Slurp(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
   if (!in) {
-    throw std::invalid_argument(p.string() + ": cannot be read (not a complete run directory)");
+    throw InputError(p.string() + ": cannot be read (not a complete run directory)");
   }
   std::optional<std::string> text = ReadAtMost(in, kMaxRunFileBytes);
   if (!text) {
-    throw std::invalid_argument(p.string() + ": larger than " +
+    throw InputError(p.string() + ": larger than " +
                                 std::to_string(kMaxRunFileBytes >> 20) + " MiB");
   }
   return std::move(*text);
@@ -115,7 +115,7 @@ LoggedFlight ParseTrajectoryCsv(const std::string& text, const std::string& sour
   std::vector<std::string> header;
   std::optional<TrajectoryColumns> col;
   auto fail = [&](const std::string& what) {
-    throw std::invalid_argument(source + ":" + std::to_string(line_no) + ": " + what);
+    throw InputError(source + ":" + std::to_string(line_no) + ": " + what);
   };
   while (std::getline(in, line)) {
     ++line_no;
@@ -327,8 +327,13 @@ std::string RenderRunDirectory(const std::filesystem::path& run_dir, VideoView v
                                const std::filesystem::path& out, double png_time) {
   const Scenario scenario =
       ParseScenario(Slurp(run_dir / "scenario.yaml"), (run_dir / "scenario.yaml").string());
-  const world_gen::WorldDescription world =
-      world_gen::WorldFromJson(Slurp(run_dir / "world.json"), (run_dir / "world.json").string());
+  const std::string world_file = (run_dir / "world.json").string();
+  world_gen::WorldDescription world;
+  try {
+    world = world_gen::WorldFromJson(Slurp(run_dir / "world.json"), world_file);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(e.what());  // WorldFromJson's message names the file
+  }
   const LoggedFlight flight =
       ParseTrajectoryCsv(Slurp(run_dir / "trajectory.csv"), (run_dir / "trajectory.csv").string());
   const Eigen::Vector3d goal = scenario.goal_W.value_or(Eigen::Vector3d::Zero());

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "experiments/config_io.h"
 #include "experiments/scenario.h"
 #include "render/flight_video.h"
 #include "render/scene_frame.h"
@@ -32,7 +33,7 @@ struct LoggedFlight {
   std::vector<std::vector<LoggedSample>> samples;  ///< [instant][agent].
 };
 
-/// Parses trajectory.csv text. Throws std::runtime_error naming `source` and the line.
+/// Parses trajectory.csv text. Throws InputError naming `source` and the line.
 LoggedFlight ParseTrajectoryCsv(const std::string& text, const std::string& source);
 
 /// Scene of instant k of a logged flight: poses, trails so far, the reference path of the next

@@ -180,11 +180,12 @@ int main(int argc, char** argv) {
   } catch (const ScenarioError& e) {
     std::cerr << e.what() << "\n";
     return kExitBadInput;
-  } catch (const std::invalid_argument& e) {
+  } catch (const canopy::experiments::InputError& e) {
     std::cerr << "canopy: bad input: " << e.what() << "\n";
     return kExitBadInput;
   } catch (const std::exception& e) {
-    std::cerr << "canopy: run failed: " << e.what() << "\n";
+    // Anything else, std::invalid_argument from a library's own checks included, is ours.
+    std::cerr << "canopy: failed: " << e.what() << "\n";
     return kExitFailed;
   }
   return kExitBadInput;

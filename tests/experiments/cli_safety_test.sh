@@ -90,4 +90,12 @@ cp -r damaged endless && rm endless/trajectory.csv && ln -s /dev/zero endless/tr
 rc=$(status timeout 120 "$canopy" render endless --view top --out endless/frame.png)
 [[ $rc == 2 ]] || fail "render of an endless log exited $rc: $(cat "$log")"
 grep -q "trajectory.csv: larger than" "$log" || fail "render of an endless log: $(cat "$log")"
+# 10. Bad batch options are bad input (exit 2, the option named), before anything runs.
+for opts in "--trials 0" "--trials 2 --jobs 0" "--trials 2 --engine bogus"; do
+  # shellcheck disable=SC2086
+  rc=$(status "$canopy" batch short.yaml $opts --out badopts)
+  [[ $rc == 2 ]] || fail "batch $opts exited $rc: $(cat "$log")"
+  grep -q "canopy: bad input: --" "$log" || fail "batch $opts: option not named: $(cat "$log")"
+  [[ ! -e badopts ]] || fail "batch $opts wrote its directory"
+done
 echo "cli_safety_test: passed"

@@ -126,7 +126,7 @@ TEST(FlightRecorderTest, ColumnsAreReadByName) {
   try {
     ParseTrajectoryCsv(text_of(without), "trajectory.csv");
     ADD_FAILURE() << "a log without qx was accepted";
-  } catch (const std::invalid_argument& e) {
+  } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("trajectory.csv:1: "), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("no column qx"), std::string::npos) << e.what();
   }
@@ -171,7 +171,7 @@ TEST(FlightRecorderTest, ADamagedLogIsRefusedWithItsLine) {
     try {
       ParseTrajectoryCsv(text, "trajectory.csv");
       ADD_FAILURE() << name << " = " << value << " was accepted";
-    } catch (const std::invalid_argument& e) {
+    } catch (const InputError& e) {
       const std::string where = "trajectory.csv:" + std::to_string(at) + ": ";
       EXPECT_EQ(std::string(e.what()).rfind(where, 0), 0u) << e.what();
     }
