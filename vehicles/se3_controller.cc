@@ -103,4 +103,18 @@ ControlOutput ComputeControl(const QuadrotorModel& model, const Se3ControllerPar
   return out;
 }
 
+ControlOutput ComputeRateControl(const QuadrotorModel& model, const Se3ControllerParams& gains,
+                                 const physics::BodyState& state, double thrust,
+                                 const Eigen::Vector3d& w_des_B) {
+  const Eigen::Vector3d Jw = model.inertia_B().cwiseProduct(state.w_B);
+  const Eigen::Vector3d tau = -gains.kw.cwiseProduct(state.w_B - w_des_B) + state.w_B.cross(Jw);
+  ControlOutput out;
+  out.thrust = std::max(0.0, thrust);
+  out.torque_B = tau;
+  out.rotor_speed_cmd = model.Mix(out.thrust, tau);
+  out.q_WB_desired = state.q_WB;
+  out.w_B_desired = w_des_B;
+  return out;
+}
+
 }  // namespace canopy::vehicles

@@ -50,4 +50,12 @@ struct ControlOutput {
 ControlOutput ComputeControl(const QuadrotorModel& model, const Se3ControllerParams& gains,
                              const physics::BodyState& state, const FlatOutput& ref);
 
+/// Body-rate control, the inner loop of ComputeControl on its own (for a user's controller that
+/// commands collective thrust and body rates, as a flight controller's acro mode takes them):
+/// torque = -kw (w - w_des) + w x J w, mixed with `thrust` (N) by QuadrotorModel::Mix. Rates
+/// in B, rad/s. Pure function; q_WB_desired is the current attitude.
+ControlOutput ComputeRateControl(const QuadrotorModel& model, const Se3ControllerParams& gains,
+                                 const physics::BodyState& state, double thrust,
+                                 const Eigen::Vector3d& w_des_B);
+
 }  // namespace canopy::vehicles

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -49,6 +50,42 @@ TEST_P(Se3ControllerTest, HoverHoldsAtTheAnalyticRotorSpeed) {
     for (int i = 0; i < 4; ++i) EXPECT_NEAR(log.rotor_speeds[k][i], w_hover, 0.01 * w_hover);
     EXPECT_NEAR((log.states[k].p_W - p0).norm(), 0.0, 1e-3);
   }
+}
+
+// Rate control alone (ComputeRateControl): from hover, a commanded yaw rate with the weight's
+// thrust is reached within 5 % after 1 s, with roll and pitch rates near zero and the height
+// held; a roll-rate command turns the vehicle by its integral (less the motor lag).
+TEST_P(Se3ControllerTest, RateControlTracksCommandedBodyRates) {
+  const Eigen::Vector3d p0(0, 0, 2);
+  Quadrotor q(model_, &world_, StartAt(p0));
+  const double weight = model_->mass() * kGravity;
+  auto fly = [&](const Eigen::Vector3d& w_des, double duration) {
+    const int steps = static_cast<int>(std::lround(duration / world_.time_step()));
+    for (int n = 0; n < steps; ++n) {
+      if (n % 2 == 0) {
+        q.SetRotorCommands(
+            ComputeRateControl(*model_, gains_, q.state(), weight, w_des).rotor_speed_cmd);
+      }
+      q.StepMotors(world_.time_step());
+      q.ApplyForces();
+      world_.Step();
+    }
+  };
+  const Eigen::Vector3d yaw_rate(0.0, 0.0, 0.5);
+  fly(yaw_rate, 1.5);
+  EXPECT_NEAR(q.state().w_B.z(), 0.5, 0.025);
+  EXPECT_LT(q.state().w_B.head<2>().norm(), 0.01);
+  EXPECT_NEAR(q.state().p_W.z(), p0.z(), 0.05);
+  fly(Eigen::Vector3d::Zero(), 1.0);  // stop turning
+  EXPECT_LT(q.state().w_B.norm(), 0.01);
+  const Eigen::Vector3d roll_rate(1.0, 0.0, 0.0);
+  const Eigen::Vector3d x_before = q.state().q_WB * Eigen::Vector3d::UnitY();
+  fly(roll_rate, 0.3);
+  const Eigen::Vector3d x_after = q.state().q_WB * Eigen::Vector3d::UnitY();
+  // Rolling about x_B turns y_B by the integral of the rate: at most 0.3 rad, most of it.
+  const double turned = std::acos(std::clamp(x_before.dot(x_after), -1.0, 1.0));
+  EXPECT_GT(turned, 0.15);
+  EXPECT_LT(turned, 0.31);
 }
 
 TEST_P(Se3ControllerTest, OneMetreStepSettlesWithin2sAndOvershootsLessThan10Percent) {
