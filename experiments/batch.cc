@@ -238,7 +238,7 @@ int RunBatch(const BatchOptions& o) {
     old << in.rdbuf();
     if (old.str() != text) {
       throw InputError(o.out_dir.string() +
-                                  ": holds a batch of a different scenario; use another --out");
+                       ": holds a batch of a different scenario; use another --out");
     }
   } else {
     WriteFileAtomic(scenario_file, text);

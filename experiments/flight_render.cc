@@ -1,5 +1,7 @@
 #include "experiments/flight_render.h"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -8,8 +10,6 @@
 #include <sstream>
 #include <stdexcept>
 #include <variant>
-
-#include <fmt/format.h>
 
 #include "common/angles.h"
 #include "common/bounded_read.h"
@@ -36,8 +36,8 @@ std::string Slurp(const std::filesystem::path& p) {
   }
   std::optional<std::string> text = ReadAtMost(in, kMaxRunFileBytes);
   if (!text) {
-    throw InputError(p.string() + ": larger than " +
-                                std::to_string(kMaxRunFileBytes >> 20) + " MiB");
+    throw InputError(p.string() + ": larger than " + std::to_string(kMaxRunFileBytes >> 20) +
+                     " MiB");
   }
   return std::move(*text);
 }
@@ -170,7 +170,8 @@ LoggedFlight ParseTrajectoryCsv(const std::string& text, const std::string& sour
     }
     const double agent = v[c.agent];
     if (agent != std::floor(agent) || agent < 0.0 || agent > 1000.0) {
-      fail("column agent: '" + PrintableValue(cells[c.agent]) + "' is not a UAV index in [0, 1000]");
+      fail("column agent: '" + PrintableValue(cells[c.agent]) +
+           "' is not a UAV index in [0, 1000]");
     }
     if (v[c.crashed] != 0.0 && v[c.crashed] != 1.0) {
       fail("column crashed: '" + PrintableValue(cells[c.crashed]) + "' is neither 0 nor 1");

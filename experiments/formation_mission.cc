@@ -212,9 +212,9 @@ void FormationMission::PlanningStep(std::int64_t step, double t) {
       const planner::AdoptResult r = a.Adopt(tick_);
       if (r.adopted) {
         any = true;
-        log_->Add(t, EventType::kAdopt, i, static_cast<int>(r.sender),
-                  fmt::format("tick={} cost={:.6g} candidates={}", tick_, r.cost,
-                              r.num_candidates));
+        log_->Add(
+            t, EventType::kAdopt, i, static_cast<int>(r.sender),
+            fmt::format("tick={} cost={:.6g} candidates={}", tick_, r.cost, r.num_candidates));
       } else if (r.braking) {
         const char* why = r.incomplete  ? "incomplete"
                           : r.conflict  ? "conflict"

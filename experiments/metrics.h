@@ -98,7 +98,7 @@ struct TrialRecord {
   const std::vector<CollisionContext>* collision_context = nullptr;  ///< One per collision.
   const std::vector<Event>* events = nullptr;   ///< The event log (may be null).
   Eigen::Vector3d goal_W = Eigen::Vector3d::Zero();  ///< Formation centre goal.
-  MissionFigures mission;                       ///< Timings and bandwidth (Mission::Figures).
+  MissionFigures mission;                            ///< Timings and bandwidth (Mission::Figures).
 };
 
 /// The trial's figures as a pure function of its record.

@@ -91,8 +91,7 @@ std::vector<std::uint8_t> MapBuilder::OnOwnFrame(double t, const Eigen::Vector3d
   return bytes;
 }
 
-wire::Parsed<MapBuilder::ReceivedScan> MapBuilder::ParseScan(
-    std::span<const std::uint8_t> bytes) {
+wire::Parsed<MapBuilder::ReceivedScan> MapBuilder::ParseScan(std::span<const std::uint8_t> bytes) {
   const wire::Parsed<MessageType> type = PeekMessageType(bytes);
   if (!type) return type.error();
   ReceivedScan scan;

@@ -79,7 +79,6 @@ TEST(FlightRecorderTest, TheLogReadsBackToTheSamples) {
   }
 }
 
-
 // Columns are found by name: a log with its columns in another order reads the same, and one
 // without a column a reader needs is refused, naming it.
 TEST(FlightRecorderTest, ColumnsAreReadByName) {

@@ -177,9 +177,10 @@ TEST(ComputeMetricsTest, ATimeOutIsAStallWithoutProgressElseTooSlow) {
   r.arrival_time_s = {std::nullopt, std::nullopt};
   r.goal_W = Eigen::Vector3d(100, -1, 1);
   r.sim_time_s = 15.0;  // the window is the last 10 s: from t = 5 s
-  std::vector<Event> events = {{9.0, EventType::kPlanStatus, 0, -1, "unsafe"},
-                               {9.5, EventType::kNoCandidate, 0, -1, ""},
-                               {0.5, EventType::kPlanStatus, 0, -1, "unsafe"}};  // before the window
+  std::vector<Event> events = {
+      {9.0, EventType::kPlanStatus, 0, -1, "unsafe"},
+      {9.5, EventType::kNoCandidate, 0, -1, ""},
+      {0.5, EventType::kPlanStatus, 0, -1, "unsafe"}};  // before the window
   r.events = &events;
   Metrics m = ComputeMetrics(r);
   ASSERT_TRUE(m.failure.has_value());

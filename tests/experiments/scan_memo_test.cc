@@ -22,8 +22,8 @@ bool SameGrid(const OccupancyGrid& a, const OccupancyGrid& b) {
   return a.window_origin() == b.window_origin() &&
          std::equal(a.log_odds_storage().begin(), a.log_odds_storage().end(),
                     b.log_odds_storage().begin(), b.log_odds_storage().end()) &&
-         std::equal(a.known_storage().begin(), a.known_storage().end(),
-                    b.known_storage().begin(), b.known_storage().end());
+         std::equal(a.known_storage().begin(), a.known_storage().end(), b.known_storage().begin(),
+                    b.known_storage().end());
 }
 
 // Receivers sharing a memo hold the grids of receivers that take every message themselves, bit
@@ -36,10 +36,9 @@ TEST(ScanMemoTest, ReceiversSharingAMemoHoldTheGridsOfReceiversThatDoNot) {
   const planner::formation::Formation f = planner::formation::FromPoints(
       "square", {{0, 0.6, 0}, {0, -0.6, 0}, {-1.2, 0.6, 0}, {-1.2, -0.6, 0}});
   const Eigen::Vector3d c = flight.center_W;
-  const std::vector<Eigen::Vector3d> here = {c + Eigen::Vector3d(0, 0.6, 0),
-                                             c + Eigen::Vector3d(0, -0.6, 0),
-                                             c + Eigen::Vector3d(-1.2, 0.6, 0),
-                                             c + Eigen::Vector3d(-1.2, -0.6, 0)};
+  const std::vector<Eigen::Vector3d> here = {
+      c + Eigen::Vector3d(0, 0.6, 0), c + Eigen::Vector3d(0, -0.6, 0),
+      c + Eigen::Vector3d(-1.2, 0.6, 0), c + Eigen::Vector3d(-1.2, -0.6, 0)};
   std::vector<Eigen::Vector3d> away = here;
   for (Eigen::Vector3d& p : away) p.x() += 0.55;
   for (const ShareMode mode : {ShareMode::kGmm, ShareMode::kRawCloud}) {

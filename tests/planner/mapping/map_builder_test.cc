@@ -219,18 +219,17 @@ TEST_F(ForestFlightTest, ScanMessageThenInsertScanIsOnMessage) {
                                       split.grid().log_odds_storage().end());
       const wire::Parsed<ScanMarks> marks = split.ScanMessage(m);
       ASSERT_TRUE(marks.ok());
-      ASSERT_TRUE(std::equal(before.begin(), before.end(),
-                             split.grid().log_odds_storage().begin(),
+      ASSERT_TRUE(std::equal(before.begin(), before.end(), split.grid().log_odds_storage().begin(),
                              split.grid().log_odds_storage().end()));
       ASSERT_TRUE(split.InsertScan(*marks));
       EXPECT_FALSE(elsewhere.InsertScan(*marks));
     }
-    EXPECT_TRUE(std::equal(whole.grid().log_odds_storage().begin(),
-                           whole.grid().log_odds_storage().end(),
-                           split.grid().log_odds_storage().begin(),
-                           split.grid().log_odds_storage().end()));
+    EXPECT_TRUE(
+        std::equal(whole.grid().log_odds_storage().begin(), whole.grid().log_odds_storage().end(),
+                   split.grid().log_odds_storage().begin(), split.grid().log_odds_storage().end()));
     EXPECT_TRUE(std::equal(whole.grid().known_storage().begin(), whole.grid().known_storage().end(),
-                           split.grid().known_storage().begin(), split.grid().known_storage().end()));
+                           split.grid().known_storage().begin(),
+                           split.grid().known_storage().end()));
     EXPECT_FALSE(split.grid().OccupiedCells().empty());
     EXPECT_EQ(split.stats().messages_inserted, static_cast<std::int64_t>(n));
     EXPECT_EQ(elsewhere.stats().messages_inserted, 0);
