@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "common/angles.h"
+#include "common/check.h"
 #include "experiments/config_io.h"
 #include "experiments/trial_builder.h"
 #include "planner/active_sensing/fov_geometry.h"
@@ -105,11 +106,27 @@ void Simulation::ControlStep() {
   const double t = time();
   for (SimUav& u : uavs_) {
     if (u.crashed) continue;
+    // The mission's reference is asked for whatever drives the UAV, so that the mission runs
+    // the same with and without a user's control.
     u.reference = mission_->Reference(u.index, t);
+    const UserControl* user =
+        controls_.empty() ? nullptr : &controls_[static_cast<size_t>(u.index)];
+    if (user != nullptr && user->source == UavControl::kReference) {
+      u.reference = user->command.reference;
+    }
     if (kinematic_) continue;
-    const vehicles::ControlOutput out =
-        vehicles::ComputeControl(*model_, controller_, u.vehicle->state(), u.reference);
-    u.vehicle->SetRotorCommands(out.rotor_speed_cmd);
+    Eigen::Vector4d rotor_cmd;
+    if (user != nullptr && user->source == UavControl::kRotorSpeeds) {
+      rotor_cmd = user->command.rotor_speed;
+    } else if (user != nullptr && user->source == UavControl::kThrustBodyRates) {
+      rotor_cmd = vehicles::ComputeRateControl(*model_, controller_, u.vehicle->state(),
+                                               user->command.thrust, user->command.body_rate_B)
+                      .rotor_speed_cmd;
+    } else {
+      rotor_cmd = vehicles::ComputeControl(*model_, controller_, u.vehicle->state(), u.reference)
+                      .rotor_speed_cmd;
+    }
+    u.vehicle->SetRotorCommands(rotor_cmd);
   }
 }
 
@@ -189,6 +206,9 @@ void Simulation::FollowReferences() {
   for (SimUav& u : uavs_) {
     if (u.crashed) continue;
     u.reference = mission_->Reference(u.index, t);
+    if (control(u.index) == UavControl::kReference) {
+      u.reference = controls_[static_cast<size_t>(u.index)].command.reference;
+    }
     u.vehicle->Teleport(vehicles::StateOfFlatOutput(u.reference));
   }
 }
@@ -220,6 +240,10 @@ void Simulation::Run(const std::function<void(const Simulation&)>& on_frame, dou
 void Simulation::Finish() {
   if (finished_) return;
   finished_ = true;
+  metrics_ = MetricsSoFar();
+}
+
+Metrics Simulation::MetricsSoFar() const {
   TrialRecord r;
   r.scenario = scenario_.name;
   r.seed = scenario_.seed;
@@ -239,7 +263,33 @@ void Simulation::Finish() {
   r.world = &world_.world;
   r.collision_radius = model_->params().collision_radius;
   r.mission = mission_->Figures(r.sim_time_s);
-  metrics_ = ComputeMetrics(r);
+  return ComputeMetrics(r);
+}
+
+void Simulation::SetControl(int uav, UavControl control) {
+  CANOPY_REQUIRE(uav >= 0 && uav < num_uavs(), "uav = " << uav);
+  CANOPY_REQUIRE(
+      !kinematic_ || control == UavControl::kAutopilot || control == UavControl::kReference,
+      "kinematic vehicles follow references only");
+  controls_.resize(uavs_.size());
+  controls_[static_cast<size_t>(uav)].source = control;
+}
+
+void Simulation::Command(int uav, const UserCommand& command) {
+  CANOPY_REQUIRE(uav >= 0 && uav < num_uavs(), "uav = " << uav);
+  CANOPY_REQUIRE(command.rotor_speed.allFinite() && std::isfinite(command.thrust) &&
+                     command.body_rate_B.allFinite() && command.reference.p_W.allFinite() &&
+                     command.reference.v_W.allFinite() && command.reference.a_W.allFinite() &&
+                     command.reference.j_W.allFinite() && std::isfinite(command.reference.yaw) &&
+                     std::isfinite(command.reference.yaw_rate),
+                 "the command is not finite");
+  controls_.resize(uavs_.size());
+  controls_[static_cast<size_t>(uav)].command = command;
+}
+
+UavControl Simulation::control(int uav) const {
+  CANOPY_REQUIRE(uav >= 0 && uav < num_uavs(), "uav = " << uav);
+  return controls_.empty() ? UavControl::kAutopilot : controls_[static_cast<size_t>(uav)].source;
 }
 
 std::unique_ptr<Simulation> BuildSimulation(const Scenario& scenario) {

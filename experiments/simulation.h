@@ -32,6 +32,24 @@ struct UavSnapshot {
   std::vector<Eigen::Vector3d> planned;  ///< Remaining planned path (formation missions), W.
 };
 
+/// What drives a UAV's motors at each control tick.
+enum class UavControl {
+  kAutopilot,        ///< The SE(3) controller on the mission's reference (the default).
+  kReference,        ///< The SE(3) controller on the user's reference, not the mission's.
+  kRotorSpeeds,      ///< The user's rotor speed commands, rad/s (the motors' lag applies).
+  kThrustBodyRates,  ///< The user's collective thrust (N) and body rates (B, rad/s), through
+                     ///< vehicles::ComputeRateControl.
+};
+
+/// A user's command for one UAV, held from one control tick to the next until replaced. Only the
+/// part that its UavControl reads is used.
+struct UserCommand {
+  Eigen::Vector4d rotor_speed = Eigen::Vector4d::Zero();  ///< rad/s.
+  double thrust = 0.0;                                    ///< N.
+  Eigen::Vector3d body_rate_B = Eigen::Vector3d::Zero();  ///< rad/s.
+  vehicles::FlatOutput reference;                         ///< W.
+};
+
 /// One trial: the multi-rate loop over its parts. Deterministic: a pure function of
 /// (scenario, seed). Single-threaded.
 ///
@@ -62,6 +80,19 @@ class Simulation {
   /// Final figures; complete after Run (or after Finish when stepping by hand).
   const Metrics& metrics() const { return metrics_; }
   void Finish();
+  /// The figures of the trial as far as it ran (what Finish would give now).
+  Metrics MetricsSoFar() const;
+
+  /// A user's control of UAV `uav` from the next control tick on (UavControl); the mission and
+  /// its onboard stack run on as before, only the motors obey the user. Kinematic vehicles take
+  /// kAutopilot and kReference only. Throws std::invalid_argument on a bad index or source.
+  void SetControl(int uav, UavControl control);
+  UavControl control(int uav) const;
+  /// The user's command for UAV `uav` (finite, else std::invalid_argument), held until replaced.
+  void Command(int uav, const UserCommand& command);
+  /// Physics steps per control tick.
+  int control_every() const { return control_every_; }
+  const vehicles::QuadrotorModel& model() const { return *model_; }
   const std::string& trajectory_csv() const { return recorder_.csv(); }
   const std::string& events_csv() const { return log_.csv(); }
   const EventLog& events() const { return log_; }
@@ -96,6 +127,11 @@ class Simulation {
   std::unique_ptr<Mission> mission_;
   FlightRecorder recorder_;
   std::vector<CollisionContext> collision_context_;  ///< One per crashes_.collisions().
+  struct UserControl {
+    UavControl source = UavControl::kAutopilot;
+    UserCommand command;
+  };
+  std::vector<UserControl> controls_;  ///< Per UAV; empty until a user takes control.
   int control_every_ = 1;
   int record_every_ = 1;
   double dt_ = 1e-3;

@@ -40,6 +40,58 @@ TEST(SimulationTest, HoverHoldsWithoutCrash) {
 
 // A value the schema let through but a constructor refuses comes out as bad input naming the
 // scenario's file (what `canopy validate` and `canopy run` report, exit 2).
+// A user's control of one UAV: the hover rotor speed sqrt(m g / (4 kf)) holds it still, so do
+// the weight's thrust with zero body rates, and a user reference 1 m ahead is reached; the other
+// UAVs fly exactly as without it.
+TEST(SimulationTest, UserControlDrivesOneUavAndLeavesTheOthers) {
+  Scenario s = LoadScenario("hover");
+  s.mission.time_limit_s = 3.0;
+  ASSERT_GE(s.mission.num_uavs, 2);
+  Simulation plain(s);
+  plain.Run();
+  for (const UavControl control :
+       {UavControl::kRotorSpeeds, UavControl::kThrustBodyRates, UavControl::kReference}) {
+    Simulation sim(s);
+    const double w_hover = std::sqrt(sim.model().mass() * vehicles::kGravity / (4.0 * sim.model().kf()));
+    const UavSnapshot start = sim.Snapshot(0);
+    UserCommand command;
+    command.rotor_speed = Eigen::Vector4d::Constant(w_hover);
+    command.thrust = sim.model().mass() * vehicles::kGravity;
+    command.reference.p_W = start.state.p_W + Eigen::Vector3d(1.0, 0.0, 0.0);
+    sim.SetControl(0, control);
+    sim.Command(0, command);
+    EXPECT_EQ(sim.control(0), control);
+    EXPECT_EQ(sim.control(1), UavControl::kAutopilot);
+    sim.Run();
+    const UavSnapshot end = sim.Snapshot(0);
+    if (control == UavControl::kReference) {
+      EXPECT_LT((end.state.p_W - command.reference.p_W).norm(), 0.02);
+    } else {
+      EXPECT_LT((end.state.p_W - start.state.p_W).norm(), 0.01) << static_cast<int>(control);
+      EXPECT_LT(end.state.v_W.norm(), 0.01) << static_cast<int>(control);
+    }
+    for (int i = 1; i < sim.num_uavs(); ++i) {
+      EXPECT_EQ(sim.Snapshot(i).state.p_W, plain.Snapshot(i).state.p_W) << i;
+    }
+  }
+  Simulation sim(s);
+  EXPECT_THROW(sim.SetControl(sim.num_uavs(), UavControl::kRotorSpeeds), std::invalid_argument);
+  UserCommand bad;
+  bad.thrust = std::nan("");
+  EXPECT_THROW(sim.Command(0, bad), std::invalid_argument);
+}
+
+// The metrics so far are what Finish gives when the trial ends there.
+TEST(SimulationTest, MetricsSoFarAreTheFinalMetricsAtTheEnd) {
+  Scenario s = LoadScenario("hover");
+  s.mission.time_limit_s = 1.0;
+  Simulation sim(s);
+  for (int k = 0; k < 300; ++k) sim.Step();
+  EXPECT_NEAR(sim.MetricsSoFar().sim_time_s, 0.3, 1e-9);
+  sim.Run();
+  EXPECT_EQ(MetricsToJson(sim.MetricsSoFar(), false), MetricsToJson(sim.metrics(), false));
+}
+
 TEST(SimulationTest, AConstructionErrorNamesTheScenarioFile) {
   Scenario s = LoadScenario("step");
   s.source_file = "mine.yaml";
