@@ -15,6 +15,7 @@ option(CANOPY_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(CANOPY_BUILD_BENCH "Build canopy_bench (Google Benchmark)" ON)
 option(CANOPY_WERROR "Treat warnings as errors" OFF)
 option(CANOPY_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(CANOPY_BUILD_PYTHON "Build the canopy Python package (pybind11)" ON)
 
 if(CANOPY_SANITIZE)
   # Every UB report is an error (no recovery), so a test that trips one fails.
@@ -43,6 +44,9 @@ if(CANOPY_BUILD_TESTS OR CANOPY_BUILD_BENCH)
   add_subdirectory(test_support)
 endif()
 add_subdirectory(experiments)
+if(CANOPY_BUILD_PYTHON AND NOT CANOPY_SANITIZE)  # python3 would need the ASan runtime preloaded
+  add_subdirectory(python)
+endif()
 
 if(CANOPY_BUILD_TESTS)
   add_subdirectory(tests)

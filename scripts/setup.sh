@@ -12,7 +12,7 @@ packages=(
   libopencv-dev libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libfmt-dev
   libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libgbm1
   libgtest-dev libgmock-dev libbenchmark-dev
-  python3 python3-matplotlib python3-yaml
+  python3 python3-matplotlib python3-yaml python3-dev python3-numpy python3-pytest pybind11-dev
   parallel slurm-wlm munge ffmpeg
 )
 
