@@ -19,6 +19,7 @@ canopy_add_library(experiments
     process.cc
     trial.cc
     batch.cc
+    sweep.cc
     flight_render.cc
   DEPS canopy::render canopy::vehicles canopy::physics canopy::world_gen canopy::planner canopy::common
        yaml-cpp nlohmann_json::nlohmann_json fmt::fmt)

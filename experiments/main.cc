@@ -4,7 +4,9 @@
 
 #include <cstdio>
 #include <iostream>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include <cstdlib>
 #include <filesystem>
@@ -16,6 +18,7 @@
 #include "experiments/run_directory.h"
 #include "experiments/scenario.h"
 #include "experiments/simulation.h"
+#include "experiments/sweep.h"
 #include "experiments/trial.h"
 
 namespace {
@@ -70,6 +73,34 @@ int CmdBatch(canopy::experiments::BatchOptions options) {
   if (missing) std::cerr << "; " << missing << " trials did not produce a run directory";
   std::cerr << "\n";
   return missing ? kExitFailed : kExitOk;
+}
+
+int CmdReport(const std::string& dir);
+
+// The comma-separated values of --values ("0.1,0.2"); empty items are refused.
+std::vector<std::string> SplitValues(const std::string& text) {
+  std::vector<std::string> values;
+  std::string item;
+  std::stringstream in(text);
+  while (std::getline(in, item, ',')) values.push_back(item);
+  if (!text.empty() && text.back() == ',') values.emplace_back();
+  for (std::size_t k = 0; k < values.size(); ++k) {
+    if (values[k].empty()) {
+      throw ScenarioError("--values", static_cast<int>(k) + 1, "<values>", "an empty value");
+    }
+  }
+  return values;
+}
+
+int CmdSweep(canopy::experiments::SweepOptions options, const std::string& values) {
+  options.values = SplitValues(values);
+  options.batch.canopy_exe = std::filesystem::read_symlink("/proc/self/exe");
+  const int missing = canopy::experiments::RunSweep(options);
+  std::cerr << "canopy: sweep written to " << options.out_dir.string();
+  if (missing) std::cerr << "; " << missing << " trials did not produce a run directory";
+  std::cerr << "\n";
+  const int report = CmdReport(options.out_dir.string());
+  return missing || report != 0 ? kExitFailed : kExitOk;
 }
 
 int CmdRender(const std::string& run_dir, const std::string& view, std::string out,
@@ -156,6 +187,23 @@ int main(int argc, char** argv) {
   double render_at = -1.0;
   render->add_option("--at", render_at, "PNG: sim time of the frame, s (default mid-flight)");
 
+  canopy::experiments::SweepOptions sweep_options;
+  std::string sweep_values, sweep_out;
+  auto* sweep = app.add_subcommand(
+      "sweep", "Batches over the values of one scenario key, for one or more scenarios");
+  sweep->add_option("scenarios", sweep_options.scenarios, "Scenario YAML files or built-in names")
+      ->required();
+  sweep->add_option("--param", sweep_options.param, "Scenario key, e.g. network.loss_probability")
+      ->required();
+  sweep->add_option("--values", sweep_values, "Comma-separated values, e.g. 0,0.1,0.3")
+      ->required();
+  sweep->add_option("--trials", sweep_options.batch.trials, "Trials per value")->required();
+  sweep->add_option("--jobs", sweep_options.batch.jobs, "Trials at once");
+  sweep->add_option("--engine", sweep_options.batch.engine, "local | parallel | slurm");
+  sweep->add_option("--first-seed", sweep_options.batch.first_seed,
+                    "Seed of trial 0 (default: the scenario's seed)");
+  sweep->add_option("--out", sweep_out, "Sweep directory")->required();
+
   std::string report_dir;
   auto* report = app.add_subcommand("report", "Tables and plots for a batch or a set of batches");
   report->add_option("dir", report_dir, "Batch directory, or a directory of batches")->required();
@@ -174,6 +222,10 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("batch")) {
       batch_options.out_dir = batch_out;
       return CmdBatch(batch_options);
+    }
+    if (app.got_subcommand("sweep")) {
+      sweep_options.out_dir = sweep_out;
+      return CmdSweep(sweep_options, sweep_values);
     }
     if (app.got_subcommand("report")) return CmdReport(report_dir);
     if (app.got_subcommand("render")) return CmdRender(render_dir, render_view, render_out, render_at);

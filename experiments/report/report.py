@@ -3,7 +3,9 @@
 
 Usage: report.py DIR
 A batch is a directory holding summary.csv and summary.json (written by `canopy batch`).
-DIR is either one batch or a directory whose subdirectories are batches (one per variant).
+DIR is either one batch, a directory whose subdirectories are batches (one per variant), or a
+sweep (DIR/sweep.json, written by `canopy sweep`): then every metric is plotted against the
+swept parameter, one line per scenario, with 95 % intervals for the success rate.
 If DIR/paper.json exists ({"variant": {"success": 0.85, "e_dist_mean": 0.39, ...}}), the
 paper's figures are put beside ours. Writes DIR/report.md and DIR/plots/*.png.
 Runs on Debian's python3 with python3-matplotlib.
@@ -104,6 +106,114 @@ def fmt(x, digits=3):
     return f"{x:.{digits}f}"
 
 
+def sweep_axis(values):
+    """The swept values as x positions: the numbers themselves when every value is one, else
+    0, 1, 2, ... with the values as tick labels."""
+    try:
+        xs = [float(v) for v in values]
+        if all(math.isfinite(x) for x in xs):
+            return xs, None
+    except ValueError:
+        pass
+    return list(range(len(values))), list(values)
+
+
+def report_sweep(root):
+    manifest_path = os.path.join(root, "sweep.json")
+    manifest = load_json(manifest_path)
+    try:
+        param, values = manifest["param"], [str(v) for v in manifest["values"]]
+        scenarios = [(sc["name"], list(sc["batches"])) for sc in manifest["scenarios"]]
+    except (KeyError, TypeError):
+        raise BadData(f"{manifest_path}: expected param, values and scenarios") from None
+    if not values or any(len(b) != len(values) for _, b in scenarios):
+        raise BadData(f"{manifest_path}: one batch per value and scenario expected")
+    data = {}
+    for name, batches in scenarios:
+        data[name] = []
+        for b in batches:
+            path = os.path.join(root, b)
+            done = os.path.exists(os.path.join(path, "summary.json"))
+            data[name].append(load_batch(path) if done else None)
+    xs, labels = sweep_axis(values)
+    plots = os.path.join(root, "plots")
+    os.makedirs(plots, exist_ok=True)
+    lines = ["# Canopy sweep", "", f"Source: `{root}`; parameter `{param}`.", ""]
+    lines += ["## Success rate (95 % Wilson interval)", "",
+              f"| scenario | {' | '.join(f'{param} = {v}' for v in values)} |",
+              "|---|" + "---|" * len(values)]
+    for name, _ in scenarios:
+        cells = []
+        for got in data[name]:
+            if got is None:
+                cells.append("not run")
+                continue
+            s = got[0]["success"]
+            cells.append(f"{100 * s['rate']:.0f} % [{100 * s['wilson95_low']:.0f}, "
+                         f"{100 * s['wilson95_high']:.0f}] (n = {got[0]['trials']})")
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    lines.append("")
+
+    def finish(fig, ax, key, ylabel):
+        ax.set_xlabel(param)
+        ax.set_ylabel(ylabel)
+        if labels:
+            ax.set_xticks(xs)
+            ax.set_xticklabels(labels, rotation=30)
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(os.path.join(plots, f"sweep_{key}.png"), dpi=120)
+        plt.close(fig)
+        lines.extend([f"![{key}](plots/sweep_{key}.png)", ""])
+
+    lines += ["## Plots", ""]
+    fig, ax = plt.subplots(figsize=(5.5, 3.6))
+    for name, _ in scenarios:
+        pts = [(x, g[0]["success"]) for x, g in zip(xs, data[name]) if g is not None]
+        if not pts:
+            continue
+        px = [p[0] for p in pts]
+        rate = [p[1]["rate"] for p in pts]
+        err = [[r - p[1]["wilson95_low"] for r, p in zip(rate, pts)],
+               [p[1]["wilson95_high"] - r for r, p in zip(rate, pts)]]
+        ax.errorbar(px, rate, yerr=err, marker="o", capsize=4, label=name)
+    ax.set_ylim(-0.02, 1.05)
+    finish(fig, ax, "success", "success rate (95 % interval)")
+    rows_md = []
+    for key, label in METRICS:
+        series = {}
+        for name, _ in scenarios:
+            pts = []
+            for x, g in zip(xs, data[name]):
+                v = column(g[1], key) if g is not None else []
+                if v:
+                    v = sorted(v)
+                    pts.append((x, sum(v) / len(v), v[len(v) // 4], v[(3 * len(v)) // 4]))
+            if pts:
+                series[name] = pts
+        if not series:
+            continue
+        fig, ax = plt.subplots(figsize=(5.5, 3.6))
+        for name, pts in series.items():
+            ax.errorbar([p[0] for p in pts], [p[1] for p in pts],
+                        yerr=[[p[1] - p[2] for p in pts], [p[3] - p[1] for p in pts]],
+                        marker="o", capsize=3, label=name)
+            mean_at = {p[0]: p[1] for p in pts}
+            rows_md.append(f"| {name} | {label} | " +
+                           " | ".join(fmt(mean_at.get(x)) for x in xs) + " |")
+        finish(fig, ax, key, f"{label}: mean, quartiles")
+    if rows_md:
+        lines += ["## Metrics (mean over trials, per value)", "",
+                  f"| scenario | metric | {' | '.join(values)} |",
+                  "|---|---|" + "---|" * len(values)] + rows_md + [""]
+    tmp = os.path.join(root, "report.md.tmp")
+    with open(tmp, "w") as f:
+        f.write("\n".join(lines) + "\n")
+    os.replace(tmp, os.path.join(root, "report.md"))
+    return 0
+
+
 def main(argv):
     if len(argv) != 2:
         sys.stderr.write(__doc__)
@@ -112,6 +222,8 @@ def main(argv):
     if not os.path.isdir(root):
         sys.stderr.write(f"report: {root}: not a directory\n")
         return 2
+    if os.path.exists(os.path.join(root, "sweep.json")):
+        return report_sweep(root)
     batches = {}
     if os.path.exists(os.path.join(root, "summary.json")):
         batches[os.path.basename(os.path.normpath(root))] = load_batch(root)

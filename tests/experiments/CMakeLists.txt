@@ -10,6 +10,7 @@ canopy_add_test(experiments_test
     crash_monitor_test.cc
     world_oracle_test.cc
     scan_memo_test.cc
+    sweep_test.cc
   DEPS canopy::experiments canopy::test_support)
 
 # Batch engines end to end (local, GNU parallel, single-node Slurm on loopback) and the report.

@@ -139,4 +139,37 @@ expect_bad_report "a short summary.csv row" "summary.csv:3"
 rm -rf "$work/bad"; cp -r "$work/local" "$work/bad"
 sed -i '2s/\([^,]*,[^,]*,[^,]*,[^,]*,[^,]*,[^,]*,\)[^,]*/\1fast/' "$work/bad/summary.csv"
 expect_bad_report "a word for a number in summary.csv" "summary.csv:2"
+# canopy sweep: one batch per value and scenario, each the batch of its own scenario; a report
+# that plots the metrics against the value; a resumed sweep reruns nothing; bad keys and values
+# exit 2 before anything is written.
+sed 's/name: engines_short/name: engines_other/' "$scenario" > "$work/other.yaml"
+"$canopy" sweep "$scenario" "$work/other.yaml" --param mission.time_limit_s --values 0.5,1.0 \
+  --trials 2 --out "$work/sweep" 2> "$work/sweep.log" || fail "sweep: $(cat "$work/sweep.log")"
+[[ -f "$work/sweep/sweep.json" && -f "$work/sweep/report.md" ]] || fail "sweep: no sweep.json/report"
+[[ -f "$work/sweep/plots/sweep_success.png" && -f "$work/sweep/plots/sweep_flight_time_s.png" ]] ||
+  fail "sweep: plots missing"
+for point in time_limit_s_0.5 time_limit_s_1.0; do
+  for name in engines_short engines_other; do
+    [[ $(tail -n +2 "$work/sweep/$name/$point/summary.csv" | wc -l) -eq 2 ]] ||
+      fail "sweep: $name/$point: expected 2 trials"
+  done
+done
+# The point at 1.0 s is the batch of the scenario with that value.
+"$canopy" batch "$work/sweep/engines_short/time_limit_s_1.0.yaml" --trials 2 --out "$work/point"
+cut -d, -f2- "$work/point/summary.csv" > "$work/point.csv"
+cut -d, -f2- "$work/sweep/engines_short/time_limit_s_1.0/summary.csv" > "$work/swept.csv"
+cmp "$work/point.csv" "$work/swept.csv" || fail "sweep: a point differs from its batch"
+grep -q "flight time (s) | 0.500 | 1.000" "$work/sweep/report.md" || fail "sweep: report table"
+"$canopy" sweep "$scenario" "$work/other.yaml" --param mission.time_limit_s --values 0.5,1.0 \
+  --trials 2 --out "$work/sweep" 2> "$work/sweep2.log"
+[[ $(grep -c "resuming, 2 trials already done" "$work/sweep2.log") -eq 4 ]] || fail "sweep resume"
+for bad in "--param mission.time_limits --values 1" "--param mission.time_limit_s --values 1,-1"; do
+  rc=0
+  # shellcheck disable=SC2086
+  "$canopy" sweep "$scenario" $bad --trials 1 --out "$work/badsweep" 2> "$work/bad.log" || rc=$?
+  [[ $rc == 2 ]] || fail "sweep $bad exited $rc"
+  grep -q -- "^--\(param\|values\):[12]: mission.time_limit" "$work/bad.log" ||
+    fail "sweep $bad: $(cat "$work/bad.log")"
+  [[ ! -e "$work/badsweep" ]] || fail "sweep $bad wrote its directory"
+done
 echo "engines_test: 1 passed, 0 failed"
