@@ -34,6 +34,15 @@ Scenario WithAbsolutePaths(Scenario s) {
   return s;
 }
 
+// An error of the scenario made for a value, told as an error of that value: the schema's (or
+// the generator's) message without its "<sweep>:line:" prefix, which names no file.
+ScenarioError AtValue(const ScenarioError& e, const std::string& value, int value_index) {
+  std::string what = e.what();
+  const std::string prefix = e.file() + ":" + std::to_string(e.line()) + ": " + e.key() + ": ";
+  if (what.rfind(prefix, 0) == 0) what = what.substr(prefix.size());
+  return ScenarioError("--values", value_index, e.key(), "'" + PrintableValue(value) + "': " + what);
+}
+
 }  // namespace
 
 Scenario WithParam(const Scenario& scenario, const std::string& param, const std::string& value,
@@ -76,12 +85,7 @@ Scenario WithParam(const Scenario& scenario, const std::string& param, const std
     s.source_dir = scenario.source_dir;
     return s;
   } catch (const ScenarioError& e) {
-    // The schema's message without its "<sweep>:line:" prefix, which names no file.
-    std::string what = e.what();
-    const std::string prefix = e.file() + ":" + std::to_string(e.line()) + ": " + e.key() + ": ";
-    if (what.rfind(prefix, 0) == 0) what = what.substr(prefix.size());
-    throw ScenarioError("--values", value_index, e.key(),
-                        "'" + PrintableValue(value) + "': " + what);
+    throw AtValue(e, value, value_index);
   }
 }
 
@@ -115,7 +119,11 @@ int RunSweep(const SweepOptions& o) {
     nlohmann::json dirs = nlohmann::json::array();
     for (std::size_t k = 0; k < o.values.size(); ++k) {
       const Scenario s = WithParam(base, o.param, o.values[k], static_cast<int>(k) + 1);
-      BuildWorld(s);
+      try {
+        BuildWorld(s);
+      } catch (const ScenarioError& e) {
+        throw AtValue(e, o.values[k], static_cast<int>(k) + 1);
+      }
       Point p;
       p.scenario_name = base.name;
       p.value = o.values[k];
