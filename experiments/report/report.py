@@ -175,8 +175,8 @@ def report_sweep(root):
             continue
         px = [p[0] for p in pts]
         rate = [p[1]["rate"] for p in pts]
-        err = [[r - p[1]["wilson95_low"] for r, p in zip(rate, pts)],
-               [p[1]["wilson95_high"] - r for r, p in zip(rate, pts)]]
+        err = [[max(0.0, r - p[1]["wilson95_low"]) for r, p in zip(rate, pts)],
+               [max(0.0, p[1]["wilson95_high"] - r) for r, p in zip(rate, pts)]]
         ax.errorbar(px, rate, yerr=err, marker="o", capsize=4, label=name)
     ax.set_ylim(-0.02, 1.05)
     finish(fig, ax, "success", "success rate (95 % interval)")
@@ -189,7 +189,7 @@ def report_sweep(root):
                 v = column(g[1], key) if g is not None else []
                 if v:
                     v = sorted(v)
-                    pts.append((x, sum(v) / len(v), v[len(v) // 4], v[(3 * len(v)) // 4]))
+                    pts.append((x, v[len(v) // 2], v[len(v) // 4], v[(3 * len(v)) // 4]))
             if pts:
                 series[name] = pts
         if not series:
@@ -202,9 +202,9 @@ def report_sweep(root):
             mean_at = {p[0]: p[1] for p in pts}
             rows_md.append(f"| {name} | {label} | " +
                            " | ".join(fmt(mean_at.get(x)) for x in xs) + " |")
-        finish(fig, ax, key, f"{label}: mean, quartiles")
+        finish(fig, ax, key, f"{label}: median, quartiles")
     if rows_md:
-        lines += ["## Metrics (mean over trials, per value)", "",
+        lines += ["## Metrics (median over trials, per value)", "",
                   f"| scenario | metric | {' | '.join(values)} |",
                   "|---|---|" + "---|" * len(values)] + rows_md + [""]
     tmp = os.path.join(root, "report.md.tmp")
