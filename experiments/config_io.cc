@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cctype>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -51,8 +53,117 @@ bool IsDecimal(const std::string& text, bool integer) {
 
 std::string FormatRange(Range r) {
   std::ostringstream out;
-  out << "[" << r.min << ", " << r.max << "]";
+  if (std::isinf(r.min)) {
+    out << "(at most " << r.max << ")";
+  } else if (std::isinf(r.max)) {
+    out << "(at least " << r.min << ")";
+  } else {
+    out << "[" << r.min << ", " << r.max << "]";
+  }
   return out.str();
+}
+
+std::vector<std::string> Words(const std::string& name) {
+  std::vector<std::string> words;
+  std::string word;
+  std::istringstream in(name);
+  while (std::getline(in, word, '_')) {
+    if (!word.empty()) words.push_back(word);
+  }
+  return words;
+}
+
+// True when the words of `a` appear in `b` in the same order, not necessarily adjacent.
+bool IsSubsequence(const std::vector<std::string>& a, const std::vector<std::string>& b) {
+  size_t i = 0;
+  for (size_t j = 0; j < b.size() && i < a.size(); ++j) i += a[i] == b[j];
+  return i == a.size();
+}
+
+// The field names of a Validate() message in the order it mentions them, each as its
+// spellings, longest first. The messages name a field in forms like
+// "OccupancyGridParams.p_hit is invalid", "DepthCameraParams::Validate: fov_deg must ...",
+// "NetworkParams: latency_s = ...", "ForestParams: area_min/area_max must ...",
+// "FormationPlannerParams::Validate: clearance.start_slack = ..." and
+// "QuadrotorParams::Validate: inertia_B[2] must ...". A name is a run of letters, digits, '_',
+// '.' and "[k]" indices; the indices go, and the dotted parts give every tail joined by '_'
+// ("clearance_start_slack", "start_slack"; a struct prefix such as "OccupancyGridParams." falls
+// off this way). A member's frame suffix "_B" or "_W" (inertia_B, start_W) goes too.
+std::vector<std::vector<std::string>> FieldNames(const std::string& message) {
+  std::vector<std::vector<std::string>> names;
+  size_t i = 0;
+  while (i < message.size()) {
+    auto is_name_char = [&](size_t k) {
+      const char c = message[k];
+      return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.' || c == '[' ||
+             c == ']';
+    };
+    if (!is_name_char(i)) {
+      ++i;
+      continue;
+    }
+    std::string token;
+    for (; i < message.size() && is_name_char(i); ++i) token += message[i];
+    token = std::regex_replace(token, std::regex(R"(\[[0-9]*\])"), "");
+    if (token.empty() || std::isdigit(static_cast<unsigned char>(token[0]))) continue;
+    std::vector<std::string> parts;
+    std::string part;
+    std::istringstream in(token);
+    while (std::getline(in, part, '.')) {
+      if (!part.empty()) parts.push_back(part);
+    }
+    std::vector<std::string> spellings;
+    for (size_t first = 0; first < parts.size(); ++first) {
+      std::string name;
+      for (size_t k = first; k < parts.size(); ++k) name += (k > first ? "_" : "") + parts[k];
+      if (name.size() > 2 && (name.ends_with("_B") || name.ends_with("_W"))) {
+        name.resize(name.size() - 2);
+      }
+      spellings.push_back(name);
+    }
+    if (!spellings.empty()) names.push_back(spellings);
+  }
+  return names;
+}
+
+// The keys among `keys` that a Validate() message names, best first: a key spelled as one of
+// its names, in the message's order; then, for a name of two or more words, the one key whose
+// words and the name's words are one a subsequence of the other (num_particles: particles,
+// yaw_plan_points: yaw_points, max_distance: esdf_max_distance). A word alone ("must", a
+// struct's name) never matches that way.
+std::vector<std::string> MessageKeys(const std::string& message,
+                                     const std::set<std::string>& keys) {
+  const std::vector<std::vector<std::string>> names = FieldNames(message);
+  std::vector<std::string> found;
+  auto add = [&](const std::string& key) {
+    if (std::find(found.begin(), found.end(), key) == found.end()) found.push_back(key);
+  };
+  for (const std::vector<std::string>& spellings : names) {
+    for (const std::string& name : spellings) {
+      if (keys.count(name)) {
+        add(name);
+        break;
+      }
+    }
+  }
+  for (const std::vector<std::string>& spellings : names) {
+    for (const std::string& name : spellings) {
+      const std::vector<std::string> words = Words(name);
+      if (words.size() < 2) continue;
+      std::vector<std::string> similar;
+      for (const std::string& key : keys) {
+        const std::vector<std::string> key_words = Words(key);
+        if (IsSubsequence(key_words, words) || IsSubsequence(words, key_words)) {
+          similar.push_back(key);
+        }
+      }
+      if (similar.size() == 1) {
+        add(similar.front());
+        break;
+      }
+    }
+  }
+  return found;
 }
 
 }  // namespace
@@ -99,6 +210,18 @@ void YamlReader::Fail(const YAML::Node& at, const std::string& key, const std::s
   const int at_line = (at.IsDefined() && at.Mark().line >= 0) ? at.Mark().line + 1 : line();
   throw ScenarioError(file_, at_line, key.empty() ? (path_.empty() ? "<root>" : path_) : Join(key),
                       what);
+}
+
+void YamlReader::FailValidate(const std::string& what) const {
+  // A key this map holds comes first (the value the author wrote, rather than a default it
+  // made invalid); a named key this map does not hold is reported at the map's line.
+  const std::vector<std::string> keys = MessageKeys(what, visited_);
+  for (const std::string& key : keys) {
+    for (auto it = node_.begin(); it != node_.end(); ++it) {
+      if (it->first.IsScalar() && it->first.Scalar() == key) Fail(it->first, key, what);
+    }
+  }
+  Fail(node_, keys.empty() ? "" : keys.front(), what);
 }
 
 YAML::Node YamlReader::Take(const char* key) {

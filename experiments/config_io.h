@@ -58,7 +58,8 @@ struct Range {
 inline constexpr Range kAny{};
 inline constexpr Range kPositive{1e-300, std::numeric_limits<double>::infinity()};
 inline constexpr Range kNonNegative{0.0, std::numeric_limits<double>::infinity()};
-inline constexpr Range kUnit{0.0, 1.0};
+/// An upper bound alone: a scenario limit where a library's Validate() has the lower bound.
+constexpr Range AtMost(double max) { return Range{-std::numeric_limits<double>::infinity(), max}; }
 
 /// Reads config structs from YAML with strict checks: every key must be known, every value of
 /// the right type, finite and in range. Visitors are written once per struct as
@@ -106,17 +107,21 @@ class YamlReader {
   /// Checks that no unknown key is left; call once after visiting.
   void Finish() const;
   /// Calls config.Validate() if it exists, turning std::invalid_argument into a ScenarioError
-  /// at this map's line.
+  /// (see FailValidate).
   template <class T>
   void RunValidate(const T& config) const {
     if constexpr (requires { config.Validate(); }) {
       try {
         config.Validate();
       } catch (const std::invalid_argument& e) {
-        Fail(node_, "", e.what());
+        FailValidate(e.what());
       }
     }
   }
+  /// A Validate() message as a ScenarioError naming the key of this map that the message names
+  /// (see MessageKeys in config_io.cc), at that key's line; at this map's line when the key is
+  /// not written here or the message names none.
+  [[noreturn]] void FailValidate(const std::string& what) const;
   [[noreturn]] void Fail(const YAML::Node& at, const std::string& key, const std::string& what) const;
   bool Has(const char* key) const { return static_cast<bool>(node_[key]); }
   /// The value node of `key` in this map (undefined when absent), for a Fail at its line.

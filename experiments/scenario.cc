@@ -16,6 +16,14 @@
 
 namespace canopy::experiments {
 
+// Where each bound of a scenario is checked: a library struct's invariants (what the struct
+// itself accepts: > 0, in [0, 1), p_hit in (0.5, 1), max >= min) only by its Validate(), which
+// YamlReader::Section runs on the section (the error names the key the message names); the
+// scenario's own limits, which the library does not have (memory and time caps, the airframe
+// envelope, what keeps step counts in an int), only by the ranges here, and only on the side
+// that Validate() leaves open. Never both. Scenario-only structs (MissionSpec, RatesSpec, ...)
+// have their ranges here; their Validate() checks what relates two fields.
+
 // Coordinates of starts, goals and bounds: within 100 km of the origin (grid cell indices are
 // ints, and a flight is tens of metres).
 constexpr Range kPosition{-1e5, 1e5};
@@ -27,45 +35,45 @@ void VisitFields(V& v, world_gen::ForestParams& p) {
   // A forest up to 2 km across; dart throwing at most 1e7 attempts (seconds, not minutes).
   v.Field("area_min", p.area_min, Range{-1e3, 1e3});
   v.Field("area_max", p.area_max, Range{-1e3, 1e3});
-  v.Field("num_trees", p.num_trees, Range{0, 100000});
-  v.Field("density", p.density, Range{0, 10});
-  v.Field("min_diameter", p.min_diameter, kPositive);
-  v.Field("max_diameter", p.max_diameter, kPositive);
-  v.Field("min_spacing", p.min_spacing, kNonNegative);
-  v.Field("min_gap", p.min_gap, kNonNegative);
-  v.Field("min_height", p.min_height, kPositive);
-  v.Field("max_height", p.max_height, kPositive);
+  v.Field("num_trees", p.num_trees, AtMost(100000));
+  v.Field("density", p.density, AtMost(10));
+  v.Field("min_diameter", p.min_diameter);
+  v.Field("max_diameter", p.max_diameter);
+  v.Field("min_spacing", p.min_spacing);
+  v.Field("min_gap", p.min_gap);
+  v.Field("min_height", p.min_height);
+  v.Field("max_height", p.max_height);
   v.Field("start", p.start_W, kPosition);
   v.Field("goal", p.goal_W, kPosition);
-  v.Field("keep_out_radius", p.keep_out_radius, kNonNegative);
-  v.Field("margin", p.margin, kNonNegative);
-  v.Field("max_attempts", p.max_attempts, Range{1, 1e7});
+  v.Field("keep_out_radius", p.keep_out_radius);
+  v.Field("margin", p.margin);
+  v.Field("max_attempts", p.max_attempts, AtMost(1e7));
 }
 
 template <class V>
 void VisitFields(V& v, world_gen::SharpCornerParams& p) {
-  v.Field("corridor_width", p.corridor_width, kPositive);
-  v.Field("leg1_length", p.leg1_length, kPositive);
-  v.Field("leg2_length", p.leg2_length, kPositive);
-  v.Field("wall_height", p.wall_height, kPositive);
-  v.Field("wall_thickness", p.wall_thickness, kPositive);
-  v.Field("num_obstacles", p.num_obstacles, Range{0, 1000});
-  v.Field("obstacle_diameter", p.obstacle_diameter, kPositive);
-  v.Field("obstacle_zone", p.obstacle_zone, kPositive);
+  v.Field("corridor_width", p.corridor_width);
+  v.Field("leg1_length", p.leg1_length);
+  v.Field("leg2_length", p.leg2_length);
+  v.Field("wall_height", p.wall_height);
+  v.Field("wall_thickness", p.wall_thickness);
+  v.Field("num_obstacles", p.num_obstacles, AtMost(1000));
+  v.Field("obstacle_diameter", p.obstacle_diameter);
+  v.Field("obstacle_zone", p.obstacle_zone);
   v.Field("flight_height", p.flight_height);
-  v.Field("max_attempts", p.max_attempts, Range{1, 1e7});
+  v.Field("max_attempts", p.max_attempts, AtMost(1e7));
 }
 
 template <class V>
 void VisitFields(V& v, world_gen::NarrowCorridorParams& p) {
-  v.Field("corridor_width", p.corridor_width, kPositive);
-  v.Field("corridor_length", p.corridor_length, kPositive);
-  v.Field("funnel_width", p.funnel_width, kPositive);
-  v.Field("funnel_length", p.funnel_length, kPositive);
-  v.Field("wall_height", p.wall_height, kPositive);
-  v.Field("wall_thickness", p.wall_thickness, kPositive);
-  v.Field("num_trees", p.num_trees, Range{0, 10000});
-  v.Field("approach_length", p.approach_length, kPositive);
+  v.Field("corridor_width", p.corridor_width);
+  v.Field("corridor_length", p.corridor_length);
+  v.Field("funnel_width", p.funnel_width);
+  v.Field("funnel_length", p.funnel_length);
+  v.Field("wall_height", p.wall_height);
+  v.Field("wall_thickness", p.wall_thickness);
+  v.Field("num_trees", p.num_trees, AtMost(10000));
+  v.Field("approach_length", p.approach_length);
   v.Field("flight_height", p.flight_height);
 }
 
@@ -89,16 +97,18 @@ void VisitFields(V& v, WorldSpec& w) {
 
 template <class V>
 void VisitFields(V& v, vehicles::QuadrotorParams& p) {
-  // From a 1 g micro quadrotor to a 1 t one; the presets sit well inside every range.
+  // The airframe envelope, from a 1 g micro quadrotor to a 1 t one (the presets sit well inside
+  // every range): its lower bounds are tighter than QuadrotorParams' > 0 on purpose; where the
+  // library's bound is the envelope's own (min_speed_rpm, linear_drag >= 0), only the upper.
   v.Field("mass", p.mass, Range{1e-3, 1e3});
   v.Field("inertia", p.inertia_B, Range{1e-9, 1e4});
   v.Field("arm_length", p.arm_length, Range{1e-3, 10.0});
   v.Field("thrust_coefficient_rpm", p.thrust_coefficient_rpm, Range{1e-15, 1.0});
   v.Field("torque_coefficient_rpm", p.torque_coefficient_rpm, Range{1e-17, 1.0});
-  v.Field("min_speed_rpm", p.min_speed_rpm, Range{0.0, 1e6});
+  v.Field("min_speed_rpm", p.min_speed_rpm, AtMost(1e6));
   v.Field("max_speed_rpm", p.max_speed_rpm, Range{1.0, 1e6});
   v.Field("motor_time_constant", p.motor_time_constant, Range{1e-4, 10.0});
-  v.Field("linear_drag", p.linear_drag_B, Range{0.0, 1e3});
+  v.Field("linear_drag", p.linear_drag_B, AtMost(1e3));
   v.Field("collision_radius", p.collision_radius, Range{1e-3, 5.0});
   v.Field("collision_height", p.collision_height, Range{1e-3, 5.0});
 }
@@ -121,7 +131,9 @@ void VisitFields(V& v, ReferenceSpec& r) {
   v.Enum("type", r.type, kReferenceTypeNames);
   v.Field("step_size", r.step_size);
   v.Field("step_time", r.step_time, kNonNegative);
-  v.Field("radius", r.radius, kPositive);
+  // ReferenceSpec::Validate() (the check ReferenceTrajectory relies on) says radius > 0 for the
+  // shapes that have one.
+  v.Field("radius", r.radius);
   v.Field("peak_speed", r.peak_speed, kPositive);
   v.Field("yaw_rate", r.yaw_rate, Range{-20, 20});
 }
@@ -147,23 +159,25 @@ void VisitFields(V& v, MissionSpec& m) {
 
 template <class V>
 void VisitFields(V& v, vehicles::DepthCameraParams& c) {
-  v.Field("fov_deg", c.fov_deg, Range{1, 170});
-  v.Field("width_px", c.width_px, Range{2, 640});
-  v.Field("height_px", c.height_px, Range{2, 480});
-  v.Field("max_range", c.max_range, Range{0.1, 100.0});
+  v.Field("fov_deg", c.fov_deg);
+  v.Field("width_px", c.width_px);
+  v.Field("height_px", c.height_px);
+  // Rays of at most 100 m; at least 0.1 frames a second, so that the physics steps between two
+  // frames (physics_hz / rate_hz) fit an int.
+  v.Field("max_range", c.max_range, AtMost(100.0));
   v.Field("rate_hz", c.rate_hz, Range{0.1, 1000});
-  v.Field("noise_stddev_per_m2", c.noise_stddev_per_m2, kNonNegative);
-  v.Field("dropout_probability", c.dropout_probability, kUnit);
+  v.Field("noise_stddev_per_m2", c.noise_stddev_per_m2);
+  v.Field("dropout_probability", c.dropout_probability);
   v.Field("remove_ground", c.remove_ground);
-  v.Field("ground_clearance", c.ground_clearance, kNonNegative);
+  v.Field("ground_clearance", c.ground_clearance);
 }
 
 template <class V>
 void VisitFields(V& v, vehicles::NetworkParams& n) {
-  v.Field("latency_s", n.latency_s, kNonNegative);
-  v.Field("jitter_s", n.jitter_s, kNonNegative);
-  v.Field("loss_probability", n.loss_probability, kUnit);
-  v.Field("range_m", n.range_m, kNonNegative);
+  v.Field("latency_s", n.latency_s);
+  v.Field("jitter_s", n.jitter_s);
+  v.Field("loss_probability", n.loss_probability);
+  v.Field("range_m", n.range_m);
 }
 
 template <class V>
@@ -202,15 +216,16 @@ inline constexpr std::array<EnumName<planner::YawPolicy>, 2> kYawPolicyNames = {
 
 template <class V>
 void VisitFields(V& v, planner::mapping::EmParams& p) {
-  v.Field("points_per_component", p.points_per_component, Range{1, 1e6});
-  v.Field("max_components", p.max_components, Range{1, 1024});
-  v.Field("max_iterations", p.max_iterations, Range{1, 10000});
-  v.Field("relative_tolerance", p.relative_tolerance, kNonNegative);
-  v.Field("covariance_ridge", p.covariance_ridge, kPositive);
+  v.Field("points_per_component", p.points_per_component, AtMost(1e6));
+  v.Field("max_components", p.max_components, AtMost(1024));
+  v.Field("max_iterations", p.max_iterations, AtMost(10000));
+  v.Field("relative_tolerance", p.relative_tolerance);
+  v.Field("covariance_ridge", p.covariance_ridge);
 }
 
 template <class V>
 void VisitFields(V& v, planner::mapping::OccupancyGridParams& p) {
+  // Cells of at least 1 cm, so that size_m / resolution below fits an int, and at most 2 m.
   v.Field("resolution", p.resolution, Range{0.01, 2.0});
   Eigen::Vector3d size_m = p.size_cells.cast<double>() * p.resolution;
   v.Field("size_m", size_m, Range{0.2, 1000.0});
@@ -225,53 +240,55 @@ void VisitFields(V& v, planner::mapping::OccupancyGridParams& p) {
                          p.resolution, kMaxCells));
     }
   }
-  v.Field("p_hit", p.p_hit, kUnit);
-  v.Field("p_miss", p.p_miss, kUnit);
-  v.Field("p_min", p.p_min, kUnit);
-  v.Field("p_max", p.p_max, kUnit);
-  v.Field("p_occupied", p.p_occupied, kUnit);
-  v.Field("max_range", p.max_range, kPositive);
-  v.Field("hit_thickness", p.hit_thickness, Range{0.0, 2.0});
-  v.Field("miss_skip_distance", p.miss_skip_distance, Range{0.0, 1.0});
+  v.Field("p_hit", p.p_hit);
+  v.Field("p_miss", p.p_miss);
+  v.Field("p_min", p.p_min);
+  v.Field("p_max", p.p_max);
+  v.Field("p_occupied", p.p_occupied);
+  v.Field("max_range", p.max_range);
+  v.Field("hit_thickness", p.hit_thickness);
+  v.Field("miss_skip_distance", p.miss_skip_distance);
   v.Field("stop_at_cleared", p.stop_at_cleared);
 }
 
 template <class V>
 void VisitFields(V& v, planner::formation::FormationCostWeights& w) {
-  v.Field("formation", w.formation, kNonNegative);
-  v.Field("baseline", w.baseline, kNonNegative);
-  v.Field("smoothness", w.smoothness, kNonNegative);
-  v.Field("feasibility", w.feasibility, kNonNegative);
-  v.Field("obstacle", w.obstacle, kNonNegative);
-  v.Field("reciprocal", w.reciprocal, kNonNegative);
-  v.Field("end_point", w.end_point, kNonNegative);
+  v.Field("formation", w.formation);
+  v.Field("baseline", w.baseline);
+  v.Field("smoothness", w.smoothness);
+  v.Field("feasibility", w.feasibility);
+  v.Field("obstacle", w.obstacle);
+  v.Field("reciprocal", w.reciprocal);
+  v.Field("end_point", w.end_point);
 }
 
 template <class V>
 void VisitFields(V& v, planner::formation::FrontEndParams& p) {
+  // A search grid of cells of at least 2 cm (memory and time go as 1 / resolution^2) and at
+  // most 2 m; at most 1e8 expansions.
   v.Field("resolution", p.resolution, Range{0.02, 2.0});
-  v.Field("shrink_scale", p.shrink_scale, Range{0.01, 1.0});
-  v.Field("safety_margin", p.safety_margin, kNonNegative);
-  v.Field("max_expansions", p.max_expansions, Range{1, 1e8});
-  v.Field("max_path_length", p.max_path_length, kPositive);
-  v.Field("agent_clearance", p.agent_clearance, kPositive);
-  v.Field("narrow_cost", p.narrow_cost, kNonNegative);
-  v.Field("slot_clearance", p.slot_clearance, kNonNegative);
-  v.Field("column_spacing", p.column_spacing, kPositive);
-  v.Field("waypoint_spacing", p.waypoint_spacing, kPositive);
-  v.Field("squeeze_window", p.squeeze_window, kNonNegative);
-  v.Field("prior_discount", p.prior_discount, Range{0.0, 0.99});
-  v.Field("prior_radius", p.prior_radius, kNonNegative);
-  v.Field("detour_clearance", p.detour_clearance, kNonNegative);
-  v.Field("max_detour_ratio", p.max_detour_ratio, kNonNegative);
+  v.Field("shrink_scale", p.shrink_scale);
+  v.Field("safety_margin", p.safety_margin);
+  v.Field("max_expansions", p.max_expansions, AtMost(1e8));
+  v.Field("max_path_length", p.max_path_length);
+  v.Field("agent_clearance", p.agent_clearance);
+  v.Field("narrow_cost", p.narrow_cost);
+  v.Field("slot_clearance", p.slot_clearance);
+  v.Field("column_spacing", p.column_spacing);
+  v.Field("waypoint_spacing", p.waypoint_spacing);
+  v.Field("squeeze_window", p.squeeze_window);
+  v.Field("prior_discount", p.prior_discount);
+  v.Field("prior_radius", p.prior_radius);
+  v.Field("detour_clearance", p.detour_clearance);
+  v.Field("max_detour_ratio", p.max_detour_ratio);
 }
 
 template <class V>
 void VisitFields(V& v, planner::active_sensing::YawCostWeights& w) {
-  v.Field("overlap", w.overlap, kNonNegative);
-  v.Field("velocity", w.velocity, kNonNegative);
-  v.Field("perception", w.perception, kNonNegative);
-  v.Field("smoothness", w.smoothness, kNonNegative);
+  v.Field("overlap", w.overlap);
+  v.Field("velocity", w.velocity);
+  v.Field("perception", w.perception);
+  v.Field("smoothness", w.smoothness);
 }
 
 // "mapping": sharing switches and the map parameters.
@@ -279,12 +296,13 @@ template <class V>
 void VisitMapping(V& v, MappingSpec& spec, planner::mapping::MapBuilderParams& p) {
   v.Enum("share", p.share_mode, kShareModeNames);
   v.Field("share_rate_hz", spec.share_rate_hz, Range{0.01, 1000});
+  // Voxels of at least 5 mm (the filter's memory goes as 1 / voxel_size^3) and at most 2 m.
   v.Field("voxel_size", p.voxel_size, Range{0.005, 2.0});
   v.Field("own_frames_raw", p.own_frames_raw);
   v.Field("oracle", spec.oracle);
   v.Section("em", p.em);
   v.Section("grid", p.grid);
-  v.Field("esdf_max_distance", p.esdf.max_distance, kPositive);
+  v.Field("esdf_max_distance", p.esdf.max_distance);
 }
 
 struct MappingSection {
@@ -297,13 +315,16 @@ void VisitFields(V& v, MappingSection& m) {
   VisitMapping(v, *m.spec, *m.params);
 }
 
-// "planner": schedule, consensus switch and the solve's parameters.
+// "planner": schedule, consensus switch and the solve's parameters. Its Validate() runs all of
+// AutopilotParams::Validate() (the planner's, the safety monitor's and the autopilot's own
+// checks; the map was checked by "mapping", and "active_sensing" is read after it), so that a
+// bad value is named at its line here rather than when the simulation is built.
 struct PlannerSection {
   PlanningSpec* spec;
   planner::AutopilotParams* autopilot;
   void Validate() const {
     spec->Validate();
-    autopilot->planner.Validate();
+    autopilot->Validate();
     if (!(spec->consensus_wait_s < autopilot->lead_time)) {
       throw std::invalid_argument("consensus_wait_s: must be < lead_time (" +
                                   std::to_string(autopilot->lead_time) + ")");
@@ -321,61 +342,67 @@ void VisitFields(V& v, PlannerSection& s) {
   v.Field("consensus_wait_s", sp.consensus_wait_s, kPositive);
   v.Field("recovery_ticks", sp.recovery_ticks);
   v.Enum("consensus", a.consensus, kConsensusModeNames);
-  v.Field("lead_time", a.lead_time, Range{1e-3, 10.0});
-  v.Field("goal_reached_distance", a.goal_reached_distance, kPositive);
-  v.Field("brake_clearance", a.safety.brake_clearance, kNonNegative);
-  v.Field("brake_acceleration", a.safety.brake_acceleration, kPositive);
-  v.Field("swarm_filter_radius", a.swarm_filter_radius, kNonNegative);
-  v.Field("blocked_radius", a.blocked_radius, Range{0.0, 5.0});
-  v.Field("blocked_lifetime", a.blocked_lifetime, Range{1e-3, 1e4});
-  v.Field("max_blocked_points", a.max_blocked_points, Range{1, 1000});
-  v.Field("stop_clearance", a.safety.stop_clearance, kNonNegative);
-  v.Field("stop_horizon", a.safety.stop_horizon, Range{1e-3, 60.0});
-  v.Field("residual_loss", a.residual_loss, Range{1e-9, 0.5});
-  v.Field("max_message_copies", a.max_message_copies, Range{1, 64});
-  v.Field("loss_window_ticks", a.loss_window_ticks, Range{1, 1000});
-  v.Field("start_tolerance", a.start_tolerance, kPositive);
+  // Scenario limits: a plan starts at most 10 s after its tick, the stop check looks at most
+  // 60 s ahead, messages go out in at most 64 copies, losses are measured over at most 1000
+  // ticks; knots of a plan are 0.02 s (the solve's size goes as 1 / dt) to 5 s apart.
+  v.Field("lead_time", a.lead_time, AtMost(10.0));
+  v.Field("goal_reached_distance", a.goal_reached_distance);
+  v.Field("brake_clearance", a.safety.brake_clearance);
+  v.Field("brake_acceleration", a.safety.brake_acceleration);
+  v.Field("swarm_filter_radius", a.swarm_filter_radius);
+  v.Field("blocked_radius", a.blocked_radius);
+  v.Field("blocked_lifetime", a.blocked_lifetime);
+  v.Field("max_blocked_points", a.max_blocked_points);
+  v.Field("stop_clearance", a.safety.stop_clearance);
+  v.Field("stop_horizon", a.safety.stop_horizon, AtMost(60.0));
+  v.Field("residual_loss", a.residual_loss);
+  v.Field("max_message_copies", a.max_message_copies, AtMost(64));
+  v.Field("loss_window_ticks", a.loss_window_ticks, AtMost(1000));
+  v.Field("start_tolerance", a.start_tolerance);
   v.Field("dt", p.dt, Range{0.02, 5.0});
-  v.Field("max_velocity", p.max_velocity, kPositive);
-  v.Field("max_acceleration", p.max_acceleration, kPositive);
-  v.Field("cruise_speed", p.cruise_speed, kPositive);
-  v.Field("safety_distance", p.safety_distance, kPositive);
-  v.Field("reciprocal_distance", p.reciprocal_distance, kPositive);
-  v.Field("min_clearance", p.clearance.min_clearance, kNonNegative);
-  v.Field("clearance_start_slack", p.clearance.start_slack, kNonNegative);
-  v.Field("clearance_escape_rate", p.clearance.escape_rate, kPositive);
-  v.Field("clearance_escape_acceleration", p.clearance.escape_acceleration, kPositive);
-  v.Field("min_separation", p.min_separation, kNonNegative);
-  v.Field("fallback_inflation", p.fallback_inflation, kPositive);
-  v.Field("column_formation_weight", p.column_formation_weight, kUnit);
-  v.Field("slow_retry_factor", p.slow_retry_factor, Range{0.01, 1.0});
-  v.Field("perturbation_stddev", p.perturbation_stddev, kNonNegative);
-  v.Field("max_retries", p.max_retries, Range{0, 100});
-  v.Field("max_evaluations", p.lbfgs.max_evaluations, Range{1, 1e7});
+  v.Field("max_velocity", p.max_velocity);
+  v.Field("max_acceleration", p.max_acceleration);
+  v.Field("cruise_speed", p.cruise_speed);
+  v.Field("safety_distance", p.safety_distance);
+  v.Field("reciprocal_distance", p.reciprocal_distance);
+  v.Field("min_clearance", p.clearance.min_clearance);
+  v.Field("clearance_start_slack", p.clearance.start_slack);
+  v.Field("clearance_escape_rate", p.clearance.escape_rate);
+  v.Field("clearance_escape_acceleration", p.clearance.escape_acceleration);
+  v.Field("min_separation", p.min_separation);
+  v.Field("fallback_inflation", p.fallback_inflation);
+  v.Field("column_formation_weight", p.column_formation_weight);
+  v.Field("slow_retry_factor", p.slow_retry_factor);
+  v.Field("perturbation_stddev", p.perturbation_stddev);
+  // At most 100 retries and 1e7 cost evaluations a solve.
+  v.Field("max_retries", p.max_retries, AtMost(100));
+  v.Field("max_evaluations", p.lbfgs.max_evaluations, AtMost(1e7));
   v.Section("weights", p.weights);
   v.Section("front_end", p.front_end);
 }
 
-// "active_sensing": yaw policy and DPSO.
+// "active_sensing": yaw policy and DPSO. Its Validate() runs AutopilotParams::Validate() again
+// for the yaw planner's and the yaw plan's checks (what "planner" holds passed it already).
 struct ActiveSensingSection {
   planner::AutopilotParams* autopilot;
-  void Validate() const { autopilot->yaw.Validate(); }
+  void Validate() const { autopilot->Validate(); }
 };
 template <class V>
 void VisitFields(V& v, ActiveSensingSection& s) {
   planner::AutopilotParams& a = *s.autopilot;
   v.Enum("policy", a.yaw_policy, kYawPolicyNames);
   planner::active_sensing::DpsoParams& d = a.yaw.dpso;
-  v.Field("particles", d.num_particles, Range{1, 10000});
-  v.Field("iterations", d.num_iterations, Range{1, 10000});
-  v.Field("broadcast_every", d.broadcast_every, Range{1, 10000});
-  v.Field("inertia", d.inertia, Range{0.0, 0.999});
-  v.Field("cognitive", d.cognitive, kNonNegative);
-  v.Field("social", d.social, kNonNegative);
+  // At most 10000 particles, iterations and iterations between broadcasts, 100 yaw points.
+  v.Field("particles", d.num_particles, AtMost(10000));
+  v.Field("iterations", d.num_iterations, AtMost(10000));
+  v.Field("broadcast_every", d.broadcast_every, AtMost(10000));
+  v.Field("inertia", d.inertia);
+  v.Field("cognitive", d.cognitive);
+  v.Field("social", d.social);
   v.Section("weights", a.yaw.weights);
-  v.Field("yaw_points", a.yaw_plan_points, Range{1, 100});
-  v.Field("yaw_spacing", a.yaw_plan_spacing, kPositive);
-  v.Field("max_yaw_rate", a.max_yaw_rate, kPositive);
+  v.Field("yaw_points", a.yaw_plan_points, AtMost(100));
+  v.Field("yaw_spacing", a.yaw_plan_spacing);
+  v.Field("max_yaw_rate", a.max_yaw_rate);
 }
 
 template <class V>
@@ -416,7 +443,6 @@ planner::active_sensing::CameraFrustum CameraFrustumOf(const vehicles::DepthCame
   f.max_depth = camera.max_range;
   return f;
 }
-
 
 void ReferenceSpec::Validate() const {
   if (type == ReferenceType::kCircle || type == ReferenceType::kFigureEight) {

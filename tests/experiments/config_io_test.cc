@@ -117,8 +117,71 @@ TEST(YamlReaderTest, ErrorsNameFileLineAndKey) {
   ExpectError("point: [1, 2]\n", "f.yaml:1: point: expected a list of 3 numbers");
   ExpectError("points: [[1, 2, 3], [4]]\n", "f.yaml:1: points: expected [x, y, z] at index 1");
   ExpectError("inner: 3\n", "f.yaml:1: inner: expected a map");
-  // Cross-field checks of Validate() land on the section's line.
-  ExpectError("mode: a\ninner:\n  gain: 50\n  count: 2\n", "f.yaml:3: inner: gain: must not exceed");
+  // A check of Validate() lands on the line of the key its message names.
+  ExpectError("mode: a\ninner:\n  count: 2\n  gain: 50\n",
+              "f.yaml:4: inner.gain: gain: must not exceed");
+}
+
+// What Probe::Validate() throws: a message in one of the forms the libraries use.
+std::string probe_message;
+
+struct Probe {
+  double value = 0.0;
+  void Validate() const { throw std::invalid_argument(probe_message); }
+};
+struct ProbeRoot {
+  Probe probe;
+};
+
+template <class V>
+void VisitFields(V& v, Probe& p) {
+  for (const char* key :
+       {"other", "inertia", "start", "esdf_max_distance", "particles", "yaw_points",
+        "clearance_start_slack", "min_clearance", "brake_clearance", "not_written"}) {
+    v.Field(key, p.value);
+  }
+}
+template <class V>
+void VisitFields(V& v, ProbeRoot& r) {
+  v.Section("probe", r.probe);
+}
+
+// "line key" of the error for a Validate() that throws `message`.
+std::string WhereProbeFails(const std::string& message) {
+  probe_message = message;
+  const YAML::Node root = YAML::Load(
+      "probe:\n  other: 1\n  inertia: 1\n  start: 1\n  esdf_max_distance: 1\n  particles: 1\n"
+      "  yaw_points: 1\n  clearance_start_slack: 1\n  min_clearance: 1\n  brake_clearance: 1\n");
+  ProbeRoot r;
+  YamlReader reader(root, "f.yaml", "");
+  try {
+    VisitFields(reader, r);
+  } catch (const ScenarioError& e) {
+    return std::to_string(e.line()) + " " + e.key();
+  }
+  return "accepted";
+}
+
+TEST(YamlReaderTest, ValidateErrorsNameTheKeyTheirMessageNames) {
+  EXPECT_EQ(WhereProbeFails("QuadrotorParams::Validate: inertia_B[2] must be > 0, got 0"),
+            "3 probe.inertia");
+  EXPECT_EQ(WhereProbeFails("ForestParams: start/goal must be finite"), "4 probe.start");
+  EXPECT_EQ(WhereProbeFails("EsdfParams.max_distance is invalid: 0"), "5 probe.esdf_max_distance");
+  EXPECT_EQ(WhereProbeFails("Validate: num_particles must be >= 1, got 0"), "6 probe.particles");
+  EXPECT_EQ(WhereProbeFails("AutopilotParams: yaw_plan_points = 0 must be >= 1"),
+            "7 probe.yaw_points");
+  EXPECT_EQ(WhereProbeFails("FormationPlannerParams::Validate: clearance.start_slack = -1"),
+            "8 probe.clearance_start_slack");
+  EXPECT_EQ(WhereProbeFails("FormationPlannerParams::Validate: clearance.min_clearance = -1"),
+            "9 probe.min_clearance");
+  EXPECT_EQ(WhereProbeFails("AutopilotParams.safety: brake_clearance must be >= 0"),
+            "10 probe.brake_clearance");
+  // A key the map holds before one it leaves at its default; a named key it does not hold, and
+  // a message that names no key, at the map's line.
+  EXPECT_EQ(WhereProbeFails("Params: not_written must exceed min_clearance"),
+            "9 probe.min_clearance");
+  EXPECT_EQ(WhereProbeFails("Params: not_written must be > 0"), "2 probe.not_written");
+  EXPECT_EQ(WhereProbeFails("Params: the clearance must stay below the limit"), "2 probe");
 }
 
 TEST(YamlWriterTest, WritesWhatTheReaderReadsBack) {

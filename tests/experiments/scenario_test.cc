@@ -78,12 +78,17 @@ TEST(ScenarioTest, RejectsBadInputWithKeyAndLine) {
                  "s.yaml:3: world.forest.min_diameter: must be finite");
   ExpectRejected("vehicle:\n  overrides:\n    mass: -0.5\n",
                  "s.yaml:3: vehicle.overrides.mass: value -0.5 out of range");
-  ExpectRejected("camera:\n  fov_deg: 200\n", "s.yaml:2: camera.fov_deg: value 200 out of range");
+  ExpectRejected(
+      "camera:\n  fov_deg: 200\n",
+      "s.yaml:2: camera.fov_deg: DepthCameraParams::Validate: fov_deg must be in (0, 170)");
   ExpectRejected("network:\n  loss_probability: 1.5\n",
-                 "s.yaml:2: network.loss_probability: value 1.5 out of range");
-  ExpectRejected("rates:\n  physics_hz: 1000\n  control_hz: 300\n", "s.yaml:2: rates: control_hz");
+                 "s.yaml:2: network.loss_probability: NetworkParams: loss_probability = 1.500000: "
+                 "must be in [0, 1]");
+  ExpectRejected("rates:\n  physics_hz: 1000\n  control_hz: 300\n",
+                 "s.yaml:3: rates.control_hz: control_hz: physics_hz / control_hz must be");
   ExpectRejected("world:\n  forest:\n    min_diameter: 2\n    max_diameter: 1\n",
-                 "s.yaml:3: world.forest: ForestParams: max_diameter");
+                 "s.yaml:4: world.forest.max_diameter: ForestParams: max_diameter must be >= "
+                 "min_diameter");
   ExpectRejected("start: [1, 2]\n", "s.yaml:1: start: expected a list of 3 numbers");
   // Values that validated and then hung or ran to NaN (issue 16, item 3), now out of range.
   ExpectRejected("start: [1e9, 0, 1]\n", "s.yaml:1: start: value 1e9 out of range");
@@ -100,6 +105,78 @@ TEST(ScenarioTest, RejectsBadInputWithKeyAndLine) {
   ExpectRejected("mission: [1]\n", "s.yaml:1: mission: expected a map");
   ExpectRejected("- 1\n- 2\n", "s.yaml:1: <root>: expected a map");
   ExpectRejected("name: [unclosed\n", "s.yaml:");
+}
+
+// The error of a scenario that must be refused.
+ScenarioError Refusal(const std::string& yaml) {
+  try {
+    ParseScenario(yaml, "s.yaml");
+  } catch (const ScenarioError& e) {
+    return e;
+  }
+  ADD_FAILURE() << "accepted:\n" << yaml;
+  return ScenarioError("", 0, "", "");
+}
+
+// Each bound is checked once: a library's invariant by its Validate(), a scenario limit by the
+// schema; either way the error names the key and its line, not the section's (the first line of
+// each section below holds another key).
+TEST(ScenarioTest, EachBoundIsCheckedOnceAtTheKeysLine) {
+  struct Case {
+    const char* yaml;
+    int line;
+    const char* key;
+    const char* what;  // the start of the message after "file:line: key: "
+  };
+  const Case refused[] = {
+      // DepthCameraParams: fov in (0, 170), so 170 fails (the schema said [1, 170]).
+      {"camera:\n  rate_hz: 30\n  fov_deg: 170\n", 3, "camera.fov_deg",
+       "DepthCameraParams::Validate: fov_deg must be in (0, 170), got 170"},
+      {"camera:\n  rate_hz: 30\n  dropout_probability: 1.0\n", 3, "camera.dropout_probability",
+       "DepthCameraParams::Validate: dropout_probability must be in [0, 1)"},
+      {"mapping:\n  grid:\n    resolution: 0.1\n    p_hit: 0.3\n", 4, "mapping.grid.p_hit",
+       "OccupancyGridParams.p_hit is invalid: 0.3"},
+      {"world:\n  forest:\n    density: 0\n    num_trees: -1\n", 4, "world.forest.num_trees",
+       "ForestParams: num_trees must be >= 0"},
+      // A scenario limit: at most 100000 trees.
+      {"world:\n  forest:\n    density: 0\n    num_trees: 200000\n", 4, "world.forest.num_trees",
+       "value 200000 out of range (at most 100000)"},
+      {"network:\n  jitter_s: 0\n  latency_s: -0.1\n", 3, "network.latency_s",
+       "NetworkParams: latency_s = -0.100000: must be >= 0"},
+      {"vehicle:\n  overrides:\n    mass: 1\n    linear_drag: [0.1, -1, 0]\n", 4,
+       "vehicle.overrides.linear_drag", "QuadrotorParams::Validate: linear_drag_B[1] must be"},
+      {"mapping:\n  voxel_size: 0.1\n  esdf_max_distance: 0\n", 3, "mapping.esdf_max_distance",
+       "EsdfParams.max_distance is invalid"},
+      // Checked by AutopilotParams::Validate() when the section is read, no longer only when
+      // the simulation is built.
+      {"planner:\n  dt: 0.5\n  brake_clearance: -1\n", 3, "planner.brake_clearance",
+       "AutopilotParams.safety: brake_clearance must be >= 0"},
+      {"planner:\n  dt: 0.5\n  clearance_start_slack: -1\n", 3, "planner.clearance_start_slack",
+       "FormationPlannerParams::Validate: clearance.start_slack = -1"},
+      {"active_sensing:\n  policy: dpso\n  particles: 0\n", 3, "active_sensing.particles",
+       "Validate: num_particles must be >= 1, got 0"},
+      {"active_sensing:\n  policy: dpso\n  yaw_points: 0\n", 3, "active_sensing.yaw_points",
+       "AutopilotParams: yaw_plan_points = 0 must be >= 1"},
+  };
+  for (const Case& c : refused) {
+    SCOPED_TRACE(c.yaml);
+    const ScenarioError e = Refusal(c.yaml);
+    EXPECT_EQ(e.file(), "s.yaml");
+    EXPECT_EQ(e.line(), c.line) << e.what();
+    EXPECT_EQ(e.key(), c.key) << e.what();
+    const std::string prefix = "s.yaml:" + std::to_string(c.line) + ": " + c.key + ": " + c.what;
+    EXPECT_EQ(std::string(e.what()).rfind(prefix, 0), 0u) << e.what();
+  }
+  // Values the schema refused that the library accepts.
+  const Scenario s = ParseScenario(
+      "camera:\n  width_px: 1\n  fov_deg: 0.5\nplanner:\n  slow_retry_factor: 0.005\n", "s.yaml");
+  EXPECT_EQ(s.camera.width_px, 1);
+  EXPECT_EQ(s.camera.fov_deg, 0.5);
+  EXPECT_EQ(s.autopilot.planner.slow_retry_factor, 0.005);
+  // A scenario limit on the side a Validate() leaves open.
+  EXPECT_EQ(
+      ParseScenario("world:\n  forest: {num_trees: 100000}\n", "s.yaml").world.forest.num_trees,
+      100000);
 }
 
 TEST(ScenarioTest, StringsMustBePrintableUtf8) {
