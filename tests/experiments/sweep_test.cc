@@ -40,7 +40,7 @@ TEST(SweepTest, BadKeysAndValuesNameTheOptionAndThePosition) {
   EXPECT_EQ(range.file(), "--values");
   EXPECT_EQ(range.line(), 3);
   EXPECT_EQ(range.key(), "camera.fov_deg");
-  EXPECT_NE(std::string(range.what()).find("out of range"), std::string::npos);
+  EXPECT_NE(std::string(range.what()).find("170"), std::string::npos) << range.what();
   EXPECT_EQ(error_of("camera.fov_deg", "[1").file(), "--values");
   EXPECT_EQ(error_of("camera.fov_deg", "sixty").file(), "--values");
 }
