@@ -3,12 +3,12 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <chrono>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <cmath>
 
 #include "common/rng_streams.h"
+#include "common/wall_clock.h"
 #include "experiments/trial_builder.h"
 #include "experiments/world_oracle.h"
 
@@ -19,11 +19,6 @@ namespace {
 constexpr double kPlannedPathStep = 0.1;
 constexpr double kPlannedPathHorizon = 6.0;
 
-double WallMs() {
-  return std::chrono::duration<double, std::milli>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
 
 vehicles::FlatOutput ToFlat(const planner::TrackingReference& r) {
   vehicles::FlatOutput f;

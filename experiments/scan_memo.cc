@@ -1,18 +1,11 @@
 #include "experiments/scan_memo.h"
 
 #include <algorithm>
-#include <chrono>
 
 #include "common/check.h"
+#include "common/wall_clock.h"
 
 namespace canopy::experiments {
-namespace {
-double NowMs() {
-  return std::chrono::duration<double, std::milli>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-}  // namespace
 
 ScanMemo::ScanMemo(const planner::mapping::OccupancyGridParams& grid, int capacity)
     : grid_(grid), capacity_(static_cast<std::size_t>(capacity)) {
@@ -31,9 +24,9 @@ planner::MapMessageResult ScanMemo::Insert(std::span<const std::uint8_t> bytes,
     out.map_ms += e->walk_ms;  // the figure is this UAV's cost, as if it had walked it
     return out;
   }
-  const double t0 = NowMs();
+  const double t0 = WallMs();
   planner::wire::Parsed<planner::mapping::ScanMarks> marks = receiver->ScanMapMessage(bytes);
-  const double walk_ms = NowMs() - t0;
+  const double walk_ms = WallMs() - t0;
   if (!marks) return {false, walk_ms};
   planner::MapMessageResult out = receiver->OnMapScan(*marks);
   out.map_ms += walk_ms;

@@ -1,7 +1,6 @@
 #include "planner/autopilot.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -9,17 +8,12 @@
 #include "common/angles.h"
 #include "common/check.h"
 #include "common/rng_streams.h"
+#include "common/wall_clock.h"
 #include "planner/flight_band_field.h"
 #include "planner/swarm_messages.h"
 
 namespace canopy::planner {
 namespace {
-
-double NowMs() {
-  return std::chrono::duration<double, std::milli>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
 
 constexpr double kPriorSampleStep = 0.1;  // s between samples of the prior centre path
 
@@ -122,27 +116,27 @@ std::vector<Eigen::Vector3d> Autopilot::WithoutOtherAgents(
 FrameResult Autopilot::OnDepthFrame(double t, const Eigen::Vector3d& origin_W,
                                     std::span<const Eigen::Vector3d> points_W,
                                     std::span<const Eigen::Vector3d> free_ends_W) {
-  const double t0 = NowMs();
+  const double t0 = WallMs();
   FrameResult out;
   out.message =
       map_.OnOwnFrame(t, origin_W, WithoutOtherAgents(t, points_W), &map_rng_, free_ends_W);
-  out.map_ms = NowMs() - t0;
+  out.map_ms = WallMs() - t0;
   return out;
 }
 
 MapMessageResult Autopilot::OnMapMessage(std::span<const std::uint8_t> bytes) {
-  const double t0 = NowMs();
+  const double t0 = WallMs();
   MapMessageResult out;
   out.inserted = map_.OnMessage(bytes);
-  out.map_ms = NowMs() - t0;
+  out.map_ms = WallMs() - t0;
   return out;
 }
 
 MapMessageResult Autopilot::OnMapScan(const mapping::ScanMarks& marks) {
-  const double t0 = NowMs();
+  const double t0 = WallMs();
   MapMessageResult out;
   out.inserted = map_.InsertScan(marks);
-  out.map_ms = NowMs() - t0;
+  out.map_ms = WallMs() - t0;
   return out;
 }
 
@@ -241,14 +235,14 @@ SolveResult Autopilot::PlanTick(std::uint32_t tick) {
     return out;
   }
   out.solved = true;
-  const double t0 = NowMs();
+  const double t0 = WallMs();
   if ((centre - map_centre_W_).head<2>().norm() > params_.recenter_distance) {
     // The window moves in xy only; its height stays at the start's.
     map_centre_W_.head<2>() = centre.head<2>();
     map_.Recenter(map_centre_W_);
   }
   map_.UpdateEsdf();
-  out.esdf_ms = NowMs() - t0;
+  out.esdf_ms = WallMs() - t0;
   const FlightBandField band(&map_.esdf(), map_centre_W_.z() - params_.band_below,
                              map_centre_W_.z() + params_.band_above, params_.area_min,
                              params_.area_max);
@@ -261,9 +255,9 @@ SolveResult Autopilot::PlanTick(std::uint32_t tick) {
   request.map = blocked_points_.empty() ? static_cast<const DistanceField*>(&band) : &blocked;
   Rng rng = Rng::ForStream(seed_, (static_cast<std::uint64_t>(tick) << 16) ^
                                       (rng_streams::kPlanner + static_cast<std::uint64_t>(id_)));
-  const double t1 = NowMs();
+  const double t1 = WallMs();
   formation::FormationPlan plan = formation::PlanFormation(request, params_.planner, &rng);
-  out.plan_ms = NowMs() - t1;
+  out.plan_ms = WallMs() - t1;
   last_own_plan_ = plan;
   if (plan.status == formation::PlanStatus::kUnsafe && plan.clearance_margin < 0.0) {
     BlockTightestPoint(plan.tightest_point, request.starts);
