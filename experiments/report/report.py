@@ -106,6 +106,19 @@ def fmt(x, digits=3):
     return f"{x:.{digits}f}"
 
 
+def mark_paper(ax, names, paper, key, first_x=0):
+    """Marks the paper's value of `key` beside each variant that has one (a red diamond)."""
+    xs, ys = [], []
+    for i, n in enumerate(names):
+        v = paper.get(n, {}).get(key)
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            xs.append(first_x + i + 0.3)
+            ys.append(float(v))
+    if xs:
+        ax.plot(xs, ys, "D", color="#c22", markersize=7, label="paper", zorder=5)
+        ax.legend(fontsize=8)
+
+
 def sweep_axis(values):
     """The swept values as x positions: the numbers themselves when every value is one, else
     0, 1, 2, ... with the values as tick labels."""
@@ -309,7 +322,8 @@ def main(argv):
     rates = [batches[n][0]["success"]["rate"] for n in names]
     lo = [r - batches[n][0]["success"]["wilson95_low"] for n, r in zip(names, rates)]
     hi = [batches[n][0]["success"]["wilson95_high"] - r for n, r in zip(names, rates)]
-    ax.bar(names, rates, yerr=[lo, hi], capsize=4, color="#4a7")
+    ax.bar(names, rates, yerr=[lo, hi], capsize=4, color="#4a7", label="Canopy")
+    mark_paper(ax, names, paper, "success")
     ax.set_ylim(0, 1.05)
     ax.set_ylabel("success rate")
     ax.tick_params(axis="x", rotation=30)
@@ -323,6 +337,9 @@ def main(argv):
             continue
         fig, ax = plt.subplots(figsize=(max(4, 1.2 * len(names)), 3.5))
         ax.boxplot([d if d else [float("nan")] for d in data], labels=names)
+        mark_paper(ax, names, paper, key, first_x=1)
+        if key.startswith("bandwidth"):
+            ax.set_yscale("symlog", linthresh=1.0)  # raw clouds are 100x the GMMs
         ax.set_ylabel(label)
         ax.tick_params(axis="x", rotation=30)
         fig.tight_layout()
