@@ -61,11 +61,7 @@ const MapBuilderParams& Validated(const MapBuilderParams& params) {
 }  // namespace
 
 MapBuilder::MapBuilder(const MapBuilderParams& params, const Eigen::Vector3d& center_W)
-    : params_(Validated(params)), grid_(params_.grid, center_W), esdf_(params_.esdf, grid_) {
-  if (params_.share_mode == ShareMode::kGmm && params_.share_min_new_fraction > 0.0) {
-    message_grid_.emplace(params_.grid, center_W);
-  }
-}
+    : params_(Validated(params)), grid_(params_.grid, center_W), esdf_(params_.esdf, grid_) {}
 
 std::vector<std::uint8_t> MapBuilder::OnOwnFrame(double t, const Eigen::Vector3d& origin_W,
                                                  std::span<const Eigen::Vector3d> points_W,
@@ -86,7 +82,7 @@ std::vector<std::uint8_t> MapBuilder::OnOwnFrame(double t, const Eigen::Vector3d
   }
   CANOPY_REQUIRE(points.size() <= kMaxMessagePoints, "too many points: " << points.size());
   if (params_.share_mode == ShareMode::kGmm && oracle_ == nullptr) {
-    stats_.last_new_fraction = message_grid_ ? NewFraction(*message_grid_, points) : 1.0;
+    stats_.last_new_fraction = NewFraction(grid_, points);
     const bool keyframe =
         !last_shared_t_ || t - *last_shared_t_ >= params_.share_keyframe_interval_s - 1e-9;
     if (!keyframe && stats_.last_new_fraction < params_.share_min_new_fraction) {
@@ -127,9 +123,8 @@ std::vector<std::uint8_t> MapBuilder::OnOwnFrame(double t, const Eigen::Vector3d
     // The grid is the truth: the frame only makes its message.
   } else if (params_.own_frames_raw) {
     grid_.InsertRays(origin_W, points, VoxelDownsample(free_ends_W, params_.voxel_size));
-    if (message_grid_) InsertOwnMessage(bytes);
   } else {
-    // Our own frame goes in exactly as every receiver will insert it (message_grid_ too).
+    // Our own frame goes in exactly as every receiver will insert it.
     const std::optional<wire::ParseError> error = InsertParsed(bytes);
     CANOPY_CHECK_MSG(!error, "own message rejected: " << error->message);
   }
@@ -160,21 +155,8 @@ wire::Parsed<MapBuilder::ReceivedScan> MapBuilder::ParseScan(std::span<const std
 std::optional<wire::ParseError> MapBuilder::InsertParsed(std::span<const std::uint8_t> bytes) {
   const wire::Parsed<ReceivedScan> scan = ParseScan(bytes);
   if (!scan) return scan.error();
-  if (oracle_ != nullptr) return std::nullopt;  // in oracle mode parsed and counted only
-  if (!message_grid_) {
-    grid_.InsertRays(scan->origin_W, scan->points_W);
-    return std::nullopt;
-  }
-  // One walk for both grids: they share params and window origin (the marks are exact).
-  const ScanMarks marks = grid_.MarkRays(scan->origin_W, scan->points_W);
-  CANOPY_CHECK(grid_.ApplyScan(marks) && message_grid_->ApplyScan(marks));
-  return std::nullopt;
-}
-
-void MapBuilder::InsertOwnMessage(std::span<const std::uint8_t> bytes) {
-  const wire::Parsed<ReceivedScan> scan = ParseScan(bytes);
-  CANOPY_CHECK_MSG(scan.ok(), "own message rejected: " << scan.error().message);
-  message_grid_->InsertRays(scan->origin_W, scan->points_W);
+  if (oracle_ == nullptr) grid_.InsertRays(scan->origin_W, scan->points_W);
+  return std::nullopt;  // in oracle mode parsed and counted only
 }
 
 wire::Parsed<ScanMarks> MapBuilder::ScanMessage(std::span<const std::uint8_t> bytes) {
@@ -190,7 +172,6 @@ wire::Parsed<ScanMarks> MapBuilder::ScanMessage(std::span<const std::uint8_t> by
 bool MapBuilder::InsertScan(const ScanMarks& marks) {
   CANOPY_REQUIRE(oracle_ == nullptr, "InsertScan in oracle mode");
   if (!grid_.ApplyScan(marks)) return false;
-  if (message_grid_) CANOPY_CHECK(message_grid_->ApplyScan(marks));
   ++stats_.messages_inserted;
   return true;
 }
@@ -207,7 +188,6 @@ bool MapBuilder::OnMessage(std::span<const std::uint8_t> bytes) {
 void MapBuilder::Recenter(const Eigen::Vector3d& center_W) {
   const Eigen::Vector3i before = grid_.window_origin();
   grid_.Recenter(center_W);
-  if (message_grid_) message_grid_->Recenter(center_W);
   if (oracle_ != nullptr && grid_.window_origin() != before) FillFromOracle();
 }
 

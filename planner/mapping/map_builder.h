@@ -35,10 +35,9 @@ struct MapBuilderParams {
   double voxel_size = 0.1;
   EmParams em;                         ///< GMM fit.
   /// kGmm: an own frame is shared only when at least this fraction of its downsampled points
-  /// is new to the map the messages make (no occupied cell within one cell of it in the grid
-  /// built from every message this UAV received and sent, which is what the others hold), or
-  /// when share_keyframe_interval_s has passed since the last shared frame. [0, 1]; 0: every
-  /// frame (and no such grid is kept).
+  /// is new to the own map (no occupied cell within one cell of it, before the frame goes in:
+  /// what this UAV saw or received before, which the others received too), or when
+  /// share_keyframe_interval_s has passed since the last shared frame. [0, 1]; 0: every frame.
   double share_min_new_fraction = 0.1;
   /// kGmm: the longest time between two shared frames, s, > 0 (a message lost on the way is
   /// made good by the next one within it).
@@ -134,11 +133,6 @@ class MapBuilder {
   MapBuilderParams params_;
   OccupancyGrid grid_;
   Esdf esdf_;
-  /// The map the messages make: every received and own message, as the others insert them
-  /// (null when every frame is shared). It moves with grid_, so a scan's marks apply to both.
-  std::optional<OccupancyGrid> message_grid_;
-  /// Inserts an own message into message_grid_ as a receiver does.
-  void InsertOwnMessage(std::span<const std::uint8_t> bytes);
   MapBuilderStats stats_;
   std::uint32_t next_sequence_ = 0;
   /// Fills the window from oracle_.

@@ -102,12 +102,12 @@ TEST_F(ForestFlightTest, OnlyFramesWithSomethingNewAreShared) {
   double t = 0.0;
   // The same view again and again: shared until the map holds it (a few hits), then not.
   int shared_a = 0;
-  while (shared_a < 8 && !map.OnOwnFrame(t, a.origin_W, a.points_W, &rng).empty()) {
+  while (shared_a < 4 && !map.OnOwnFrame(t, a.origin_W, a.points_W, &rng).empty()) {
     ++shared_a;
     t += 0.1;
   }
   EXPECT_GE(shared_a, 1);
-  ASSERT_LT(shared_a, 8) << "a repeated view kept being shared";
+  ASSERT_LT(shared_a, 4) << "a repeated view kept being shared";
   EXPECT_LT(map.stats().last_new_fraction, 0.1);
   t += 0.1;
   double last_shared = t;
@@ -116,7 +116,7 @@ TEST_F(ForestFlightTest, OnlyFramesWithSomethingNewAreShared) {
   int shared_b = 1;
   for (t += 0.1; !map.OnOwnFrame(t, b.origin_W, b.points_W, &rng).empty(); t += 0.1) {
     last_shared = t;
-    ASSERT_LT(++shared_b, 8) << "a repeated view kept being shared";
+    ASSERT_LT(++shared_b, 5) << "a repeated view kept being shared";
   }
   EXPECT_TRUE(map.OnOwnFrame(last_shared + 0.95, b.origin_W, b.points_W, &rng).empty());
   const std::int64_t before_keyframe = map.stats().frames_shared;
