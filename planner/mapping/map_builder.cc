@@ -16,14 +16,6 @@ void MapBuilderParams::Validate() const {
     throw std::invalid_argument("MapBuilderParams.share_mode is invalid: " +
                                 std::to_string(static_cast<int>(share_mode)));
   }
-  if (!(share_min_new_fraction >= 0.0 && share_min_new_fraction <= 1.0)) {
-    throw std::invalid_argument("MapBuilderParams.share_min_new_fraction is invalid: " +
-                                std::to_string(share_min_new_fraction));
-  }
-  if (!(share_keyframe_interval_s > 0.0) || !std::isfinite(share_keyframe_interval_s)) {
-    throw std::invalid_argument("MapBuilderParams.share_keyframe_interval_s is invalid: " +
-                                std::to_string(share_keyframe_interval_s));
-  }
   if (!(voxel_size > 0.0) || !std::isfinite(voxel_size)) {
     throw std::invalid_argument("MapBuilderParams.voxel_size is invalid: " +
                                 std::to_string(voxel_size));
@@ -34,26 +26,6 @@ void MapBuilderParams::Validate() const {
 }
 
 namespace {
-// Fraction of points the grid does not explain: no occupied cell within one cell (26-
-// neighbourhood) of the point's.
-double NewFraction(const OccupancyGrid& grid, std::span<const Eigen::Vector3d> points) {
-  if (points.empty()) return 0.0;
-  std::size_t fresh = 0;
-  for (const Eigen::Vector3d& p : points) {
-    const Eigen::Vector3i c = grid.CellIndex(p);
-    bool explained = false;
-    for (int dz = -1; dz <= 1 && !explained; ++dz) {
-      for (int dy = -1; dy <= 1 && !explained; ++dy) {
-        for (int dx = -1; dx <= 1 && !explained; ++dx) {
-          explained = grid.CellOccupied(c + Eigen::Vector3i(dx, dy, dz));
-        }
-      }
-    }
-    fresh += explained ? 0 : 1;
-  }
-  return static_cast<double>(fresh) / static_cast<double>(points.size());
-}
-
 const MapBuilderParams& Validated(const MapBuilderParams& params) {
   params.Validate();
   return params;
@@ -81,19 +53,6 @@ std::vector<std::uint8_t> MapBuilder::OnOwnFrame(double t, const Eigen::Vector3d
     return {};
   }
   CANOPY_REQUIRE(points.size() <= kMaxMessagePoints, "too many points: " << points.size());
-  if (params_.share_mode == ShareMode::kGmm && oracle_ == nullptr) {
-    stats_.last_new_fraction = NewFraction(grid_, points);
-    const bool keyframe =
-        !last_shared_t_ || t - *last_shared_t_ >= params_.share_keyframe_interval_s - 1e-9;
-    if (!keyframe && stats_.last_new_fraction < params_.share_min_new_fraction) {
-      // Nothing worth a message: the frame goes into the own map only.
-      if (params_.own_frames_raw) {
-        grid_.InsertRays(origin_W, points, VoxelDownsample(free_ends_W, params_.voxel_size));
-      }
-      return {};
-    }
-    last_shared_t_ = t;
-  }
   const std::uint32_t sequence = next_sequence_++;
   std::vector<std::uint8_t> bytes;
   switch (params_.share_mode) {
@@ -129,7 +88,6 @@ std::vector<std::uint8_t> MapBuilder::OnOwnFrame(double t, const Eigen::Vector3d
     CANOPY_CHECK_MSG(!error, "own message rejected: " << error->message);
   }
   if (params_.share_mode == ShareMode::kNone) return {};
-  ++stats_.frames_shared;
   return bytes;
 }
 
