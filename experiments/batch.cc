@@ -216,12 +216,16 @@ Proportion WilsonInterval(int successes, int trials) {
   return p;
 }
 
-int RunBatch(const BatchOptions& o) {
+void ValidateBatchOptions(const BatchOptions& o) {
   if (o.trials < 1) throw InputError("--trials: must be >= 1");
   if (o.jobs < 1) throw InputError("--jobs: must be >= 1");
   if (o.engine != "local" && o.engine != "parallel" && o.engine != "slurm") {
     throw InputError("--engine: '" + o.engine + "' is not one of local, parallel, slurm");
   }
+}
+
+int RunBatch(const BatchOptions& o) {
+  ValidateBatchOptions(o);
   Scenario s = LoadScenario(o.scenario);  // bad input surfaces here, before anything is written
   BuildWorld(s);
   if (s.world.generator == WorldGenerator::kFile) {

@@ -35,6 +35,10 @@ struct Proportion {
 /// 95 % Wilson score interval for `successes` out of `trials` (z = 1.959964).
 Proportion WilsonInterval(int successes, int trials);
 
+/// Checks the options that need no scenario (trials, jobs, engine); throws InputError naming
+/// the option.
+void ValidateBatchOptions(const BatchOptions& options);
+
 /// Runs (or resumes) a batch: finished trials (a run directory with metrics.json) are kept and
 /// skipped; then summary.csv and summary.json are written atomically. Returns the number of
 /// trials that failed to produce a run directory (0 when all are there).

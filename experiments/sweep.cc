@@ -97,8 +97,7 @@ std::string SweepPointName(const std::string& param, const std::string& value) {
 int RunSweep(const SweepOptions& o) {
   if (o.scenarios.empty()) throw InputError("sweep: at least one scenario");
   if (o.values.empty()) throw InputError("--values: at least one value");
-  if (o.batch.trials < 1) throw InputError("--trials: must be >= 1");
-  if (o.batch.jobs < 1) throw InputError("--jobs: must be >= 1");
+  ValidateBatchOptions(o.batch);  // before anything is written, as every other check
   std::set<std::string> distinct(o.values.begin(), o.values.end());
   if (distinct.size() != o.values.size()) throw InputError("--values: a value is repeated");
   // Every point is checked (schema and world) before anything runs or is written.

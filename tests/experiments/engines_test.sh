@@ -163,6 +163,11 @@ grep -q "flight time (s) | 0.500 | 1.000" "$work/sweep/report.md" || fail "sweep
 "$canopy" sweep "$scenario" "$work/other.yaml" --param mission.time_limit_s --values 0.5,1.0 \
   --trials 2 --out "$work/sweep" 2> "$work/sweep2.log"
 [[ $(grep -c "resuming, 2 trials already done" "$work/sweep2.log") -eq 4 ]] || fail "sweep resume"
+rc=0
+"$canopy" sweep "$scenario" --param mission.time_limit_s --values 1 --trials 1 --engine bogus \
+  --out "$work/badengine" 2> "$work/bad.log" || rc=$?
+[[ $rc == 2 ]] || fail "sweep --engine bogus exited $rc"
+[[ ! -e "$work/badengine" ]] || fail "sweep with a bad engine wrote its directory"
 for bad in "--param mission.time_limits --values 1" "--param mission.time_limit_s --values 1,-1"; do
   rc=0
   # shellcheck disable=SC2086
