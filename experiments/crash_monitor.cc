@@ -57,10 +57,14 @@ void CrashMonitor::Update(double t, const std::vector<physics::ContactEvent>& co
       Crash(t, &u, fmt::format("obstacle {} contact", c.obstacle_id), -1, log);
     }
   }
+  // Each state read once: the pairwise check below would otherwise convert every UAV's
+  // rotation once per pair.
+  states_.clear();
+  for (const SimUav& u : uavs) states_.push_back(u.vehicle->state());
   const double min_separation = 2.0 * collision_radius_;
   for (int i = 0; i < n; ++i) {
     SimUav& a = uavs[static_cast<size_t>(i)];
-    const physics::BodyState si = a.vehicle->state();
+    const physics::BodyState& si = states_[static_cast<size_t>(i)];
     if (!physics::IsFinite(si)) {
       Crash(t, &a, "non-finite state", -1, log);
       continue;
@@ -70,7 +74,7 @@ void CrashMonitor::Update(double t, const std::vector<physics::ContactEvent>& co
     for (int j = i + 1; j < n; ++j) {
       SimUav& b = uavs[static_cast<size_t>(j)];
       if (b.crashed) continue;
-      if ((b.vehicle->state().p_W - si.p_W).norm() < min_separation) {
+      if ((states_[static_cast<size_t>(j)].p_W - si.p_W).norm() < min_separation) {
         AddCollision({t, i, j, -1, CollisionKind::kUavProximity, 0.0},
                      "centre distance below collision distance", log);
         Crash(t, &a, "uav proximity", j, log);

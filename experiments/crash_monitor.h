@@ -67,6 +67,7 @@ class CrashMonitor {
   std::vector<Collision> collisions_;
   std::vector<int> crashed_agents_;
   double last_crash_time_ = 0.0;
+  std::vector<physics::BodyState> states_;  ///< Update's scratch: the UAVs' states this step.
 };
 
 }  // namespace canopy::experiments

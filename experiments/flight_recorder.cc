@@ -62,19 +62,28 @@ std::string FlightRecorder::Header() {
 FlightRecorder::FlightRecorder() : csv_(Header() + "\n") {}
 
 void FlightRecorder::Add(RecordStep step) {
-  Buffer row;
   for (const UavSample& s : step.uavs) {
-    row.clear();
-    for (size_t f = 0; f < kFields.size(); ++f) {
-      if (f > 0) row.push_back(',');
-      kFields[f].write(&row, step, s);
-    }
-    row.push_back('\n');
-    csv_.append(row.data(), row.size());
     if (trails_.size() <= static_cast<size_t>(s.agent)) trails_.resize(static_cast<size_t>(s.agent) + 1);
     trails_[static_cast<size_t>(s.agent)].push_back(s.state.p_W);
   }
   steps_.push_back(std::move(step));
+}
+
+const std::string& FlightRecorder::csv() const {
+  Buffer row;
+  for (; csv_steps_ < steps_.size(); ++csv_steps_) {
+    const RecordStep& step = steps_[csv_steps_];
+    for (const UavSample& s : step.uavs) {
+      row.clear();
+      for (size_t f = 0; f < kFields.size(); ++f) {
+        if (f > 0) row.push_back(',');
+        kFields[f].write(&row, step, s);
+      }
+      row.push_back('\n');
+      csv_.append(row.data(), row.size());
+    }
+  }
+  return csv_;
 }
 
 }  // namespace canopy::experiments

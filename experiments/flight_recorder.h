@@ -36,8 +36,9 @@ class FlightRecorder {
   void Add(RecordStep step);
 
   const std::vector<RecordStep>& steps() const { return steps_; }
-  /// trajectory.csv text, header included.
-  const std::string& csv() const { return csv_; }
+  /// trajectory.csv text, header included. Rows are formatted when first asked for, not at Add:
+  /// a flight that is stepped and never written does not pay for text it does not use.
+  const std::string& csv() const;
   /// Executed path of each UAV so far.
   const std::vector<std::vector<Eigen::Vector3d>>& trails() const { return trails_; }
 
@@ -46,7 +47,8 @@ class FlightRecorder {
 
  private:
   std::vector<RecordStep> steps_;
-  std::string csv_;
+  mutable std::string csv_;     ///< The text of steps_[0, csv_steps_).
+  mutable size_t csv_steps_ = 0;
   std::vector<std::vector<Eigen::Vector3d>> trails_;
 };
 
