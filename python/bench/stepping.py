@@ -1,7 +1,9 @@
-"""Stepping overhead from Python: 4 UAVs, dynamics and controllers only (the hover scenario, no
-planner, no cameras), 1 kHz physics, a trivial Python policy called at about 48 Hz.
+"""Stepping overhead from Python: 4 UAVs, dynamics and controllers only (the hover mission in an
+empty world: no planner, no cameras, no trees), 1 kHz physics, a trivial Python policy called at
+about 48 Hz.
 
     PYTHONPATH=build/release/python /usr/bin/python3 python/bench/stepping.py [--seconds 60]
+        [--world empty|forest]
 
 Prints the real-time factor of each policy kind and of the same trial without Python
 (canopy.run), medians of --repeats runs.
@@ -13,11 +15,14 @@ import time
 import canopy
 
 
-def scenario(seconds):
+def scenario(seconds, world):
     d = canopy.Scenario.builtin("hover").to_dict()
     d["mission"]["num_uavs"] = 4
     d["mission"]["time_limit_s"] = seconds
     d["rates"]["physics_hz"] = 1000.0
+    # "empty": a ground plane only, as gym-pybullet-drones' figure; "forest": hover's 200 trees,
+    # which Bullet's broadphase and island passes walk every step.
+    d["world"]["generator"] = world
     return canopy.Scenario.from_dict(d)
 
 
@@ -46,8 +51,9 @@ def main():
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--policy-hz", type=float, default=48.0)
+    ap.add_argument("--world", choices=("empty", "forest"), default="empty")
     a = ap.parse_args()
-    s = scenario(a.seconds)
+    s = scenario(a.seconds, a.world)
     for control in ("autopilot", "reference", "rotor_speeds"):
         runs = [stepped(s, control, a.policy_hz) for _ in range(a.repeats)]
         rtf = statistics.median(r[0] for r in runs)
