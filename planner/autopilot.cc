@@ -157,12 +157,14 @@ void Autopilot::OnStopMessage(std::span<const std::uint8_t> bytes) {
   }
   // Stops merge, whatever order they are heard in: the swarm brakes along the plan flown before
   // the earliest stop time, from the earliest brake start (a UAV that stopped on its own before
-  // it heard an earlier stop brakes again as the others do).
+  // it heard an earlier stop brakes again as the others do). A later stop changes no brake, but
+  // it holds off adoption here as it does at its sender.
   const double t_stop = std::min(safety_.stop_plan_time(), m->t);
   const double t_brake = std::min(safety_.stop_time(), m->t_brake);
   if (t_stop < safety_.stop_plan_time() || t_brake < safety_.stop_time()) {
     EmergencyStop(t_stop, t_brake);
   }
+  safety_.OnStop(m->t, m->t_brake);
 }
 
 void Autopilot::EmergencyStop(double t, double t_brake) {

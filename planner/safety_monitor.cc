@@ -112,13 +112,19 @@ std::optional<SwarmPlan> SafetyMonitor::Brake(const PlanSchedule& schedule, doub
 }
 
 void SafetyMonitor::OnStop(double t_stop, double t_brake) {
+  if (braking_) {
+    stop_plan_time_ = std::min(stop_plan_time_, t_stop);
+    stop_time_ = std::min(stop_time_, t_brake);
+  } else {
+    stop_plan_time_ = t_stop;
+    stop_time_ = t_brake;
+  }
   braking_ = true;
-  stop_plan_time_ = t_stop;
-  stop_time_ = t_brake;
+  latest_stop_time_ = std::max(latest_stop_time_, t_brake);
 }
 
 bool SafetyMonitor::MayAdopt(double t_plan) const {
-  return stop_time_ < t_plan - 2.0 * lead_time_;
+  return latest_stop_time_ < t_plan - 2.0 * lead_time_;
 }
 
 }  // namespace canopy::planner

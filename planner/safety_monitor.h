@@ -64,20 +64,27 @@ class SafetyMonitor {
   std::optional<SwarmPlan> Brake(const PlanSchedule& schedule, double t, double t_brake,
                                  std::uint32_t tick, std::uint32_t sender) const;
 
-  /// An emergency stop along the plan flown before t_stop, whose brake starts at t_brake.
+  /// An emergency stop along the plan flown before t_stop, whose brake starts at t_brake, own or
+  /// heard. While braking, stops merge into one brake: the earliest stop time and the earliest
+  /// brake start (whatever order they come in); a later stop leaves the brake as it is but still
+  /// holds off adoption (MayAdopt), so that the UAV that sent it and the UAVs that heard it
+  /// decide alike.
   void OnStop(double t_stop, double t_brake);
   /// A candidate was adopted: braking ends.
   void OnAdopt() { braking_ = false; }
 
-  /// Whether a tick whose plans start at t_plan may adopt a candidate: no emergency stop since
-  /// t_plan - 2 lead_time (its candidates may start from states of the plan that was stopped;
-  /// the stop message may have reached the others after they sent their start states).
+  /// Whether a tick whose plans start at t_plan may adopt a candidate: no emergency stop heard
+  /// or sent whose brake starts after t_plan - 2 lead_time (its candidates may start from states
+  /// of the plan that was stopped; the stop message may have reached the others after they sent
+  /// their start states).
   bool MayAdopt(double t_plan) const;
   bool braking() const { return braking_; }
-  /// Brake start of the last emergency stop (-infinity before the first), s.
+  /// Brake start of the current brake (the earliest of its stops; -infinity before the first), s.
   double stop_time() const { return stop_time_; }
   /// Its stop time: the plan in force before it is the one braked, s.
   double stop_plan_time() const { return stop_plan_time_; }
+  /// The latest brake start of any stop so far, the one MayAdopt waits out, s.
+  double latest_stop_time() const { return latest_stop_time_; }
 
  private:
   SafetyParams params_;
@@ -86,6 +93,7 @@ class SafetyMonitor {
   bool braking_ = false;
   double stop_time_ = -std::numeric_limits<double>::infinity();  ///< Last brake start, s.
   double stop_plan_time_ = -std::numeric_limits<double>::infinity();
+  double latest_stop_time_ = -std::numeric_limits<double>::infinity();
 };
 
 }  // namespace canopy::planner

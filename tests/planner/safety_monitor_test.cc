@@ -76,6 +76,29 @@ TEST(SafetyMonitorTest, NoAdoptionRightAfterAStop) {
   EXPECT_FALSE(m.braking());
 }
 
+// Stops while braking merge into one brake (the earliest times), but the latest one holds off
+// adoption: the UAV that sent it and those that heard it wait alike.
+TEST(SafetyMonitorTest, ALaterStopKeepsTheBrakeAndHoldsOffAdoption) {
+  SafetyMonitor m = Monitor(Params());
+  m.OnStop(5.0, 5.0);
+  m.OnStop(6.0, 6.25);
+  EXPECT_EQ(m.stop_plan_time(), 5.0);
+  EXPECT_EQ(m.stop_time(), 5.0);
+  EXPECT_EQ(m.latest_stop_time(), 6.25);
+  EXPECT_FALSE(m.MayAdopt(5.0 + 2 * kLeadTime + 0.01));
+  EXPECT_TRUE(m.MayAdopt(6.25 + 2 * kLeadTime + 0.01));
+  // An earlier stop heard later moves the brake, not the wait.
+  m.OnStop(4.5, 4.6);
+  EXPECT_EQ(m.stop_plan_time(), 4.5);
+  EXPECT_EQ(m.stop_time(), 4.6);
+  EXPECT_EQ(m.latest_stop_time(), 6.25);
+  // After an adoption a stop starts a new brake.
+  m.OnAdopt();
+  m.OnStop(9.0, 9.25);
+  EXPECT_EQ(m.stop_plan_time(), 9.0);
+  EXPECT_EQ(m.stop_time(), 9.25);
+}
+
 TEST(SafetyMonitorTest, TheBrakeStopsEveryAgentOnItsPlannedPath) {
   PlanSchedule s = Flying();
   SafetyMonitor m = Monitor(Params());

@@ -476,6 +476,44 @@ TEST(AutopilotTest, AConsensusStopAndAnObstacleStopMergeIntoOneBrake) {
   }
 }
 
+// The pattern of a lossy-network collision: the pair brakes for a wall that a saw; at the next
+// tick b misses a message and sends a stop of its own, which changes no brake, while a heard
+// everyone and found no safe candidate (an Adopt that leaves its state as it is). a then hears
+// b's stop; from then on both must take the same later ticks (recovery ticks included) or
+// neither, or one of them flies a plan the other does not.
+TEST(AutopilotTest, AStopSentWhileBrakingHoldsOffTheSameTicksEverywhere) {
+  FlyingPair pair;
+  Autopilot& a = pair.a;
+  Autopilot& b = pair.b;
+  const double t = pair.t;
+  const TrackingReference now = a.Reference(t);
+  b.Reference(t);
+  SeeThrice(&a, t, now.p_W, Strip(now.p_W + Eigen::Vector3d(1.0, 0, 0), 0.0));
+  const std::vector<std::uint8_t> stop_a = a.CheckFlownPlan(t);
+  ASSERT_FALSE(stop_a.empty());
+  b.OnStopMessage(stop_a);
+  // A tick late enough to adopt; b hears nothing from a.
+  const double t_tick = t + 1.0;
+  a.Reference(t_tick);
+  b.Reference(t_tick);
+  a.OnStateMessage(b.BeginTick(5, t_tick));
+  b.OnStateMessage(a.BeginTick(5, t_tick));
+  b.PlanTick(5);
+  const AdoptResult rb = b.Adopt(5);
+  ASSERT_TRUE(rb.incomplete);
+  ASSERT_FALSE(rb.stop.empty());
+  EXPECT_EQ(b.safety().stop_time(), t);  // the brake for the wall goes on
+  a.OnStopMessage(rb.stop);
+  EXPECT_EQ(a.safety().stop_time(), t);
+  EXPECT_EQ(a.safety().latest_stop_time(), b.safety().latest_stop_time());
+  for (double tau = 0.0; tau <= 2.0; tau += 0.05) {
+    EXPECT_EQ(a.WantsRecoveryTick(t_tick + tau), b.WantsRecoveryTick(t_tick + tau)) << tau;
+  }
+  for (int agent = 0; agent < 2; ++agent) {
+    EXPECT_EQ(a.AgentReference(agent, t_tick + 1.0).p_W, b.AgentReference(agent, t_tick + 1.0).p_W);
+  }
+}
+
 // A candidate whose agents start elsewhere than this UAV's tick states (its sender flies
 // another plan) is not adopted: the swarm brakes.
 TEST(AutopilotTest, ACandidateFromOtherStartStatesStopsTheSwarm) {
