@@ -142,6 +142,10 @@ template <class V>
 void VisitFields(V& v, FormationSpec& f) {
   v.Enum("shape", f.shape, kFormationShapeNames);
   v.Field("points", f.points, Range{-1e3, 1e3});
+  v.Field("count", f.count, Range{0, 64});
+  v.Field("rows", f.rows, Range{0, 64});
+  v.Field("columns", f.columns, Range{0, 64});
+  v.Field("spacing", f.spacing, Range{0.01, 100.0});
   // From a formation of a few centimetres to one tens of metres across.
   v.Field("scale", f.scale, Range{0.01, 100.0});
 }
@@ -460,6 +464,50 @@ void RatesSpec::Validate() const {
 
 namespace {
 
+// The UAV count, rows and columns against the shape, before a formation is built from them.
+void CheckFormationCount(const FormationSpec& f, const YamlReader& root) {
+  const YAML::Node at = root.At("formation");
+  const std::string shape = NameOf(f.shape, kFormationShapeNames);
+  const bool grid = f.shape == FormationShape::kGrid;
+  if (grid && (f.rows < 1 || f.columns < 1)) {
+    root.Fail(at, f.rows < 1 ? "formation.rows" : "formation.columns",
+              "required (>= 1) for shape 'grid'");
+  }
+  if (!grid && (f.rows != 0 || f.columns != 0)) {
+    root.Fail(at, f.rows != 0 ? "formation.rows" : "formation.columns",
+              "applies to shape 'grid' only, not '" + shape + "'");
+  }
+  const bool spaced = grid || f.shape == FormationShape::kLine ||
+                      f.shape == FormationShape::kWedge || f.shape == FormationShape::kCircle;
+  if (!spaced && f.spacing != planner::formation::kDefaultSpacing) {
+    root.Fail(at, "formation.spacing",
+              "applies to shapes line, grid, wedge and circle; '" + shape + "' has fixed slots "
+              "(formation.scale resizes it)");
+  }
+  if (f.count == 0) return;
+  int fixed = 0;  // the only count the shape allows, 0: any in its range
+  int least = 2;
+  switch (f.shape) {
+    case FormationShape::kDiamond: fixed = 4; break;
+    case FormationShape::kRectangle:
+    case FormationShape::kTriangle: fixed = 6; break;
+    case FormationShape::kGrid: fixed = f.rows * f.columns; break;
+    case FormationShape::kPoints: fixed = static_cast<int>(f.points.size()); break;
+    case FormationShape::kCircle: least = 3; break;
+    case FormationShape::kLine:
+    case FormationShape::kWedge: break;
+  }
+  if (fixed > 0 && f.count != fixed) {
+    root.Fail(at, "formation.count",
+              grid ? fmt::format("{} UAVs, but a grid of {} x {} has {}", f.count, f.rows,
+                                 f.columns, fixed)
+                   : fmt::format("{} UAVs, but shape '{}' has {}", f.count, shape, fixed));
+  }
+  if (f.count < least) {
+    root.Fail(at, "formation.count", fmt::format("shape '{}' needs at least {} UAVs", shape, least));
+  }
+}
+
 void CheckScenario(const Scenario& s, const YamlReader& root) {
   if (s.world.generator == WorldGenerator::kFile && s.world.file.empty()) {
     root.Fail(YAML::Node(), "world.file", "required when world.generator is 'file'");
@@ -469,15 +517,30 @@ void CheckScenario(const Scenario& s, const YamlReader& root) {
     root.Fail(root.At("formation"), "formation.points",
               fmt::format("{} points; at most {} UAVs", s.formation.points.size(), kMaxUavs));
   }
+  CheckFormationCount(s.formation, root);
   // Two slots closer than two collision radii start their UAVs in contact (or in one place);
-  // the slots are numbered as the scenario lists them.
+  // the slots are numbered as the scenario lists them (a built-in shape: as the run numbers its
+  // UAVs).
   if (s.mission.mode == MissionMode::kFormation &&
       (s.formation.shape != FormationShape::kPoints || s.formation.points.size() >= 2)) {
     const bool listed = s.formation.shape == FormationShape::kPoints;
-    const char* key = listed ? "formation.points" : "formation.scale";
-    const std::string shape = NameOf(s.formation.shape, kFormationShapeNames);
-    const std::vector<Eigen::Vector3d> points =
-        listed ? s.formation.points : planner::formation::FormationByName(shape).points_ref;
+    const bool spaced = s.formation.shape == FormationShape::kLine ||
+                        s.formation.shape == FormationShape::kGrid ||
+                        s.formation.shape == FormationShape::kWedge ||
+                        s.formation.shape == FormationShape::kCircle;
+    const char* key = listed                                  ? "formation.points"
+                      : spaced && s.formation.scale == 1.0 ? "formation.spacing"
+                                                             : "formation.scale";
+    FormationSpec unscaled = s.formation;
+    unscaled.scale = 1.0;
+    std::vector<Eigen::Vector3d> points = s.formation.points;
+    if (!listed) {
+      try {
+        points = MakeFormation(unscaled).points_ref;
+      } catch (const std::invalid_argument& e) {
+        root.Fail(root.At("formation"), key, e.what());
+      }
+    }
     const double contact = 2.0 * s.vehicle.params.collision_radius;
     for (size_t i = 0; i < points.size(); ++i) {
       for (size_t j = i + 1; j < points.size(); ++j) {
@@ -509,11 +572,35 @@ void CheckScenario(const Scenario& s, const YamlReader& root) {
 
 }  // namespace
 
+int FormationSpec::NumAgents() const {
+  if (count > 0) return count;
+  switch (shape) {
+    case FormationShape::kDiamond:
+    case FormationShape::kLine: return 4;
+    case FormationShape::kRectangle:
+    case FormationShape::kTriangle:
+    case FormationShape::kCircle: return 6;
+    case FormationShape::kWedge: return 5;
+    case FormationShape::kGrid: return rows * columns;
+    case FormationShape::kPoints: return static_cast<int>(points.size());
+  }
+  return 0;
+}
+
 planner::formation::Formation MakeFormation(const FormationSpec& spec) {
-  planner::formation::Formation f =
-      spec.shape == FormationShape::kPoints
-          ? planner::formation::FromPoints("points", spec.points)
-          : planner::formation::FormationByName(NameOf(spec.shape, kFormationShapeNames));
+  namespace pf = planner::formation;
+  const int n = spec.NumAgents();
+  pf::Formation f;
+  switch (spec.shape) {
+    case FormationShape::kDiamond: f = pf::Diamond(); break;
+    case FormationShape::kRectangle: f = pf::Rectangle(); break;
+    case FormationShape::kTriangle: f = pf::Triangle(); break;
+    case FormationShape::kLine: f = pf::Line(n, spec.spacing); break;
+    case FormationShape::kGrid: f = pf::Grid(spec.rows, spec.columns, spec.spacing); break;
+    case FormationShape::kWedge: f = pf::Wedge(n, spec.spacing); break;
+    case FormationShape::kCircle: f = pf::Circle(n, spec.spacing); break;
+    case FormationShape::kPoints: f = pf::FromPoints("points", spec.points); break;
+  }
   for (Eigen::Vector3d& p : f.points_ref) p *= spec.scale;
   f.Validate();
   return f;

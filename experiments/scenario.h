@@ -86,20 +86,34 @@ struct ReferenceSpec {
 };
 
 /// Built-in formation shapes, or explicit points.
-enum class FormationShape { kDiamond, kLine, kRectangle, kTriangle, kPoints };
-inline constexpr std::array<EnumName<FormationShape>, 5> kFormationShapeNames = {{
+enum class FormationShape {
+  kDiamond, kLine, kRectangle, kTriangle, kGrid, kWedge, kCircle, kPoints
+};
+inline constexpr std::array<EnumName<FormationShape>, 8> kFormationShapeNames = {{
     {"diamond", FormationShape::kDiamond},
     {"line", FormationShape::kLine},
     {"rectangle", FormationShape::kRectangle},
     {"triangle", FormationShape::kTriangle},
+    {"grid", FormationShape::kGrid},
+    {"wedge", FormationShape::kWedge},
+    {"circle", FormationShape::kCircle},
     {"points", FormationShape::kPoints},
 }};
 
-/// Reference formation.
+/// Reference formation. diamond (4 UAVs), rectangle and triangle (6) are the paper's; line,
+/// wedge and circle take a UAV count, grid rows and columns, all four a spacing.
 struct FormationSpec {
   FormationShape shape = FormationShape::kDiamond;  ///< See kFormationShapeNames.
   std::vector<Eigen::Vector3d> points;  ///< Reference positions for shape "points", m.
+  int count = 0;    ///< UAVs; 0: the shape's own (line 4, wedge 5, circle 6, grid rows x columns,
+                    ///< points as listed). Checked against the shape.
+  int rows = 0;     ///< Shape grid: rows across the direction of travel, required.
+  int columns = 0;  ///< Shape grid: UAVs per row, required.
+  double spacing = planner::formation::kDefaultSpacing;  ///< Neighbour distance of line, grid,
+                                                         ///< wedge and circle, m.
   double scale = 1.0;                   ///< Multiplies the reference formation, > 0.
+  /// The UAV count the spec gives (its shape's own when count is 0).
+  int NumAgents() const;
 };
 
 /// What the UAVs do: fly the paper's system to a goal, or track analytic references.

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 
 #include "common/check.h"
@@ -66,16 +67,69 @@ Formation Diamond() {
                     {{0.9, 0.0, 0.0}, {-0.9, 0.0, 0.0}, {0.0, 0.9, 0.0}, {0.0, -0.9, 0.0}});
 }
 
-Formation Line() {
-  return FromPoints("line", {{0.0, 1.8, 0.0}, {0.0, 0.6, 0.0}, {0.0, -0.6, 0.0}, {0.0, -1.8, 0.0}});
+namespace {
+
+// A slot coordinate rounded to the nanometre, so that decimal spacings give the decimal
+// positions (1.5 * 1.2 is 1.7999999999999998 in binary, the slot is 1.8 m).
+double Slot(double v) { return std::round(v * 1e9) / 1e9; }
+
+void RequireSpacing(double spacing) {
+  CANOPY_REQUIRE(std::isfinite(spacing) && spacing > 0.0, "spacing must be > 0 m, got " << spacing);
+}
+
+}  // namespace
+
+Formation Line(int n, double spacing) {
+  CANOPY_REQUIRE(n >= 2, "a line needs >= 2 agents, got " << n);
+  RequireSpacing(spacing);
+  std::vector<Eigen::Vector3d> p;
+  for (int k = 0; k < n; ++k) p.emplace_back(0.0, Slot((0.5 * (n - 1) - k) * spacing), 0.0);
+  return FromPoints("line", p);
+}
+
+Formation Grid(int rows, int columns, double spacing) {
+  CANOPY_REQUIRE(rows >= 1 && columns >= 1 && rows * columns >= 2,
+                 "a grid needs >= 2 agents, got " << rows << " x " << columns);
+  RequireSpacing(spacing);
+  std::vector<Eigen::Vector3d> p;
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < columns; ++c) {
+      p.emplace_back(Slot((0.5 * (rows - 1) - r) * spacing),
+                     Slot((0.5 * (columns - 1) - c) * spacing), 0.0);
+    }
+  }
+  return FromPoints("grid", p);
+}
+
+Formation Wedge(int n, double spacing) {
+  CANOPY_REQUIRE(n >= 2, "a wedge needs >= 2 agents, got " << n);
+  RequireSpacing(spacing);
+  const double arm = std::sqrt(0.5) * spacing;  // per slot, back and aside
+  std::vector<Eigen::Vector3d> p = {Eigen::Vector3d::Zero()};
+  for (int k = 1; k < n; ++k) {
+    const int along = (k + 1) / 2;
+    const double side = k % 2 == 1 ? 1.0 : -1.0;
+    p.emplace_back(Slot(-along * arm), Slot(side * along * arm), 0.0);
+  }
+  return FromPoints("wedge", p);
+}
+
+Formation Circle(int n, double spacing) {
+  CANOPY_REQUIRE(n >= 3, "a circle needs >= 3 agents, got " << n);
+  RequireSpacing(spacing);
+  const double radius = spacing / (2.0 * std::sin(std::numbers::pi / n));
+  std::vector<Eigen::Vector3d> p;
+  for (int k = 0; k < n; ++k) {
+    const double a = 2.0 * std::numbers::pi * k / n;
+    p.emplace_back(Slot(radius * std::cos(a)), Slot(radius * std::sin(a)), 0.0);
+  }
+  return FromPoints("circle", p);
 }
 
 Formation Rectangle() {
-  std::vector<Eigen::Vector3d> p;
-  for (double x : {0.6, -0.6}) {
-    for (double y : {1.2, 0.0, -1.2}) p.emplace_back(x, y, 0.0);
-  }
-  return FromPoints("rectangle", p);
+  Formation f = Grid(2, 3);
+  f.name = "rectangle";
+  return f;
 }
 
 Formation Triangle() {

@@ -30,10 +30,22 @@ struct Formation {
 /// 4 agents on a diamond: front/back 0.9 m ahead/behind, left/right 0.9 m aside (neighbours
 /// 1.27 m apart). Agents 0 and 1 are front and back.
 Formation Diamond();
-/// 4 agents abreast along y, 1.2 m apart. Agents 0 and 1 are the two ends.
-Formation Line();
-/// 6 agents, 2 rows (x = +-0.6 m) of 3 (y = -1.2, 0, 1.2 m). Agents 0 and 1 are opposite
-/// corners.
+/// Neighbour distance of the built-in shapes that take a count, m.
+inline constexpr double kDefaultSpacing = 1.2;
+
+/// n >= 2 agents abreast along y, `spacing` (> 0, m) apart. Agents 0 and 1 are the two ends.
+Formation Line(int n = 4, double spacing = kDefaultSpacing);
+/// rows x columns agents (rows, columns >= 1, at least 2 agents): rows across the direction of
+/// travel, the first in front, `spacing` apart along x and y. Agents 0 and 1 are opposite corners.
+Formation Grid(int rows, int columns, double spacing = kDefaultSpacing);
+/// n >= 2 agents in a V whose apex leads: the apex, then alternately the left and the right arm,
+/// each 45 deg behind the abreast line, `spacing` apart along each arm (the two first arm slots
+/// are 1.41 spacing apart).
+Formation Wedge(int n, double spacing = kDefaultSpacing);
+/// n >= 3 agents on a circle, neighbours `spacing` apart, the first in front.
+Formation Circle(int n, double spacing = kDefaultSpacing);
+/// 6 agents, 2 rows (x = +-0.6 m) of 3 (y = -1.2, 0, 1.2 m): Grid(2, 3). Agents 0 and 1 are
+/// opposite corners.
 Formation Rectangle();
 /// 6 agents in rows of 1-2-3 (apex forward), rows 1.05 m apart, 1.2 m between row neighbours
 /// (1.21 m between rows).

@@ -48,6 +48,23 @@ TEST(ScenarioTest, RejectsBadInputWithKeyAndLine) {
   // Slots apart only in height: the formation planner needs its first two apart in xy.
   ExpectRejected("name: x\nformation:\n  shape: points\n  points: [[0, 0, 0], [0, 0, 1]]\n",
                  "s.yaml:3: formation.points: Formation::Validate: agents 0 and 1 share");
+  // Counts, rows and columns against the shape.
+  ExpectRejected("name: x\nformation: {shape: line, count: 4, spacing: 0.5}\n",
+                 "s.yaml:2: formation.spacing: slots 0 and 2 are 0.5 m apart (at scale 1)");
+  ExpectRejected("name: x\nformation:\n  shape: grid\n  rows: 4\n",
+                 "s.yaml:3: formation.columns: required (>= 1) for shape 'grid'");
+  ExpectRejected("name: x\nformation:\n  shape: grid\n  rows: 2\n  columns: 3\n  count: 5\n",
+                 "s.yaml:3: formation.count: 5 UAVs, but a grid of 2 x 3 has 6");
+  ExpectRejected("name: x\nformation: {shape: diamond, count: 5}\n",
+                 "s.yaml:2: formation.count: 5 UAVs, but shape 'diamond' has 4");
+  ExpectRejected("name: x\nformation: {shape: circle, count: 2}\n",
+                 "s.yaml:2: formation.count: shape 'circle' needs at least 3 UAVs");
+  ExpectRejected("name: x\nformation: {shape: line, rows: 2}\n",
+                 "s.yaml:2: formation.rows: applies to shape 'grid' only, not 'line'");
+  ExpectRejected("name: x\nformation: {shape: triangle, spacing: 2}\n",
+                 "s.yaml:2: formation.spacing: applies to shapes line, grid, wedge and circle");
+  ExpectRejected("name: x\nformation: {shape: line, count: 65}\n",
+                 "s.yaml:2: formation.count: value 65 out of range");
   ExpectRejected("name: x\nformation: {shape: diamond, scale: 1e-300}\n",
                  "s.yaml:2: formation.scale: value 1e-300 out of range");
   ExpectRejected("vehicle:\n  overrides:\n    thrust_coefficient_rpm: 1.8e308\n",

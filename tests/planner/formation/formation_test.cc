@@ -44,6 +44,57 @@ TEST(Formation, SizesMatchPaperMd) {
   EXPECT_THROW(FormationByName("hexagon"), std::invalid_argument);
 }
 
+// The shapes that take a count: every UAV has a neighbour at the spacing and none is closer,
+// the centroid is the origin, agents 0 and 1 are the farthest pair.
+TEST(Formation, SizedShapesKeepTheirSpacing) {
+  struct Case {
+    Formation f;
+    int n;
+  };
+  const double s = 1.3;
+  const std::vector<Case> cases = {{Line(2, s), 2},    {Line(8, s), 8},      {Grid(4, 4, s), 16},
+                                   {Grid(1, 3, s), 3}, {Grid(3, 5, s), 15},  {Wedge(2, s), 2},
+                                   {Wedge(7, s), 7},   {Circle(3, s), 3},    {Circle(16, s), 16}};
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.f.name + " of " + std::to_string(c.n));
+    c.f.Validate();
+    ASSERT_EQ(c.f.num_agents(), c.n);
+    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+    double farthest = 0.0;
+    for (int i = 0; i < c.n; ++i) {
+      centroid += c.f.points_ref[i];
+      double nearest = 1e9;
+      for (int j = 0; j < c.n; ++j) {
+        if (j == i) continue;
+        const double d = (c.f.points_ref[i] - c.f.points_ref[j]).norm();
+        nearest = std::min(nearest, d);
+        farthest = std::max(farthest, d);
+      }
+      EXPECT_NEAR(nearest, s, 1e-8) << "agent " << i;
+    }
+    EXPECT_LT(centroid.norm(), 1e-8);
+    EXPECT_NEAR(ReferenceBaseline(c.f), farthest, 1e-12);
+  }
+  EXPECT_THROW(Line(1), std::invalid_argument);
+  EXPECT_THROW(Grid(1, 1), std::invalid_argument);
+  EXPECT_THROW(Circle(2), std::invalid_argument);
+  EXPECT_THROW(Wedge(3, 0.0), std::invalid_argument);
+}
+
+// The paper's line and rectangle are the sized shapes at 1.2 m, to the bit: the slots are the
+// decimal positions the two were written with.
+TEST(Formation, TheBuiltInLineAndRectangleAreTheirSizedShapes) {
+  const Formation line =
+      FromPoints("line", {{0.0, 1.8, 0.0}, {0.0, 0.6, 0.0}, {0.0, -0.6, 0.0}, {0.0, -1.8, 0.0}});
+  EXPECT_EQ(Line().points_ref, line.points_ref);
+  EXPECT_EQ(Line(4, 1.2).points_ref, line.points_ref);
+  const Formation rectangle = FromPoints(
+      "rectangle", {{0.6, 1.2, 0}, {0.6, 0, 0}, {0.6, -1.2, 0}, {-0.6, 1.2, 0}, {-0.6, 0, 0},
+                    {-0.6, -1.2, 0}});
+  EXPECT_EQ(Rectangle().points_ref, rectangle.points_ref);
+  EXPECT_EQ(Rectangle().name, "rectangle");
+}
+
 // q_hat reproduces a similarity-transformed formation exactly, including z offsets.
 TEST(Formation, DesiredPositionReproducesASimilarityTransform) {
   canopy::Rng rng(3);
