@@ -45,7 +45,7 @@ const Scene& GetScene() {
 }
 
 // A diamond-ish formation of n UAVs around (x, 0, 1) (trees may stand close; the map does not
-// care), m times 0.5 s apart.
+// care), m times 0.5 s apart; more than 4 UAVs fly in rows of 4, 1.2 m behind each other.
 YawPlanRequest Request(int n, int m, const OccupancyQuery* map) {
   YawPlanRequest r;
   r.map = map;
@@ -56,8 +56,10 @@ YawPlanRequest Request(int n, int m, const OccupancyQuery* map) {
     std::vector<Eigen::Vector3d> p;
     std::vector<Eigen::Vector3d> v;
     for (int i = 0; i < n; ++i) {
-      p.emplace_back(-1.0 + 1.8 * t + 0.7 * (i % 2), -2.25 + 1.5 * i, 1.0);
-      v.emplace_back(1.8, 0.2 * (i - 1.5), 0.0);
+      const int row = i / 4;
+      const int col = i % 4;
+      p.emplace_back(-1.0 + 1.8 * t + 0.7 * (col % 2) - 1.2 * row, -2.25 + 1.5 * col, 1.0);
+      v.emplace_back(1.8, 0.2 * (col - 1.5), 0.0);
     }
     r.p_W.push_back(p);
     r.v_W.push_back(v);
@@ -238,12 +240,12 @@ void BM_Dpso_Round(benchmark::State& state) {
 
 // BM_Dpso/4 is the figure (clipped overlap); BM_Dpso_Boost/4 computes f_ol with
 // boost::geometry::intersection as the paper does.
-BENCHMARK(BM_Dpso_Clip)->Name("BM_Dpso")->Arg(4)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Dpso_Clip)->Name("BM_Dpso")->Arg(4)->Arg(16)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dpso_Boost)->Arg(4)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dpso_PerceptionCache)->Arg(4)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dpso_PerceptionCache_Grid)->Arg(4)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dpso_FrustumTable)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Dpso_Round)->Arg(4)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Dpso_Round)->Arg(4)->Arg(16)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_YawPlan)->Arg(4)->Unit(benchmark::kMillisecond);
 
 }  // namespace canopy::planner::active_sensing

@@ -62,7 +62,8 @@ BenchScene MakeScene(const Formation& formation) {
 }
 
 void BM_FormationPlan(benchmark::State& state) {
-  const Formation formation = state.range(0) == 4 ? Diamond() : Rectangle();
+  const int n = static_cast<int>(state.range(0));
+  const Formation formation = n == 4 ? Diamond() : n == 6 ? Rectangle() : Grid(4, n / 4);
   const BenchScene scene = MakeScene(formation);
   if (scene.maps.empty()) {
     state.SkipWithError("no planning states recorded");
@@ -93,7 +94,7 @@ void BM_FormationPlan(benchmark::State& state) {
   state.counters["scenes"] = static_cast<double>(scene.maps.size());
 }
 
-BENCHMARK(BM_FormationPlan)->Arg(4)->Arg(6)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FormationPlan)->Arg(4)->Arg(6)->Arg(16)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace canopy::planner::formation
