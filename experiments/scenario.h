@@ -130,7 +130,9 @@ struct MissionSpec {
   double spacing = 2.0;            ///< Start spacing of a reference mission along y, m.
   ReferenceSpec reference;
   bool takeoff = false;            ///< Start landed on the ground instead of hovering.
-  double goal_radius = 2.5;        ///< A UAV has arrived within this distance of the goal, m.
+  double goal_radius = 2.5;        ///< A UAV has arrived within this distance of the goal, m
+                                   ///< (in a formation, at least its slot's distance from the
+                                   ///< centre plus planner.goal_reached_distance).
   double time_limit_s = 60.0;      ///< Trial ends (failed unless all arrived), s, > 0.
 };
 

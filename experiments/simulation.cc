@@ -54,6 +54,17 @@ Simulation::Simulation(const Scenario& scenario)
   uavs_ = BuildUavs(scenario_, world_, starts, start_yaw, model_, physics_.get());
   mission_ = BuildMission(scenario_, world_, starts, start_yaw, physics_.get(), &uavs_, &log_);
   for (SimUav& u : uavs_) u.reference = mission_->Reference(u.index, 0.0);
+  arrival_radius_.assign(uavs_.size(), scenario_.mission.goal_radius);
+  if (const planner::formation::Formation* f = mission_->formation()) {
+    // The formation's centre stops planning within goal_reached_distance of the goal, so a UAV
+    // ends about its slot's distance from the centre farther out (the ends of a line of 8 are
+    // 4.2 m from it): it has arrived within that much, if that is more than goal_radius.
+    for (size_t i = 0; i < arrival_radius_.size() && i < f->points_ref.size(); ++i) {
+      arrival_radius_[i] =
+          std::max(arrival_radius_[i], f->points_ref[i].head<2>().norm() +
+                                           scenario_.autopilot.goal_reached_distance);
+    }
+  }
   metrics_.scenario = scenario_.name;
   metrics_.seed = scenario_.seed;
   // Spin the rotors up to hover for a hovering start, so t = 0 is in equilibrium.
@@ -150,7 +161,8 @@ void Simulation::Record() {
     step.uavs.push_back(
         UavSample{u.index, u.vehicle->state(), u.vehicle->rotors().speed, u.reference, u.crashed});
     if (u.crashed || !mission_->has_goal() || u.arrived) continue;
-    if ((u.vehicle->state().p_W - world_.goal_W).norm() < scenario_.mission.goal_radius) {
+    if ((u.vehicle->state().p_W - world_.goal_W).norm() <
+        arrival_radius_[static_cast<size_t>(u.index)]) {
       u.arrived = true;
       u.arrival_time = step.t;
       log_.Add(step.t, EventType::kArrived, u.index, -1, "");

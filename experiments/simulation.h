@@ -138,6 +138,7 @@ class Simulation {
   bool kinematic_ = false;
   std::int64_t step_ = 0;
   double arrived_since_ = -1.0;
+  std::vector<double> arrival_radius_;  ///< Per UAV: within this of the goal it has arrived, m.
   bool finished_ = false;
   Metrics metrics_;
 };

@@ -230,6 +230,30 @@ TEST(ClosedLoopTest, DiamondCrossesASparseForest) { ExpectCrossing("sparse_fores
 // docs/results.md). A regression test of the whole closed loop on a fixed seed.
 TEST(ClosedLoopTest, DiamondCrossesTheDefaultForestOnSeed5) { ExpectCrossing("forest_diamond", 5); }
 
+// A formation wider than the goal region arrives: the ends of a line of 8 stop 4.2 m from the
+// goal when its centre reaches it, beyond goal_radius (2.5 m), and count as arrived within
+// their slot's distance plus planner.goal_reached_distance.
+TEST(ClosedLoopTest, AWideFormationArrives) {
+  Scenario s = ParseScenario(R"(name: line8_empty
+world: {generator: empty}
+formation: {shape: line, count: 8}
+vehicle: {dynamics: kinematic}
+mission: {mode: formation, time_limit_s: 30}
+)",
+                             "line8_empty.yaml");
+  Simulation sim(s);
+  sim.Run();
+  const Metrics& m = sim.metrics();
+  EXPECT_TRUE(m.success) << m.failure_reason;
+  EXPECT_EQ(m.collisions, 0);
+  double farthest = 0.0;
+  for (int i = 0; i < sim.num_uavs(); ++i) {
+    farthest = std::max(farthest, (sim.Snapshot(i).state.p_W - sim.world().goal_W).norm());
+  }
+  EXPECT_GT(farthest, s.mission.goal_radius);  // arrived beyond goal_radius
+  EXPECT_LT(farthest, 4.2 + s.autopilot.goal_reached_distance + 0.3);
+}
+
 // The default schedule has room for recovery ticks: slots that each hold a whole consensus
 // (adopt before the next slot), the last one done before the next regular tick; without
 // recovery ticks one slot per period.
