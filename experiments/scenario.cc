@@ -464,6 +464,8 @@ void RatesSpec::Validate() const {
 
 namespace {
 
+constexpr int kMaxFormationUavs = 64;
+
 // The UAV count, rows and columns against the shape, before a formation is built from them.
 void CheckFormationCount(const FormationSpec& f, const YamlReader& root) {
   const YAML::Node at = root.At("formation");
@@ -472,6 +474,11 @@ void CheckFormationCount(const FormationSpec& f, const YamlReader& root) {
   if (grid && (f.rows < 1 || f.columns < 1)) {
     root.Fail(at, f.rows < 1 ? "formation.rows" : "formation.columns",
               "required (>= 1) for shape 'grid'");
+  }
+  if (grid && f.rows * f.columns > kMaxFormationUavs) {
+    root.Fail(at, "formation.columns",
+              fmt::format("a grid of {} x {} is {} UAVs; at most {}", f.rows, f.columns,
+                          f.rows * f.columns, kMaxFormationUavs));
   }
   if (!grid && (f.rows != 0 || f.columns != 0)) {
     root.Fail(at, f.rows != 0 ? "formation.rows" : "formation.columns",
@@ -512,10 +519,10 @@ void CheckScenario(const Scenario& s, const YamlReader& root) {
   if (s.world.generator == WorldGenerator::kFile && s.world.file.empty()) {
     root.Fail(YAML::Node(), "world.file", "required when world.generator is 'file'");
   }
-  constexpr size_t kMaxUavs = 64;
-  if (s.formation.points.size() > kMaxUavs) {
+  if (s.formation.points.size() > static_cast<size_t>(kMaxFormationUavs)) {
     root.Fail(root.At("formation"), "formation.points",
-              fmt::format("{} points; at most {} UAVs", s.formation.points.size(), kMaxUavs));
+              fmt::format("{} points; at most {} UAVs", s.formation.points.size(),
+                          kMaxFormationUavs));
   }
   CheckFormationCount(s.formation, root);
   // Two slots closer than two collision radii start their UAVs in contact (or in one place);

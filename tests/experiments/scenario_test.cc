@@ -63,6 +63,8 @@ TEST(ScenarioTest, RejectsBadInputWithKeyAndLine) {
                  "s.yaml:2: formation.rows: applies to shape 'grid' only, not 'line'");
   ExpectRejected("name: x\nformation: {shape: triangle, spacing: 2}\n",
                  "s.yaml:2: formation.spacing: applies to shapes line, grid, wedge and circle");
+  ExpectRejected("name: x\nformation: {shape: grid, rows: 9, columns: 8}\n",
+                 "s.yaml:2: formation.columns: a grid of 9 x 8 is 72 UAVs; at most 64");
   ExpectRejected("name: x\nformation: {shape: line, count: 65}\n",
                  "s.yaml:2: formation.count: value 65 out of range");
   ExpectRejected("name: x\nformation: {shape: diamond, scale: 1e-300}\n",
