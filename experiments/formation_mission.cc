@@ -19,7 +19,6 @@ namespace {
 constexpr double kPlannedPathStep = 0.1;
 constexpr double kPlannedPathHorizon = 6.0;
 
-
 vehicles::FlatOutput ToFlat(const planner::TrackingReference& r) {
   vehicles::FlatOutput f;
   f.p_W = r.p_W;

@@ -1,12 +1,12 @@
 #include "experiments/simulation.h"
 
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 
 #include "common/angles.h"
 #include "common/check.h"
+#include "common/wall_clock.h"
 #include "experiments/config_io.h"
 #include "experiments/trial_builder.h"
 #include "planner/active_sensing/fov_geometry.h"
@@ -22,10 +22,6 @@ constexpr double kCrashSettleTime = 2.0;
 // Sim time all UAVs must have been at the goal before a formation trial ends, s.
 constexpr double kArrivalHoldTime = 1.0;
 
-double WallSeconds() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
 physics::WorldConfig PhysicsConfig(const Scenario& s) {
   physics::WorldConfig c;
   c.time_step = 1.0 / s.rates.physics_hz;
@@ -36,7 +32,7 @@ physics::WorldConfig PhysicsConfig(const Scenario& s) {
 
 Simulation::Simulation(const Scenario& scenario)
     : scenario_(scenario),
-      wall_start_(WallSeconds()),
+      wall_start_(1e-3 * WallMs()),
       world_(BuildWorld(scenario_)),
       physics_(std::make_unique<physics::World>(world_.world, PhysicsConfig(scenario_))),
       model_(std::make_shared<const vehicles::QuadrotorModel>(scenario_.vehicle.params)),
@@ -271,7 +267,7 @@ Metrics Simulation::MetricsSoFar() const {
   r.goal_W = world_.goal_W;
   r.crashed_agents = crashes_.crashed_agents();
   r.sim_time_s = time();
-  r.wall_time_s = WallSeconds() - wall_start_;
+  r.wall_time_s = 1e-3 * WallMs() - wall_start_;
   r.world = &world_.world;
   r.collision_radius = model_->params().collision_radius;
   r.mission = mission_->Figures(r.sim_time_s);
