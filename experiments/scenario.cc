@@ -466,6 +466,12 @@ namespace {
 
 constexpr int kMaxFormationUavs = 64;
 
+// The shapes whose slots come from formation.spacing (the others have fixed slots).
+bool TakesSpacing(FormationShape shape) {
+  return shape == FormationShape::kLine || shape == FormationShape::kGrid ||
+         shape == FormationShape::kWedge || shape == FormationShape::kCircle;
+}
+
 // The UAV count, rows and columns against the shape, before a formation is built from them.
 void CheckFormationCount(const FormationSpec& f, const YamlReader& root) {
   const YAML::Node at = root.At("formation");
@@ -484,9 +490,7 @@ void CheckFormationCount(const FormationSpec& f, const YamlReader& root) {
     root.Fail(at, f.rows != 0 ? "formation.rows" : "formation.columns",
               "applies to shape 'grid' only, not '" + shape + "'");
   }
-  const bool spaced = grid || f.shape == FormationShape::kLine ||
-                      f.shape == FormationShape::kWedge || f.shape == FormationShape::kCircle;
-  if (!spaced && f.spacing != planner::formation::kDefaultSpacing) {
+  if (!TakesSpacing(f.shape) && f.spacing != planner::formation::kDefaultSpacing) {
     root.Fail(at, "formation.spacing",
               "applies to shapes line, grid, wedge and circle; '" + shape + "' has fixed slots "
               "(formation.scale resizes it)");
@@ -531,13 +535,10 @@ void CheckScenario(const Scenario& s, const YamlReader& root) {
   if (s.mission.mode == MissionMode::kFormation &&
       (s.formation.shape != FormationShape::kPoints || s.formation.points.size() >= 2)) {
     const bool listed = s.formation.shape == FormationShape::kPoints;
-    const bool spaced = s.formation.shape == FormationShape::kLine ||
-                        s.formation.shape == FormationShape::kGrid ||
-                        s.formation.shape == FormationShape::kWedge ||
-                        s.formation.shape == FormationShape::kCircle;
-    const char* key = listed                                  ? "formation.points"
-                      : spaced && s.formation.scale == 1.0 ? "formation.spacing"
-                                                             : "formation.scale";
+    const char* key = listed ? "formation.points"
+                      : TakesSpacing(s.formation.shape) && s.formation.scale == 1.0
+                          ? "formation.spacing"
+                          : "formation.scale";
     FormationSpec unscaled = s.formation;
     unscaled.scale = 1.0;
     std::vector<Eigen::Vector3d> points = s.formation.points;

@@ -91,7 +91,7 @@ class SafetyMonitor {
   double lead_time_;
   formation::FormationPlannerParams planner_;
   bool braking_ = false;
-  double stop_time_ = -std::numeric_limits<double>::infinity();  ///< Last brake start, s.
+  double stop_time_ = -std::numeric_limits<double>::infinity();  ///< See stop_time().
   double stop_plan_time_ = -std::numeric_limits<double>::infinity();
   double latest_stop_time_ = -std::numeric_limits<double>::infinity();
 };
