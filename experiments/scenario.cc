@@ -279,6 +279,7 @@ void VisitFields(V& v, planner::formation::FrontEndParams& p) {
   v.Field("narrow_cost", p.narrow_cost);
   v.Field("slot_clearance", p.slot_clearance);
   v.Field("column_spacing", p.column_spacing);
+  v.Field("column_max_agents", p.column_max_agents, AtMost(1000));
   v.Field("waypoint_spacing", p.waypoint_spacing);
   v.Field("squeeze_window", p.squeeze_window);
   v.Field("prior_discount", p.prior_discount);

@@ -1,6 +1,7 @@
 // BM_FormationPlan/N: one UAV's STGO solve (front end, fit, L-BFGS on Eq. (6) for all N agents)
-// in the default forest, on a 20 x 20 x 3 m local map stored as a 0.1 m voxel distance grid
-// queried trilinearly (as the mapping ESDF is), from states recorded along a forest crossing.
+// in the default forest (N = 16: the 60-tree forest of forest_grid16, the scenario of that size),
+// on a 20 x 20 x 3 m local map stored as a 0.1 m voxel distance grid queried trilinearly (as the
+// mapping ESDF is), from states recorded along a forest crossing.
 
 #include <benchmark/benchmark.h>
 
@@ -22,11 +23,11 @@ struct BenchScene {
   Eigen::Vector3d goal_W;
 };
 
-// Realistic planning states: a receding-horizon crossing of the default forest (seed 1) on the
+// Realistic planning states: a receding-horizon crossing of `forest` (seed 1) on the
 // analytic field, 1 s per step; every third step's states become a scene with its own local map
 // (20 x 20 x 3 m around the formation centre, 0.1 m voxels).
-BenchScene MakeScene(const Formation& formation) {
-  const world_gen::GeneratedWorld g = world_gen::GenerateForest(world_gen::ForestParams{}, 1);
+BenchScene MakeScene(const Formation& formation, const world_gen::ForestParams& forest) {
+  const world_gen::GeneratedWorld g = world_gen::GenerateForest(forest, 1);
   BenchScene scene;
   scene.goal_W = g.goal_W;
   FormationPlannerParams params;
@@ -64,7 +65,9 @@ BenchScene MakeScene(const Formation& formation) {
 void BM_FormationPlan(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const Formation formation = n == 4 ? Diamond() : n == 6 ? Rectangle() : Grid(4, n / 4);
-  const BenchScene scene = MakeScene(formation);
+  world_gen::ForestParams forest;
+  if (n == 16) forest.num_trees = 60;
+  const BenchScene scene = MakeScene(formation, forest);
   if (scene.maps.empty()) {
     state.SkipWithError("no planning states recorded");
     return;

@@ -166,6 +166,7 @@ void FrontEndParams::Validate() const {
   RequireParam(waypoint_spacing > 0.0, "waypoint_spacing", waypoint_spacing);
   RequireParam(slot_clearance >= 0.0, "slot_clearance", slot_clearance);
   RequireParam(column_spacing > 0.0, "column_spacing", column_spacing);
+  RequireParam(column_max_agents >= 1, "column_max_agents", column_max_agents);
   RequireParam(slot_separation >= 0.0, "slot_separation", slot_separation);
   RequireParam(squeeze_window >= 0.0, "squeeze_window", squeeze_window);
   RequireParam(prior_discount >= 0.0 && prior_discount < 1.0, "prior_discount", prior_discount);
@@ -596,11 +597,21 @@ std::vector<double> PlaceWaypoints(const ArcPath& path, const std::vector<Eigen:
   return sigma;
 }
 
-// Each agent's offset along the path in the column: front to back along the first leg (heading
-// `first_yaw`), by the agents' start positions (ties: the left one first, then the lower
-// index), so agents never swap places inside the column.
-std::vector<double> ColumnOffsets(const std::vector<Eigen::Vector3d>& agent_starts_W,
-                                  double first_yaw, double column_spacing) {
+// Each agent's place in the column, as offsets along the path and sideways (left positive).
+// The agents are ranked front to back along the first leg (heading `first_yaw`) by their start
+// positions (ties: the left one first, then the lower index); the column has
+// ceil(N / column_max_agents) files side by side, column_spacing apart, and each rank of files
+// takes the next agents of that order, left to right by their start positions. So agents never
+// swap places inside the column, and a large swarm forms a short column of several files
+// instead of a single file longer than its planning horizon.
+struct ColumnPlaces {
+  std::vector<double> along;
+  std::vector<double> lateral;
+  int num_files = 1;
+};
+
+ColumnPlaces ColumnOffsets(const std::vector<Eigen::Vector3d>& agent_starts_W, double first_yaw,
+                           double column_spacing, int column_max_agents) {
   const int num_agents = static_cast<int>(agent_starts_W.size());
   const Eigen::Vector2d forward(std::cos(first_yaw), std::sin(first_yaw));
   const Eigen::Vector2d left(-forward.y(), forward.x());
@@ -613,11 +624,32 @@ std::vector<double> ColumnOffsets(const std::vector<Eigen::Vector3d>& agent_star
     if (std::abs(fa - fb) > 1e-6) return fa > fb;
     return pa.dot(left) > pb.dot(left) + 1e-6;
   });
-  std::vector<double> column(num_agents);
-  for (int r = 0; r < num_agents; ++r) {
-    column[order[r]] = (0.5 * (num_agents - 1) - r) * column_spacing;
+  ColumnPlaces c;
+  c.along.assign(num_agents, 0.0);
+  c.lateral.assign(num_agents, 0.0);
+  c.num_files = (num_agents + column_max_agents - 1) / column_max_agents;
+  if (c.num_files <= 1) {
+    c.num_files = 1;
+    for (int r = 0; r < num_agents; ++r) {
+      c.along[order[r]] = (0.5 * (num_agents - 1) - r) * column_spacing;
+    }
+    return c;
   }
-  return column;
+  const int files = c.num_files;
+  const int ranks = (num_agents + files - 1) / files;
+  for (int rank = 0; rank < ranks; ++rank) {
+    const int first = rank * files;
+    const int count = std::min(files, num_agents - first);
+    std::stable_sort(order.begin() + first, order.begin() + first + count, [&](int a, int b) {
+      return agent_starts_W[a].head<2>().dot(left) > agent_starts_W[b].head<2>().dot(left);
+    });
+    for (int f = 0; f < count; ++f) {
+      const int i = order[first + f];
+      c.along[i] = (0.5 * (ranks - 1) - rank) * column_spacing;
+      c.lateral[i] = (0.5 * (count - 1) - f) * column_spacing;
+    }
+  }
+  return c;
 }
 
 // Smallest scale at which the formation's slots keep slot_separation apart (at least
@@ -672,8 +704,10 @@ void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
   };
 
   const double first_yaw = path.Heading(0.5, 0.0);
-  const std::vector<double> column =
-      ColumnOffsets(agent_starts_W, first_yaw, params.column_spacing);
+  const ColumnPlaces column = ColumnOffsets(agent_starts_W, first_yaw, params.column_spacing,
+                                           params.column_max_agents);
+  // Half the width of the column's files side by side: the least room a squeeze can fit in.
+  const double column_half_width = 0.5 * (column.num_files - 1) * params.column_spacing;
   const double radius = FormationRadius(formation);
   const double min_scale = MinSlotScale(formation, params);
   double half_width = 0.0;  // largest lateral offset of a slot at unit scale
@@ -692,8 +726,15 @@ void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
     const double room = window_clearance(sigma[w]) - params.slot_clearance;
     const double scale = radius > 0.0 ? std::clamp(room / radius, min_scale, 1.0) : 1.0;
     result.waypoint_scales[w] = scale;
-    result.waypoint_squeezes[w] =
-        half_width > 0.0 ? std::clamp(room / (scale * half_width), 0.0, 1.0) : 1.0;
+    if (column.num_files == 1) {
+      result.waypoint_squeezes[w] =
+          half_width > 0.0 ? std::clamp(room / (scale * half_width), 0.0, 1.0) : 1.0;
+    } else {
+      // Squeeze 0 is the column's own width, squeeze 1 the formation's.
+      const double span = scale * half_width - column_half_width;
+      result.waypoint_squeezes[w] =
+          span > 0.0 ? std::clamp((room - column_half_width) / span, 0.0, 1.0) : 1.0;
+    }
   }
   for (std::vector<double>* v : {&result.waypoint_scales, &result.waypoint_squeezes}) {
     std::vector<double> limited = *v;
@@ -714,8 +755,12 @@ void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
       // The agents string out along the path before they close up sideways (the column weight
       // reaches 1 at squeeze 1/2), so that no two slots come closer than in either shape.
       const double column_weight = std::min(1.0, 2.0 * (1.0 - squeeze));
-      const double along = (1.0 - column_weight) * scale * r.x() + column_weight * column[i];
-      const double lateral = squeeze * scale * r.y();
+      const double along =
+          (1.0 - column_weight) * scale * r.x() + column_weight * column.along[i];
+      const double lateral = column.num_files == 1
+                                 ? squeeze * scale * r.y()
+                                 : column.lateral[i] +
+                                       squeeze * (scale * r.y() - column.lateral[i]);
       const double yaw = path.Heading(s + along, result.waypoint_yaws[w]);
       const Eigen::Vector3d normal(-std::sin(yaw), std::cos(yaw), 0.0);
       result.agent_paths[i].push_back(path.At(s + along) + lateral * normal +

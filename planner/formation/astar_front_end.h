@@ -29,7 +29,8 @@ namespace canopy::planner::formation {
 /// waypoint the formation is placed along the path with a scale set by the clearance nearby
 /// (the smallest that keeps slot_separation where it is tight, up to full size in the open). Where even the shrunk
 /// formation's width does not fit, it squeezes into a column: lateral offsets shrink and the
-/// agents string out along the path in the order of their start positions (the paper: "when
+/// agents string out along the path in the order of their start positions, in one file or (a
+/// large swarm) in several side by side (the paper: "when
 /// encountering narrow corridors, the formation will shrink and temporarily break").
 struct FrontEndParams {
   double resolution = 0.2;           ///< Grid cell edge, m, > 0.
@@ -58,7 +59,10 @@ struct FrontEndParams {
                                      ///< replan, and the formation slows down).
   double slot_clearance = 0.45;      ///< Clearance left to the outermost slot beside the centre,
                                      ///< m, >= 0; sets each waypoint's scale and squeeze.
-  double column_spacing = 0.9;       ///< Distance between agents in a column, m, > 0.
+  double column_spacing = 0.9;       ///< Distance between agents in a column (along the path
+                                     ///< and between its files), m, > 0.
+  int column_max_agents = 6;         ///< Most agents in one file of a column; a larger swarm
+                                     ///< squeezes into ceil(N / this) files side by side, >= 1.
   double slot_separation = 0.8;      ///< Slots keep this far apart: the formation never shrinks
                                      ///< below the scale that gives it (nor below
                                      ///< shrink_scale), m, >= 0.

@@ -192,6 +192,51 @@ TEST(AstarFrontEnd, SqueezesIntoAColumnThroughANarrowGap) {
   EXPECT_EQ(order.back(), start_order.back());
 }
 
+// Sixteen UAVs through a 3 m gap: the grid squeezes into a column of ceil(16 / 6) = 3 files, not
+// a 13.5 m single file longer than the plan; every slot keeps its clearance and separation.
+TEST(AstarFrontEnd, ALargeSwarmSqueezesIntoSeveralFiles) {
+  world_gen::WorldDescription world;
+  for (int k = 0; k < 14; ++k) {
+    for (double sign : {-1.0, 1.0}) {
+      world_gen::Cylinder c;
+      c.center_W = Eigen::Vector2d(0.0, sign * (1.8 + 0.7 * k));
+      c.radius = 0.3;
+      world.cylinders.push_back(c);
+    }
+  }
+  const testing::WorldDistanceField map(world, {-14, -14, 0}, {14, 14, 3});
+  const Formation f = Grid(4, 4);
+  FrontEndParams params;
+  params.max_path_length = 100.0;
+  const FrontEndResult r = PlanFrontEnd(map, f, Starts(f, {-8, 0, 1}), {8, 0, 1}, params);
+  ASSERT_EQ(r.status, FrontEndStatus::kOk) << ToString(r.status);
+  size_t gap = 0;
+  for (size_t k = 1; k < r.waypoints.size(); ++k) {
+    if (std::abs(r.waypoints[k].x()) < std::abs(r.waypoints[gap].x())) gap = k;
+  }
+  ASSERT_LT(std::abs(r.waypoints[gap].x()), 1.0);
+  EXPECT_LT(r.waypoint_squeezes[gap], 1.0);
+  double front = -1e9, back = 1e9, left = -1e9, right = 1e9;
+  for (int i = 0; i < 16; ++i) {
+    front = std::max(front, r.agent_paths[i][gap].x());
+    back = std::min(back, r.agent_paths[i][gap].x());
+    left = std::max(left, r.agent_paths[i][gap].y());
+    right = std::min(right, r.agent_paths[i][gap].y());
+  }
+  // Six ranks 0.9 m apart at most (4.5 m), and wider than one file.
+  EXPECT_LE(front - back, 5 * params.column_spacing + 1e-9);
+  EXPECT_GE(left - right, 2 * params.column_spacing - 1e-9);
+  for (size_t k = 1; k < r.waypoints.size(); ++k) {
+    for (int i = 0; i < 16; ++i) {
+      EXPECT_GE(map.Distance(r.agent_paths[i][k]), 0.4) << "agent " << i << " waypoint " << k;
+      for (int j = i + 1; j < 16; ++j) {
+        EXPECT_GE((r.agent_paths[i][k] - r.agent_paths[j][k]).norm(), 0.75 - 1e-9)
+            << "agents " << i << ", " << j << " at waypoint " << k;
+      }
+    }
+  }
+}
+
 // Smallest obstacle distance along a-b, sampled every centimetre.
 double LegClearance(const DistanceField& map, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   const int steps = std::max(1, static_cast<int>(std::ceil((b - a).norm() / 0.01)));
