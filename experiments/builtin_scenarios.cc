@@ -102,14 +102,14 @@ mission: {mode: formation, time_limit_s: 60}
 active_sensing: {policy: dpso}
 )"},
       {"forest_grid16",
-       "16 UAVs in a 4 x 4 grid cross a 60-tree forest (issue 20: does not scale yet)",
+       "16 UAVs in a 4 x 4 grid cross a 60-tree forest (below real time: issue 20)",
        R"(name: forest_grid16
 world: {generator: forest, forest: {num_trees: 60}}
 formation: {shape: grid, rows: 4, columns: 4}
 mission: {mode: formation, time_limit_s: 60}
 active_sensing: {policy: dpso}
 )"},
-      {"forest_line8", "8 UAVs abreast cross a 60-tree forest (issue 20: does not scale yet)",
+      {"forest_line8", "8 UAVs abreast cross a 60-tree forest",
        R"(name: forest_line8
 world: {generator: forest, forest: {num_trees: 60, keep_out_radius: 5, margin: 8}}
 formation: {shape: line, count: 8}

@@ -600,7 +600,7 @@ std::vector<double> PlaceWaypoints(const ArcPath& path, const std::vector<Eigen:
 // Each agent's place in the column, as offsets along the path and sideways (left positive).
 // The agents are ranked front to back along the first leg (heading `first_yaw`) by their start
 // positions (ties: the left one first, then the lower index); the column has
-// ceil(N / column_max_agents) files side by side, column_spacing apart, and each rank of files
+// ceil(N / file_length) files side by side, column_spacing apart, and each rank of files
 // takes the next agents of that order, left to right by their start positions. So agents never
 // swap places inside the column, and a large swarm forms a short column of several files
 // instead of a single file longer than its planning horizon.
@@ -611,7 +611,7 @@ struct ColumnPlaces {
 };
 
 ColumnPlaces ColumnOffsets(const std::vector<Eigen::Vector3d>& agent_starts_W, double first_yaw,
-                           double column_spacing, int column_max_agents) {
+                           double column_spacing, int file_length) {
   const int num_agents = static_cast<int>(agent_starts_W.size());
   const Eigen::Vector2d forward(std::cos(first_yaw), std::sin(first_yaw));
   const Eigen::Vector2d left(-forward.y(), forward.x());
@@ -627,7 +627,7 @@ ColumnPlaces ColumnOffsets(const std::vector<Eigen::Vector3d>& agent_starts_W, d
   ColumnPlaces c;
   c.along.assign(num_agents, 0.0);
   c.lateral.assign(num_agents, 0.0);
-  c.num_files = (num_agents + column_max_agents - 1) / column_max_agents;
+  c.num_files = (num_agents + file_length - 1) / file_length;
   if (c.num_files <= 1) {
     c.num_files = 1;
     for (int r = 0; r < num_agents; ++r) {
@@ -704,8 +704,11 @@ void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
   };
 
   const double first_yaw = path.Heading(0.5, 0.0);
-  const ColumnPlaces column = ColumnOffsets(agent_starts_W, first_yaw, params.column_spacing,
-                                           params.column_max_agents);
+  // One file while it fits the horizon; else files of at most column_max_agents.
+  const bool one_file = (num_agents - 1) * params.column_spacing <= params.max_path_length;
+  const int file_length = one_file ? num_agents : params.column_max_agents;
+  const ColumnPlaces column =
+      ColumnOffsets(agent_starts_W, first_yaw, params.column_spacing, file_length);
   // Half the width of the column's files side by side: the least room a squeeze can fit in.
   const double column_half_width = 0.5 * (column.num_files - 1) * params.column_spacing;
   const double radius = FormationRadius(formation);

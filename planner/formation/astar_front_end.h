@@ -61,8 +61,10 @@ struct FrontEndParams {
                                      ///< m, >= 0; sets each waypoint's scale and squeeze.
   double column_spacing = 0.9;       ///< Distance between agents in a column (along the path
                                      ///< and between its files), m, > 0.
-  int column_max_agents = 6;         ///< Most agents in one file of a column; a larger swarm
-                                     ///< squeezes into ceil(N / this) files side by side, >= 1.
+  /// A swarm whose single file would be longer than the planning horizon ((N - 1)
+  /// column_spacing > max_path_length: 10 or more UAVs at the defaults) squeezes into
+  /// ceil(N / this) files side by side instead, >= 1.
+  int column_max_agents = 6;
   double slot_separation = 0.8;      ///< Slots keep this far apart: the formation never shrinks
                                      ///< below the scale that gives it (nor below
                                      ///< shrink_scale), m, >= 0.

@@ -193,7 +193,7 @@ TEST(AstarFrontEnd, SqueezesIntoAColumnThroughANarrowGap) {
 }
 
 // Sixteen UAVs through a 3 m gap: the grid squeezes into a column of ceil(16 / 6) = 3 files, not
-// a 13.5 m single file longer than the plan; every slot keeps its clearance and separation.
+// a 13.5 m single file longer than the 8 m plan; every slot keeps its clearance and separation.
 TEST(AstarFrontEnd, ALargeSwarmSqueezesIntoSeveralFiles) {
   world_gen::WorldDescription world;
   for (int k = 0; k < 14; ++k) {
@@ -206,9 +206,8 @@ TEST(AstarFrontEnd, ALargeSwarmSqueezesIntoSeveralFiles) {
   }
   const testing::WorldDistanceField map(world, {-14, -14, 0}, {14, 14, 3});
   const Formation f = Grid(4, 4);
-  FrontEndParams params;
-  params.max_path_length = 100.0;
-  const FrontEndResult r = PlanFrontEnd(map, f, Starts(f, {-8, 0, 1}), {8, 0, 1}, params);
+  const FrontEndParams params;
+  const FrontEndResult r = PlanFrontEnd(map, f, Starts(f, {-5, 0, 1}), {5, 0, 1}, params);
   ASSERT_EQ(r.status, FrontEndStatus::kOk) << ToString(r.status);
   size_t gap = 0;
   for (size_t k = 1; k < r.waypoints.size(); ++k) {
@@ -223,8 +222,9 @@ TEST(AstarFrontEnd, ALargeSwarmSqueezesIntoSeveralFiles) {
     left = std::max(left, r.agent_paths[i][gap].y());
     right = std::min(right, r.agent_paths[i][gap].y());
   }
-  // Six ranks 0.9 m apart at most (4.5 m), and wider than one file.
-  EXPECT_LE(front - back, 5 * params.column_spacing + 1e-9);
+  // Six ranks 0.9 m apart at most (4.5 m, 1 cm more in x where the path bends), and wider than
+  // one file.
+  EXPECT_LE(front - back, 5 * params.column_spacing + 0.01);
   EXPECT_GE(left - right, 2 * params.column_spacing - 1e-9);
   for (size_t k = 1; k < r.waypoints.size(); ++k) {
     for (int i = 0; i < 16; ++i) {
