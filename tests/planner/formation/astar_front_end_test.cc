@@ -140,13 +140,14 @@ TEST(AstarFrontEnd, FindsAPathAroundAWall) {
   EXPECT_LT(smallest, 1.0);
 }
 
-// A fence of trunks (0.3 m) across x = 0 with one 1.2 m gap at y = 0; elsewhere 0.1 m gaps.
-world_gen::WorldDescription FenceWithOneGap() {
+// A fence of trunks (0.3 m) across x = 0 with one gap at y = 0 between the trunks centred at
+// y = +-first_center (1.2 m wide at 0.9); elsewhere 0.1 m gaps.
+world_gen::WorldDescription FenceWithOneGap(double first_center = 0.9) {
   world_gen::WorldDescription world;
   for (int k = 0; k < 14; ++k) {
     for (double sign : {-1.0, 1.0}) {
       world_gen::Cylinder c;
-      c.center_W = Eigen::Vector2d(0.0, sign * (0.9 + 0.7 * k));
+      c.center_W = Eigen::Vector2d(0.0, sign * (first_center + 0.7 * k));
       c.radius = 0.3;
       world.cylinders.push_back(c);
     }
@@ -195,15 +196,7 @@ TEST(AstarFrontEnd, SqueezesIntoAColumnThroughANarrowGap) {
 // Sixteen UAVs through a 3 m gap: the grid squeezes into a column of ceil(16 / 6) = 3 files, not
 // a 13.5 m single file longer than the 8 m plan; every slot keeps its clearance and separation.
 TEST(AstarFrontEnd, ALargeSwarmSqueezesIntoSeveralFiles) {
-  world_gen::WorldDescription world;
-  for (int k = 0; k < 14; ++k) {
-    for (double sign : {-1.0, 1.0}) {
-      world_gen::Cylinder c;
-      c.center_W = Eigen::Vector2d(0.0, sign * (1.8 + 0.7 * k));
-      c.radius = 0.3;
-      world.cylinders.push_back(c);
-    }
-  }
+  const world_gen::WorldDescription world = FenceWithOneGap(1.8);
   const testing::WorldDistanceField map(world, {-14, -14, 0}, {14, 14, 3});
   const Formation f = Grid(4, 4);
   const FrontEndParams params;
