@@ -756,7 +756,9 @@ void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
     for (int i = 0; i < num_agents; ++i) {
       const Eigen::Vector3d& r = formation.points_ref[i];
       // The agents string out along the path before they close up sideways (the column weight
-      // reaches 1 at squeeze 1/2), so that no two slots come closer than in either shape.
+      // reaches 1 at squeeze 1/2), so that in one file no two slots come closer than in either
+      // shape; the blend towards several files keeps no such bound (three files at a 3 m gap:
+      // 0.75 m, the test's figure), and the back end's reciprocal term keeps the rest.
       const double column_weight = std::min(1.0, 2.0 * (1.0 - squeeze));
       const double along =
           (1.0 - column_weight) * scale * r.x() + column_weight * column.along[i];
