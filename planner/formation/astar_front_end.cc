@@ -695,22 +695,46 @@ void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
   for (int k = 0; k <= num_samples; ++k) {
     clearance[k] = map.Distance(path.At(length * k / num_samples));
   }
-  auto window_clearance = [&](double s) {
+  auto window_clearance = [&](double s, double window) {
     double c = std::numeric_limits<double>::infinity();
     for (int k = 0; k <= num_samples; ++k) {
-      if (std::abs(length * k / num_samples - s) <= params.squeeze_window) c = std::min(c, clearance[k]);
+      if (std::abs(length * k / num_samples - s) <= window) c = std::min(c, clearance[k]);
     }
     return c;
   };
 
   const double first_yaw = path.Heading(0.5, 0.0);
-  // One file while it fits the horizon; else files of at most column_max_agents.
+  // One file while it fits the horizon. Else as many files as fit the tightest room along this
+  // path (half-width (F - 1) column_spacing / 2 within it), at most ceil(N / column_max_agents)
+  // and at least as many as keep every file within the horizon.
   const bool one_file = (num_agents - 1) * params.column_spacing <= params.max_path_length;
-  const int file_length = one_file ? num_agents : params.column_max_agents;
+  int file_length = num_agents;
+  if (!one_file) {
+    double tightest = std::numeric_limits<double>::infinity();
+    for (size_t w = 1; w < num_wp; ++w) {
+      tightest = std::min(tightest,
+                          window_clearance(sigma[w], params.squeeze_window) - params.slot_clearance);
+    }
+    const int longest = static_cast<int>(std::floor(params.max_path_length / params.column_spacing)) + 1;
+    const int fewest = (num_agents + longest - 1) / longest;
+    const int most = (num_agents + params.column_max_agents - 1) / params.column_max_agents;
+    const int fit = tightest > 0.0
+                        ? static_cast<int>(std::floor(2.0 * tightest / params.column_spacing)) + 1
+                        : 1;
+    const int files = std::clamp(fit, fewest, std::max(fewest, most));
+    file_length = (num_agents + files - 1) / files;
+  }
   const ColumnPlaces column =
       ColumnOffsets(agent_starts_W, first_yaw, params.column_spacing, file_length);
   // Half the width of the column's files side by side: the least room a squeeze can fit in.
   const double column_half_width = 0.5 * (column.num_files - 1) * params.column_spacing;
+  // Several files make a column longer than the squeeze window: a waypoint's room is then the
+  // clearance along the whole of it, so that its front ranks do not meet a gap unsqueezed.
+  const int ranks = (num_agents + column.num_files - 1) / column.num_files;
+  const double window =
+      column.num_files == 1
+          ? params.squeeze_window
+          : std::max(params.squeeze_window, 0.5 * (ranks - 1) * params.column_spacing);
   const double radius = FormationRadius(formation);
   const double min_scale = MinSlotScale(formation, params);
   double half_width = 0.0;  // largest lateral offset of a slot at unit scale
@@ -726,7 +750,7 @@ void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
   // it instead of jumping between waypoints.
   constexpr double kRecoveryPerMetre = 0.5;
   for (size_t w = 1; w < num_wp; ++w) {
-    const double room = window_clearance(sigma[w]) - params.slot_clearance;
+    const double room = window_clearance(sigma[w], window) - params.slot_clearance;
     const double scale = radius > 0.0 ? std::clamp(room / radius, min_scale, 1.0) : 1.0;
     result.waypoint_scales[w] = scale;
     if (column.num_files == 1) {
@@ -758,7 +782,7 @@ void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
       // The agents string out along the path before they close up sideways (the column weight
       // reaches 1 at squeeze 1/2), so that in one file no two slots come closer than in either
       // shape; the blend towards several files keeps no such bound (three files at a 3 m gap:
-      // 0.75 m, the test's figure), and the back end's reciprocal term keeps the rest.
+      // 0.70 m), and the back end's reciprocal term keeps the rest.
       const double column_weight = std::min(1.0, 2.0 * (1.0 - squeeze));
       const double along =
           (1.0 - column_weight) * scale * r.x() + column_weight * column.along[i];

@@ -62,8 +62,9 @@ struct FrontEndParams {
   double column_spacing = 0.9;       ///< Distance between agents in a column (along the path
                                      ///< and between its files), m, > 0.
   /// A swarm whose single file would be longer than the planning horizon ((N - 1)
-  /// column_spacing > max_path_length: 10 or more UAVs at the defaults) squeezes into
-  /// ceil(N / this) files side by side instead, >= 1.
+  /// column_spacing > max_path_length: 10 or more UAVs at the defaults) squeezes into files
+  /// side by side instead: as many as fit the tightest room along the path, at most
+  /// ceil(N / this), at least enough to keep every file within the horizon, >= 1.
   int column_max_agents = 6;
   double slot_separation = 0.8;      ///< Slots keep this far apart: the formation never shrinks
                                      ///< below the scale that gives it (nor below
