@@ -712,10 +712,11 @@ void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
   if (!one_file) {
     double tightest = std::numeric_limits<double>::infinity();
     for (size_t w = 1; w < num_wp; ++w) {
-      tightest = std::min(tightest,
-                          window_clearance(sigma[w], params.squeeze_window) - params.slot_clearance);
+      const double room = window_clearance(sigma[w], params.squeeze_window);
+      tightest = std::min(tightest, room - params.slot_clearance);
     }
-    const int longest = static_cast<int>(std::floor(params.max_path_length / params.column_spacing)) + 1;
+    const int longest =
+        static_cast<int>(std::floor(params.max_path_length / params.column_spacing)) + 1;
     const int fewest = (num_agents + longest - 1) / longest;
     const int most = (num_agents + params.column_max_agents - 1) / params.column_max_agents;
     const int fit = tightest > 0.0

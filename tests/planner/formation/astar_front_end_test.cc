@@ -193,27 +193,37 @@ TEST(AstarFrontEnd, SqueezesIntoAColumnThroughANarrowGap) {
   EXPECT_EQ(order.back(), start_order.back());
 }
 
+// A 4 x 4 grid planned at the defaults (8 m horizon) from x = -5 to x = 5 through
+// FenceWithOneGap(first_center); `gap` is the waypoint nearest the fence.
+struct GridThroughGap {
+  explicit GridThroughGap(double first_center)
+      : map(FenceWithOneGap(first_center), {-14, -14, 0}, {14, 14, 3}) {
+    const Formation f = Grid(4, 4);
+    result = PlanFrontEnd(map, f, Starts(f, {-5, 0, 1}), {5, 0, 1}, FrontEndParams{});
+    for (size_t k = 1; k < result.waypoints.size(); ++k) {
+      if (std::abs(result.waypoints[k].x()) < std::abs(result.waypoints[gap].x())) gap = k;
+    }
+  }
+  testing::WorldDistanceField map;
+  FrontEndResult result;
+  size_t gap = 0;
+};
+
 // Sixteen UAVs through a 3 m gap: the grid squeezes into a column of ceil(16 / 6) = 3 files, not
 // a 13.5 m single file longer than the 8 m plan; every slot keeps its clearance.
 TEST(AstarFrontEnd, ALargeSwarmSqueezesIntoSeveralFiles) {
-  const world_gen::WorldDescription world = FenceWithOneGap(1.8);
-  const testing::WorldDistanceField map(world, {-14, -14, 0}, {14, 14, 3});
-  const Formation f = Grid(4, 4);
+  const GridThroughGap plan(1.8);
+  const FrontEndResult& r = plan.result;
   const FrontEndParams params;
-  const FrontEndResult r = PlanFrontEnd(map, f, Starts(f, {-5, 0, 1}), {5, 0, 1}, params);
   ASSERT_EQ(r.status, FrontEndStatus::kOk) << ToString(r.status);
-  size_t gap = 0;
-  for (size_t k = 1; k < r.waypoints.size(); ++k) {
-    if (std::abs(r.waypoints[k].x()) < std::abs(r.waypoints[gap].x())) gap = k;
-  }
-  ASSERT_LT(std::abs(r.waypoints[gap].x()), 1.0);
-  EXPECT_LT(r.waypoint_squeezes[gap], 1.0);
+  ASSERT_LT(std::abs(r.waypoints[plan.gap].x()), 1.0);
+  EXPECT_LT(r.waypoint_squeezes[plan.gap], 1.0);
   double front = -1e9, back = 1e9, left = -1e9, right = 1e9;
   for (int i = 0; i < 16; ++i) {
-    front = std::max(front, r.agent_paths[i][gap].x());
-    back = std::min(back, r.agent_paths[i][gap].x());
-    left = std::max(left, r.agent_paths[i][gap].y());
-    right = std::min(right, r.agent_paths[i][gap].y());
+    front = std::max(front, r.agent_paths[i][plan.gap].x());
+    back = std::min(back, r.agent_paths[i][plan.gap].x());
+    left = std::max(left, r.agent_paths[i][plan.gap].y());
+    right = std::min(right, r.agent_paths[i][plan.gap].y());
   }
   // Six ranks 0.9 m apart at most (4.5 m, 1 cm more in x where the path bends), and wider than
   // one file.
@@ -221,7 +231,8 @@ TEST(AstarFrontEnd, ALargeSwarmSqueezesIntoSeveralFiles) {
   EXPECT_GE(left - right, 2 * params.column_spacing - 1e-9);
   for (size_t k = 1; k < r.waypoints.size(); ++k) {
     for (int i = 0; i < 16; ++i) {
-      EXPECT_GE(map.Distance(r.agent_paths[i][k]), 0.4) << "agent " << i << " waypoint " << k;
+      EXPECT_GE(plan.map.Distance(r.agent_paths[i][k]), 0.4)
+          << "agent " << i << " waypoint " << k;
       // The formation (0.8 m) and the column (0.9 m) keep their slots apart; the blend between
       // several files keeps no such bound (here 0.70 m), and the trajectories' 0.75 m is the
       // back end's (reciprocal term, safety check).
@@ -237,28 +248,23 @@ TEST(AstarFrontEnd, ALargeSwarmSqueezesIntoSeveralFiles) {
 // (as many as the tightest room holds, and no fewer than keep each file within the 8 m horizon),
 // and every slot keeps its clearance.
 TEST(AstarFrontEnd, ALargeSwarmTakesAsManyFilesAsTheGapHolds) {
-  const world_gen::WorldDescription world = FenceWithOneGap(1.4);
-  const testing::WorldDistanceField map(world, {-14, -14, 0}, {14, 14, 3});
-  const Formation f = Grid(4, 4);
+  const GridThroughGap plan(1.4);
+  const FrontEndResult& r = plan.result;
   const FrontEndParams params;
-  const FrontEndResult r = PlanFrontEnd(map, f, Starts(f, {-5, 0, 1}), {5, 0, 1}, params);
   ASSERT_EQ(r.status, FrontEndStatus::kOk) << ToString(r.status);
-  size_t gap = 0;
-  for (size_t k = 1; k < r.waypoints.size(); ++k) {
-    if (std::abs(r.waypoints[k].x()) < std::abs(r.waypoints[gap].x())) gap = k;
-  }
-  ASSERT_LT(std::abs(r.waypoints[gap].x()), 1.0);
+  ASSERT_LT(std::abs(r.waypoints[plan.gap].x()), 1.0);
   double front = -1e9, back = 1e9;
   for (int i = 0; i < 16; ++i) {
-    front = std::max(front, r.agent_paths[i][gap].x());
-    back = std::min(back, r.agent_paths[i][gap].x());
+    front = std::max(front, r.agent_paths[i][plan.gap].x());
+    back = std::min(back, r.agent_paths[i][plan.gap].x());
   }
   // Two files of eight: longer than three files of six (4.5 m), at most 6.3 m.
   EXPECT_GT(front - back, 5 * params.column_spacing + 0.1);
   EXPECT_LE(front - back, 7 * params.column_spacing + 0.01);
   for (size_t k = 1; k < r.waypoints.size(); ++k) {
     for (int i = 0; i < 16; ++i) {
-      EXPECT_GE(map.Distance(r.agent_paths[i][k]), 0.4) << "agent " << i << " waypoint " << k;
+      EXPECT_GE(plan.map.Distance(r.agent_paths[i][k]), 0.4)
+          << "agent " << i << " waypoint " << k;
     }
   }
 }
