@@ -719,9 +719,10 @@ void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
         static_cast<int>(std::floor(params.max_path_length / params.column_spacing)) + 1;
     const int fewest = (num_agents + longest - 1) / longest;
     const int most = (num_agents + params.column_max_agents - 1) / params.column_max_agents;
-    const int fit = tightest > 0.0
-                        ? static_cast<int>(std::floor(2.0 * tightest / params.column_spacing)) + 1
-                        : 1;
+    // Capped at N before the cast: an open map's clearance may be infinite.
+    const double fit_width = std::min(2.0 * tightest / params.column_spacing,
+                                      static_cast<double>(num_agents));
+    const int fit = tightest > 0.0 ? static_cast<int>(std::floor(fit_width)) + 1 : 1;
     const int files = std::clamp(fit, fewest, std::max(fewest, most));
     file_length = (num_agents + files - 1) / files;
   }
