@@ -599,19 +599,20 @@ std::vector<double> PlaceWaypoints(const ArcPath& path, const std::vector<Eigen:
 
 // Each agent's place in the column, as offsets along the path and sideways (left positive).
 // The agents are ranked front to back along the first leg (heading `first_yaw`) by their start
-// positions (ties: the left one first, then the lower index); the column has
-// ceil(N / file_length) files side by side, column_spacing apart, and each rank of files
-// takes the next agents of that order, left to right by their start positions. So agents never
-// swap places inside the column, and a large swarm forms a short column of several files
-// instead of a single file longer than its planning horizon.
+// positions (ties: the left one first, then the lower index); with num_files > 1 files side by
+// side, column_spacing apart, each rank of files takes the next agents of that order, left to
+// right by their start positions. So agents never swap places inside the column, and a large
+// swarm forms a short column of several files instead of a single file longer than its
+// planning horizon.
 struct ColumnPlaces {
   std::vector<double> along;
   std::vector<double> lateral;
   int num_files = 1;
+  int num_ranks = 1;  ///< Agents one behind the other in a file (the first files' count).
 };
 
 ColumnPlaces ColumnOffsets(const std::vector<Eigen::Vector3d>& agent_starts_W, double first_yaw,
-                           double column_spacing, int file_length) {
+                           double column_spacing, int num_files) {
   const int num_agents = static_cast<int>(agent_starts_W.size());
   const Eigen::Vector2d forward(std::cos(first_yaw), std::sin(first_yaw));
   const Eigen::Vector2d left(-forward.y(), forward.x());
@@ -627,17 +628,16 @@ ColumnPlaces ColumnOffsets(const std::vector<Eigen::Vector3d>& agent_starts_W, d
   ColumnPlaces c;
   c.along.assign(num_agents, 0.0);
   c.lateral.assign(num_agents, 0.0);
-  c.num_files = (num_agents + file_length - 1) / file_length;
-  if (c.num_files <= 1) {
-    c.num_files = 1;
+  c.num_files = std::clamp(num_files, 1, std::max(1, num_agents));
+  c.num_ranks = (num_agents + c.num_files - 1) / c.num_files;
+  if (c.num_files == 1) {
     for (int r = 0; r < num_agents; ++r) {
       c.along[order[r]] = (0.5 * (num_agents - 1) - r) * column_spacing;
     }
     return c;
   }
   const int files = c.num_files;
-  const int ranks = (num_agents + files - 1) / files;
-  for (int rank = 0; rank < ranks; ++rank) {
+  for (int rank = 0; rank < c.num_ranks; ++rank) {
     const int first = rank * files;
     const int count = std::min(files, num_agents - first);
     std::stable_sort(order.begin() + first, order.begin() + first + count, [&](int a, int b) {
@@ -645,7 +645,7 @@ ColumnPlaces ColumnOffsets(const std::vector<Eigen::Vector3d>& agent_starts_W, d
     });
     for (int f = 0; f < count; ++f) {
       const int i = order[first + f];
-      c.along[i] = (0.5 * (ranks - 1) - rank) * column_spacing;
+      c.along[i] = (0.5 * (c.num_ranks - 1) - rank) * column_spacing;
       c.lateral[i] = (0.5 * (count - 1) - f) * column_spacing;
     }
   }
@@ -704,39 +704,36 @@ void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
   };
 
   const double first_yaw = path.Heading(0.5, 0.0);
-  // One file while it fits the horizon. Else as many files as fit the tightest room along this
-  // path (half-width (F - 1) column_spacing / 2 within it), at most ceil(N / column_max_agents)
-  // and at least as many as keep every file within the horizon.
-  const bool one_file = (num_agents - 1) * params.column_spacing <= params.max_path_length;
-  int file_length = num_agents;
-  if (!one_file) {
+  // One file while it fits the horizon (at most `longest` agents, column_spacing apart, within
+  // max_path_length). Else as many files as fit the tightest room along this path (half-width
+  // (F - 1) column_spacing / 2 within it), at most ceil(N / column_max_agents) and at least as
+  // many as keep every file within the horizon.
+  const double longest = std::floor(params.max_path_length / params.column_spacing) + 1.0;
+  int num_files = 1;
+  if (num_agents > longest) {
     double tightest = std::numeric_limits<double>::infinity();
     for (size_t w = 1; w < num_wp; ++w) {
       const double room = window_clearance(sigma[w], params.squeeze_window);
       tightest = std::min(tightest, room - params.slot_clearance);
     }
-    const int longest =
-        static_cast<int>(std::floor(params.max_path_length / params.column_spacing)) + 1;
-    const int fewest = (num_agents + longest - 1) / longest;
+    const int fewest = static_cast<int>(std::ceil(num_agents / longest));
     const int most = (num_agents + params.column_max_agents - 1) / params.column_max_agents;
     // Capped at N before the cast: an open map's clearance may be infinite.
     const double fit_width = std::min(2.0 * tightest / params.column_spacing,
                                       static_cast<double>(num_agents));
     const int fit = tightest > 0.0 ? static_cast<int>(std::floor(fit_width)) + 1 : 1;
-    const int files = std::clamp(fit, fewest, std::max(fewest, most));
-    file_length = (num_agents + files - 1) / files;
+    num_files = std::clamp(fit, fewest, std::max(fewest, most));
   }
   const ColumnPlaces column =
-      ColumnOffsets(agent_starts_W, first_yaw, params.column_spacing, file_length);
+      ColumnOffsets(agent_starts_W, first_yaw, params.column_spacing, num_files);
   // Half the width of the column's files side by side: the least room a squeeze can fit in.
   const double column_half_width = 0.5 * (column.num_files - 1) * params.column_spacing;
   // Several files make a column longer than the squeeze window: a waypoint's room is then the
   // clearance along the whole of it, so that its front ranks do not meet a gap unsqueezed.
-  const int ranks = (num_agents + column.num_files - 1) / column.num_files;
   const double window =
       column.num_files == 1
           ? params.squeeze_window
-          : std::max(params.squeeze_window, 0.5 * (ranks - 1) * params.column_spacing);
+          : std::max(params.squeeze_window, 0.5 * (column.num_ranks - 1) * params.column_spacing);
   const double radius = FormationRadius(formation);
   const double min_scale = MinSlotScale(formation, params);
   double half_width = 0.0;  // largest lateral offset of a slot at unit scale

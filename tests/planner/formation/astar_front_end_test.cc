@@ -204,6 +204,15 @@ struct GridThroughGap {
       if (std::abs(result.waypoints[k].x()) < std::abs(result.waypoints[gap].x())) gap = k;
     }
   }
+  // Extent of the 16 slots at the gap waypoint: along x (front - back) and y (left - right).
+  Eigen::Vector2d GapExtent() const {
+    Eigen::Vector2d hi = Eigen::Vector2d::Constant(-1e9), lo = Eigen::Vector2d::Constant(1e9);
+    for (int i = 0; i < 16; ++i) {
+      hi = hi.cwiseMax(result.agent_paths[i][gap].head<2>());
+      lo = lo.cwiseMin(result.agent_paths[i][gap].head<2>());
+    }
+    return hi - lo;
+  }
   testing::WorldDistanceField map;
   FrontEndResult result;
   size_t gap = 0;
@@ -218,17 +227,11 @@ TEST(AstarFrontEnd, ALargeSwarmSqueezesIntoSeveralFiles) {
   ASSERT_EQ(r.status, FrontEndStatus::kOk) << ToString(r.status);
   ASSERT_LT(std::abs(r.waypoints[plan.gap].x()), 1.0);
   EXPECT_LT(r.waypoint_squeezes[plan.gap], 1.0);
-  double front = -1e9, back = 1e9, left = -1e9, right = 1e9;
-  for (int i = 0; i < 16; ++i) {
-    front = std::max(front, r.agent_paths[i][plan.gap].x());
-    back = std::min(back, r.agent_paths[i][plan.gap].x());
-    left = std::max(left, r.agent_paths[i][plan.gap].y());
-    right = std::min(right, r.agent_paths[i][plan.gap].y());
-  }
+  const Eigen::Vector2d extent = plan.GapExtent();
   // Six ranks 0.9 m apart at most (4.5 m, 1 cm more in x where the path bends), and wider than
   // one file.
-  EXPECT_LE(front - back, 5 * params.column_spacing + 0.01);
-  EXPECT_GE(left - right, 2 * params.column_spacing - 1e-9);
+  EXPECT_LE(extent.x(), 5 * params.column_spacing + 0.01);
+  EXPECT_GE(extent.y(), 2 * params.column_spacing - 1e-9);
   for (size_t k = 1; k < r.waypoints.size(); ++k) {
     for (int i = 0; i < 16; ++i) {
       EXPECT_GE(plan.map.Distance(r.agent_paths[i][k]), 0.4)
@@ -253,14 +256,10 @@ TEST(AstarFrontEnd, ALargeSwarmTakesAsManyFilesAsTheGapHolds) {
   const FrontEndParams params;
   ASSERT_EQ(r.status, FrontEndStatus::kOk) << ToString(r.status);
   ASSERT_LT(std::abs(r.waypoints[plan.gap].x()), 1.0);
-  double front = -1e9, back = 1e9;
-  for (int i = 0; i < 16; ++i) {
-    front = std::max(front, r.agent_paths[i][plan.gap].x());
-    back = std::min(back, r.agent_paths[i][plan.gap].x());
-  }
+  const Eigen::Vector2d extent = plan.GapExtent();
   // Two files of eight: longer than three files of six (4.5 m), at most 6.3 m.
-  EXPECT_GT(front - back, 5 * params.column_spacing + 0.1);
-  EXPECT_LE(front - back, 7 * params.column_spacing + 0.01);
+  EXPECT_GT(extent.x(), 5 * params.column_spacing + 0.1);
+  EXPECT_LE(extent.x(), 7 * params.column_spacing + 0.01);
   for (size_t k = 1; k < r.waypoints.size(); ++k) {
     for (int i = 0; i < 16; ++i) {
       EXPECT_GE(plan.map.Distance(r.agent_paths[i][k]), 0.4)
