@@ -57,7 +57,7 @@ void ClipByEdge(const SmallPolygon& in, const Eigen::Vector2d& a, const Eigen::V
   const Eigen::Vector2d edge = b - a;
   for (int k = 0; k < in.n; ++k) {
     const Eigen::Vector2d& p = in.v[k];
-    const Eigen::Vector2d& q = in.v[(k + 1) % in.n];
+    const Eigen::Vector2d& q = in.v[k + 1 < in.n ? k + 1 : 0];  // No division in this loop.
     const double sp = Cross(edge, p - a);
     const double sq = Cross(edge, q - a);
     if (sp >= 0.0) out->v[out->n++] = p;
@@ -70,7 +70,9 @@ void ClipByEdge(const SmallPolygon& in, const Eigen::Vector2d& a, const Eigen::V
 
 double PolygonArea(const SmallPolygon& polygon) {
   double twice = 0.0;
-  for (int k = 0; k < polygon.n; ++k) twice += Cross(polygon.v[k], polygon.v[(k + 1) % polygon.n]);
+  for (int k = 0; k < polygon.n; ++k) {
+    twice += Cross(polygon.v[k], polygon.v[k + 1 < polygon.n ? k + 1 : 0]);
+  }
   return 0.5 * twice;
 }
 
@@ -141,17 +143,23 @@ double TriangleArea(const FovTriangle& t) {
   return 0.5 * std::abs(Cross(t.right_W - t.apex_W, t.left_W - t.apex_W));
 }
 
+FovDisc BoundingDisc(const FovTriangle& t) {
+  FovDisc disc;
+  disc.center_W = (t.apex_W + t.right_W + t.left_W) / 3.0;
+  disc.radius = std::sqrt(std::max({(t.apex_W - disc.center_W).squaredNorm(),
+                                    (t.right_W - disc.center_W).squaredNorm(),
+                                    (t.left_W - disc.center_W).squaredNorm()}));
+  return disc;
+}
+
 double IntersectionArea(const FovTriangle& a, const FovTriangle& b) {
-  // Cheap rejection: the triangles lie in the discs about their centroids through the vertices.
-  const Eigen::Vector2d ca = (a.apex_W + a.right_W + a.left_W) / 3.0;
-  const Eigen::Vector2d cb = (b.apex_W + b.right_W + b.left_W) / 3.0;
-  const double ra =
-      std::sqrt(std::max({(a.apex_W - ca).squaredNorm(), (a.right_W - ca).squaredNorm(),
-                          (a.left_W - ca).squaredNorm()}));
-  const double rb =
-      std::sqrt(std::max({(b.apex_W - cb).squaredNorm(), (b.right_W - cb).squaredNorm(),
-                          (b.left_W - cb).squaredNorm()}));
-  if ((ca - cb).norm() > ra + rb) return 0.0;
+  return IntersectionArea(a, BoundingDisc(a), b, BoundingDisc(b));
+}
+
+double IntersectionArea(const FovTriangle& a, const FovDisc& disc_a, const FovTriangle& b,
+                        const FovDisc& disc_b) {
+  // Cheap rejection: the triangles lie in their discs.
+  if ((disc_a.center_W - disc_b.center_W).norm() > disc_a.radius + disc_b.radius) return 0.0;
   SmallPolygon p0;
   p0.n = 3;
   p0.v[0] = a.apex_W;

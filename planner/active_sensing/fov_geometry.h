@@ -29,6 +29,19 @@ double TriangleArea(const FovTriangle& triangle);
 /// docs/benchmarks.md); tests check that both agree.
 double IntersectionArea(const FovTriangle& a, const FovTriangle& b);
 
+/// A disc that holds a FovTriangle: its centroid, and the distance from there to the farthest
+/// vertex, m. Two triangles whose discs are apart do not intersect.
+struct FovDisc {
+  Eigen::Vector2d center_W = Eigen::Vector2d::Zero();
+  double radius = 0.0;
+};
+FovDisc BoundingDisc(const FovTriangle& triangle);
+
+/// IntersectionArea with both triangles' BoundingDisc computed once by the caller (a sum over
+/// pairs computes N discs instead of N (N - 1)); the same value, bit for bit.
+double IntersectionArea(const FovTriangle& a, const FovDisc& disc_a, const FovTriangle& b,
+                        const FovDisc& disc_b);
+
 /// IntersectionArea with its analytic derivatives with respect to rotating `a` (`d_yaw_a`) and
 /// `b` (`d_yaw_b`) about their apexes, m^2/rad (either may be null). By Reynolds' transport: the
 /// rate is the integral, over the part of a's boundary inside b, of the boundary's normal speed

@@ -45,13 +45,29 @@ void YawCostWeights::Validate() const {
 
 double OverlapCost(std::span<const FovTriangle> triangles, bool use_boost) {
   double unordered = 0.0;
+  if (use_boost) {
+    for (std::size_t i = 0; i < triangles.size(); ++i) {
+      for (std::size_t j = i + 1; j < triangles.size(); ++j) {
+        unordered += IntersectionAreaBoost(triangles[i], triangles[j]);
+      }
+    }
+    return 2.0 * unordered;  // Eq. (4): sum over i != j, each pair twice.
+  }
+  // Each triangle's disc once, not once per pair (the cost is evaluated 800 times per DPSO run).
+  std::array<FovDisc, kStackUavs> on_stack;
+  std::vector<FovDisc> on_heap;
+  FovDisc* discs = on_stack.data();
+  if (triangles.size() > kStackUavs) {
+    on_heap.resize(triangles.size());
+    discs = on_heap.data();
+  }
+  for (std::size_t i = 0; i < triangles.size(); ++i) discs[i] = BoundingDisc(triangles[i]);
   for (std::size_t i = 0; i < triangles.size(); ++i) {
     for (std::size_t j = i + 1; j < triangles.size(); ++j) {
-      unordered += use_boost ? IntersectionAreaBoost(triangles[i], triangles[j])
-                             : IntersectionArea(triangles[i], triangles[j]);
+      unordered += IntersectionArea(triangles[i], discs[i], triangles[j], discs[j]);
     }
   }
-  return 2.0 * unordered;  // Eq. (4): sum over i != j, each pair twice.
+  return 2.0 * unordered;
 }
 
 double OverlapCostAndGradient(std::span<const FovTriangle> triangles,

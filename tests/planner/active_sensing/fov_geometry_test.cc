@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -85,6 +86,35 @@ TEST(FovGeometryTest, ClippingAgreesWithBoostOnRandomTriangles) {
     if (boost > 1e-3) ++overlapping;
   }
   EXPECT_GT(overlapping, 400);  // The comparison covers many real overlaps.
+}
+
+// The disc holds its triangle, and the area with precomputed discs is the same number.
+TEST(FovGeometryTest, BoundingDiscsHoldTheTriangleAndGiveTheSameArea) {
+  Rng rng(8);
+  int apart = 0;
+  for (int n = 0; n < 2000; ++n) {
+    const FovTriangle a =
+        MakeFovTriangle(Eigen::Vector2d(rng.Uniform(-6, 6), rng.Uniform(-6, 6)),
+                        rng.Uniform(-kPi, kPi), rng.Uniform(0.2, 2.5), rng.Uniform(0.5, 6.0));
+    const FovTriangle b =
+        MakeFovTriangle(Eigen::Vector2d(rng.Uniform(-6, 6), rng.Uniform(-6, 6)),
+                        rng.Uniform(-kPi, kPi), rng.Uniform(0.2, 2.5), rng.Uniform(0.5, 6.0));
+    const FovDisc da = BoundingDisc(a);
+    const FovDisc db = BoundingDisc(b);
+    for (const Eigen::Vector2d& v : {a.apex_W, a.right_W, a.left_W}) {
+      EXPECT_LE((v - da.center_W).norm(), da.radius * (1.0 + 1e-12)) << n;
+    }
+    // The farthest vertex lies on the circle.
+    EXPECT_NEAR(std::max({(a.apex_W - da.center_W).norm(), (a.right_W - da.center_W).norm(),
+                          (a.left_W - da.center_W).norm()}),
+                da.radius, 1e-12);
+    EXPECT_EQ(IntersectionArea(a, da, b, db), IntersectionArea(a, b)) << n;
+    if ((da.center_W - db.center_W).norm() > da.radius + db.radius) {
+      ++apart;
+      EXPECT_EQ(IntersectionAreaBoost(a, b), 0.0) << n;
+    }
+  }
+  EXPECT_GT(apart, 200);  // The rejection is exercised.
 }
 
 TEST(FovGeometryTest, OverlapYawGradientMatchesCentralDifferences) {
