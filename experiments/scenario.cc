@@ -363,6 +363,7 @@ void VisitFields(V& v, PlannerSection& s) {
   v.Field("residual_loss", a.residual_loss);
   v.Field("max_message_copies", a.max_message_copies, AtMost(64));
   v.Field("loss_window_ticks", a.loss_window_ticks, AtMost(1000));
+  v.Field("planners_per_tick", a.planners_per_tick, AtMost(65535));
   v.Field("start_tolerance", a.start_tolerance);
   v.Field("dt", p.dt, Range{0.02, 5.0});
   v.Field("max_velocity", p.max_velocity);

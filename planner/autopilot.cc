@@ -7,6 +7,7 @@
 
 #include "common/angles.h"
 #include "common/check.h"
+#include "common/random.h"
 #include "common/rng_streams.h"
 #include "common/wall_clock.h"
 #include "planner/flight_band_field.h"
@@ -46,6 +47,9 @@ void AutopilotParams::Validate() const {
   }
   if (!(blocked_lifetime > 0.0 && blocked_lifetime <= 1e4)) {
     throw std::invalid_argument("AutopilotParams: blocked_lifetime must be in (0, 1e4]");
+  }
+  if (planners_per_tick < 0 || planners_per_tick > 65535) {
+    throw std::invalid_argument("AutopilotParams: planners_per_tick must be in [0, 65535]");
   }
   if (max_blocked_points < 1 || max_blocked_points > 1000) {
     throw std::invalid_argument("AutopilotParams: max_blocked_points must be in [1, 1000]");
@@ -232,7 +236,11 @@ SolveResult Autopilot::PlanTick(std::uint32_t tick) {
   heard_.insert(id_);
   const std::vector<std::uint8_t> decline =
       SerializeDeclineMessage(static_cast<std::uint32_t>(id_), tick, tick_t_start_);
-  if (goal_reached_) {
+  const bool solves = params_.planners_per_tick == 0 || safety_.braking() ||
+                      !adopted_last_tick_ ||
+                      DrawnToSolve(id_, num_agents(), tick, params_.planners_per_tick);
+  esdf_current_ = false;
+  if (goal_reached_ || !solves) {
     out.decline = decline;
     return out;
   }
@@ -244,6 +252,7 @@ SolveResult Autopilot::PlanTick(std::uint32_t tick) {
     map_.Recenter(map_centre_W_);
   }
   map_.UpdateEsdf();
+  esdf_current_ = true;
   out.esdf_ms = WallMs() - t0;
   const FlightBandField band(&map_.esdf(), map_centre_W_.z() - params_.band_below,
                              map_centre_W_.z() + params_.band_above, params_.area_min,
@@ -313,6 +322,21 @@ void Autopilot::OnDeclineMessage(std::span<const std::uint8_t> bytes) {
   heard_.insert(static_cast<int>(m->sender));
 }
 
+bool DrawnToSolve(int id, int num_agents, std::uint32_t tick, int planners_per_tick) {
+  CANOPY_REQUIRE(id >= 0 && id < num_agents, "id " << id << " outside [0, " << num_agents << ")");
+  if (planners_per_tick <= 0 || planners_per_tick >= num_agents) return true;
+  auto key = [tick](int i) {
+    return Rng::ForStream(tick, static_cast<std::uint64_t>(i)).NextU64();
+  };
+  const std::uint64_t own = key(id);
+  int ahead = 0;  // UAVs drawn before this one.
+  for (int i = 0; i < num_agents; ++i) {
+    const std::uint64_t k = key(i);
+    if (k < own || (k == own && i < id)) ++ahead;
+  }
+  return ahead < planners_per_tick;
+}
+
 bool Autopilot::WantsRecoveryTick(double t_tick) const {
   return !goal_reached_ && safety_.braking() && !safety_.MayAdopt(tick_t_start_) &&
          safety_.MayAdopt(t_tick + params_.lead_time);
@@ -362,6 +386,7 @@ std::vector<formation::AgentStartState> Autopilot::TickStarts() const {
 
 AdoptResult Autopilot::Adopt(std::uint32_t tick) {
   AdoptResult result;
+  adopted_last_tick_ = false;
   std::vector<formation::FormationCandidate> pool;
   for (const auto& c : candidates_) {
     if (c.tick != tick) continue;
@@ -412,10 +437,13 @@ AdoptResult Autopilot::Adopt(std::uint32_t tick) {
     schedule_.SetPending(std::move(plan));
     safety_.OnAdopt();
     result.adopted = true;
+    adopted_last_tick_ = true;
     result.sender = c.sender;
     result.cost = c.cost;
     return result;
   }
+  // A UAV that was not drawn to solve updates its ESDF only now that it needs it.
+  if (!goal_reached_ && !safety_.braking() && !esdf_current_) map_.UpdateEsdf();
   if (!goal_reached_ && !safety_.braking() &&
       safety_.FlownPlanUnsafe(schedule_, map_.esdf(), tick_t_start_)) {
     // The swarm brakes along the flown plan from this tick's plan start; the stop message makes

@@ -73,11 +73,24 @@ struct AutopilotParams {
   double blocked_radius = 0.3;
   double blocked_lifetime = 10.0;  ///< A post stands this long, s, > 0.
   int max_blocked_points = 8;      ///< Most posts at once (the oldest goes first), >= 1.
+  /// STGO candidates per tick, >= 0 (0: every UAV). A swarm of more UAVs than this solves with
+  /// this many of them per tick, drawn afresh each tick (DrawnToSolve); the others decline and
+  /// skip the solve and its ESDF update. Every UAV still adopts the lowest-cost candidate, and
+  /// a UAV that brakes or found no candidate at its last tick always solves. The default is the
+  /// paper's largest swarm: formations of up to 6 UAVs solve at every UAV as in the paper, and
+  /// 16 UAVs stop paying for (and hearing) 16 solves per tick.
+  int planners_per_tick = 6;
   double recenter_distance = 2.0; ///< The map window follows the formation centre once it is
                                   ///< this far from the window centre (xy), m, >= 0; a move
                                   ///< recomputes the whole ESDF, so not every tick.
   void Validate() const;
 };
+
+/// Whether UAV `id` of `num_agents` is one of the `planners_per_tick` UAVs drawn for `tick`
+/// (AutopilotParams::planners_per_tick; all of them when it is 0 or >= num_agents): those with
+/// the lowest keys Rng::ForStream(tick, id).NextU64(), ties by id. Every UAV computes the same
+/// draw from the tick id alone.
+bool DrawnToSolve(int id, int num_agents, std::uint32_t tick, int planners_per_tick);
 
 /// What Adopt did.
 struct AdoptResult {
@@ -110,7 +123,7 @@ struct MapMessageResult {
 struct SolveResult {
   std::vector<std::uint8_t> candidate;  ///< Candidate to broadcast (empty: none was safe).
   std::vector<std::uint8_t> decline;    ///< Else the decline message to broadcast.
-  bool solved = false;     ///< A solve ran (false once the goal is reached).
+  bool solved = false;     ///< A solve ran (false once the goal is reached, or not drawn).
   double esdf_ms = 0.0;    ///< Wall time of the map update, ms.
   double plan_ms = 0.0;    ///< Wall time of the solve, ms.
 };
@@ -174,7 +187,8 @@ class Autopilot {
   std::vector<std::uint8_t> BeginTick(std::uint32_t tick, double t_tick);
   void OnStateMessage(std::span<const std::uint8_t> bytes);
   /// Recentres the map, updates the ESDF and solves for all agents; returns the candidate
-  /// message to broadcast (none when the goal is reached or no result is safe).
+  /// message to broadcast (none when the goal is reached or no result is safe). A UAV that is
+  /// not to solve at this tick (planners_per_tick) declines at once.
   SolveResult PlanTick(std::uint32_t tick);
   void OnCandidateMessage(std::span<const std::uint8_t> bytes);
   void OnDeclineMessage(std::span<const std::uint8_t> bytes);
@@ -261,6 +275,8 @@ class Autopilot {
   std::map<std::uint32_t, int> states_heard_;
   std::map<int, std::optional<StateMessage>> last_states_;  ///< Newest start state per UAV.
   bool goal_reached_ = false;
+  bool adopted_last_tick_ = false;  // The last Adopt took a candidate (see planners_per_tick).
+  bool esdf_current_ = false;       // The ESDF was updated at this tick's solve.
   Eigen::Vector3d map_centre_W_ = Eigen::Vector3d::Zero();
 };
 

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
+#include <vector>
 
 namespace canopy::planner {
 namespace {
@@ -572,6 +574,106 @@ TEST(AutopilotTest, MessageCopiesFollowTheMeasuredLoss) {
   EXPECT_EQ(copies_after(recovered), 1);
 }
 
+// Every tick draws exactly planners_per_tick of the swarm, a different set from tick to tick,
+// and over many ticks each UAV solves its share.
+TEST(AutopilotTest, EveryTickDrawsPlannersPerTickUavsAndEachInTurn) {
+  constexpr int kUavs = 16;
+  constexpr int kPlanners = 6;
+  constexpr int kTicks = 2000;
+  std::vector<int> drawn_ticks(kUavs, 0);
+  std::vector<bool> previous;
+  int same_as_previous = 0;
+  for (std::uint32_t tick = 0; tick < kTicks; ++tick) {
+    std::vector<bool> drawn(kUavs);
+    int count = 0;
+    for (int i = 0; i < kUavs; ++i) {
+      drawn[static_cast<size_t>(i)] = DrawnToSolve(i, kUavs, tick, kPlanners);
+      count += drawn[static_cast<size_t>(i)] ? 1 : 0;
+      drawn_ticks[static_cast<size_t>(i)] += drawn[static_cast<size_t>(i)] ? 1 : 0;
+    }
+    ASSERT_EQ(count, kPlanners) << "tick " << tick;
+    same_as_previous += drawn == previous ? 1 : 0;
+    previous = drawn;
+  }
+  EXPECT_LE(same_as_previous, kTicks / 100);
+  // Binomial(2000, 6/16): mean 750, standard deviation 21.7; +-10 % is 3.5 of them.
+  for (int i = 0; i < kUavs; ++i) {
+    EXPECT_NEAR(drawn_ticks[static_cast<size_t>(i)], kTicks * kPlanners / kUavs, 75) << i;
+  }
+  // Nobody is left out when the swarm is no larger than the draw, or the draw is off.
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_TRUE(DrawnToSolve(i, 4, 7, 6));
+    EXPECT_TRUE(DrawnToSolve(i, 4, 7, 4));
+    EXPECT_TRUE(DrawnToSolve(i, 4, 7, 0));
+  }
+}
+
+// Three UAVs with one planner per tick: at the first tick (nothing adopted yet) all three solve;
+// at the next only the drawn one does, the other two decline without solving, and all three
+// adopt its candidate.
+TEST(AutopilotTest, AfterTheFirstAdoptOnlyTheDrawnUavsSolve) {
+  const formation::Formation f =
+      formation::FromPoints("line", {{0, 1.2, 0}, {0, 0, 0}, {0, -1.2, 0}});
+  const std::vector<Eigen::Vector3d> starts = {{0, 1.2, 1}, {0, 0, 1}, {0, -1.2, 1}};
+  AutopilotParams params = TestParams();
+  params.planners_per_tick = 1;
+  std::vector<std::unique_ptr<Autopilot>> uavs;
+  for (int i = 0; i < 3; ++i) {
+    uavs.push_back(std::make_unique<Autopilot>(i, f, Eigen::Vector3d(8, 0, 1), starts, 0.0,
+                                               params, 11));
+  }
+  auto run_tick = [&](std::uint32_t tick, double t) {
+    std::vector<std::vector<std::uint8_t>> states;
+    for (auto& u : uavs) states.push_back(u->BeginTick(tick, t));
+    for (size_t i = 0; i < uavs.size(); ++i) {
+      for (size_t j = 0; j < uavs.size(); ++j) {
+        if (i != j) uavs[i]->OnStateMessage(states[j]);
+      }
+    }
+    std::vector<SolveResult> solves;
+    for (auto& u : uavs) solves.push_back(u->PlanTick(tick));
+    for (size_t i = 0; i < uavs.size(); ++i) {
+      for (size_t j = 0; j < uavs.size(); ++j) {
+        if (i == j) continue;
+        const auto& bytes = solves[j].candidate.empty() ? solves[j].decline : solves[j].candidate;
+        if (solves[j].candidate.empty()) {
+          uavs[i]->OnDeclineMessage(bytes);
+        } else {
+          uavs[i]->OnCandidateMessage(bytes);
+        }
+      }
+    }
+    std::vector<AdoptResult> adopts;
+    for (auto& u : uavs) adopts.push_back(u->Adopt(tick));
+    return std::make_pair(solves, adopts);
+  };
+  const auto [first_solves, first_adopts] = run_tick(0, 0.2);
+  for (size_t i = 0; i < 3; ++i) {
+    EXPECT_TRUE(first_solves[i].solved) << i;
+    ASSERT_TRUE(first_adopts[i].adopted) << i;
+    EXPECT_EQ(first_adopts[i].num_candidates, 3);
+  }
+  constexpr std::uint32_t kTick = 4;
+  int drawn = -1;
+  for (int i = 0; i < 3; ++i) {
+    if (DrawnToSolve(i, 3, kTick, 1)) drawn = i;
+  }
+  ASSERT_GE(drawn, 0);
+  const auto [solves, adopts] = run_tick(kTick, 1.2);
+  for (size_t i = 0; i < 3; ++i) {
+    const bool is_drawn = static_cast<int>(i) == drawn;
+    EXPECT_EQ(solves[i].solved, is_drawn) << i;
+    EXPECT_EQ(solves[i].candidate.empty(), !is_drawn) << i;
+    if (!is_drawn) {
+      EXPECT_FALSE(solves[i].decline.empty()) << i;
+      EXPECT_EQ(solves[i].plan_ms, 0.0) << i;
+    }
+    ASSERT_TRUE(adopts[i].adopted) << i;
+    EXPECT_EQ(adopts[i].num_candidates, 1) << i;
+    EXPECT_EQ(static_cast<int>(adopts[i].sender), drawn) << i;
+  }
+}
+
 TEST(AutopilotTest, RejectsBadConstruction) {
   const formation::Formation f = formation::FromPoints("pair", {{0, 0.6, 0}, {0, -0.6, 0}});
   EXPECT_THROW(Autopilot(0, f, {6, 0, 1}, {{0, 0, 1}}, 0.0, TestParams(), 1),
@@ -582,11 +684,12 @@ TEST(AutopilotTest, RejectsBadConstruction) {
   bad.lead_time = -1.0;
   EXPECT_THROW(Autopilot(0, f, {6, 0, 1}, {{0, 0.6, 1}, {0, -0.6, 1}}, 0.0, bad, 1),
                std::invalid_argument);
-  for (int k = 0; k < 3; ++k) {
+  for (int k = 0; k < 4; ++k) {
     bad = TestParams();
     if (k == 0) bad.blocked_radius = -0.1;
     if (k == 1) bad.blocked_lifetime = 0.0;
     if (k == 2) bad.max_blocked_points = 0;
+    if (k == 3) bad.planners_per_tick = -1;
     EXPECT_THROW(Autopilot(0, f, {6, 0, 1}, {{0, 0.6, 1}, {0, -0.6, 1}}, 0.0, bad, 1),
                  std::invalid_argument)
         << k;
