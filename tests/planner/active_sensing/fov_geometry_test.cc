@@ -20,6 +20,16 @@ FovTriangle RightTriangle(const Eigen::Vector2d& apex, double yaw) {
   return MakeFovTriangle(apex, yaw, kPi / 2.0, std::sqrt(2.0));
 }
 
+// A triangle with its apex in [-half_extent, half_extent]^2, any yaw, FOV 0.2-2.5 rad, depth
+// 0.5-6 m.
+FovTriangle RandomTriangle(double half_extent, Rng* rng) {
+  const double x = rng->Uniform(-half_extent, half_extent);
+  const double y = rng->Uniform(-half_extent, half_extent);
+  const double yaw = rng->Uniform(-kPi, kPi);
+  const double fov = rng->Uniform(0.2, 2.5);
+  return MakeFovTriangle(Eigen::Vector2d(x, y), yaw, fov, rng->Uniform(0.5, 6.0));
+}
+
 TEST(FovGeometryTest, TriangleVerticesAndArea) {
   const FovTriangle t = RightTriangle(Eigen::Vector2d::Zero(), 0.0);
   EXPECT_NEAR((t.right_W - Eigen::Vector2d(1.0, -1.0)).norm(), 0.0, 1e-12);
@@ -74,12 +84,8 @@ TEST(FovGeometryTest, ClippingAgreesWithBoostOnRandomTriangles) {
   Rng rng(7);
   int overlapping = 0;
   for (int n = 0; n < 2000; ++n) {
-    const FovTriangle a =
-        MakeFovTriangle(Eigen::Vector2d(rng.Uniform(-3, 3), rng.Uniform(-3, 3)),
-                        rng.Uniform(-kPi, kPi), rng.Uniform(0.2, 2.5), rng.Uniform(0.5, 6.0));
-    const FovTriangle b =
-        MakeFovTriangle(Eigen::Vector2d(rng.Uniform(-3, 3), rng.Uniform(-3, 3)),
-                        rng.Uniform(-kPi, kPi), rng.Uniform(0.2, 2.5), rng.Uniform(0.5, 6.0));
+    const FovTriangle a = RandomTriangle(3.0, &rng);
+    const FovTriangle b = RandomTriangle(3.0, &rng);
     const double boost = IntersectionAreaBoost(a, b);
     // Tolerance: Boost's integer rescaling (see HandComputedPartialOverlaps).
     EXPECT_NEAR(IntersectionArea(a, b), boost, 1e-5) << "case " << n;
@@ -93,12 +99,8 @@ TEST(FovGeometryTest, BoundingDiscsHoldTheTriangleAndGiveTheSameArea) {
   Rng rng(8);
   int apart = 0;
   for (int n = 0; n < 2000; ++n) {
-    const FovTriangle a =
-        MakeFovTriangle(Eigen::Vector2d(rng.Uniform(-6, 6), rng.Uniform(-6, 6)),
-                        rng.Uniform(-kPi, kPi), rng.Uniform(0.2, 2.5), rng.Uniform(0.5, 6.0));
-    const FovTriangle b =
-        MakeFovTriangle(Eigen::Vector2d(rng.Uniform(-6, 6), rng.Uniform(-6, 6)),
-                        rng.Uniform(-kPi, kPi), rng.Uniform(0.2, 2.5), rng.Uniform(0.5, 6.0));
+    const FovTriangle a = RandomTriangle(6.0, &rng);
+    const FovTriangle b = RandomTriangle(6.0, &rng);
     const FovDisc da = BoundingDisc(a);
     const FovDisc db = BoundingDisc(b);
     for (const Eigen::Vector2d& v : {a.apex_W, a.right_W, a.left_W}) {
