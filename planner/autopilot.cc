@@ -236,21 +236,27 @@ SolveResult Autopilot::PlanTick(std::uint32_t tick) {
   heard_.insert(id_);
   const std::vector<std::uint8_t> decline =
       SerializeDeclineMessage(static_cast<std::uint32_t>(id_), tick, tick_t_start_);
-  const bool solves = params_.planners_per_tick == 0 || safety_.braking() ||
-                      !adopted_last_tick_ ||
-                      DrawnToSolve(id_, num_agents(), tick, params_.planners_per_tick);
   esdf_current_ = false;
-  if (goal_reached_ || !solves) {
+  if (goal_reached_) {
     out.decline = decline;
     return out;
   }
-  out.solved = true;
   const double t0 = WallMs();
+  // Every UAV's window follows the formation, whether it solves or not: frames outside the
+  // window are not kept, and its grid also serves the stop check and the yaw planner.
   if ((centre - map_centre_W_).head<2>().norm() > params_.recenter_distance) {
     // The window moves in xy only; its height stays at the start's.
     map_centre_W_.head<2>() = centre.head<2>();
     map_.Recenter(map_centre_W_);
   }
+  const bool solves = params_.planners_per_tick == 0 || safety_.braking() ||
+                      !adopted_last_tick_ ||
+                      DrawnToSolve(id_, num_agents(), tick, params_.planners_per_tick);
+  if (!solves) {
+    out.decline = decline;
+    return out;
+  }
+  out.solved = true;
   map_.UpdateEsdf();
   esdf_current_ = true;
   out.esdf_ms = WallMs() - t0;

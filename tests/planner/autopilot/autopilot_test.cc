@@ -609,8 +609,8 @@ TEST(AutopilotTest, EveryTickDrawsPlannersPerTickUavsAndEachInTurn) {
 }
 
 // Three UAVs with one planner per tick: at the first tick (nothing adopted yet) all three solve;
-// at the next only the drawn one does, the other two decline without solving, and all three
-// adopt its candidate.
+// at the next, 3 s of plan later, only the drawn one does, the other two decline without
+// solving, and all three adopt its candidate. Every UAV's map window has followed the swarm.
 TEST(AutopilotTest, AfterTheFirstAdoptOnlyTheDrawnUavsSolve) {
   const formation::Formation f =
       formation::FromPoints("line", {{0, 1.2, 0}, {0, 0, 0}, {0, -1.2, 0}});
@@ -659,7 +659,8 @@ TEST(AutopilotTest, AfterTheFirstAdoptOnlyTheDrawnUavsSolve) {
     if (DrawnToSolve(i, 3, kTick, 1)) drawn = i;
   }
   ASSERT_GE(drawn, 0);
-  const auto [solves, adopts] = run_tick(kTick, 1.2);
+  const Eigen::Vector3d first_window = uavs[0]->map().grid().WindowMin();
+  const auto [solves, adopts] = run_tick(kTick, 3.2);
   for (size_t i = 0; i < 3; ++i) {
     const bool is_drawn = static_cast<int>(i) == drawn;
     EXPECT_EQ(solves[i].solved, is_drawn) << i;
@@ -671,6 +672,10 @@ TEST(AutopilotTest, AfterTheFirstAdoptOnlyTheDrawnUavsSolve) {
     ASSERT_TRUE(adopts[i].adopted) << i;
     EXPECT_EQ(adopts[i].num_candidates, 1) << i;
     EXPECT_EQ(static_cast<int>(adopts[i].sender), drawn) << i;
+    // The formation centre moved more than recenter_distance (2 m): every window moved with it.
+    const Eigen::Vector3d window = uavs[i]->map().grid().WindowMin();
+    EXPECT_GT(window.x() - first_window.x(), 1.0) << i;
+    EXPECT_EQ(window, uavs[0]->map().grid().WindowMin()) << i;
   }
 }
 
