@@ -3,6 +3,8 @@
 #include <array>
 #include <cmath>
 #include <numbers>
+#include <span>
+#include <vector>
 
 #include "common/angles.h"
 #include "common/check.h"
@@ -10,20 +12,28 @@
 namespace canopy::planner::active_sensing {
 namespace {
 
-// Ordered-pair overlap of the triangles at theta; on the stack for up to kStackUavs UAVs (the
-// cost is evaluated 800 times per DPSO run).
+// Up to kStackUavs UAVs, per-UAV scratch of the overlap term lives on the stack: the cost is
+// evaluated 800 times per DPSO run.
 constexpr std::size_t kStackUavs = 32;
+template <class T>
+class SwarmScratch {
+ public:
+  explicit SwarmScratch(std::size_t size) : size_(size) {
+    if (size > kStackUavs) on_heap_.resize(size);
+  }
+  std::span<T> span() { return {size_ > kStackUavs ? on_heap_.data() : on_stack_.data(), size_}; }
+
+ private:
+  std::size_t size_;
+  std::array<T, kStackUavs> on_stack_;
+  std::vector<T> on_heap_;
+};
+
+// Ordered-pair overlap of the triangles at theta.
 double OverlapOfYaws(std::span<const Eigen::Vector3d> p_W, std::span<const double> theta,
                      const CameraFrustum& camera, bool use_boost) {
-  std::array<FovTriangle, kStackUavs> on_stack;
-  std::vector<FovTriangle> on_heap;
-  std::span<FovTriangle> triangles;
-  if (p_W.size() <= kStackUavs) {
-    triangles = std::span<FovTriangle>(on_stack.data(), p_W.size());
-  } else {
-    on_heap.resize(p_W.size());
-    triangles = on_heap;
-  }
+  SwarmScratch<FovTriangle> scratch(p_W.size());
+  const std::span<FovTriangle> triangles = scratch.span();
   for (std::size_t i = 0; i < p_W.size(); ++i) {
     triangles[i] =
         MakeFovTriangle(p_W[i].head<2>(), theta[i], camera.horizontal_fov, camera.max_depth);
@@ -53,14 +63,9 @@ double OverlapCost(std::span<const FovTriangle> triangles, bool use_boost) {
     }
     return 2.0 * unordered;  // Eq. (4): sum over i != j, each pair twice.
   }
-  // Each triangle's disc once, not once per pair (the cost is evaluated 800 times per DPSO run).
-  std::array<FovDisc, kStackUavs> on_stack;
-  std::vector<FovDisc> on_heap;
-  FovDisc* discs = on_stack.data();
-  if (triangles.size() > kStackUavs) {
-    on_heap.resize(triangles.size());
-    discs = on_heap.data();
-  }
+  // Each triangle's disc once, not once per pair.
+  SwarmScratch<FovDisc> scratch(triangles.size());
+  const std::span<FovDisc> discs = scratch.span();
   for (std::size_t i = 0; i < triangles.size(); ++i) discs[i] = BoundingDisc(triangles[i]);
   for (std::size_t i = 0; i < triangles.size(); ++i) {
     for (std::size_t j = i + 1; j < triangles.size(); ++j) {
