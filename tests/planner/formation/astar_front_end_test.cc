@@ -213,6 +213,15 @@ struct GridThroughGap {
     }
     return hi - lo;
   }
+  // Every slot after the start keeps at least `min_clearance` from the trunks.
+  void ExpectSlotClearance(double min_clearance) const {
+    for (size_t k = 1; k < result.waypoints.size(); ++k) {
+      for (int i = 0; i < 16; ++i) {
+        EXPECT_GE(map.Distance(result.agent_paths[i][k]), min_clearance)
+            << "agent " << i << " waypoint " << k;
+      }
+    }
+  }
   testing::WorldDistanceField map;
   FrontEndResult result;
   size_t gap = 0;
@@ -232,10 +241,9 @@ TEST(AstarFrontEnd, ALargeSwarmSqueezesIntoSeveralFiles) {
   // one file.
   EXPECT_LE(extent.x(), 5 * params.column_spacing + 0.01);
   EXPECT_GE(extent.y(), 2 * params.column_spacing - 1e-9);
+  plan.ExpectSlotClearance(0.4);
   for (size_t k = 1; k < r.waypoints.size(); ++k) {
     for (int i = 0; i < 16; ++i) {
-      EXPECT_GE(plan.map.Distance(r.agent_paths[i][k]), 0.4)
-          << "agent " << i << " waypoint " << k;
       // The formation (0.8 m) and the column (0.9 m) keep their slots apart; the blend between
       // several files keeps no such bound (here 0.70 m), and the trajectories' 0.75 m is the
       // back end's (reciprocal term, safety check).
@@ -260,12 +268,7 @@ TEST(AstarFrontEnd, ALargeSwarmTakesAsManyFilesAsTheGapHolds) {
   // Two files of eight: longer than three files of six (4.5 m), at most 6.3 m.
   EXPECT_GT(extent.x(), 5 * params.column_spacing + 0.1);
   EXPECT_LE(extent.x(), 7 * params.column_spacing + 0.01);
-  for (size_t k = 1; k < r.waypoints.size(); ++k) {
-    for (int i = 0; i < 16; ++i) {
-      EXPECT_GE(plan.map.Distance(r.agent_paths[i][k]), 0.4)
-          << "agent " << i << " waypoint " << k;
-    }
-  }
+  plan.ExpectSlotClearance(0.4);
 }
 
 // Smallest obstacle distance along a-b, sampled every centimetre.
