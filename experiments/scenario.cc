@@ -301,6 +301,8 @@ template <class V>
 void VisitMapping(V& v, MappingSpec& spec, planner::mapping::MapBuilderParams& p) {
   v.Enum("share", p.share_mode, kShareModeNames);
   v.Field("share_rate_hz", spec.share_rate_hz, Range{0.01, 1000});
+  v.Field("share_min_new_fraction", p.share_min_new_fraction);
+  v.Field("share_keyframe_interval_s", p.share_keyframe_interval_s);
   // Voxels of at least 5 mm (the filter's memory goes as 1 / voxel_size^3) and at most 2 m.
   v.Field("voxel_size", p.voxel_size, Range{0.005, 2.0});
   v.Field("own_frames_raw", p.own_frames_raw);

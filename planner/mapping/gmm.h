@@ -11,9 +11,9 @@ namespace canopy::planner::mapping {
 /// Settings of the EM fit of a Gaussian mixture to one frame's point cloud (PAPER.md sec. 1).
 /// K = ceil(N / points_per_component), at most max_components: typical frames of the tests'
 /// forest camera (160 x 120, 60 deg, 5 m) reach K_max = 12, so a GMM message is at most
-/// 48 + 12 x 40 = 528 bytes. The defaults trade the message size and the fidelity of the map
-/// rebuilt from the GMMs (map_builder_test) against the fit's CPU time (BM_GmmFit_Canopy); the
-/// figures are in docs/benchmarks.md.
+/// 48 + 12 x 14 = 216 bytes (map_message.h). The defaults trade the message size and the fidelity
+/// of the map rebuilt from the GMMs (map_builder_test) against the fit's CPU time
+/// (BM_GmmFit_Canopy); the figures are in docs/benchmarks.md.
 struct EmParams {
   int points_per_component = 50;      ///< K = ceil(N / this), >= 1.
   int max_components = 12;            ///< K_max, >= 1.

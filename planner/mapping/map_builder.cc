@@ -16,6 +16,14 @@ void MapBuilderParams::Validate() const {
     throw std::invalid_argument("MapBuilderParams.share_mode is invalid: " +
                                 std::to_string(static_cast<int>(share_mode)));
   }
+  if (!(share_min_new_fraction >= 0.0 && share_min_new_fraction <= 1.0)) {
+    throw std::invalid_argument("MapBuilderParams.share_min_new_fraction is invalid: " +
+                                std::to_string(share_min_new_fraction));
+  }
+  if (!(share_keyframe_interval_s > 0.0) || !std::isfinite(share_keyframe_interval_s)) {
+    throw std::invalid_argument("MapBuilderParams.share_keyframe_interval_s is invalid: " +
+                                std::to_string(share_keyframe_interval_s));
+  }
   if (!(voxel_size > 0.0) || !std::isfinite(voxel_size)) {
     throw std::invalid_argument("MapBuilderParams.voxel_size is invalid: " +
                                 std::to_string(voxel_size));
@@ -26,6 +34,26 @@ void MapBuilderParams::Validate() const {
 }
 
 namespace {
+// Fraction of points the grid does not explain: no occupied cell within one cell (26-
+// neighbourhood) of the point's.
+double NewFraction(const OccupancyGrid& grid, std::span<const Eigen::Vector3d> points) {
+  if (points.empty()) return 0.0;
+  std::size_t fresh = 0;
+  for (const Eigen::Vector3d& p : points) {
+    const Eigen::Vector3i c = grid.CellIndex(p);
+    bool explained = false;
+    for (int dz = -1; dz <= 1 && !explained; ++dz) {
+      for (int dy = -1; dy <= 1 && !explained; ++dy) {
+        for (int dx = -1; dx <= 1 && !explained; ++dx) {
+          explained = grid.CellOccupied(c + Eigen::Vector3i(dx, dy, dz));
+        }
+      }
+    }
+    fresh += explained ? 0 : 1;
+  }
+  return static_cast<double>(fresh) / static_cast<double>(points.size());
+}
+
 const MapBuilderParams& Validated(const MapBuilderParams& params) {
   params.Validate();
   return params;
@@ -33,7 +61,11 @@ const MapBuilderParams& Validated(const MapBuilderParams& params) {
 }  // namespace
 
 MapBuilder::MapBuilder(const MapBuilderParams& params, const Eigen::Vector3d& center_W)
-    : params_(Validated(params)), grid_(params_.grid, center_W), esdf_(params_.esdf, grid_) {}
+    : params_(Validated(params)), grid_(params_.grid, center_W), esdf_(params_.esdf, grid_) {
+  if (params_.share_mode == ShareMode::kGmm && params_.share_min_new_fraction > 0.0) {
+    message_grid_.emplace(params_.grid, center_W);
+  }
+}
 
 std::vector<std::uint8_t> MapBuilder::OnOwnFrame(double t, const Eigen::Vector3d& origin_W,
                                                  std::span<const Eigen::Vector3d> points_W,
@@ -53,6 +85,19 @@ std::vector<std::uint8_t> MapBuilder::OnOwnFrame(double t, const Eigen::Vector3d
     return {};
   }
   CANOPY_REQUIRE(points.size() <= kMaxMessagePoints, "too many points: " << points.size());
+  if (params_.share_mode == ShareMode::kGmm && oracle_ == nullptr) {
+    stats_.last_new_fraction = message_grid_ ? NewFraction(*message_grid_, points) : 1.0;
+    const bool keyframe =
+        !last_shared_t_ || t - *last_shared_t_ >= params_.share_keyframe_interval_s - 1e-9;
+    if (!keyframe && stats_.last_new_fraction < params_.share_min_new_fraction) {
+      // Nothing worth a message: the frame goes into the own map only.
+      if (params_.own_frames_raw) {
+        grid_.InsertRays(origin_W, points, VoxelDownsample(free_ends_W, params_.voxel_size));
+      }
+      return {};
+    }
+    last_shared_t_ = t;
+  }
   const std::uint32_t sequence = next_sequence_++;
   std::vector<std::uint8_t> bytes;
   switch (params_.share_mode) {
@@ -82,12 +127,14 @@ std::vector<std::uint8_t> MapBuilder::OnOwnFrame(double t, const Eigen::Vector3d
     // The grid is the truth: the frame only makes its message.
   } else if (params_.own_frames_raw) {
     grid_.InsertRays(origin_W, points, VoxelDownsample(free_ends_W, params_.voxel_size));
+    if (message_grid_) InsertOwnMessage(bytes);
   } else {
-    // Our own frame goes in exactly as every receiver will insert it.
+    // Our own frame goes in exactly as every receiver will insert it (message_grid_ too).
     const std::optional<wire::ParseError> error = InsertParsed(bytes);
     CANOPY_CHECK_MSG(!error, "own message rejected: " << error->message);
   }
   if (params_.share_mode == ShareMode::kNone) return {};
+  ++stats_.frames_shared;
   return bytes;
 }
 
@@ -113,8 +160,21 @@ wire::Parsed<MapBuilder::ReceivedScan> MapBuilder::ParseScan(std::span<const std
 std::optional<wire::ParseError> MapBuilder::InsertParsed(std::span<const std::uint8_t> bytes) {
   const wire::Parsed<ReceivedScan> scan = ParseScan(bytes);
   if (!scan) return scan.error();
-  if (oracle_ == nullptr) grid_.InsertRays(scan->origin_W, scan->points_W);
-  return std::nullopt;  // in oracle mode parsed and counted only
+  if (oracle_ != nullptr) return std::nullopt;  // in oracle mode parsed and counted only
+  if (!message_grid_) {
+    grid_.InsertRays(scan->origin_W, scan->points_W);
+    return std::nullopt;
+  }
+  // One walk for both grids: they share params and window origin (the marks are exact).
+  const ScanMarks marks = grid_.MarkRays(scan->origin_W, scan->points_W);
+  CANOPY_CHECK(grid_.ApplyScan(marks) && message_grid_->ApplyScan(marks));
+  return std::nullopt;
+}
+
+void MapBuilder::InsertOwnMessage(std::span<const std::uint8_t> bytes) {
+  const wire::Parsed<ReceivedScan> scan = ParseScan(bytes);
+  CANOPY_CHECK_MSG(scan.ok(), "own message rejected: " << scan.error().message);
+  message_grid_->InsertRays(scan->origin_W, scan->points_W);
 }
 
 wire::Parsed<ScanMarks> MapBuilder::ScanMessage(std::span<const std::uint8_t> bytes) {
@@ -130,6 +190,7 @@ wire::Parsed<ScanMarks> MapBuilder::ScanMessage(std::span<const std::uint8_t> by
 bool MapBuilder::InsertScan(const ScanMarks& marks) {
   CANOPY_REQUIRE(oracle_ == nullptr, "InsertScan in oracle mode");
   if (!grid_.ApplyScan(marks)) return false;
+  if (message_grid_) CANOPY_CHECK(message_grid_->ApplyScan(marks));
   ++stats_.messages_inserted;
   return true;
 }
@@ -146,6 +207,7 @@ bool MapBuilder::OnMessage(std::span<const std::uint8_t> bytes) {
 void MapBuilder::Recenter(const Eigen::Vector3d& center_W) {
   const Eigen::Vector3i before = grid_.window_origin();
   grid_.Recenter(center_W);
+  if (message_grid_) message_grid_->Recenter(center_W);
   if (oracle_ != nullptr && grid_.window_origin() != before) FillFromOracle();
 }
 

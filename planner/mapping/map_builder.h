@@ -34,6 +34,15 @@ struct MapBuilderParams {
   /// trial (the bandwidths and costs of both: docs/results.md).
   double voxel_size = 0.1;
   EmParams em;                         ///< GMM fit.
+  /// kGmm: an own frame is shared only when at least this fraction of its downsampled points
+  /// is new to the map the messages make (no occupied cell within one cell of it in the grid
+  /// built from every message this UAV received and sent, which is what the others hold), or
+  /// when share_keyframe_interval_s has passed since the last shared frame. [0, 1]; 0: every
+  /// frame (and no such grid is kept).
+  double share_min_new_fraction = 0.1;
+  /// kGmm: the longest time between two shared frames, s, > 0 (a message lost on the way is
+  /// made good by the next one within it).
+  double share_keyframe_interval_s = 1.0;
   /// Own frames go into the own grid as the downsampled cloud itself (the UAV holds it; the
   /// GMM is lossy on thin, far trunks); false: through the own message exactly as a receiver
   /// rebuilds it, so that every UAV with the same messages holds a bit-identical grid.
@@ -46,6 +55,8 @@ struct MapBuilderParams {
 /// Counters of a MapBuilder.
 struct MapBuilderStats {
   std::int64_t own_frames = 0;         ///< OnOwnFrame calls.
+  std::int64_t frames_shared = 0;      ///< Own frames that made a message.
+  double last_new_fraction = 0.0;      ///< Of the last own frame (MapBuilderParams).
   std::int64_t messages_inserted = 0;  ///< Received messages parsed and inserted.
   std::int64_t messages_rejected = 0;  ///< Received messages that failed to parse.
   int last_num_components = 0;         ///< K of the last own fit (0 when none).
@@ -64,13 +75,14 @@ class MapBuilder {
                       const Eigen::Vector3d& center_W = Eigen::Vector3d::Zero());
 
   /// One own camera frame (sim time t, camera position origin_W, points in W): downsample;
-  /// kGmm: fit (draws from rng), build the message, insert its resampled points and return its
-  /// bytes; kRawCloud: insert the downsampled cloud as received from the float32 message and
-  /// return the raw message; kNone: insert the downsampled cloud, return nothing. A frame with
-  /// no points returns nothing and changes nothing but its free rays. `free_ends_W` are the
-  /// ends of the frame's rays that met nothing to map (pixels without a return within the
-  /// camera's range, removed ground returns): with own_frames_raw they clear the own grid along
-  /// their rays (downsampled as the points are); they are never shared. Throws
+  /// kGmm: when the frame is worth sharing (share_min_new_fraction, share_keyframe_interval_s;
+  /// else it is inserted and nothing is returned), fit (draws from rng), build the message,
+  /// insert and return its bytes; kRawCloud: insert the downsampled cloud as received from the
+  /// float32 message and return the raw message; kNone: insert the downsampled cloud, return
+  /// nothing. A frame with no points returns nothing and changes nothing but its free rays.
+  /// `free_ends_W` are the ends of the frame's rays that met nothing to map (pixels without a
+  /// return within the camera's range, removed ground returns): with own_frames_raw they clear the
+  /// own grid along their rays (downsampled as the points are); they are never shared. Throws
   /// std::invalid_argument on a null rng (kGmm) or non-finite input.
   std::vector<std::uint8_t> OnOwnFrame(double t, const Eigen::Vector3d& origin_W,
                                        std::span<const Eigen::Vector3d> points_W,
@@ -122,11 +134,17 @@ class MapBuilder {
   MapBuilderParams params_;
   OccupancyGrid grid_;
   Esdf esdf_;
+  /// The map the messages make: every received and own message, as the others insert them
+  /// (null when every frame is shared). It moves with grid_, so a scan's marks apply to both.
+  std::optional<OccupancyGrid> message_grid_;
+  /// Inserts an own message into message_grid_ as a receiver does.
+  void InsertOwnMessage(std::span<const std::uint8_t> bytes);
   MapBuilderStats stats_;
   std::uint32_t next_sequence_ = 0;
   /// Fills the window from oracle_.
   void FillFromOracle();
   std::shared_ptr<const OccupancyOracle> oracle_;
+  std::optional<double> last_shared_t_;  ///< Sim time of the last shared own frame.
 };
 
 }  // namespace canopy::planner::mapping

@@ -1,6 +1,7 @@
 #include "planner/mapping/map_message.h"
 
-#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -48,6 +49,7 @@ struct Header {
   Eigen::Vector3f origin = Eigen::Vector3f::Zero();
   std::uint32_t point_count = 0;
   std::uint32_t item_count = 0;
+  std::uint8_t mean_exponent = 0;
 };
 
 void WriteHeader(const Header& h, wire::Writer* w) {
@@ -57,7 +59,8 @@ void WriteHeader(const Header& h, wire::Writer* w) {
   w->Bytes(kMagic);
   w->U8(kMessageVersion);
   w->U8(static_cast<std::uint8_t>(h.type));
-  w->U16(0);
+  w->U8(h.mean_exponent);
+  w->U8(0);
   w->U32(0);  // CRC, filled in by Finish
   w->U32(h.sender);
   w->U32(h.sequence);
@@ -89,10 +92,11 @@ wire::Parsed<Header> ReadHeader(std::span<const std::uint8_t> bytes, MessageType
                            "type " + std::to_string(*type) + ", expected " +
                                std::to_string(static_cast<int>(expected)));
   }
-  const std::uint16_t reserved = r->U16();
-  const std::uint32_t stored_crc = r->U32();
   Header h;
   h.type = expected;
+  h.mean_exponent = r->U8();
+  const std::uint8_t reserved = r->U8();
+  const std::uint32_t stored_crc = r->U32();
   h.sender = r->U32();
   h.sequence = r->U32();
   h.time = r->F64();
@@ -116,6 +120,12 @@ wire::Parsed<Header> ReadHeader(std::span<const std::uint8_t> bytes, MessageType
   if (reserved != 0) {
     return wire::MakeError(parser, wire::ErrorCode::kBadValue, "reserved field is not 0");
   }
+  const std::uint8_t max_exponent = expected == MessageType::kGmm ? kMaxMeanExponent : 0;
+  if (h.mean_exponent > max_exponent) {
+    return wire::MakeError(parser, wire::ErrorCode::kBadValue,
+                           "mean exponent " + std::to_string(h.mean_exponent) + " above " +
+                               std::to_string(max_exponent));
+  }
   if (!std::isfinite(h.time)) {
     return wire::MakeError(parser, wire::ErrorCode::kBadValue, "time is not finite");
   }
@@ -130,11 +140,92 @@ wire::Parsed<Header> ReadHeader(std::span<const std::uint8_t> bytes, MessageType
   return h;
 }
 
-Eigen::Matrix3d CovarianceOf(const GmmComponentF& c) {
-  const auto& v = c.covariance;
-  Eigen::Matrix3d s;
-  s << v[0], v[1], v[2], v[1], v[3], v[4], v[2], v[4], v[5];
-  return s;
+// A rotation code is valid when its vector part lies in the unit ball: 127^2 at most.
+constexpr int kRotationScale = 127;
+bool RotationCodeValid(const std::array<std::int8_t, 3>& q) {
+  int n2 = 0;
+  for (std::int8_t v : q) n2 += static_cast<int>(v) * static_cast<int>(v);
+  return n2 <= kRotationScale * kRotationScale;
+}
+
+double SigmaOf(std::uint8_t code) {
+  return kMinComponentSigma *
+         std::pow(kMaxComponentSigma / kMinComponentSigma, static_cast<double>(code) / 255.0);
+}
+
+std::uint8_t SigmaCode(double sigma) {
+  const double u =
+      std::log(std::clamp(sigma, kMinComponentSigma, kMaxComponentSigma) / kMinComponentSigma) /
+      std::log(kMaxComponentSigma / kMinComponentSigma);
+  return static_cast<std::uint8_t>(std::lround(std::clamp(u, 0.0, 1.0) * 255.0));
+}
+
+// The 24 rotations that map the coordinate axes onto themselves (signed permutations with
+// determinant +1).
+std::array<Eigen::Matrix3d, 24> AxisRotations() {
+  std::array<Eigen::Matrix3d, 24> out;
+  const int perms[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+  int n = 0;
+  for (const auto& perm : perms) {
+    for (int signs = 0; signs < 8; ++signs) {
+      Eigen::Matrix3d p = Eigen::Matrix3d::Zero();
+      for (int j = 0; j < 3; ++j) p(perm[j], j) = (signs >> j) & 1 ? -1.0 : 1.0;
+      if (p.determinant() > 0.0) out[static_cast<std::size_t>(n++)] = p;
+    }
+  }
+  return out;
+}
+
+// A covariance as principal axes and standard deviations. Of the 24 equivalent axis frames
+// (axes reordered and flipped) the one closest to W is taken, so that the quaternion's w is
+// at least cos(31.4 deg) and its quantised vector part keeps the rotation to about a degree.
+void EncodeCovariance(const Eigen::Matrix3d& covariance, QuantizedComponent* c) {
+  static const std::array<Eigen::Matrix3d, 24> kAxisRotations = AxisRotations();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(0.5 *
+                                                           (covariance + covariance.transpose()));
+  CANOPY_REQUIRE(eig.info() == Eigen::Success, "component covariance has no eigen-decomposition");
+  Eigen::Matrix3d axes = eig.eigenvectors();
+  if (axes.determinant() < 0.0) axes.col(2) = -axes.col(2);
+  const Eigen::Vector3d variances = eig.eigenvalues();
+  std::size_t best = 0;
+  double best_trace = -4.0;
+  for (std::size_t k = 0; k < kAxisRotations.size(); ++k) {
+    const double trace = (axes * kAxisRotations[k]).trace();
+    if (trace > best_trace + 1e-12) {
+      best_trace = trace;
+      best = k;
+    }
+  }
+  const Eigen::Matrix3d& p = kAxisRotations[best];
+  const Eigen::Matrix3d frame = axes * p;
+  // Variance along new axis j: the old axis that p maps onto it.
+  for (int j = 0; j < 3; ++j) {
+    int i = 0;
+    while (p(i, j) == 0.0) ++i;
+    c->log_sigma[static_cast<std::size_t>(j)] = SigmaCode(std::sqrt(std::max(variances[i], 0.0)));
+  }
+  Eigen::Quaterniond q(frame);
+  if (q.w() < 0.0) q.coeffs() = -q.coeffs();
+  std::array<int, 3> v = {static_cast<int>(std::lround(q.x() * kRotationScale)),
+                          static_cast<int>(std::lround(q.y() * kRotationScale)),
+                          static_cast<int>(std::lround(q.z() * kRotationScale))};
+  // w >= cos(31.4 deg) leaves |v| <= 0.53: the rounded code stays in the unit ball.
+  for (std::size_t i = 0; i < 3; ++i) c->rotation[i] = static_cast<std::int8_t>(v[i]);
+  CANOPY_CHECK(RotationCodeValid(c->rotation));
+}
+
+Eigen::Matrix3d DecodeCovariance(const QuantizedComponent& c) {
+  Eigen::Vector3d v;
+  for (int i = 0; i < 3; ++i)
+    v[i] = static_cast<double>(c.rotation[static_cast<std::size_t>(i)]) / kRotationScale;
+  const double w = std::sqrt(std::max(0.0, 1.0 - v.squaredNorm()));
+  const Eigen::Matrix3d r =
+      Eigen::Quaterniond(w, v.x(), v.y(), v.z()).normalized().toRotationMatrix();
+  Eigen::Vector3d var;
+  for (int j = 0; j < 3; ++j)
+    var[j] = std::pow(SigmaOf(c.log_sigma[static_cast<std::size_t>(j)]), 2);
+  const Eigen::Matrix3d s = r * var.asDiagonal() * r.transpose();
+  return 0.5 * (s + s.transpose());
 }
 
 }  // namespace
@@ -151,6 +242,8 @@ std::vector<std::uint8_t> SerializeMapMessage(const MapMessage& message) {
   CANOPY_REQUIRE(message.components.size() <= std::max<std::uint32_t>(message.point_count, 1),
                  "more components (" << message.components.size() << ") than points ("
                                      << message.point_count << ")");
+  CANOPY_REQUIRE(message.mean_exponent <= kMaxMeanExponent,
+                 "mean exponent " << static_cast<int>(message.mean_exponent));
   Header h;
   h.type = MessageType::kGmm;
   h.sender = message.sender;
@@ -159,17 +252,15 @@ std::vector<std::uint8_t> SerializeMapMessage(const MapMessage& message) {
   h.origin = message.sensor_origin;
   h.point_count = message.point_count;
   h.item_count = static_cast<std::uint32_t>(message.components.size());
+  h.mean_exponent = message.mean_exponent;
   wire::Writer w(kMessageHeaderBytes + kGmmComponentBytes * message.components.size());
   WriteHeader(h, &w);
-  for (const GmmComponentF& c : message.components) {
-    CANOPY_REQUIRE(std::isfinite(c.weight) && c.weight >= 0.0f && c.mean.allFinite(),
-                   "component with a bad weight or mean");
-    w.F32(c.weight);
-    for (int i = 0; i < 3; ++i) w.F32(c.mean[i]);
-    for (float v : c.covariance) {
-      CANOPY_REQUIRE(std::isfinite(v), "component covariance is not finite");
-      w.F32(v);
-    }
+  for (const QuantizedComponent& c : message.components) {
+    CANOPY_REQUIRE(RotationCodeValid(c.rotation), "rotation code outside the unit ball");
+    w.U16(c.weight);
+    for (std::int16_t m : c.mean) w.U16(static_cast<std::uint16_t>(m));
+    for (std::uint8_t l : c.log_sigma) w.U8(l);
+    for (std::int8_t q : c.rotation) w.U8(static_cast<std::uint8_t>(q));
   }
   return Finish(&w);
 }
@@ -188,26 +279,17 @@ wire::Parsed<MapMessage> ParseMapMessage(std::span<const std::uint8_t> bytes) {
   m.time = h->time;
   m.sensor_origin = h->origin;
   m.point_count = h->point_count;
+  m.mean_exponent = h->mean_exponent;
   m.components.resize(h->item_count);
   for (std::uint32_t k = 0; k < h->item_count; ++k) {
-    GmmComponentF& c = m.components[k];
-    c.weight = r.F32();
-    for (int i = 0; i < 3; ++i) c.mean[i] = r.F32();
-    for (float& v : c.covariance) v = r.F32();
-    bool finite = std::isfinite(c.weight) && c.mean.allFinite();
-    for (float v : c.covariance) finite = finite && std::isfinite(v);
-    if (!finite) {
+    QuantizedComponent& c = m.components[k];
+    c.weight = r.U16();
+    for (std::int16_t& v : c.mean) v = static_cast<std::int16_t>(r.U16());
+    for (std::uint8_t& v : c.log_sigma) v = r.U8();
+    for (std::int8_t& v : c.rotation) v = static_cast<std::int8_t>(r.U8());
+    if (!RotationCodeValid(c.rotation)) {
       return wire::MakeError(kParseMap, wire::ErrorCode::kBadValue,
-                             "component " + std::to_string(k) + " not finite");
-    }
-    if (c.weight < 0.0f || c.weight > 1.0001f) {
-      return wire::MakeError(kParseMap, wire::ErrorCode::kBadValue,
-                             "component " + std::to_string(k) + " weight out of [0, 1]");
-    }
-    Eigen::LLT<Eigen::Matrix3d> llt(CovarianceOf(c));
-    if (llt.info() != Eigen::Success) {
-      return wire::MakeError(kParseMap, wire::ErrorCode::kBadValue,
-                             "component " + std::to_string(k) + " covariance not SPD");
+                             "component " + std::to_string(k) + " rotation outside the unit ball");
     }
   }
   CANOPY_CHECK(r.ok() && r.AtEnd());
@@ -279,15 +361,27 @@ MapMessage FromGmm(const Gmm& gmm, std::uint32_t sender, std::uint32_t sequence,
   m.time = time;
   m.sensor_origin = sensor_origin_W.cast<float>();
   m.point_count = point_count;
+  const Eigen::Vector3d origin = m.sensor_origin.cast<double>();
+  double reach = 0.0;  // largest |mean - origin| per axis
+  for (const Gaussian3& g : gmm.components) {
+    CANOPY_REQUIRE(g.mean.allFinite() && g.covariance.allFinite() && std::isfinite(g.weight),
+                   "component is not finite");
+    reach = std::max(reach, (g.mean - origin).cwiseAbs().maxCoeff());
+  }
+  int e = kMaxMeanExponent;
+  while (e > 0 && reach * std::ldexp(1.0, e) > 32767.0) --e;
+  CANOPY_REQUIRE(reach * std::ldexp(1.0, e) <= 32767.0,
+                 "a mean is " << reach << " m from the sensor");
+  m.mean_exponent = static_cast<std::uint8_t>(e);
   m.components.reserve(gmm.components.size());
   for (const Gaussian3& g : gmm.components) {
-    GmmComponentF c;
-    c.weight = static_cast<float>(g.weight);
-    c.mean = g.mean.cast<float>();
-    const Eigen::Matrix3d& s = g.covariance;
-    c.covariance = {static_cast<float>(s(0, 0)), static_cast<float>(s(0, 1)),
-                    static_cast<float>(s(0, 2)), static_cast<float>(s(1, 1)),
-                    static_cast<float>(s(1, 2)), static_cast<float>(s(2, 2))};
+    QuantizedComponent c;
+    c.weight = static_cast<std::uint16_t>(std::lround(std::clamp(g.weight, 0.0, 1.0) * 65535.0));
+    for (int i = 0; i < 3; ++i) {
+      c.mean[static_cast<std::size_t>(i)] =
+          static_cast<std::int16_t>(std::lround((g.mean[i] - origin[i]) * std::ldexp(1.0, e)));
+    }
+    EncodeCovariance(g.covariance, &c);
     m.components.push_back(c);
   }
   return m;
@@ -296,11 +390,15 @@ MapMessage FromGmm(const Gmm& gmm, std::uint32_t sender, std::uint32_t sequence,
 Gmm ToGmm(const MapMessage& message) {
   Gmm gmm;
   gmm.components.reserve(message.components.size());
-  for (const GmmComponentF& c : message.components) {
+  const Eigen::Vector3d origin = message.sensor_origin.cast<double>();
+  const double unit = std::ldexp(1.0, -static_cast<int>(message.mean_exponent));
+  for (const QuantizedComponent& c : message.components) {
     Gaussian3 g;
-    g.weight = c.weight;
-    g.mean = c.mean.cast<double>();
-    g.covariance = CovarianceOf(c);
+    g.weight = static_cast<double>(c.weight) / 65535.0;
+    for (int i = 0; i < 3; ++i) {
+      g.mean[i] = origin[i] + unit * static_cast<double>(c.mean[static_cast<std::size_t>(i)]);
+    }
+    g.covariance = DecodeCovariance(c);
     gmm.components.push_back(g);
   }
   return gmm;

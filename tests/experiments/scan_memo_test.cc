@@ -46,6 +46,7 @@ TEST(ScanMemoTest, ReceiversSharingAMemoHoldTheGridsOfReceiversThatDoNot) {
     params.map.share_mode = mode;
     params.map.grid.hit_thickness = 0.5;
     params.map.grid.miss_skip_distance = 0.2;
+    params.map.share_min_new_fraction = 0.0;  // the sender shares every frame
     MapBuilderParams sender_params = params.map;
     MapBuilder sender(sender_params, c);
     ScanMemo memo(params.map.grid, 4);

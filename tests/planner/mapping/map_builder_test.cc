@@ -90,6 +90,55 @@ RebuiltMap RebuildFromGmms(const testing::ForestFlight& flight, double voxel_siz
   return r;
 }
 
+// A frame is shared when enough of it is new to the own map (its cells not yet occupied there:
+// a cell takes a few hits), or when a keyframe interval has passed; a frame the map already
+// explains goes into the own map only.
+TEST_F(ForestFlightTest, OnlyFramesWithSomethingNewAreShared) {
+  MapBuilderParams p;  // share_min_new_fraction 0.1, share_keyframe_interval_s 1.0
+  MapBuilder map(p, flight_->center_W);
+  Rng rng(3);
+  const auto& a = flight_->frames[10];
+  const auto& b = flight_->frames[20];  // 1 m further on: trunks not seen from a
+  double t = 0.0;
+  // The same view again and again: shared until the map holds it (a few hits), then not.
+  int shared_a = 0;
+  while (shared_a < 8 && !map.OnOwnFrame(t, a.origin_W, a.points_W, &rng).empty()) {
+    ++shared_a;
+    t += 0.1;
+  }
+  EXPECT_GE(shared_a, 1);
+  ASSERT_LT(shared_a, 8) << "a repeated view kept being shared";
+  EXPECT_LT(map.stats().last_new_fraction, 0.1);
+  t += 0.1;
+  double last_shared = t;
+  ASSERT_FALSE(map.OnOwnFrame(t, b.origin_W, b.points_W, &rng).empty());  // new trunks
+  EXPECT_GT(map.stats().last_new_fraction, 0.1);
+  int shared_b = 1;
+  for (t += 0.1; !map.OnOwnFrame(t, b.origin_W, b.points_W, &rng).empty(); t += 0.1) {
+    last_shared = t;
+    ASSERT_LT(++shared_b, 8) << "a repeated view kept being shared";
+  }
+  EXPECT_TRUE(map.OnOwnFrame(last_shared + 0.95, b.origin_W, b.points_W, &rng).empty());
+  const std::int64_t before_keyframe = map.stats().frames_shared;
+  EXPECT_FALSE(map.OnOwnFrame(last_shared + 1.0, b.origin_W, b.points_W, &rng).empty());
+  EXPECT_EQ(map.stats().frames_shared, before_keyframe + 1);  // the keyframe
+  EXPECT_EQ(map.next_sequence(), static_cast<std::uint32_t>(map.stats().frames_shared));
+  // The frames not shared still went into the own map: it holds what a map of b alone holds
+  // (three hits make a cell occupied).
+  MapBuilder only_b(p, flight_->center_W);
+  Rng rng2(3);
+  for (int k = 0; k < 3; ++k) only_b.OnOwnFrame(0.1 * k, b.origin_W, b.points_W, &rng2);
+  ASSERT_FALSE(only_b.grid().OccupiedCells().empty());
+  for (const Eigen::Vector3i& c : only_b.grid().OccupiedCells()) {
+    EXPECT_TRUE(map.grid().CellOccupied(c));
+  }
+  p.share_min_new_fraction = 1.5;
+  EXPECT_THROW(MapBuilder(p, flight_->center_W), std::invalid_argument);
+  p.share_min_new_fraction = 0.1;
+  p.share_keyframe_interval_s = 0.0;
+  EXPECT_THROW(MapBuilder(p, flight_->center_W), std::invalid_argument);
+}
+
 TEST_F(ForestFlightTest, MapRebuiltFromGmmsMatchesTheRawCloudMap) {
   // The default voxel, the grid's cell: about 600 points per frame.
   const RebuiltMap r = RebuildFromGmms(*flight_, MapBuilderParams{}.voxel_size);
@@ -152,9 +201,9 @@ TEST_F(ForestFlightTest, BuildersThatReceivedTheSameMessagesHoldIdenticalGrids) 
   MapBuilderParams p0;
   p0.sender_id = 0;
   p0.own_frames_raw = false;
-  MapBuilderParams p1;
+  p0.share_min_new_fraction = 0.0;  // every frame makes a message
+  MapBuilderParams p1 = p0;
   p1.sender_id = 1;
-  p1.own_frames_raw = false;
   MapBuilder uav0(p0, flight_->center_W);
   MapBuilder uav1(p1, flight_->center_W);
   MapBuilderParams p2;
@@ -197,6 +246,7 @@ TEST_F(ForestFlightTest, ScanMessageThenInsertScanIsOnMessage) {
   for (const ShareMode mode : {ShareMode::kGmm, ShareMode::kRawCloud}) {
     MapBuilderParams params;
     params.share_mode = mode;
+    params.share_min_new_fraction = 0.0;  // every frame makes a message
     params.grid.hit_thickness = 0.5;
     params.grid.miss_skip_distance = 0.2;
     MapBuilder sender(params, flight_->center_W);
@@ -277,7 +327,7 @@ TEST(MapBuilderTest, ModesReturnTheirMessages) {
   p.share_mode = ShareMode::kGmm;
   MapBuilder gmm(p, flight.center_W);
   const std::vector<std::uint8_t> gmm_bytes = gmm.OnOwnFrame(0.0, f.origin_W, f.points_W, &rng);
-  EXPECT_EQ(gmm_bytes.size(), kMessageHeaderBytes + 40u * gmm.stats().last_num_components);
+  EXPECT_EQ(gmm_bytes.size(), kMessageHeaderBytes + 14u * gmm.stats().last_num_components);
   EXPECT_EQ(gmm.next_sequence(), 1u);
   // A receiver of the raw message holds the sender's grid.
   MapBuilder receiver(p, flight.center_W);
@@ -327,14 +377,14 @@ TEST(MapBuilderTest, FreeRaysClearTheOwnGridOnlyAndAreNotShared) {
 TEST(MapBuilderTest, MalformedMessagesAreCountedAndIgnored) {
   MapBuilder builder(MapBuilderParams{});
   const OccupancyGrid before = builder.grid();
-  MapMessage m;
-  m.point_count = 100;
-  GmmComponentF c;
-  c.weight = 1.0f;
-  c.mean = Eigen::Vector3f(1, 1, 1);
-  c.covariance = {0.01f, 0, 0, 0.01f, 0, 0.01f};
-  m.components = {c};
-  std::vector<std::uint8_t> bytes = SerializeMapMessage(m);
+  Gmm gmm;
+  Gaussian3 c;
+  c.weight = 1.0;
+  c.mean = Eigen::Vector3d(1, 1, 1);
+  c.covariance = 0.01 * Eigen::Matrix3d::Identity();
+  gmm.components = {c};
+  std::vector<std::uint8_t> bytes =
+      SerializeMapMessage(FromGmm(gmm, 0, 0, 0.0, Eigen::Vector3d::Zero(), 100));
   Rng rng(8);
   int rejected = 0;
   for (int i = 0; i < 200; ++i) {

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <bit>
 #include <cstring>
@@ -13,24 +15,39 @@
 namespace canopy::planner::mapping {
 namespace {
 
+// A random SPD covariance: principal standard deviations in [sigma_lo, sigma_hi] m, axes at a
+// random rotation.
+Eigen::Matrix3d RotatedCovariance(Rng* rng, const Eigen::Vector3d& sigma) {
+  Eigen::Quaterniond q(rng->Normal(), rng->Normal(), rng->Normal(), rng->Normal());
+  q.normalize();
+  const Eigen::Matrix3d r = q.toRotationMatrix();
+  return r * sigma.cwiseAbs2().asDiagonal() * r.transpose();
+}
+
+Eigen::Matrix3d RandomCovariance(Rng* rng, double sigma_lo, double sigma_hi) {
+  return RotatedCovariance(
+      rng, Eigen::Vector3d(rng->Uniform(sigma_lo, sigma_hi), rng->Uniform(sigma_lo, sigma_hi),
+                           rng->Uniform(sigma_lo, sigma_hi)));
+}
+
+Gmm RandomGmm(int num_components, Rng* rng, const Eigen::Vector3d& around, double reach) {
+  Gmm gmm;
+  for (int k = 0; k < num_components; ++k) {
+    Gaussian3 g;
+    g.weight = 1.0 / num_components;
+    g.mean = around + Eigen::Vector3d(rng->Uniform(-reach, reach), rng->Uniform(-reach, reach),
+                                      rng->Uniform(-reach, reach));
+    g.covariance = RandomCovariance(rng, 0.005, 0.5);
+    gmm.components.push_back(g);
+  }
+  return gmm;
+}
+
 MapMessage MakeMessage(int num_components, std::uint64_t seed) {
   Rng rng(seed);
-  MapMessage m;
-  m.sender = 3;
-  m.sequence = 77;
-  m.time = 12.345678901234;
-  m.sensor_origin = Eigen::Vector3f(-4.5f, 1.25f, 1.0f);
-  m.point_count = 50u * static_cast<std::uint32_t>(num_components);
-  for (int k = 0; k < num_components; ++k) {
-    GmmComponentF c;
-    c.weight = 1.0f / static_cast<float>(num_components);
-    c.mean = Eigen::Vector3f(static_cast<float>(rng.Uniform(-10, 10)),
-                             static_cast<float>(rng.Uniform(-10, 10)),
-                             static_cast<float>(rng.Uniform(0, 4)));
-    const float a = static_cast<float>(rng.Uniform(0.01, 0.1));
-    c.covariance = {a, 0.001f, -0.002f, a * 2.0f, 0.0005f, a * 0.5f};
-    m.components.push_back(c);
-  }
+  const Eigen::Vector3d origin(-4.5, 1.25, 1.0);
+  MapMessage m = FromGmm(RandomGmm(num_components, &rng, origin, 6.0), 3, 77, 12.345678901234,
+                         origin, 50u * static_cast<std::uint32_t>(num_components));
   return m;
 }
 
@@ -74,11 +91,11 @@ RawCloudMessage MakeRaw(int num_points) {
   return raw;
 }
 
-TEST(MapMessageTest, RoundTripsExactlyWithHeaderPlus40BytesPerComponent) {
+TEST(MapMessageTest, RoundTripsExactlyWithHeaderPlus14BytesPerComponent) {
   for (int k : {0, 1, 5, 16, 32}) {
     const MapMessage m = MakeMessage(k, 10 + k);
     const std::vector<std::uint8_t> bytes = SerializeMapMessage(m);
-    EXPECT_EQ(bytes.size(), kMessageHeaderBytes + 40u * k);
+    EXPECT_EQ(bytes.size(), kMessageHeaderBytes + 14u * k);
     EXPECT_EQ(kMessageHeaderBytes, 48u);
     const wire::Parsed<MapMessage> back = ParseMapMessage(bytes);
     ASSERT_TRUE(back.ok()) << back.error().message;
@@ -100,9 +117,11 @@ TEST(MapMessageTest, LittleEndianLayout) {
   double t = 0.0;
   std::memcpy(&t, &b[20], 8);
   EXPECT_EQ(t, m.time);
-  float w = 0.0f;
-  std::memcpy(&w, &b[48], 4);
-  EXPECT_EQ(w, m.components[0].weight);
+  EXPECT_EQ(b[6], m.mean_exponent);
+  EXPECT_EQ(b[48] | (b[49] << 8), m.components[0].weight);
+  EXPECT_EQ(static_cast<std::int16_t>(b[50] | (b[51] << 8)), m.components[0].mean[0]);
+  EXPECT_EQ(b[56], m.components[0].log_sigma[0]);
+  EXPECT_EQ(static_cast<std::int8_t>(b[59]), m.components[0].rotation[0]);
 }
 
 TEST(MapMessageTest, RawCloudRoundTripsWith12BytesPerPoint) {
@@ -274,7 +293,7 @@ TEST(MapMessageTest, StructuralErrorsHaveTheirCodes) {
   b[0] = 'X';
   EXPECT_EQ(CodeOf(b), wire::ErrorCode::kBadMagic);
   b = good;
-  b[4] = 2;
+  b[4] = 1;  // the float32 format of version 1
   EXPECT_EQ(CodeOf(b), wire::ErrorCode::kBadVersion);
   b = good;
   b[5] = 9;
@@ -284,15 +303,15 @@ TEST(MapMessageTest, StructuralErrorsHaveTheirCodes) {
   EXPECT_EQ(CodeOf(b), wire::ErrorCode::kBadChecksum);
   // Values that pass the CRC but make no sense.
   b = good;
-  PutF32(&b, 48 + 4, std::numeric_limits<float>::quiet_NaN());  // mean x of component 0
+  for (int i = 0; i < 3; ++i) b[48 + 11 + i] = 100;  // rotation code outside the unit ball
   FixCrc(&b);
   EXPECT_EQ(CodeOf(b), wire::ErrorCode::kBadValue);
   b = good;
-  PutF32(&b, 48, -0.5f);  // negative weight
+  b[6] = kMaxMeanExponent + 1;
   FixCrc(&b);
   EXPECT_EQ(CodeOf(b), wire::ErrorCode::kBadValue);
   b = good;
-  PutF32(&b, 48 + 16, -1.0f);  // covariance xx < 0: not SPD
+  b[7] = 1;  // reserved
   FixCrc(&b);
   EXPECT_EQ(CodeOf(b), wire::ErrorCode::kBadValue);
   b = good;
@@ -311,27 +330,72 @@ TEST(MapMessageTest, StructuralErrorsHaveTheirCodes) {
   EXPECT_EQ(CodeOf(b), wire::ErrorCode::kTruncated);
 }
 
-TEST(MapMessageTest, FromGmmToGmmRoundsToFloat) {
+// 2-Wasserstein distance between N(0, a) and N(0, b): the RMS displacement of samples of one
+// moved onto the other, m.
+double Wasserstein2(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  const Eigen::Matrix3d ra = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(a).operatorSqrt();
+  const Eigen::Matrix3d m = ra * b * ra;
+  const Eigen::Matrix3d cross =
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(0.5 * (m + m.transpose())).operatorSqrt();
+  return std::sqrt(std::max(0.0, (a + b - 2.0 * cross).trace()));
+}
+
+// The quantisation's error bounds, over random mixtures with round, flat and needle-like
+// components at random orientations: means to half a unit of 2^-e m, weights to 1/131070, and
+// each covariance to a 2-Wasserstein distance (the RMS displacement of its samples) under 3 %
+// of its largest standard deviation: its axes to about a degree, its deviations to 1.9 %.
+TEST(MapMessageTest, QuantisationKeepsTheMixtureWithinItsBounds) {
+  Rng rng(17);
+  double worst_metric = 0.0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const Eigen::Vector3d origin(rng.Uniform(-30, 30), rng.Uniform(-30, 30), rng.Uniform(0, 3));
+    const double reach = trial % 4 == 0 ? 40.0 : 5.0;
+    Gmm gmm = RandomGmm(8, &rng, origin, reach);
+    for (std::size_t k = 0; k < gmm.components.size(); ++k) {
+      if (k % 3 == 1) {  // flat: a patch of a trunk's surface
+        gmm.components[k].covariance = RotatedCovariance(&rng, Eigen::Vector3d(0.3, 0.2, 0.004));
+      } else if (k % 3 == 2) {  // a needle
+        gmm.components[k].covariance = RotatedCovariance(&rng, Eigen::Vector3d(0.5, 0.005, 0.004));
+      }
+    }
+    const MapMessage m = FromGmm(gmm, 1, 2, 3.0, origin, 400);
+    EXPECT_EQ(*ParseMapMessage(SerializeMapMessage(m)), m);
+    const double unit = std::ldexp(1.0, -m.mean_exponent);
+    double farthest = 0.0;
+    for (const Gaussian3& g : gmm.components) {
+      farthest = std::max(farthest, (g.mean - origin).cwiseAbs().maxCoeff());
+    }
+    EXPECT_GE(unit * 32767.0, farthest);
+    if (m.mean_exponent < kMaxMeanExponent) {
+      EXPECT_LT(unit * 32767.0, 2.0 * farthest + 0.1);
+    }
+    const Gmm back = ToGmm(m);
+    ASSERT_EQ(back.components.size(), gmm.components.size());
+    for (std::size_t k = 0; k < gmm.components.size(); ++k) {
+      const Gaussian3& a = gmm.components[k];
+      const Gaussian3& b = back.components[k];
+      EXPECT_NEAR(b.weight, a.weight, 0.5 / 65535.0 + 1e-12);
+      // The float32 sensor origin plus half a unit.
+      EXPECT_LT((b.mean - a.mean).cwiseAbs().maxCoeff(), 0.5 * unit + 1e-5 * origin.norm() + 1e-9);
+      EXPECT_EQ(b.covariance, b.covariance.transpose());
+      const double sigma_max =
+          std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(a.covariance).eigenvalues()(2));
+      worst_metric = std::max(worst_metric, Wasserstein2(a.covariance, b.covariance) / sigma_max);
+    }
+  }
+  EXPECT_LT(worst_metric, 0.03);
+  EXPECT_GT(worst_metric, 1e-4);  // it is lossy: the bound is what is tested
+}
+
+TEST(MapMessageTest, FromGmmRefusesWhatItCannotCarry) {
   Gmm gmm;
   Gaussian3 g;
-  g.weight = 0.7;
-  g.mean = Eigen::Vector3d(1.0 / 3.0, 2.0, -1.0);
-  g.covariance << 0.04, 0.01, 0.0, 0.01, 0.09, 0.002, 0.0, 0.002, 0.01;
-  Gaussian3 h = g;
-  h.weight = 0.3;
-  h.mean.x() = 5.0;
-  gmm.components = {g, h};
-  const MapMessage m = FromGmm(gmm, 4, 9, 1.5, Eigen::Vector3d(0.1, 0.2, 0.3), 120);
-  EXPECT_EQ(m.sender, 4u);
-  EXPECT_EQ(m.sequence, 9u);
-  EXPECT_EQ(m.point_count, 120u);
-  const Gmm back = ToGmm(m);
-  ASSERT_EQ(back.components.size(), 2u);
-  EXPECT_NEAR(back.components[0].weight, 0.7, 1e-7);
-  EXPECT_LT((back.components[0].mean - g.mean).norm(), 1e-6);
-  EXPECT_LT((back.components[0].covariance - g.covariance).norm(), 1e-8);
-  EXPECT_EQ(back.components[0].covariance, back.components[0].covariance.transpose());
-  EXPECT_EQ(*ParseMapMessage(SerializeMapMessage(m)), m);
+  g.mean = Eigen::Vector3d(1e5, 0, 0);  // 2^15 m is the farthest a mean can be
+  g.covariance = 0.01 * Eigen::Matrix3d::Identity();
+  gmm.components = {g};
+  EXPECT_THROW(FromGmm(gmm, 0, 0, 0.0, Eigen::Vector3d::Zero(), 10), std::invalid_argument);
+  gmm.components[0].mean = Eigen::Vector3d(std::nan(""), 0, 0);
+  EXPECT_THROW(FromGmm(gmm, 0, 0, 0.0, Eigen::Vector3d::Zero(), 10), std::invalid_argument);
 }
 
 TEST(MapMessageTest, Crc32KnownValue) {

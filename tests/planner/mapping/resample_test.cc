@@ -9,20 +9,17 @@ namespace canopy::planner::mapping {
 namespace {
 
 MapMessage TwoComponentMessage() {
-  MapMessage m;
-  m.sender = 2;
-  m.sequence = 41;
-  m.point_count = 20001;
-  GmmComponentF a;
-  a.weight = 0.25f;
-  a.mean = Eigen::Vector3f(1.0f, 2.0f, 0.5f);
-  a.covariance = {0.04f, 0.01f, 0.0f, 0.02f, 0.0f, 0.01f};
-  GmmComponentF b;
-  b.weight = 0.75f;
-  b.mean = Eigen::Vector3f(-3.0f, 0.0f, 1.5f);
-  b.covariance = {0.01f, 0.0f, 0.0f, 0.09f, 0.005f, 0.0025f};
-  m.components = {a, b};
-  return m;
+  Gmm gmm;
+  Gaussian3 a;
+  a.weight = 0.25;
+  a.mean = Eigen::Vector3d(1.0, 2.0, 0.5);
+  a.covariance << 0.04, 0.01, 0.0, 0.01, 0.02, 0.0, 0.0, 0.0, 0.01;
+  Gaussian3 b;
+  b.weight = 0.75;
+  b.mean = Eigen::Vector3d(-3.0, 0.0, 1.5);
+  b.covariance << 0.01, 0.0, 0.0, 0.0, 0.09, 0.005, 0.0, 0.005, 0.0025;
+  gmm.components = {a, b};
+  return FromGmm(gmm, 2, 41, 0.0, Eigen::Vector3d::Zero(), 20001);
 }
 
 TEST(ResampleTest, DeterministicFromSenderAndSequence) {
