@@ -132,9 +132,9 @@ void FormationMission::Perception(double t) {
   for (SimUav& u : *uavs_) {
     if (u.crashed) continue;
     planner::Autopilot& a = *autopilots_[static_cast<size_t>(u.index)];
-    const vehicles::DepthFrame frame =
-        camera_.Capture(*physics_, u.vehicle->state(), u.vehicle->body(), t,
-                        &camera_rngs_[static_cast<size_t>(u.index)]);
+    vehicles::DepthFrame& frame = frame_;
+    camera_.Capture(*physics_, u.vehicle->state(), u.vehicle->body(), t,
+                    &camera_rngs_[static_cast<size_t>(u.index)], &frame);
     planner::FrameResult fitted = a.OnDepthFrame(t, frame.origin_W, frame.points_W, frame.free_W);
     gmm_fit_.Add(fitted.map_ms);
     const std::vector<std::uint8_t> stop = a.CheckFlownPlan(t);

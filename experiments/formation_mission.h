@@ -77,6 +77,8 @@ class FormationMission : public Mission {
   std::unique_ptr<planner::active_sensing::FrustumCellTable> frustum_table_;
   std::vector<std::unique_ptr<planner::Autopilot>> autopilots_;
   std::vector<Rng> camera_rngs_;
+  /// The frame being processed, kept so that its buffers are not allocated per frame.
+  vehicles::DepthFrame frame_;
   std::unique_ptr<SwarmComms> comms_;
   std::uint32_t tick_ = 0;
   std::int64_t tick_step_ = 0;      ///< Step at which tick_ began.

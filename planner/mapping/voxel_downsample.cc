@@ -24,7 +24,8 @@ void SortByKey(std::vector<Keyed>* keyed) {
   std::vector<Keyed>& a = *keyed;
   const std::size_t n = a.size();
   if (n < 2) return;
-  std::vector<Keyed> b(n);
+  thread_local std::vector<Keyed> b;  // reused: a frame's keys are too many for the stack
+  b.resize(n);
   std::vector<std::size_t> count(kBuckets);
   for (int shift = 0; shift < 3 * kKeyBits; shift += kDigitBits) {
     std::fill(count.begin(), count.end(), 0);
@@ -49,7 +50,8 @@ std::vector<Eigen::Vector3d> VoxelDownsample(std::span<const Eigen::Vector3d> po
                  "voxel_size must be finite and > 0, got " << voxel_size);
   const double inv = 1.0 / voxel_size;
   // (packed voxel key, point index); the key orders z, y, x.
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed(points.size());
+  thread_local std::vector<Keyed> keyed;  // reused between calls, as SortByKey's buffer
+  keyed.resize(points.size());
   for (std::size_t i = 0; i < points.size(); ++i) {
     const Eigen::Vector3d& p = points[i];
     CANOPY_REQUIRE(p.allFinite(), "point " << i << " is not finite");
