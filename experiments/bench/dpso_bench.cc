@@ -83,7 +83,8 @@ double ThreadCpuMs() {
 // xmm value), so results are kept alive through counters instead.
 
 // One UAV's 40 x 20 optimisation over all n UAVs' yaws at one t_k, including building the n
-// perception caches (the frustum table depends only on the camera and is built once).
+// perception caches (from one EntropyColumns, as MakeYawCostProblem does; the frustum table
+// depends only on the camera and is built once).
 void BM_Dpso(benchmark::State& state, bool use_boost) {
   const Scene& scene = GetScene();
   const int n = static_cast<int>(state.range(0));
@@ -142,6 +143,32 @@ void BM_Dpso_PerceptionCache(benchmark::State& state) {
   TimeCaches(state, *scene.map, request.p_W[0]);
   state.counters["cells_per_uav"] = static_cast<double>(scene.table->num_offsets());
   state.counters["stacks_per_uav"] = static_cast<double>(scene.table->cells().size());
+}
+
+// The same caches from one shared read of the map (EntropyColumns over the n cameras), as
+// MakeYawCostProblem builds them; counters as BM_Dpso_PerceptionCache's, and the cells read.
+void BM_Dpso_PerceptionColumns(benchmark::State& state) {
+  const Scene& scene = GetScene();
+  const int n = static_cast<int>(state.range(0));
+  const YawPlanRequest request = Request(n, 1, scene.map.get());
+  const std::vector<Eigen::Vector3d>& cameras = request.p_W[0];
+  double total_ms = 0.0;
+  double cpu_ms = 0.0;
+  double value = 0.0;
+  double cells = 0.0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = ThreadCpuMs();
+    const EntropyColumns columns(*scene.table, *scene.map, cameras);
+    for (const Eigen::Vector3d& p : cameras) value += columns.Cache(p).BinValue(0);
+    cells = static_cast<double>(columns.num_cells());
+    total_ms += Ms(std::chrono::steady_clock::now() - t0);
+    cpu_ms += ThreadCpuMs() - c0;
+  }
+  state.counters["ms"] = total_ms / static_cast<double>(state.iterations());
+  state.counters["cpu_ms"] = cpu_ms / static_cast<double>(state.iterations());
+  state.counters["value"] = value / static_cast<double>(state.iterations());
+  state.counters["cells_read"] = cells;
 }
 
 // The same caches on the map a flight reads: the OccupancyGrid ring buffer (20 x 20 x 4 m at
@@ -243,6 +270,7 @@ void BM_Dpso_Round(benchmark::State& state) {
 BENCHMARK(BM_Dpso_Clip)->Name("BM_Dpso")->Arg(4)->Arg(16)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dpso_Boost)->Arg(4)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dpso_PerceptionCache)->Arg(4)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Dpso_PerceptionColumns)->Arg(4)->Arg(16)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dpso_PerceptionCache_Grid)->Arg(4)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dpso_FrustumTable)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Dpso_Round)->Arg(4)->Arg(16)->Unit(benchmark::kMillisecond);

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -26,38 +28,97 @@ int VerticalSteps(const CameraFrustum& camera, double resolution) {
          1;
 }
 
-// Remembers the entropy of the last few distinct keys (probabilities, or log-odds read as
-// ProbabilityOfLogOdds): a map holds few distinct values (unknown, clamped free, clamped
+// Cell entropies are summed in fixed point, in units of 2^-40 nats (a cell's rounding is at
+// most 5e-13 nats): integer sums do not depend on their order, so a stack summed cell by cell
+// and the same stack taken from EntropyColumns' prefix sums are equal to the bit.
+constexpr int kEntropyFractionBits = 40;
+std::uint64_t QuantisedEntropy(double h) {
+  return static_cast<std::uint64_t>(std::llround(std::ldexp(h, kEntropyFractionBits)));
+}
+double EntropyOfQuanta(std::int64_t q) {
+  return std::ldexp(static_cast<double>(q), -kEntropyFractionBits);
+}
+
+// Remembers the quantised entropy of the last few distinct keys (probabilities, or log-odds read
+// as ProbabilityOfLogOdds): a map holds few distinct values (unknown, clamped free, clamped
 // occupied), so most cells skip the logarithms. `entropy(key)` gives a key's entropy.
 template <class Key, double (*entropy)(Key)>
 class EntropyMemo {
  public:
   explicit EntropyMemo(Key first) {
     std::fill(key_, key_ + kSize, first);
-    std::fill(h_, h_ + kSize, entropy(first));
+    std::fill(q_, q_ + kSize, QuantisedEntropy(entropy(first)));
   }
-  double operator()(Key key) {
-    if (key == key_[next_]) return h_[next_];  // Most cells repeat the previous one's value.
+  std::uint64_t operator()(Key key) {
+    if (key == key_[next_]) return q_[next_];  // Most cells repeat the previous one's value.
     for (int k = 0; k < kSize; ++k) {
       if (key_[k] == key) {
         next_ = k;
-        return h_[k];
+        return q_[k];
       }
     }
     next_ = (next_ + 1) % kSize;
     key_[next_] = key;
-    h_[next_] = entropy(key);
-    return h_[next_];
+    q_[next_] = QuantisedEntropy(entropy(key));
+    return q_[next_];
   }
 
  private:
   static constexpr int kSize = 4;
   Key key_[kSize];
-  double h_[kSize];
+  std::uint64_t q_[kSize];
   int next_ = 0;
 };
 
 double EntropyOfLogOdds(float l) { return CellEntropy(ProbabilityOfLogOdds(l)); }
+
+// Lattice reads go in chunks of this many stacks (a bounded buffer).
+constexpr std::size_t kChunk = 2048;
+
+// Reads `stacks` of the lattice p0 + resolution (i, j, l) from `map` (num_values values in all)
+// and writes each value's quantised entropy consecutively, in the map's lattice order. From the
+// log-odds where the map has them (the same probabilities, one memo instead of two). The
+// vectors are scratch.
+void ReadLatticeEntropies(const OccupancyQuery& map, const Eigen::Vector3d& p0, double resolution,
+                          std::span<const LatticeStack> stacks, std::size_t num_values,
+                          std::vector<float>* log_odds, std::vector<double>* probability,
+                          std::uint64_t* out) {
+  log_odds->resize(num_values);
+  if (map.OccupancyLogOddsLattice(p0, resolution, stacks, log_odds->data())) {
+    EntropyMemo<float, EntropyOfLogOdds> entropy(0.0f);
+    for (std::size_t v = 0; v < num_values; ++v) out[v] = entropy((*log_odds)[v]);
+    return;
+  }
+  probability->resize(num_values);
+  map.OccupancyProbabilityLattice(p0, resolution, stacks, probability->data());
+  EntropyMemo<double, CellEntropy> entropy(0.5);  // unknown
+  for (std::size_t v = 0; v < num_values; ++v) out[v] = entropy((*probability)[v]);
+}
+
+// Adds a stack's entropy (quanta) to the difference array at the bins where it is inside.
+void AddStack(const FrustumCellTable::Cell& cell, std::int64_t quanta, std::int64_t* diff) {
+  for (int r = 0; r < cell.num_runs; ++r) {
+    diff[cell.begin[r]] += quanta;
+    diff[cell.end[r]] -= quanta;
+  }
+}
+
+// The cache of a difference array of num_bins + 1 entries (quanta).
+PerceptionCache CacheOfDifferences(std::span<const std::int64_t> diff) {
+  std::vector<double> values(diff.size() - 1);
+  std::int64_t running = 0;
+  for (std::size_t g = 0; g + 1 < diff.size(); ++g) {
+    running += diff[g];
+    values[g] = EntropyOfQuanta(running);
+  }
+  return PerceptionCache(std::move(values));
+}
+
+void RequireTableResolution(const FrustumCellTable& table, const OccupancyQuery& map) {
+  const double res = table.resolution();
+  CANOPY_REQUIRE(std::abs(map.resolution() - res) <= 1e-9 * res,
+                 "map resolution " << map.resolution() << " m differs from the table's " << res);
+}
 
 // Bounds of FrustumCellTable's arguments: bins are numbered in uint16 (runs end at num_bins),
 // lattice offsets in int16.
@@ -284,57 +345,164 @@ double PerceptionCache::Value(double yaw, double* derivative) const {
 PerceptionCache BuildPerceptionCache(const FrustumCellTable& table, const OccupancyQuery& map,
                                      const Eigen::Vector3d& p_C_W) {
   CANOPY_REQUIRE(p_C_W.allFinite(), "p_C_W must be finite");
-  const double res = table.resolution();
-  CANOPY_REQUIRE(std::abs(map.resolution() - res) <= 1e-9 * res,
-                 "map resolution " << map.resolution() << " m differs from the table's " << res);
-  const int num_bins = table.num_yaw_bins();
-  std::vector<double> diff(static_cast<std::size_t>(num_bins) + 1, 0.0);
-  EntropyMemo<double, CellEntropy> entropy(0.5);  // unknown
-  EntropyMemo<float, EntropyOfLogOdds> log_odds_entropy(0.0f);
-  // The lattice read in chunks of stacks (a bounded buffer), each stack's entropy summed in l
-  // order and added in table order.
-  constexpr std::size_t kChunk = 2048;
+  RequireTableResolution(table, map);
+  std::vector<std::int64_t> diff(static_cast<std::size_t>(table.num_yaw_bins()) + 1, 0);
   const std::vector<FrustumCellTable::Cell>& cells = table.cells();
   const std::vector<LatticeStack>& stacks = table.stacks();
-  std::vector<double> entropies;
+  std::vector<std::uint64_t> entropies;
   std::vector<float> log_odds;
+  std::vector<double> probability;
   for (std::size_t first = 0; first < cells.size(); first += kChunk) {
     const std::size_t count = std::min(kChunk, cells.size() - first);
     std::size_t values = 0;
     for (std::size_t c = first; c < first + count; ++c) values += stacks[c].l_count;
     entropies.resize(values);
-    log_odds.resize(values);
-    // The cells' entropies (from the log-odds where the map has them: the same probabilities,
-    // one memo instead of two), then each stack's sum in l order: a loop of adds without the
-    // memo's call, whose chain stays in a register (with the call in it, the sum would go
-    // through memory).
-    const std::span<const LatticeStack> chunk = std::span(stacks).subspan(first, count);
-    double* h = entropies.data();
-    if (map.OccupancyLogOddsLattice(p_C_W, res, chunk, log_odds.data())) {
-      for (std::size_t v = 0; v < values; ++v) h[v] = log_odds_entropy(log_odds[v]);
-    } else {
-      map.OccupancyProbabilityLattice(p_C_W, res, chunk, h);
-      for (std::size_t v = 0; v < values; ++v) h[v] = entropy(h[v]);
-    }
-    const double* p = entropies.data();
+    ReadLatticeEntropies(map, p_C_W, table.resolution(), std::span(stacks).subspan(first, count),
+                         values, &log_odds, &probability, entropies.data());
+    // Each stack's sum in a loop of adds without the memo's call, whose chain stays in a register.
+    const std::uint64_t* q = entropies.data();
     for (std::size_t c = first; c < first + count; ++c) {
       const FrustumCellTable::Cell& cell = cells[c];
-      double stack_entropy = 0.0;
-      for (int l = 0; l < cell.l_count; ++l) stack_entropy += *p++;
-      if (stack_entropy == 0.0) continue;
-      for (int r = 0; r < cell.num_runs; ++r) {
-        diff[cell.begin[r]] += stack_entropy;
-        diff[cell.end[r]] -= stack_entropy;
-      }
+      std::uint64_t stack_entropy = 0;
+      for (int l = 0; l < cell.l_count; ++l) stack_entropy += *q++;
+      if (stack_entropy != 0) AddStack(cell, static_cast<std::int64_t>(stack_entropy), diff.data());
     }
   }
-  std::vector<double> values(static_cast<std::size_t>(num_bins));
-  double running = 0.0;
-  for (int g = 0; g < num_bins; ++g) {
-    running += diff[static_cast<std::size_t>(g)];
-    values[static_cast<std::size_t>(g)] = running;
+  return CacheOfDifferences(diff);
+}
+
+EntropyColumns::EntropyColumns(const FrustumCellTable& table, const OccupancyQuery& map,
+                               std::span<const Eigen::Vector3d> p_C_W)
+    : table_(&table) {
+  CANOPY_REQUIRE(!p_C_W.empty(), "p_C_W must hold at least one camera position");
+  RequireTableResolution(table, map);
+  for (std::size_t k = 0; k < p_C_W.size(); ++k) {
+    CANOPY_REQUIRE(p_C_W[k].allFinite(), "p_C_W[" << k << "] must be finite");
   }
-  return PerceptionCache(std::move(values));
+  p_ref_ = p_C_W.front();
+  Eigen::Vector3i lo = Eigen::Vector3i::Zero();
+  Eigen::Vector3i hi = Eigen::Vector3i::Zero();
+  const bool fits = Box(table, p_ref_, p_C_W, &lo, &hi);
+  CANOPY_REQUIRE(fits, "the camera positions span more than the lattice's int16 offsets");
+  lo_ = lo;
+  size_ = hi - lo + Eigen::Vector3i::Ones();
+  TableExtent(table, &table_lo_, &table_hi_);
+  const std::size_t columns = static_cast<std::size_t>(size_.x()) * size_.y();
+  const std::size_t levels = static_cast<std::size_t>(size_.z());
+  prefix_.assign(columns * (levels + 1), 0);
+  // The box's columns, read in chunks; each column's entropies go up into prefix sums.
+  std::vector<LatticeStack> chunk;
+  chunk.reserve(kChunk);
+  std::vector<std::uint64_t> entropies;
+  std::vector<float> log_odds;
+  std::vector<double> probability;
+  std::size_t column = 0;
+  auto flush = [&] {
+    if (chunk.empty()) return;
+    const std::size_t values = chunk.size() * levels;
+    entropies.resize(values);
+    ReadLatticeEntropies(map, p_ref_, table.resolution(), chunk, values, &log_odds, &probability,
+                         entropies.data());
+    const std::uint64_t* q = entropies.data();
+    for (std::size_t c = 0; c < chunk.size(); ++c, ++column) {
+      std::uint64_t* sums = prefix_.data() + column * (levels + 1);
+      for (std::size_t l = 0; l < levels; ++l) sums[l + 1] = sums[l] + *q++;
+    }
+    chunk.clear();
+  };
+  for (int a = 0; a < size_.x(); ++a) {
+    for (int b = 0; b < size_.y(); ++b) {
+      chunk.push_back(LatticeStack{
+          static_cast<std::int16_t>(lo_.x() + a), static_cast<std::int16_t>(lo_.y() + b),
+          static_cast<std::int16_t>(lo_.z()), static_cast<std::uint16_t>(levels)});
+      if (chunk.size() == kChunk) flush();
+    }
+  }
+  flush();
+}
+
+Eigen::Vector3i EntropyColumns::Offset(const Eigen::Vector3d& p_ref, double resolution,
+                                       const Eigen::Vector3d& p_C_W) {
+  const Eigen::Vector3d steps = (p_C_W - p_ref) / resolution;
+  return Eigen::Vector3i(static_cast<int>(std::lround(steps.x())),
+                         static_cast<int>(std::lround(steps.y())),
+                         static_cast<int>(std::lround(steps.z())));
+}
+
+void EntropyColumns::TableExtent(const FrustumCellTable& table, Eigen::Vector3i* lo,
+                                 Eigen::Vector3i* hi) {
+  *lo = Eigen::Vector3i::Zero();
+  *hi = Eigen::Vector3i::Zero();
+  for (const LatticeStack& s : table.stacks()) {
+    *lo = lo->cwiseMin(Eigen::Vector3i(s.i, s.j, s.l_begin));
+    *hi = hi->cwiseMax(Eigen::Vector3i(s.i, s.j, s.l_begin + s.l_count - 1));
+  }
+}
+
+bool EntropyColumns::Box(const FrustumCellTable& table, const Eigen::Vector3d& p_ref,
+                         std::span<const Eigen::Vector3d> p_C_W, Eigen::Vector3i* lo,
+                         Eigen::Vector3i* hi) {
+  Eigen::Vector3i t_lo;
+  Eigen::Vector3i t_hi;
+  TableExtent(table, &t_lo, &t_hi);
+  constexpr double kMaxSteps = 30000.0;  // inside int16 with the table's extent
+  Eigen::Vector3i o_lo = Eigen::Vector3i::Zero();
+  Eigen::Vector3i o_hi = Eigen::Vector3i::Zero();
+  for (const Eigen::Vector3d& p : p_C_W) {
+    if (((p - p_ref) / table.resolution()).cwiseAbs().maxCoeff() > kMaxSteps) return false;
+    const Eigen::Vector3i o = Offset(p_ref, table.resolution(), p);
+    o_lo = o_lo.cwiseMin(o);
+    o_hi = o_hi.cwiseMax(o);
+  }
+  *lo = o_lo + t_lo;
+  *hi = o_hi + t_hi;
+  return (*lo).cwiseAbs().maxCoeff() < 32767 && (*hi).cwiseAbs().maxCoeff() < 32767;
+}
+
+std::int64_t EntropyColumns::BoxCells(const FrustumCellTable& table,
+                                      std::span<const Eigen::Vector3d> p_C_W) {
+  if (p_C_W.empty()) return 0;
+  for (const Eigen::Vector3d& p : p_C_W) {
+    if (!p.allFinite()) return -1;
+  }
+  Eigen::Vector3i lo = Eigen::Vector3i::Zero();
+  Eigen::Vector3i hi = Eigen::Vector3i::Zero();
+  if (!Box(table, p_C_W.front(), p_C_W, &lo, &hi)) return -1;
+  const Eigen::Vector3i size = hi - lo + Eigen::Vector3i::Ones();
+  return static_cast<std::int64_t>(size.x()) * size.y() * size.z();
+}
+
+bool EntropyColumns::Worthwhile(const FrustumCellTable& table,
+                                std::span<const Eigen::Vector3d> p_C_W) {
+  const std::int64_t cells = BoxCells(table, p_C_W);
+  return p_C_W.size() >= 2 && cells > 0 &&
+         cells < static_cast<std::int64_t>(p_C_W.size()) * table.num_offsets();
+}
+
+Eigen::Vector3d EntropyColumns::SnapToLattice(const Eigen::Vector3d& p_C_W) const {
+  CANOPY_REQUIRE(p_C_W.allFinite(), "p_C_W must be finite");
+  const Eigen::Vector3i o = Offset(p_ref_, table_->resolution(), p_C_W);
+  return p_ref_ + table_->resolution() * o.cast<double>();
+}
+
+PerceptionCache EntropyColumns::Cache(const Eigen::Vector3d& p_C_W) const {
+  CANOPY_REQUIRE(p_C_W.allFinite(), "p_C_W must be finite");
+  // The camera's offset from the box's lower corner; its table must lie inside the box.
+  const Eigen::Vector3i o = Offset(p_ref_, table_->resolution(), p_C_W) - lo_;
+  CANOPY_REQUIRE((o + table_lo_).minCoeff() >= 0 && ((o + table_hi_).array() < size_.array()).all(),
+                 "camera position (" << p_C_W.transpose() << ") lies outside the columns' box");
+  const std::size_t levels = static_cast<std::size_t>(size_.z());
+  std::vector<std::int64_t> diff(static_cast<std::size_t>(table_->num_yaw_bins()) + 1, 0);
+  for (const FrustumCellTable::Cell& cell : table_->cells()) {
+    const std::size_t column =
+        static_cast<std::size_t>(o.x() + cell.i) * static_cast<std::size_t>(size_.y()) +
+        static_cast<std::size_t>(o.y() + cell.j);
+    const std::uint64_t* sums = prefix_.data() + column * (levels + 1);
+    const int c = o.z() + cell.l_begin;
+    const std::uint64_t stack_entropy = sums[c + cell.l_count] - sums[c];
+    if (stack_entropy != 0) AddStack(cell, static_cast<std::int64_t>(stack_entropy), diff.data());
+  }
+  return CacheOfDifferences(diff);
 }
 
 double DirectPerceptionValue(const OccupancyQuery& map, const CameraFrustum& camera,

@@ -108,7 +108,8 @@ class FrustumCellTable {
 
 /// A UAV's perception value (Sec. IV, Peng et al.: PerceptionValue(theta) = entropy of the cells
 /// in its frustum) at one camera position, tabulated on the FrustumCellTable's yaw bins. At a bin
-/// yaw the value equals DirectPerceptionValue there (up to summation order); in between it is
+/// yaw the value equals DirectPerceptionValue there (up to 5e-13 nats a cell of fixed-point
+/// rounding); in between it is
 /// interpolated linearly, periodically in yaw. This is what repeats across particles: all 40 x 20
 /// particle evaluations of one UAV at one t_k share one camera position, so the map is read once
 /// per t_k instead of once per particle.
@@ -131,10 +132,63 @@ class PerceptionCache {
 
 /// Builds a UAV's perception cache at camera position `p_C_W` (m, W) by reading every cell the
 /// table lists once and adding its entropy to the yaw bins where it is inside (difference array,
-/// then a prefix sum). Throws std::invalid_argument when the map's resolution differs from the
-/// table's (relative 1e-9) or p_C_W is not finite.
+/// then a prefix sum; entropies summed in fixed point, 2^-40 nats). Throws std::invalid_argument
+/// when the map's resolution differs from the table's (relative 1e-9) or p_C_W is not finite.
 PerceptionCache BuildPerceptionCache(const FrustumCellTable& table, const OccupancyQuery& map,
                                      const Eigen::Vector3d& p_C_W);
+
+/// The map's cell entropies on one lattice, summed up every vertical column, for the perception
+/// caches of many camera positions at once (a swarm's UAVs at the times of one yaw plan): each
+/// map cell is read once instead of once per camera whose frustum can reach it, and each stack
+/// of the table costs two reads of the column sums instead of one read per offset.
+///
+/// The lattice is p_ref + resolution (a, b, c), p_ref the first camera position, over the box
+/// that holds every given camera's table. A camera's cache is taken at its position snapped to
+/// that lattice (SnapToLattice: at most half a cell away on each axis); there it equals
+/// BuildPerceptionCache's up to the rounding of the lattice's coordinates (both sum the cells'
+/// entropies in the same fixed point, so at p_ref they are equal to the bit).
+class EntropyColumns {
+ public:
+  /// Reads the box around `p_C_W` (at least one position, finite) from `map`. Throws
+  /// std::invalid_argument on an empty or non-finite `p_C_W`, a map resolution that differs from
+  /// the table's, or positions more than 30000 lattice steps apart. `table` must outlive the
+  /// object.
+  EntropyColumns(const FrustumCellTable& table, const OccupancyQuery& map,
+                 std::span<const Eigen::Vector3d> p_C_W);
+
+  /// The position on the lattice nearest `p_C_W`.
+  Eigen::Vector3d SnapToLattice(const Eigen::Vector3d& p_C_W) const;
+  /// The perception cache at SnapToLattice(p_C_W). Throws std::invalid_argument when that
+  /// position's table does not lie inside the box (p_C_W not near one of the constructor's).
+  PerceptionCache Cache(const Eigen::Vector3d& p_C_W) const;
+  /// Cells read (the box's volume in cells).
+  std::int64_t num_cells() const {
+    return static_cast<std::int64_t>(size_.x()) * size_.y() * size_.z();
+  }
+
+  /// The box's volume in cells for these positions (0 when empty, -1 when they cannot share one).
+  static std::int64_t BoxCells(const FrustumCellTable& table,
+                               std::span<const Eigen::Vector3d> p_C_W);
+  /// True when sharing pays: two positions or more whose box holds fewer cells than their
+  /// separate caches read (BoxCells < positions x table.num_offsets()).
+  static bool Worthwhile(const FrustumCellTable& table, std::span<const Eigen::Vector3d> p_C_W);
+
+ private:
+  static Eigen::Vector3i Offset(const Eigen::Vector3d& p_ref, double resolution,
+                                const Eigen::Vector3d& p_C_W);
+  static void TableExtent(const FrustumCellTable& table, Eigen::Vector3i* lo, Eigen::Vector3i* hi);
+  static bool Box(const FrustumCellTable& table, const Eigen::Vector3d& p_ref,
+                  std::span<const Eigen::Vector3d> p_C_W, Eigen::Vector3i* lo, Eigen::Vector3i* hi);
+
+  const FrustumCellTable* table_;
+  Eigen::Vector3d p_ref_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3i lo_ = Eigen::Vector3i::Zero();    ///< Box corner, lattice steps from p_ref.
+  Eigen::Vector3i size_ = Eigen::Vector3i::Zero();  ///< Box size, lattice steps.
+  Eigen::Vector3i table_lo_ = Eigen::Vector3i::Zero(), table_hi_ = Eigen::Vector3i::Zero();
+  /// Per column (a, b) in a-major order, the sums of the entropies (2^-40 nats) of levels below
+  /// c, c = 0 .. size_.z().
+  std::vector<std::uint64_t> prefix_;
+};
 
 /// The direct computation, the reference for the cache: enumerates the lattice around p_C_W,
 /// keeps the offsets inside the frustum at `yaw` and sums their CellEntropy, nats.

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "common/angles.h"
 #include "common/check.h"
@@ -45,7 +46,8 @@ void YawPlannerConfig::Validate() const {
 
 YawCostProblem MakeYawCostProblem(const YawPlanRequest& request, int k,
                                   std::span<const double> previous_yaw,
-                                  const YawPlannerConfig& config, const FrustumCellTable& table) {
+                                  const YawPlannerConfig& config, const FrustumCellTable& table,
+                                  const EntropyColumns* columns) {
   request.Validate();
   config.Validate();
   CANOPY_REQUIRE(request.map != nullptr, "request.map is null");
@@ -59,10 +61,16 @@ YawCostProblem MakeYawCostProblem(const YawPlanRequest& request, int k,
                      c.max_depth == request.camera.max_depth,
                  "table camera differs from request.camera");
   const std::size_t uk = static_cast<std::size_t>(k);
+  const std::vector<Eigen::Vector3d>& cameras = request.p_W[uk];
+  std::optional<EntropyColumns> own;
+  if (columns == nullptr && EntropyColumns::Worthwhile(table, cameras)) {
+    columns = &own.emplace(table, *request.map, cameras);
+  }
   std::vector<PerceptionCache> caches;
-  caches.reserve(request.p_W[uk].size());
-  for (const Eigen::Vector3d& p : request.p_W[uk]) {
-    caches.push_back(BuildPerceptionCache(table, *request.map, p));
+  caches.reserve(cameras.size());
+  for (const Eigen::Vector3d& p : cameras) {
+    caches.push_back(columns != nullptr ? columns->Cache(p)
+                                        : BuildPerceptionCache(table, *request.map, p));
   }
   return YawCostProblem(request.p_W[uk], CalcVelocityHeadings(request.v_W[uk], config.min_speed),
                         std::vector<double>(previous_yaw.begin(), previous_yaw.end()),
@@ -92,13 +100,25 @@ YawPlan PlanYawsDpso(const YawPlanRequest& request, const YawPlannerConfig& conf
   plan.times = request.times;
   std::vector<double> previous = request.current_yaw;
   for (double& y : previous) y = WrapAngle(y);
+  // Every time's caches from one read of each map, when sharing pays.
+  std::vector<Eigen::Vector3d> cameras;
+  for (const std::vector<Eigen::Vector3d>& at_k : request.p_W) {
+    cameras.insert(cameras.end(), at_k.begin(), at_k.end());
+  }
+  std::vector<std::optional<EntropyColumns>> columns(distinct.size());
+  if (EntropyColumns::Worthwhile(table, cameras)) {
+    for (std::size_t d = 0; d < distinct.size(); ++d) {
+      columns[d].emplace(table, *distinct[d], cameras);
+    }
+  }
   for (int k = 0; k < request.num_times(); ++k) {
     std::vector<YawCostProblem> problems;
     problems.reserve(distinct.size());
-    for (const OccupancyQuery* map : distinct) {
+    for (std::size_t d = 0; d < distinct.size(); ++d) {
       YawPlanRequest view = request;  // Shares everything but the map.
-      view.map = map;
-      problems.push_back(MakeYawCostProblem(view, k, previous, config, table));
+      view.map = distinct[d];
+      problems.push_back(MakeYawCostProblem(view, k, previous, config, table,
+                                            columns[d] ? &*columns[d] : nullptr));
     }
     std::vector<const DpsoObjective*> objectives;
     for (std::size_t a = 0; a < agent_maps.size(); ++a) {

@@ -49,14 +49,19 @@ struct YawPlan {
 
 /// The Eq. (4) problem at t_k: caches built at p_W[k][i] with `table` (the map's resolution),
 /// Theta_{k-1} = `previous_yaw`. What each UAV's onboard planner builds before its DpsoAgent.
+/// The caches come from `columns` when given (read from request.map around every p_W[k][i]),
+/// else from EntropyColumns over the p_W[k] when that is Worthwhile, else one by one; caches
+/// from columns are taken at the positions snapped to their lattice (within half a cell).
 YawCostProblem MakeYawCostProblem(const YawPlanRequest& request, int k,
                                   std::span<const double> previous_yaw,
-                                  const YawPlannerConfig& config, const FrustumCellTable& table);
+                                  const YawPlannerConfig& config, const FrustumCellTable& table,
+                                  const EntropyColumns* columns = nullptr);
 
 /// Plans Theta_0..Theta_{m-1} sequentially (Theta_{k-1} from the previous k, Theta_{-1} = the
 /// current yaws), each by RunDpsoRound with messages delivered per `delivered` and plan id
 /// `plan_id`. Agent a builds its problem from `agent_maps[a]` (each UAV its own map; agents that
-/// share a map object share one problem, built once); request.map is not used. The plan is
+/// share a map object share one problem, built once; the caches of all times come from one
+/// EntropyColumns per map when that is Worthwhile); request.map is not used. The plan is
 /// agent 0's final Theta_k (all agents' when the round reaches consensus). `rounds` (optional)
 /// gets each k's outcome. Throws std::invalid_argument on a bad request or config, a null map or
 /// a table whose camera differs from the request's or whose resolution differs from a map's.
@@ -75,8 +80,8 @@ YawPlan PlanYawsDpso(const YawPlanRequest& request, const YawPlannerConfig& conf
 /// A planning tick's DPSO round of a swarm run together (one process, one map): every agent's
 /// particle group on `request`, group bests exchanged as `delivered` decides.
 struct SwarmYawRound {
-  YawPlan plan;                     ///< The plan every agent takes (see PlanYawsDpso).
-  std::int64_t bytes_per_agent = 0; ///< Bytes each agent broadcast (a broadcast counted once).
+  YawPlan plan;                      ///< The plan every agent takes (see PlanYawsDpso).
+  std::int64_t bytes_per_agent = 0;  ///< Bytes each agent broadcast (a broadcast counted once).
 };
 
 /// PlanYawsDpso over `num_agents` agents on request.map, with the bytes of the exchange per

@@ -17,6 +17,46 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 constexpr double kLn2 = std::numbers::ln2;
 
+// A 0.1 m map with structure: a forest (world seed `forest_seed`) seen free for x < seen_x,
+// occupied at the trunks, unknown beyond, and `num_noisy` random cells of random probability.
+testing::DenseOccupancy NoisyForestMap(std::uint64_t forest_seed, double seen_x, int num_noisy,
+                                       Rng* rng) {
+  world_gen::ForestParams forest;
+  forest.area_min = Eigen::Vector2d(-8.0, -8.0);
+  forest.area_max = Eigen::Vector2d(8.0, 8.0);
+  forest.num_trees = 40;
+  forest.start_W = Eigen::Vector3d(-10.0, 0.0, 1.0);
+  forest.goal_W = Eigen::Vector3d(10.0, 0.0, 1.0);
+  const world_gen::GeneratedWorld world = world_gen::GenerateForest(forest, forest_seed);
+  testing::DenseOccupancy map = testing::ForestMap(world.world, Eigen::Vector3d(-9.0, -9.0, 0.0),
+                                                   Eigen::Vector3d(9.0, 9.0, 3.0), 0.1, seen_x);
+  for (int n = 0; n < num_noisy; ++n) {
+    map.Set(static_cast<int>(rng->UniformIndex(static_cast<std::uint64_t>(map.size(0)))),
+            static_cast<int>(rng->UniformIndex(static_cast<std::uint64_t>(map.size(1)))),
+            static_cast<int>(rng->UniformIndex(static_cast<std::uint64_t>(map.size(2)))),
+            rng->Uniform());
+  }
+  return map;
+}
+
+// An occupancy grid of `size` cells around `center_W` after `num_scans` scans of 300 random
+// points from random origins at 1 m.
+mapping::OccupancyGrid ScannedGrid(const Eigen::Vector3i& size, const Eigen::Vector3d& center_W,
+                                   int num_scans, Rng* rng) {
+  mapping::OccupancyGridParams params;
+  params.size_cells = size;
+  mapping::OccupancyGrid grid(params, center_W);
+  for (int r = 0; r < num_scans; ++r) {
+    const Eigen::Vector3d origin(rng->Uniform(-2.0, 2.0), rng->Uniform(-2.0, 2.0), 1.0);
+    std::vector<Eigen::Vector3d> points;
+    for (int i = 0; i < 300; ++i) {
+      points.emplace_back(rng->Uniform(-6.0, 6.0), rng->Uniform(-6.0, 6.0), rng->Uniform(0.0, 3.0));
+    }
+    grid.InsertRays(origin, points);
+  }
+  return grid;
+}
+
 TEST(PerceptionTest, CellEntropyValues) {
   EXPECT_NEAR(CellEntropy(0.5), kLn2, 1e-15);
   EXPECT_EQ(CellEntropy(0.0), 0.0);
@@ -111,23 +151,9 @@ TEST(PerceptionTest, AllUnknownFrustumEntropyIsCellsTimesLn2) {
 
 // A map with structure: a forest with seen-free, occupied and unknown cells, and random noise.
 TEST(PerceptionTest, CacheEqualsDirectComputationAtBinYaws) {
-  world_gen::ForestParams forest;
-  forest.area_min = Eigen::Vector2d(-8.0, -8.0);
-  forest.area_max = Eigen::Vector2d(8.0, 8.0);
-  forest.num_trees = 40;
-  forest.start_W = Eigen::Vector3d(-10.0, 0.0, 1.0);
-  forest.goal_W = Eigen::Vector3d(10.0, 0.0, 1.0);
-  const world_gen::GeneratedWorld world = world_gen::GenerateForest(forest, 3);
-  const double res = 0.1;
-  testing::DenseOccupancy map = testing::ForestMap(world.world, Eigen::Vector3d(-9.0, -9.0, 0.0),
-                                                   Eigen::Vector3d(9.0, 9.0, 3.0), res, 0.5);
   Rng rng(11);
-  for (int n = 0; n < 2000; ++n) {
-    map.Set(static_cast<int>(rng.UniformIndex(static_cast<std::uint64_t>(map.size(0)))),
-            static_cast<int>(rng.UniformIndex(static_cast<std::uint64_t>(map.size(1)))),
-            static_cast<int>(rng.UniformIndex(static_cast<std::uint64_t>(map.size(2)))),
-            rng.Uniform());
-  }
+  const double res = 0.1;
+  const testing::DenseOccupancy map = NoisyForestMap(3, 0.5, 2000, &rng);
   const CameraFrustum camera;
   const FrustumCellTable table(camera, res, 360);
   const Eigen::Vector3d p(0.43, 0.18, 1.02);
@@ -168,19 +194,10 @@ class ProbabilitiesOnly : public OccupancyQuery {
 
 // A grid's cache, read as log-odds, equals the one read as probabilities bit for bit.
 TEST(PerceptionTest, CacheFromLogOddsEqualsTheCacheFromProbabilities) {
-  mapping::OccupancyGridParams params;
-  params.size_cells = Eigen::Vector3i(120, 110, 40);
-  mapping::OccupancyGrid grid(params, Eigen::Vector3d(0.3, -0.2, 1.0));
   Rng rng(23);
-  for (int r = 0; r < 30; ++r) {
-    const Eigen::Vector3d origin(rng.Uniform(-2.0, 2.0), rng.Uniform(-2.0, 2.0), 1.0);
-    std::vector<Eigen::Vector3d> points;
-    for (int i = 0; i < 300; ++i) {
-      points.emplace_back(rng.Uniform(-6.0, 6.0), rng.Uniform(-6.0, 6.0), rng.Uniform(0.0, 3.0));
-    }
-    grid.InsertRays(origin, points);
-  }
-  const FrustumCellTable table(CameraFrustum{}, params.resolution, 360);
+  const mapping::OccupancyGrid grid =
+      ScannedGrid(Eigen::Vector3i(120, 110, 40), Eigen::Vector3d(0.3, -0.2, 1.0), 30, &rng);
+  const FrustumCellTable table(CameraFrustum{}, grid.resolution(), 360);
   const ProbabilitiesOnly probabilities(grid);
   for (const Eigen::Vector3d& p :
        {Eigen::Vector3d(0.43, 0.18, 1.02), Eigen::Vector3d(-4.0, 3.0, 1.5)}) {
@@ -189,6 +206,62 @@ TEST(PerceptionTest, CacheFromLogOddsEqualsTheCacheFromProbabilities) {
     ASSERT_EQ(a.bin_values(), b.bin_values());
     EXPECT_NE(a.BinValue(0), a.BinValue(180));  // the map is not uniform
   }
+}
+
+// A swarm's caches from one read of the map: each camera's cache equals the one built alone at
+// its position snapped to the shared lattice, and at the first camera to the bit.
+TEST(PerceptionTest, EntropyColumnsGiveEachCameraItsCacheAtTheSnappedPosition) {
+  Rng rng(13);
+  const double res = 0.1;
+  const testing::DenseOccupancy map = NoisyForestMap(4, 0.0, 4000, &rng);
+  const FrustumCellTable table(CameraFrustum{}, res, 360);
+  // Off the lattice of the first camera by up to 0.04 m. The map's cell boundaries lie at
+  // multiples of 0.1 m, and every point of the shared lattice lies 0.02 m or more inside its
+  // cell, so both ways of computing a lattice point read the same cell.
+  const std::vector<Eigen::Vector3d> cameras = {
+      {0.43, 0.18, 1.02}, {1.64, -1.21, 1.05}, {-0.75, 2.37, 0.98}, {0.41, 3.52, 1.03}};
+  ASSERT_TRUE(EntropyColumns::Worthwhile(table, cameras));
+  const EntropyColumns columns(table, map, cameras);
+  EXPECT_LT(columns.num_cells(), 4 * table.num_offsets());
+  for (std::size_t c = 0; c < cameras.size(); ++c) {
+    const Eigen::Vector3d snapped = columns.SnapToLattice(cameras[c]);
+    EXPECT_LE((snapped - cameras[c]).cwiseAbs().maxCoeff(), 0.5 * res + 1e-12);
+    const PerceptionCache shared = columns.Cache(cameras[c]);
+    const PerceptionCache alone = BuildPerceptionCache(table, map, snapped);
+    ASSERT_EQ(shared.num_yaw_bins(), 360);
+    if (c == 0) {
+      EXPECT_EQ(snapped, cameras[0]);
+    }
+    EXPECT_EQ(shared.bin_values(), alone.bin_values()) << "camera " << c;
+    EXPECT_NE(shared.BinValue(0), shared.BinValue(180));  // the map is not uniform
+  }
+  // The same from the grid's log-odds.
+  const mapping::OccupancyGrid grid =
+      ScannedGrid(Eigen::Vector3i(140, 140, 40), Eigen::Vector3d(0.3, 1.0, 1.0), 20, &rng);
+  const EntropyColumns grid_columns(table, grid, cameras);
+  for (std::size_t c = 0; c < cameras.size(); ++c) {
+    const PerceptionCache alone =
+        BuildPerceptionCache(table, grid, grid_columns.SnapToLattice(cameras[c]));
+    EXPECT_EQ(grid_columns.Cache(cameras[c]).bin_values(), alone.bin_values()) << "camera " << c;
+  }
+  // A camera whose table leaves the box.
+  EXPECT_THROW(columns.Cache(Eigen::Vector3d(4.0, 0.0, 1.0)), std::invalid_argument);
+}
+
+TEST(PerceptionTest, EntropyColumnsAreWorthwhileOnlyForCamerasThatShareCells) {
+  const FrustumCellTable table(CameraFrustum{}, 0.1, 360);
+  const std::vector<Eigen::Vector3d> one = {{0.0, 0.0, 1.0}};
+  const std::vector<Eigen::Vector3d> near = {{0.0, 0.0, 1.0}, {1.2, 0.0, 1.0}, {0.0, 1.5, 1.1}};
+  const std::vector<Eigen::Vector3d> apart = {{0.0, 0.0, 1.0}, {100.0, 0.0, 1.0}};
+  EXPECT_FALSE(EntropyColumns::Worthwhile(table, one));
+  EXPECT_TRUE(EntropyColumns::Worthwhile(table, near));
+  EXPECT_FALSE(EntropyColumns::Worthwhile(table, apart));
+  const std::vector<Eigen::Vector3d> bad = {{0.0, 0.0, 1.0}, {std::nan(""), 0.0, 1.0}};
+  EXPECT_FALSE(EntropyColumns::Worthwhile(table, bad));
+  const testing::DenseOccupancy map(Eigen::Vector3d(-9.0, -9.0, 0.0),
+                                    Eigen::Vector3d(9.0, 9.0, 3.0), 0.1);
+  EXPECT_THROW(EntropyColumns(table, map, bad), std::invalid_argument);
+  EXPECT_THROW(EntropyColumns(table, map, std::vector<Eigen::Vector3d>{}), std::invalid_argument);
 }
 
 TEST(PerceptionTest, CacheInterpolatesPeriodically) {
