@@ -152,27 +152,29 @@ FovDisc BoundingDisc(const FovTriangle& t) {
   return disc;
 }
 
-double IntersectionArea(const FovTriangle& a, const FovTriangle& b) {
-  return IntersectionArea(a, BoundingDisc(a), b, BoundingDisc(b));
+PreparedTriangle PrepareTriangle(const FovTriangle& t) {
+  PreparedTriangle p;
+  p.ccw = CounterClockwise(t);
+  p.disc = BoundingDisc(t);
+  return p;
 }
 
-double IntersectionArea(const FovTriangle& a, const FovDisc& disc_a, const FovTriangle& b,
-                        const FovDisc& disc_b) {
+double IntersectionArea(const FovTriangle& a, const FovTriangle& b) {
+  return IntersectionArea(PrepareTriangle(a), PrepareTriangle(b));
+}
+
+double IntersectionArea(const PreparedTriangle& a, const PreparedTriangle& b) {
   // Cheap rejection: the triangles lie in their discs.
-  if ((disc_a.center_W - disc_b.center_W).norm() > disc_a.radius + disc_b.radius) return 0.0;
+  if ((a.disc.center_W - b.disc.center_W).norm() > a.disc.radius + b.disc.radius) return 0.0;
   SmallPolygon p0;
   p0.n = 3;
-  p0.v[0] = a.apex_W;
-  p0.v[1] = a.right_W;
-  p0.v[2] = a.left_W;
-  // Make both triangles counter-clockwise whatever the caller built.
-  if (PolygonArea(p0) < 0.0) std::swap(p0.v[1], p0.v[2]);
-  std::array<Eigen::Vector2d, 3> clip = {b.apex_W, b.right_W, b.left_W};
-  if (Cross(clip[1] - clip[0], clip[2] - clip[0]) < 0.0) std::swap(clip[1], clip[2]);
+  p0.v[0] = a.ccw[0];
+  p0.v[1] = a.ccw[1];
+  p0.v[2] = a.ccw[2];
   SmallPolygon p1;
-  ClipByEdge(p0, clip[0], clip[1], &p1);
-  ClipByEdge(p1, clip[1], clip[2], &p0);
-  ClipByEdge(p0, clip[2], clip[0], &p1);
+  ClipByEdge(p0, b.ccw[0], b.ccw[1], &p1);
+  ClipByEdge(p1, b.ccw[1], b.ccw[2], &p0);
+  ClipByEdge(p0, b.ccw[2], b.ccw[0], &p1);
   return std::max(0.0, PolygonArea(p1));
 }
 

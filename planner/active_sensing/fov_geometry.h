@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <span>
 
 namespace canopy::planner::active_sensing {
@@ -37,10 +38,16 @@ struct FovDisc {
 };
 FovDisc BoundingDisc(const FovTriangle& triangle);
 
-/// IntersectionArea with both triangles' BoundingDisc computed once by the caller (a sum over
-/// pairs computes N discs instead of N (N - 1)); the same value, bit for bit.
-double IntersectionArea(const FovTriangle& a, const FovDisc& disc_a, const FovTriangle& b,
-                        const FovDisc& disc_b);
+/// A FovTriangle prepared for many IntersectionArea calls: its vertices counter-clockwise (apex
+/// first) and its BoundingDisc. A sum over pairs prepares N triangles instead of N (N - 1).
+struct PreparedTriangle {
+  std::array<Eigen::Vector2d, 3> ccw;
+  FovDisc disc;
+};
+PreparedTriangle PrepareTriangle(const FovTriangle& triangle);
+
+/// IntersectionArea of two prepared triangles: the same value, bit for bit.
+double IntersectionArea(const PreparedTriangle& a, const PreparedTriangle& b);
 
 /// IntersectionArea with its analytic derivatives with respect to rotating `a` (`d_yaw_a`) and
 /// `b` (`d_yaw_b`) about their apexes, m^2/rad (either may be null). By Reynolds' transport: the

@@ -63,13 +63,13 @@ double OverlapCost(std::span<const FovTriangle> triangles, bool use_boost) {
     }
     return 2.0 * unordered;  // Eq. (4): sum over i != j, each pair twice.
   }
-  // Each triangle's disc once, not once per pair.
-  SwarmScratch<FovDisc> scratch(triangles.size());
-  const std::span<FovDisc> discs = scratch.span();
-  for (std::size_t i = 0; i < triangles.size(); ++i) discs[i] = BoundingDisc(triangles[i]);
-  for (std::size_t i = 0; i < triangles.size(); ++i) {
-    for (std::size_t j = i + 1; j < triangles.size(); ++j) {
-      unordered += IntersectionArea(triangles[i], discs[i], triangles[j], discs[j]);
+  // Each triangle's orientation and disc once, not once per pair.
+  SwarmScratch<PreparedTriangle> scratch(triangles.size());
+  const std::span<PreparedTriangle> prepared = scratch.span();
+  for (std::size_t i = 0; i < triangles.size(); ++i) prepared[i] = PrepareTriangle(triangles[i]);
+  for (std::size_t i = 0; i < prepared.size(); ++i) {
+    for (std::size_t j = i + 1; j < prepared.size(); ++j) {
+      unordered += IntersectionArea(prepared[i], prepared[j]);
     }
   }
   return 2.0 * unordered;

@@ -94,7 +94,7 @@ TEST(FovGeometryTest, ClippingAgreesWithBoostOnRandomTriangles) {
   EXPECT_GT(overlapping, 400);  // The comparison covers many real overlaps.
 }
 
-// The disc holds its triangle, and the area with precomputed discs is the same number.
+// The disc holds its triangle, and the area of prepared triangles is the same number.
 TEST(FovGeometryTest, BoundingDiscsHoldTheTriangleAndGiveTheSameArea) {
   Rng rng(8);
   int apart = 0;
@@ -110,7 +110,9 @@ TEST(FovGeometryTest, BoundingDiscsHoldTheTriangleAndGiveTheSameArea) {
     EXPECT_NEAR(std::max({(a.apex_W - da.center_W).norm(), (a.right_W - da.center_W).norm(),
                           (a.left_W - da.center_W).norm()}),
                 da.radius, 1e-12);
-    EXPECT_EQ(IntersectionArea(a, da, b, db), IntersectionArea(a, b)) << n;
+    EXPECT_EQ(IntersectionArea(PrepareTriangle(a), PrepareTriangle(b)), IntersectionArea(a, b))
+        << n;
+    EXPECT_EQ(PrepareTriangle(a).disc.radius, da.radius);
     if ((da.center_W - db.center_W).norm() > da.radius + db.radius) {
       ++apart;
       EXPECT_EQ(IntersectionAreaBoost(a, b), 0.0) << n;
