@@ -72,6 +72,10 @@ class EntropyMemo {
 
 double EntropyOfLogOdds(float l) { return CellEntropy(ProbabilityOfLogOdds(l)); }
 
+// The largest box EntropyColumns reads: 2^25 cells (256 MiB of sums), a swarm spread over
+// about 90 x 90 m at 0.1 m cells.
+constexpr std::int64_t kMaxColumnCells = std::int64_t{1} << 25;
+
 // Lattice reads go in chunks of this many stacks (a bounded buffer).
 constexpr std::size_t kChunk = 2048;
 
@@ -386,6 +390,9 @@ EntropyColumns::EntropyColumns(const FrustumCellTable& table, const OccupancyQue
   CANOPY_REQUIRE(fits, "the camera positions span more than the lattice's int16 offsets");
   lo_ = lo;
   size_ = hi - lo + Eigen::Vector3i::Ones();
+  CANOPY_REQUIRE(num_cells() <= kMaxColumnCells,
+                 "the camera positions span " << num_cells() << " cells, more than "
+                                              << kMaxColumnCells);
   TableExtent(table, &table_lo_, &table_hi_);
   const std::size_t columns = static_cast<std::size_t>(size_.x()) * size_.y();
   const std::size_t levels = static_cast<std::size_t>(size_.z());
@@ -475,7 +482,7 @@ std::int64_t EntropyColumns::BoxCells(const FrustumCellTable& table,
 bool EntropyColumns::Worthwhile(const FrustumCellTable& table,
                                 std::span<const Eigen::Vector3d> p_C_W) {
   const std::int64_t cells = BoxCells(table, p_C_W);
-  return p_C_W.size() >= 2 && cells > 0 &&
+  return p_C_W.size() >= 2 && cells > 0 && cells <= kMaxColumnCells &&
          cells < static_cast<std::int64_t>(p_C_W.size()) * table.num_offsets();
 }
 

@@ -151,8 +151,8 @@ class EntropyColumns {
  public:
   /// Reads the box around `p_C_W` (at least one position, finite) from `map`. Throws
   /// std::invalid_argument on an empty or non-finite `p_C_W`, a map resolution that differs from
-  /// the table's, or positions more than 30000 lattice steps apart. `table` must outlive the
-  /// object.
+  /// the table's, or positions more than 30000 lattice steps apart or whose box holds more
+  /// than 2^25 cells. `table` must outlive the object.
   EntropyColumns(const FrustumCellTable& table, const OccupancyQuery& map,
                  std::span<const Eigen::Vector3d> p_C_W);
 
@@ -169,8 +169,9 @@ class EntropyColumns {
   /// The box's volume in cells for these positions (0 when empty, -1 when they cannot share one).
   static std::int64_t BoxCells(const FrustumCellTable& table,
                                std::span<const Eigen::Vector3d> p_C_W);
-  /// True when sharing pays: two positions or more whose box holds fewer cells than their
-  /// separate caches read (BoxCells < positions x table.num_offsets()).
+  /// True when sharing pays: two positions or more whose box can be read (see the
+  /// constructor) and holds fewer cells than their separate caches read (BoxCells < positions x
+  /// table.num_offsets()).
   static bool Worthwhile(const FrustumCellTable& table, std::span<const Eigen::Vector3d> p_C_W);
 
  private:

@@ -262,6 +262,9 @@ TEST(PerceptionTest, EntropyColumnsAreWorthwhileOnlyForCamerasThatShareCells) {
                                     Eigen::Vector3d(9.0, 9.0, 3.0), 0.1);
   EXPECT_THROW(EntropyColumns(table, map, bad), std::invalid_argument);
   EXPECT_THROW(EntropyColumns(table, map, std::vector<Eigen::Vector3d>{}), std::invalid_argument);
+  // A box too large to hold (a swarm spread over a kilometre), rejected before it is allocated.
+  const std::vector<Eigen::Vector3d> spread = {{0.0, 0.0, 1.0}, {1000.0, 1000.0, 1.0}};
+  EXPECT_THROW(EntropyColumns(table, map, spread), std::invalid_argument);
 }
 
 TEST(PerceptionTest, CacheInterpolatesPeriodically) {
