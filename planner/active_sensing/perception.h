@@ -108,11 +108,10 @@ class FrustumCellTable {
 
 /// A UAV's perception value (Sec. IV, Peng et al.: PerceptionValue(theta) = entropy of the cells
 /// in its frustum) at one camera position, tabulated on the FrustumCellTable's yaw bins. At a bin
-/// yaw the value equals DirectPerceptionValue there (up to 5e-13 nats a cell of fixed-point
-/// rounding); in between it is
-/// interpolated linearly, periodically in yaw. This is what repeats across particles: all 40 x 20
-/// particle evaluations of one UAV at one t_k share one camera position, so the map is read once
-/// per t_k instead of once per particle.
+/// yaw the value equals DirectPerceptionValue there (up to the fixed point's rounding, at most
+/// 5e-13 nats a cell); in between it is interpolated linearly, periodically in yaw. This is what
+/// repeats across particles: all 40 x 20 particle evaluations of one UAV at one t_k share one
+/// camera position, so the map is read once per t_k instead of once per particle.
 class PerceptionCache {
  public:
   PerceptionCache() = default;
