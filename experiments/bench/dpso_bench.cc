@@ -114,18 +114,27 @@ void BM_Dpso(benchmark::State& state, bool use_boost) {
 void BM_Dpso_Clip(benchmark::State& state) { BM_Dpso(state, false); }
 void BM_Dpso_Boost(benchmark::State& state) { BM_Dpso(state, true); }
 
-// Builds the caches of `cameras` on `map` per iteration; counters ms, cpu_ms and value.
+// Builds the caches of `cameras` on `map` per iteration, one by one or (shared) from one
+// EntropyColumns; counters ms, cpu_ms and value (the caches' bin 0 summed), and with `shared`
+// cells_read.
 void TimeCaches(benchmark::State& state, const OccupancyQuery& map,
-                const std::vector<Eigen::Vector3d>& cameras) {
+                const std::vector<Eigen::Vector3d>& cameras, bool shared = false) {
   const Scene& scene = GetScene();
   double total_ms = 0.0;
   double cpu_ms = 0.0;
   double value = 0.0;
+  double cells = 0.0;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
     const double c0 = ThreadCpuMs();
-    for (const Eigen::Vector3d& p : cameras) {
-      value += BuildPerceptionCache(*scene.table, map, p).BinValue(0);
+    if (shared) {
+      const EntropyColumns columns(*scene.table, map, cameras);
+      for (const Eigen::Vector3d& p : cameras) value += columns.Cache(p).BinValue(0);
+      cells = static_cast<double>(columns.num_cells());
+    } else {
+      for (const Eigen::Vector3d& p : cameras) {
+        value += BuildPerceptionCache(*scene.table, map, p).BinValue(0);
+      }
     }
     total_ms += Ms(std::chrono::steady_clock::now() - t0);
     cpu_ms += ThreadCpuMs() - c0;
@@ -133,6 +142,7 @@ void TimeCaches(benchmark::State& state, const OccupancyQuery& map,
   state.counters["ms"] = total_ms / static_cast<double>(state.iterations());
   state.counters["cpu_ms"] = cpu_ms / static_cast<double>(state.iterations());
   state.counters["value"] = value / static_cast<double>(state.iterations());
+  if (shared) state.counters["cells_read"] = cells;
 }
 
 // The perception caches alone (n UAVs at one t_k).
@@ -146,29 +156,12 @@ void BM_Dpso_PerceptionCache(benchmark::State& state) {
 }
 
 // The same caches from one shared read of the map (EntropyColumns over the n cameras), as
-// MakeYawCostProblem builds them; counters as BM_Dpso_PerceptionCache's, and the cells read.
+// MakeYawCostProblem builds them.
 void BM_Dpso_PerceptionColumns(benchmark::State& state) {
   const Scene& scene = GetScene();
   const int n = static_cast<int>(state.range(0));
   const YawPlanRequest request = Request(n, 1, scene.map.get());
-  const std::vector<Eigen::Vector3d>& cameras = request.p_W[0];
-  double total_ms = 0.0;
-  double cpu_ms = 0.0;
-  double value = 0.0;
-  double cells = 0.0;
-  for (auto _ : state) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const double c0 = ThreadCpuMs();
-    const EntropyColumns columns(*scene.table, *scene.map, cameras);
-    for (const Eigen::Vector3d& p : cameras) value += columns.Cache(p).BinValue(0);
-    cells = static_cast<double>(columns.num_cells());
-    total_ms += Ms(std::chrono::steady_clock::now() - t0);
-    cpu_ms += ThreadCpuMs() - c0;
-  }
-  state.counters["ms"] = total_ms / static_cast<double>(state.iterations());
-  state.counters["cpu_ms"] = cpu_ms / static_cast<double>(state.iterations());
-  state.counters["value"] = value / static_cast<double>(state.iterations());
-  state.counters["cells_read"] = cells;
+  TimeCaches(state, *scene.map, request.p_W[0], /*shared=*/true);
 }
 
 // The same caches on the map a flight reads: the OccupancyGrid ring buffer (20 x 20 x 4 m at
