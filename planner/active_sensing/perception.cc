@@ -311,7 +311,11 @@ FrustumCellTable::FrustumCellTable(const CameraFrustum& camera, double resolutio
     }
   }
   stacks_.reserve(cells_.size());
-  for (const Cell& c : cells_) stacks_.push_back(LatticeStack{c.i, c.j, c.l_begin, c.l_count});
+  for (const Cell& c : cells_) {
+    stacks_.push_back(LatticeStack{c.i, c.j, c.l_begin, c.l_count});
+    lattice_min_ = lattice_min_.cwiseMin(Eigen::Vector3i(c.i, c.j, c.l_begin));
+    lattice_max_ = lattice_max_.cwiseMax(Eigen::Vector3i(c.i, c.j, c.l_begin + c.l_count - 1));
+  }
   cells_per_bin_.resize(static_cast<std::size_t>(num_bins));
   int running = 0;
   double sum = 0.0;
@@ -390,10 +394,9 @@ EntropyColumns::EntropyColumns(const FrustumCellTable& table, const OccupancyQue
   CANOPY_REQUIRE(fits, "the camera positions span more than the lattice's int16 offsets");
   lo_ = lo;
   size_ = hi - lo + Eigen::Vector3i::Ones();
-  CANOPY_REQUIRE(num_cells() <= kMaxColumnCells,
-                 "the camera positions span " << num_cells() << " cells, more than "
-                                              << kMaxColumnCells);
-  TableExtent(table, &table_lo_, &table_hi_);
+  CANOPY_REQUIRE(num_cells() <= kMaxColumnCells, "the camera positions span "
+                                                     << num_cells() << " cells, more than "
+                                                     << kMaxColumnCells);
   const std::size_t columns = static_cast<std::size_t>(size_.x()) * size_.y();
   const std::size_t levels = static_cast<std::size_t>(size_.z());
   prefix_.assign(columns * (levels + 1), 0);
@@ -436,22 +439,9 @@ Eigen::Vector3i EntropyColumns::Offset(const Eigen::Vector3d& p_ref, double reso
                          static_cast<int>(std::lround(steps.z())));
 }
 
-void EntropyColumns::TableExtent(const FrustumCellTable& table, Eigen::Vector3i* lo,
-                                 Eigen::Vector3i* hi) {
-  *lo = Eigen::Vector3i::Zero();
-  *hi = Eigen::Vector3i::Zero();
-  for (const LatticeStack& s : table.stacks()) {
-    *lo = lo->cwiseMin(Eigen::Vector3i(s.i, s.j, s.l_begin));
-    *hi = hi->cwiseMax(Eigen::Vector3i(s.i, s.j, s.l_begin + s.l_count - 1));
-  }
-}
-
 bool EntropyColumns::Box(const FrustumCellTable& table, const Eigen::Vector3d& p_ref,
                          std::span<const Eigen::Vector3d> p_C_W, Eigen::Vector3i* lo,
                          Eigen::Vector3i* hi) {
-  Eigen::Vector3i t_lo;
-  Eigen::Vector3i t_hi;
-  TableExtent(table, &t_lo, &t_hi);
   constexpr double kMaxSteps = 30000.0;  // inside int16 with the table's extent
   Eigen::Vector3i o_lo = Eigen::Vector3i::Zero();
   Eigen::Vector3i o_hi = Eigen::Vector3i::Zero();
@@ -461,8 +451,8 @@ bool EntropyColumns::Box(const FrustumCellTable& table, const Eigen::Vector3d& p
     o_lo = o_lo.cwiseMin(o);
     o_hi = o_hi.cwiseMax(o);
   }
-  *lo = o_lo + t_lo;
-  *hi = o_hi + t_hi;
+  *lo = o_lo + table.lattice_min();
+  *hi = o_hi + table.lattice_max();
   return (*lo).cwiseAbs().maxCoeff() < 32767 && (*hi).cwiseAbs().maxCoeff() < 32767;
 }
 
@@ -496,7 +486,8 @@ PerceptionCache EntropyColumns::Cache(const Eigen::Vector3d& p_C_W) const {
   CANOPY_REQUIRE(p_C_W.allFinite(), "p_C_W must be finite");
   // The camera's offset from the box's lower corner; its table must lie inside the box.
   const Eigen::Vector3i o = Offset(p_ref_, table_->resolution(), p_C_W) - lo_;
-  CANOPY_REQUIRE((o + table_lo_).minCoeff() >= 0 && ((o + table_hi_).array() < size_.array()).all(),
+  CANOPY_REQUIRE((o + table_->lattice_min()).minCoeff() >= 0 &&
+                     ((o + table_->lattice_max()).array() < size_.array()).all(),
                  "camera position (" << p_C_W.transpose() << ") lies outside the columns' box");
   const std::size_t levels = static_cast<std::size_t>(size_.z());
   std::vector<std::int64_t> diff(static_cast<std::size_t>(table_->num_yaw_bins()) + 1, 0);

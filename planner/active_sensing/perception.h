@@ -87,6 +87,9 @@ class FrustumCellTable {
   const std::vector<Cell>& cells() const { return cells_; }
   /// The same stacks as lattice reads (for OccupancyQuery::OccupancyProbabilityLattice).
   const std::vector<LatticeStack>& stacks() const { return stacks_; }
+  /// The corners of the box that holds every stack's offsets (i, j, l), lattice steps.
+  const Eigen::Vector3i& lattice_min() const { return lattice_min_; }
+  const Eigen::Vector3i& lattice_max() const { return lattice_max_; }
   /// Number of lattice offsets inside at some yaw (sum of l_count): map reads per cache.
   std::int64_t num_offsets() const { return num_offsets_; }
   /// Number of lattice cells inside the frustum at bin g (the same for every camera position).
@@ -101,6 +104,8 @@ class FrustumCellTable {
   double bin_width_;
   std::vector<Cell> cells_;
   std::vector<LatticeStack> stacks_;
+  Eigen::Vector3i lattice_min_ = Eigen::Vector3i::Zero();
+  Eigen::Vector3i lattice_max_ = Eigen::Vector3i::Zero();
   std::vector<int> cells_per_bin_;
   double mean_cells_per_bin_ = 0.0;
   std::int64_t num_offsets_ = 0;
@@ -176,7 +181,6 @@ class EntropyColumns {
  private:
   static Eigen::Vector3i Offset(const Eigen::Vector3d& p_ref, double resolution,
                                 const Eigen::Vector3d& p_C_W);
-  static void TableExtent(const FrustumCellTable& table, Eigen::Vector3i* lo, Eigen::Vector3i* hi);
   static bool Box(const FrustumCellTable& table, const Eigen::Vector3d& p_ref,
                   std::span<const Eigen::Vector3d> p_C_W, Eigen::Vector3i* lo, Eigen::Vector3i* hi);
 
@@ -184,7 +188,6 @@ class EntropyColumns {
   Eigen::Vector3d p_ref_ = Eigen::Vector3d::Zero();
   Eigen::Vector3i lo_ = Eigen::Vector3i::Zero();    ///< Box corner, lattice steps from p_ref.
   Eigen::Vector3i size_ = Eigen::Vector3i::Zero();  ///< Box size, lattice steps.
-  Eigen::Vector3i table_lo_ = Eigen::Vector3i::Zero(), table_hi_ = Eigen::Vector3i::Zero();
   /// Per column (a, b) in a-major order, the sums of the entropies (2^-40 nats) of levels below
   /// c, c = 0 .. size_.z().
   std::vector<std::uint64_t> prefix_;

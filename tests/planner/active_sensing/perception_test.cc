@@ -149,6 +149,33 @@ TEST(PerceptionTest, AllUnknownFrustumEntropyIsCellsTimesLn2) {
   EXPECT_NEAR(table.MeanCellsInFrustum(), expected_cells, 0.03 * expected_cells);
 }
 
+// The table's box holds every stack and is the tightest such box; its reach is the frustum's.
+TEST(PerceptionTest, TableLatticeBoxHoldsEveryStack) {
+  const CameraFrustum camera;
+  const double res = 0.1;
+  const FrustumCellTable table(camera, res, 360);
+  Eigen::Vector3i lo = Eigen::Vector3i::Constant(1000);
+  Eigen::Vector3i hi = Eigen::Vector3i::Constant(-1000);
+  for (const LatticeStack& s : table.stacks()) {
+    lo = lo.cwiseMin(Eigen::Vector3i(s.i, s.j, s.l_begin));
+    hi = hi.cwiseMax(Eigen::Vector3i(s.i, s.j, s.l_begin + s.l_count - 1));
+  }
+  EXPECT_EQ(table.lattice_min(), lo);
+  EXPECT_EQ(table.lattice_max(), hi);
+  // Horizontally between the depth and the far corners' distance, D / cos(hfov / 2); vertically
+  // up to D tan(vfov / 2), in steps.
+  const double far_corner = camera.max_depth / std::cos(0.5 * camera.horizontal_fov) / res;
+  const double top = camera.max_depth * std::tan(0.5 * camera.VerticalFov()) / res;
+  for (int a = 0; a < 2; ++a) {
+    EXPECT_GE(hi[a], static_cast<int>(camera.max_depth / res) - 1) << a;
+    EXPECT_LE(hi[a], static_cast<int>(std::ceil(far_corner))) << a;
+    EXPECT_LE(-lo[a], static_cast<int>(std::ceil(far_corner))) << a;
+  }
+  EXPECT_LE(hi.z(), static_cast<int>(std::ceil(top)));
+  EXPECT_GE(hi.z(), static_cast<int>(top) - 1);
+  EXPECT_LE(-lo.z(), static_cast<int>(std::ceil(top)));
+}
+
 // A map with structure: a forest with seen-free, occupied and unknown cells, and random noise.
 TEST(PerceptionTest, CacheEqualsDirectComputationAtBinYaws) {
   Rng rng(11);
