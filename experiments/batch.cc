@@ -286,7 +286,8 @@ int RunBatch(const BatchOptions& o) {
 int SummariseBatch(const fs::path& dir) {
   static const std::vector<std::string> kColumns = {
       "success", "reached_goal", "collisions", "flight_time_s", "mean_speed_mps", "path_length_m",
-      "e_dist_mean", "e_dist_max", "min_clearance_m", "fov_overlap_rate_mean", "sim_time_s"};
+      "e_dist_mean", "e_dist_max", "min_clearance_m", "fov_overlap_rate_mean",
+      "fov_overlap_rate_planned_mean", "sim_time_s"};
   static const std::vector<std::string> kBandwidth = {"map", "consensus", "dpso", "total"};
   std::vector<std::pair<std::string, json>> trials;
   for (const auto& entry : fs::directory_iterator(dir)) {

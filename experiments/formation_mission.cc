@@ -291,12 +291,18 @@ void FormationMission::PlanYaws(std::uint32_t tick) {
   const planner::AutopilotParams& ap = autopilots_.front()->params();
   auto flying = [&](int i) { return !(*uavs_)[static_cast<size_t>(i)].crashed; };
   if (ap.yaw_policy == planner::YawPolicy::kVelocity) {
+    bool counted = false;
     for (const int i : participants_) {
       if (!flying(i)) continue;
       planner::Autopilot& a = *autopilots_[static_cast<size_t>(i)];
       const auto req = a.MakeYawRequest();
       if (req) {
-        a.SetYawPlan(planner::active_sensing::VelocityYawPlan(*req, ap.yaw.min_speed));
+        const planner::active_sensing::YawPlan plan =
+            planner::active_sensing::VelocityYawPlan(*req, ap.yaw.min_speed);
+        // Every UAV plans all yaws from the same swarm plan: the first one's counts.
+        if (!counted) AddPlannedOverlap(*req, plan);
+        counted = true;
+        a.SetYawPlan(plan);
       }
     }
     return;
@@ -317,14 +323,26 @@ void FormationMission::PlanYaws(std::uint32_t tick) {
       *req, ap.yaw, *frustum_table_, static_cast<int>(uavs_->size()), tick, rng,
       comms_->DpsoLinks(tick));
   dpso_.Add(WallMs() - t0);
+  AddPlannedOverlap(*req, round.plan);
   comms_->AddDpsoTraffic(round.bytes_per_agent);
   for (const int i : participants_) {
     if (flying(i)) autopilots_[static_cast<size_t>(i)]->SetYawPlan(round.plan);
   }
 }
 
+void FormationMission::AddPlannedOverlap(const planner::active_sensing::YawPlanRequest& request,
+                                         const planner::active_sensing::YawPlan& plan) {
+  for (int k = 0; k < request.num_times(); ++k) {
+    planned_overlap_sum_ += planner::active_sensing::PlanOverlapRate(request, plan, k);
+    ++planned_overlap_count_;
+  }
+}
+
 MissionFigures FormationMission::Figures(double duration_s) const {
   MissionFigures f;
+  if (planned_overlap_count_ > 0) {
+    f.fov_overlap_rate_planned_mean = planned_overlap_sum_ / planned_overlap_count_;
+  }
   f.gmm_fit = gmm_fit_;
   f.occupancy_insert = occupancy_insert_;
   f.esdf_update = esdf_update_;

@@ -11,6 +11,7 @@
 #include "experiments/swarm_comms.h"
 #include "physics/world.h"
 #include "planner/active_sensing/perception.h"
+#include "planner/active_sensing/yaw_plan.h"
 #include "planner/autopilot.h"
 #include "planner/formation/formation.h"
 #include "vehicles/depth_camera.h"
@@ -60,6 +61,9 @@ class FormationMission : public Mission {
   /// Begins tick `tick` at `step` for the UAVs in `participants`.
   void StartTick(std::int64_t step, double t, std::uint32_t tick, std::vector<int> participants);
   void PlanYaws(std::uint32_t tick);
+  /// Adds the plan's overlap rate at each decision time to the planned-overlap mean.
+  void AddPlannedOverlap(const planner::active_sensing::YawPlanRequest& request,
+                         const planner::active_sensing::YawPlan& plan);
   void LogPlan(double t, int uav);
   /// Broadcasts a consensus message (none when empty) in the sender's message_copies(), or
   /// stop_copies() for a stop.
@@ -85,6 +89,8 @@ class FormationMission : public Mission {
   std::vector<int> participants_;   ///< The UAVs that take part in tick_.
   std::string plans_jsonl_;
   TimingStats gmm_fit_, occupancy_insert_, esdf_update_, formation_plan_, dpso_;
+  double planned_overlap_sum_ = 0.0;  ///< Over the yaw plans' decision times.
+  int planned_overlap_count_ = 0;
 };
 
 }  // namespace canopy::experiments

@@ -172,6 +172,7 @@ Metrics ComputeMetrics(const TrialRecord& r) {
   m.bandwidth_consensus_kbps = r.mission.bandwidth_consensus_kbps;
   m.bandwidth_dpso_kbps = r.mission.bandwidth_dpso_kbps;
   m.bandwidth_total_kbps = r.mission.bandwidth_total_kbps;
+  m.fov_overlap_rate_planned_mean = r.mission.fov_overlap_rate_planned_mean;
   const size_t n = r.arrival_time_s.size();
   std::vector<double> path(n, 0.0);
   std::vector<Eigen::Vector3d> last(n, Eigen::Vector3d::Zero());
@@ -257,6 +258,7 @@ std::string MetricsToJson(const Metrics& m, bool include_wall_time) {
   j["e_dist_max"] = Opt(m.e_dist_max);
   j["min_clearance_m"] = Opt(m.min_clearance_m);
   j["fov_overlap_rate_mean"] = Opt(m.fov_overlap_rate_mean);
+  j["fov_overlap_rate_planned_mean"] = Opt(m.fov_overlap_rate_planned_mean);
   j["tracking_rms_m"] = Opt(m.tracking_rms_m);
   j["bandwidth_kbps"] = {{"map", Opt(m.bandwidth_map_kbps)},
                          {"consensus", Opt(m.bandwidth_consensus_kbps)},

@@ -30,6 +30,9 @@ struct MissionFigures {
   std::optional<double> bandwidth_consensus_kbps;
   std::optional<double> bandwidth_dpso_kbps;
   std::optional<double> bandwidth_total_kbps;
+  /// Mean FOV overlap rate of the yaw plans at their decision times, on the positions they
+  /// were planned for (what the planner chose, against fov_overlap_rate_mean, what was flown).
+  std::optional<double> fov_overlap_rate_planned_mean;
 };
 
 /// Why a trial failed (metrics.json "failure"): the first collision, or how the swarm ran out
@@ -69,6 +72,7 @@ struct Metrics {
   std::optional<double> e_dist_max;
   std::optional<double> min_clearance_m;
   std::optional<double> fov_overlap_rate_mean;
+  std::optional<double> fov_overlap_rate_planned_mean;  ///< See MissionFigures.
   std::optional<double> tracking_rms_m;  ///< Position RMS to the reference (all UAVs, all samples).
   std::optional<double> bandwidth_map_kbps;
   std::optional<double> bandwidth_consensus_kbps;

@@ -26,6 +26,7 @@ METRICS = [
     ("e_dist_max", "e_dist max (m)"),
     ("min_clearance_m", "min clearance (m)"),
     ("fov_overlap_rate_mean", "FOV overlap rate"),
+    ("fov_overlap_rate_planned_mean", "FOV overlap rate of the yaw plans"),
     ("mean_speed_mps", "mean speed (m/s)"),
     ("flight_time_s", "flight time (s)"),
     ("bandwidth_map_kbps", "map bandwidth (kbps/UAV)"),

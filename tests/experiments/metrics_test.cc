@@ -28,6 +28,7 @@ TEST(MetricsJsonTest, AbsentFiguresAreNull) {
   const auto j = nlohmann::json::parse(MetricsToJson(m));
   EXPECT_TRUE(j["e_dist_mean"].is_null());
   EXPECT_TRUE(j["bandwidth_kbps"]["map"].is_null());
+  EXPECT_TRUE(j["fov_overlap_rate_planned_mean"].is_null());
   EXPECT_DOUBLE_EQ(j["path_length_m"].get<double>(), 12.5);
   EXPECT_DOUBLE_EQ(j["real_time_factor"].get<double>(), 5.0);
   EXPECT_EQ(j["timing_ms"]["dpso"]["count"].get<int>(), 0);
@@ -105,9 +106,14 @@ TEST(ComputeMetricsTest, TheMissionsFiguresComeFromTheRecord) {
   TrialRecord r = f.Record(true);
   r.mission.bandwidth_map_kbps = 4.5;
   r.mission.bandwidth_total_kbps = 6.0;
+  r.mission.fov_overlap_rate_planned_mean = 0.125;
   for (double ms : {2.0, 1.0, 3.0}) r.mission.formation_plan.Add(ms);
   const Metrics m = ComputeMetrics(r);
   EXPECT_DOUBLE_EQ(*m.bandwidth_map_kbps, 4.5);
+  EXPECT_DOUBLE_EQ(*m.fov_overlap_rate_planned_mean, 0.125);
+  EXPECT_DOUBLE_EQ(
+      nlohmann::json::parse(MetricsToJson(m))["fov_overlap_rate_planned_mean"].get<double>(),
+      0.125);
   EXPECT_DOUBLE_EQ(*m.bandwidth_total_kbps, 6.0);
   EXPECT_FALSE(m.bandwidth_dpso_kbps.has_value());
   EXPECT_DOUBLE_EQ(*m.formation_plan.Median(), 2.0);

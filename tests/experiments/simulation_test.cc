@@ -216,6 +216,9 @@ void ExpectCrossing(const std::string& name, std::uint64_t seed) {
   EXPECT_GT(*m.bandwidth_map_kbps, 0.0);
   EXPECT_GT(m.formation_plan.samples_ms.size(), 10u);
   EXPECT_GT(m.dpso.samples_ms.size(), 10u);
+  ASSERT_TRUE(m.fov_overlap_rate_planned_mean.has_value());
+  EXPECT_GE(*m.fov_overlap_rate_planned_mean, 0.0);
+  EXPECT_LE(*m.fov_overlap_rate_planned_mean, 1.0);
   for (int i = 0; i < sim.num_uavs(); ++i) {
     EXPECT_LT((sim.Snapshot(i).state.p_W - sim.world().goal_W).norm(), s.mission.goal_radius);
   }
