@@ -299,7 +299,7 @@ void FormationMission::PlanYaws(std::uint32_t tick) {
       if (req) {
         const planner::active_sensing::YawPlan plan =
             planner::active_sensing::VelocityYawPlan(*req, ap.yaw.min_speed);
-        // Every UAV plans all yaws from the same swarm plan: the first one's counts.
+        // Every UAV plans all yaws from the same swarm plan: the first one's plan counts.
         if (!counted) AddPlannedOverlap(*req, plan);
         counted = true;
         a.SetYawPlan(plan);
