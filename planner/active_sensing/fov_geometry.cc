@@ -49,17 +49,31 @@ struct SmallPolygon {
   int n = 0;
 };
 
-// Keeps the part of `in` left of the directed edge a -> b (counter-clockwise interior).
+// Keeps the part of `in` left of the directed edge a -> b (counter-clockwise interior). Each
+// vertex's side is computed once and read by both edges that share it.
 void ClipByEdge(const SmallPolygon& in, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
                 SmallPolygon* out) {
   out->n = 0;
-  if (in.n == 0) return;
+  const int n = in.n;
+  if (n == 0) return;
   const Eigen::Vector2d edge = b - a;
-  for (int k = 0; k < in.n; ++k) {
+  std::array<double, 9> side;
+  int num_inside = 0;
+  for (int k = 0; k < n; ++k) {
+    side[k] = Cross(edge, in.v[k] - a);
+    num_inside += side[k] >= 0.0 ? 1 : 0;
+  }
+  if (num_inside == 0) return;
+  if (num_inside == n) {
+    *out = in;
+    return;
+  }
+  for (int k = 0; k < n; ++k) {
+    const int next = k + 1 < n ? k + 1 : 0;  // No division in this loop.
     const Eigen::Vector2d& p = in.v[k];
-    const Eigen::Vector2d& q = in.v[k + 1 < in.n ? k + 1 : 0];  // No division in this loop.
-    const double sp = Cross(edge, p - a);
-    const double sq = Cross(edge, q - a);
+    const Eigen::Vector2d& q = in.v[next];
+    const double sp = side[k];
+    const double sq = side[next];
     if (sp >= 0.0) out->v[out->n++] = p;
     if ((sp >= 0.0) != (sq >= 0.0)) {
       const double s = sp / (sp - sq);
