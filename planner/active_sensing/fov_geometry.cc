@@ -69,7 +69,7 @@ void ClipByEdge(const SmallPolygon& in, const Eigen::Vector2d& a, const Eigen::V
     return;
   }
   for (int k = 0; k < n; ++k) {
-    const int next = k + 1 < n ? k + 1 : 0;  // No division in this loop.
+    const int next = k + 1 < n ? k + 1 : 0;  // Wraps without a modulo.
     const Eigen::Vector2d& p = in.v[k];
     const Eigen::Vector2d& q = in.v[next];
     const double sp = side[k];
