@@ -116,19 +116,30 @@ formation: {shape: line, count: 8}
 mission: {mode: formation, time_limit_s: 60}
 active_sensing: {policy: dpso}
 )"},
-      {"corner_dpso", "sharp corner with poles hidden behind it, DPSO active sensing",
+      {"corner_dpso",
+       "sharp corner with poles hidden behind it, DPSO active sensing, a 2 m/s^2 emergency brake",
        R"(name: corner_dpso
+# The emergency brake at 2 m/s^2, below the plans' 3 m/s^2 (the default 6 m/s^2 stops a swarm
+# that sees the poles late, whatever its yaw): the paper's simulator has no manoeuvre beyond
+# its plans, so the yaw policy decides the corner (docs/results.md, the brake sweep).
 world: {generator: sharp_corner}
 formation: {shape: diamond}
 mission: {mode: formation, time_limit_s: 45}
 active_sensing: {policy: dpso}
+planner: {brake_acceleration: 2}
 )"},
-      {"corner_velocity_yaw", "sharp corner with poles hidden behind it, velocity-direction yaw",
+      {"corner_velocity_yaw",
+       "sharp corner with poles hidden behind it, velocity-direction yaw, a 2 m/s^2 emergency "
+       "brake",
        R"(name: corner_velocity_yaw
+# The emergency brake at 2 m/s^2, below the plans' 3 m/s^2 (the default 6 m/s^2 stops a swarm
+# that sees the poles late, whatever its yaw): the paper's simulator has no manoeuvre beyond
+# its plans, so the yaw policy decides the corner (docs/results.md, the brake sweep).
 world: {generator: sharp_corner}
 formation: {shape: diamond}
 mission: {mode: formation, time_limit_s: 45}
 active_sensing: {policy: velocity}
+planner: {brake_acceleration: 2}
 )"},
       {"line_overlap_dpso", "line formation in the forest: FOV overlap with DPSO yaw",
        R"(name: line_overlap_dpso
