@@ -132,9 +132,7 @@ planner: {brake_acceleration: 2}
        "sharp corner with poles hidden behind it, velocity-direction yaw, a 2 m/s^2 emergency "
        "brake",
        R"(name: corner_velocity_yaw
-# The emergency brake at 2 m/s^2, below the plans' 3 m/s^2 (the default 6 m/s^2 stops a swarm
-# that sees the poles late, whatever its yaw): the paper's simulator has no manoeuvre beyond
-# its plans, so the yaw policy decides the corner (docs/results.md, the brake sweep).
+# corner_dpso with the baseline's yaw; the same 2 m/s^2 brake, for the reason given there.
 world: {generator: sharp_corner}
 formation: {shape: diamond}
 mission: {mode: formation, time_limit_s: 45}
