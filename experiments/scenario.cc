@@ -411,6 +411,7 @@ void VisitFields(V& v, ActiveSensingSection& s) {
   v.Field("yaw_points", a.yaw_plan_points, AtMost(100));
   v.Field("yaw_spacing", a.yaw_plan_spacing);
   v.Field("max_yaw_rate", a.max_yaw_rate);
+  v.Field("look_ahead", a.yaw_look_ahead);
 }
 
 template <class V>

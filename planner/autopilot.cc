@@ -36,6 +36,10 @@ void AutopilotParams::Validate() const {
   positive("yaw_plan_spacing", yaw_plan_spacing);
   positive("max_yaw_rate", max_yaw_rate);
   positive("goal_reached_distance", goal_reached_distance);
+  if (!(yaw_look_ahead >= 0.0 && yaw_look_ahead <= 10.0)) {
+    throw std::invalid_argument("AutopilotParams: yaw_look_ahead = " +
+                                std::to_string(yaw_look_ahead) + " must be in [0, 10] s");
+  }
   if (yaw_plan_points < 1) {
     throw std::invalid_argument("AutopilotParams: yaw_plan_points = " +
                                 std::to_string(yaw_plan_points) + " must be >= 1");
@@ -469,10 +473,14 @@ std::optional<active_sensing::YawPlanRequest> Autopilot::MakeYawRequest() const 
     const double t = tick_t_start_ + k * params_.yaw_plan_spacing;
     req.times.push_back(t);
     std::vector<Eigen::Vector3d> p(static_cast<size_t>(n)), v(static_cast<size_t>(n));
+    const bool look_ahead = params_.yaw_policy == YawPolicy::kDpso && params_.yaw_look_ahead > 0.0;
     for (int i = 0; i < n; ++i) {
       const TrackingReference r = AgentReference(i, t);
       p[static_cast<size_t>(i)] = r.p_W;
-      v[static_cast<size_t>(i)] = r.v_W;
+      v[static_cast<size_t>(i)] =
+          look_ahead ? Eigen::Vector3d((AgentReference(i, t + params_.yaw_look_ahead).p_W - r.p_W) /
+                                       params_.yaw_look_ahead)
+                     : r.v_W;
     }
     req.p_W.push_back(std::move(p));
     req.v_W.push_back(std::move(v));

@@ -46,6 +46,12 @@ struct AutopilotParams {
   int yaw_plan_points = 3;        ///< m: yaw decision times along the trajectories, >= 1.
   double yaw_plan_spacing = 0.7;  ///< Time between yaw decision times, s, > 0.
   double max_yaw_rate = 1.5;      ///< Yaw reference rate limit, rad/s, > 0.
+  /// DPSO's velocity term heads each UAV for its own position this far ahead on the plan (the
+  /// mean velocity over [t_k, t_k + yaw_look_ahead]) instead of along its velocity at t_k, as
+  /// ego-planner's trajectory server points the camera 1 s ahead: the camera looks into a turn
+  /// before the UAV flies it. 0: the velocity at t_k (the paper's f_v); the velocity-yaw
+  /// baseline always follows the velocity, s, >= 0.
+  double yaw_look_ahead = 1.0;
   SafetyParams safety;            ///< Emergency stops and brakes (SafetyMonitor).
   double residual_loss = 0.005;   ///< Candidates, declines and stops go out in as many copies
                                   ///< as bring the packet loss this UAV measures on the start-

@@ -176,6 +176,8 @@ TEST(ScenarioTest, EachBoundIsCheckedOnceAtTheKeysLine) {
        "Validate: num_particles must be >= 1, got 0"},
       {"active_sensing:\n  policy: dpso\n  yaw_points: 0\n", 3, "active_sensing.yaw_points",
        "AutopilotParams: yaw_plan_points = 0 must be >= 1"},
+      {"active_sensing:\n  policy: dpso\n  look_ahead: -1\n", 3, "active_sensing.look_ahead",
+       "AutopilotParams: yaw_look_ahead = -1.000000 must be in [0, 10] s"},
   };
   for (const Case& c : refused) {
     SCOPED_TRACE(c.yaml);

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <vector>
 
 namespace canopy::planner {
@@ -55,6 +56,54 @@ TEST(AutopilotTest, TwoUavsAdoptTheSameCandidateAndTheReferenceIsContinuous) {
   // Both hold the same plan: b's view of agent 0 equals a's own reference.
   EXPECT_EQ(b.AgentReference(0, t_start + 2.0).p_W, later_a.p_W);
   EXPECT_EQ(a.AgentReference(1, t_start + 2.0).p_W, later_b.p_W);
+}
+
+// DPSO's velocity term heads for the position yaw_look_ahead ahead on the plan: the request's
+// velocity at t_k is the mean velocity over [t_k, t_k + yaw_look_ahead]. The velocity-yaw
+// baseline, and DPSO with no look-ahead, get the velocity at t_k.
+TEST(AutopilotTest, DpsoHeadsForThePositionLookAheadOnThePlan) {
+  const formation::Formation f = formation::FromPoints("pair", {{0, 0.6, 0}, {0, -0.6, 0}});
+  const std::vector<Eigen::Vector3d> starts = {{0, 0.6, 1}, {0, -0.6, 1}};
+  struct Case {
+    YawPolicy policy;
+    double look_ahead;
+  };
+  for (const Case c : {Case{YawPolicy::kDpso, 1.0}, Case{YawPolicy::kDpso, 0.0},
+                       Case{YawPolicy::kVelocity, 1.0}}) {
+    SCOPED_TRACE(c.look_ahead);
+    AutopilotParams params = TestParams();
+    params.yaw_policy = c.policy;
+    params.yaw_look_ahead = c.look_ahead;
+    Autopilot a(0, f, {6, 0, 1}, starts, 0.0, params, 11);
+    Autopilot b(1, f, {6, 0, 1}, starts, 0.0, params, 11);
+    a.OnStateMessage(b.BeginTick(0, 0.2));
+    b.OnStateMessage(a.BeginTick(0, 0.2));
+    a.OnCandidateMessage(b.PlanTick(0).candidate);
+    a.PlanTick(0);
+    ASSERT_TRUE(a.Adopt(0).adopted);
+    // The next tick starts while the pair still accelerates: the mean velocity over the next
+    // second is well above the velocity at the tick's plan start.
+    a.BeginTick(1, 0.6);
+    const std::optional<active_sensing::YawPlanRequest> req = a.MakeYawRequest();
+    ASSERT_TRUE(req.has_value());
+    ASSERT_EQ(req->times.size(), static_cast<std::size_t>(params.yaw_plan_points));
+    const bool ahead = c.policy == YawPolicy::kDpso && c.look_ahead > 0.0;
+    for (std::size_t k = 0; k < req->times.size(); ++k) {
+      for (int i = 0; i < 2; ++i) {
+        const double t = req->times[k];
+        const TrackingReference now = a.AgentReference(i, t);
+        const Eigen::Vector3d v = req->v_W[k][static_cast<std::size_t>(i)];
+        EXPECT_EQ(req->p_W[k][static_cast<std::size_t>(i)], now.p_W);
+        if (ahead) {
+          const Eigen::Vector3d mean = a.AgentReference(i, t + 1.0).p_W - now.p_W;
+          EXPECT_LT((v - mean).norm(), 1e-12) << k << " " << i;
+          if (k == 0) EXPECT_GT(v.norm(), now.v_W.norm() + 0.1) << i;
+        } else {
+          EXPECT_EQ(v, now.v_W) << k << " " << i;
+        }
+      }
+    }
+  }
 }
 
 TEST(AutopilotTest, OwnResultModeIgnoresOthersCandidates) {
@@ -689,12 +738,14 @@ TEST(AutopilotTest, RejectsBadConstruction) {
   bad.lead_time = -1.0;
   EXPECT_THROW(Autopilot(0, f, {6, 0, 1}, {{0, 0.6, 1}, {0, -0.6, 1}}, 0.0, bad, 1),
                std::invalid_argument);
-  for (int k = 0; k < 4; ++k) {
+  for (int k = 0; k < 6; ++k) {
     bad = TestParams();
     if (k == 0) bad.blocked_radius = -0.1;
     if (k == 1) bad.blocked_lifetime = 0.0;
     if (k == 2) bad.max_blocked_points = 0;
     if (k == 3) bad.planners_per_tick = -1;
+    if (k == 4) bad.yaw_look_ahead = -0.5;
+    if (k == 5) bad.yaw_look_ahead = std::nan("");
     EXPECT_THROW(Autopilot(0, f, {6, 0, 1}, {{0, 0.6, 1}, {0, -0.6, 1}}, 0.0, bad, 1),
                  std::invalid_argument)
         << k;
