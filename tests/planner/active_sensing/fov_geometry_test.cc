@@ -187,5 +187,28 @@ TEST(FovGeometryTest, UnionAndOverlapRateOnSimpleCases) {
   EXPECT_EQ(FovOverlapRate(std::vector<FovTriangle>{}), 0.0);
 }
 
+// Four parallel 60-degree, 5 m FOV triangles (equilateral) with their apexes s apart across the
+// common heading: each neighbouring pair's gap adds s h - sqrt(3) s^2 / 4 (h = 5 cos 30 degrees,
+// the triangles' depth) to one triangle's area A, so rate = 1 - (A + 3 (s h - sqrt(3) s^2 / 4)) /
+// (4 A). At 1.0 m it is the paper's 48.0 % for velocity yaw on the line; at our 1.2 m 43.3 %.
+TEST(FovGeometryTest, OverlapRateOfAParallelLineAgainstItsClosedForm) {
+  const double fov = kPi / 3.0;
+  const double area = 0.25 * std::sqrt(3.0) * 25.0;
+  const double h = 5.0 * std::cos(0.5 * fov);
+  for (const double s : {0.6, 1.0, 1.2, 2.4}) {
+    std::vector<FovTriangle> line;
+    for (int k = 0; k < 4; ++k) {
+      line.push_back(MakeFovTriangle(Eigen::Vector2d(0.0, (1.5 - k) * s), 0.0, fov, 5.0));
+    }
+    const double gap = s * h - 0.25 * std::sqrt(3.0) * s * s;
+    EXPECT_NEAR(FovOverlapRate(line), 1.0 - (area + 3.0 * gap) / (4.0 * area), 1e-6) << s;
+  }
+  std::vector<FovTriangle> paper;
+  for (int k = 0; k < 4; ++k) {
+    paper.push_back(MakeFovTriangle(Eigen::Vector2d(0.0, 1.5 - k), 0.0, fov, 5.0));
+  }
+  EXPECT_NEAR(FovOverlapRate(paper), 0.480, 0.0005);
+}
+
 }  // namespace
 }  // namespace canopy::planner::active_sensing
