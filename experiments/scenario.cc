@@ -294,6 +294,7 @@ void VisitFields(V& v, planner::active_sensing::YawCostWeights& w) {
   v.Field("velocity", w.velocity);
   v.Field("perception", w.perception);
   v.Field("smoothness", w.smoothness);
+  v.Field("transition_overlap", w.transition_overlap);
 }
 
 // "mapping": sharing switches and the map parameters.

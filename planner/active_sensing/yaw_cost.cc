@@ -41,6 +41,14 @@ double OverlapOfYaws(std::span<const Eigen::Vector3d> p_W, std::span<const doubl
   return OverlapCost(triangles, use_boost);
 }
 
+// The yaws halfway from `previous` to `theta`, each along the shorter way round.
+void HalfwayYaws(std::span<const double> theta, std::span<const double> previous,
+                 std::span<double> halfway) {
+  for (std::size_t i = 0; i < theta.size(); ++i) {
+    halfway[i] = WrapAngle(previous[i] + 0.5 * WrapAngle(theta[i] - previous[i]));
+  }
+}
+
 }  // namespace
 
 void YawCostWeights::Validate() const {
@@ -51,6 +59,8 @@ void YawCostWeights::Validate() const {
                  "perception must be >= 0, got " << perception);
   CANOPY_REQUIRE(std::isfinite(smoothness) && smoothness >= 0.0,
                  "smoothness must be >= 0, got " << smoothness);
+  CANOPY_REQUIRE(std::isfinite(transition_overlap) && transition_overlap >= 0.0,
+                 "transition_overlap must be >= 0, got " << transition_overlap);
 }
 
 double OverlapCost(std::span<const FovTriangle> triangles, bool use_boost) {
@@ -191,8 +201,17 @@ YawCostTerms YawCostProblem::EvaluateTerms(std::span<const double> theta) const 
   terms.velocity = VelocityCost(theta, headings_);
   terms.perception = PerceptionCost(theta, caches_);
   terms.smoothness = SmoothnessCost(theta, previous_yaw_);
-  // Eq. (4), Peng et al.: J = l1 f_ol + l2 f_v - l3 f_pv + l4 f_s (normalised, see weights).
-  terms.total = weights_.overlap * overlap_scale_ * terms.overlap +
+  double transition = 0.0;  // l5 f_tr, normalised; with l5 = 0, J is the paper's to the bit.
+  if (weights_.transition_overlap > 0.0) {
+    SwarmScratch<double> scratch(theta.size());
+    const std::span<double> halfway = scratch.span();
+    HalfwayYaws(theta, previous_yaw_, halfway);
+    terms.transition = OverlapOfYaws(p_C_W_, halfway, camera_, use_boost_overlap_);
+    transition = weights_.transition_overlap * overlap_scale_ * terms.transition;
+  }
+  // Eq. (4), Peng et al.: J = l1 f_ol + l2 f_v - l3 f_pv + l4 f_s (normalised, see weights),
+  // and l5 f_tr.
+  terms.total = transition + weights_.overlap * overlap_scale_ * terms.overlap +
                 weights_.velocity * terms.velocity -
                 weights_.perception * perception_scale_ * terms.perception +
                 weights_.smoothness * terms.smoothness;
@@ -225,7 +244,22 @@ double YawCostProblem::EvaluateWithGradient(std::span<const double> theta,
     (*gradient)[i] =
         l1 * g_ol[i] + weights_.velocity * g_v[i] - l3 * g_pv[i] + weights_.smoothness * g_s[i];
   }
-  return l1 * f_ol + weights_.velocity * f_v - l3 * f_pv + weights_.smoothness * f_s;
+  double total = l1 * f_ol + weights_.velocity * f_v - l3 * f_pv + weights_.smoothness * f_s;
+  if (weights_.transition_overlap > 0.0) {
+    std::vector<double> halfway(theta.size());
+    HalfwayYaws(theta, previous_yaw_, halfway);
+    std::vector<FovTriangle> swept;
+    for (std::size_t i = 0; i < theta.size(); ++i) {
+      swept.push_back(MakeFovTriangle(p_C_W_[i].head<2>(), halfway[i], camera_.horizontal_fov,
+                                      camera_.max_depth));
+    }
+    std::vector<double> g_tr;
+    const double l5 = weights_.transition_overlap * overlap_scale_;
+    total += l5 * OverlapCostAndGradient(swept, &g_tr);
+    // Each halfway yaw moves at half the rate of its decision.
+    for (std::size_t i = 0; i < theta.size(); ++i) (*gradient)[i] += l5 * 0.5 * g_tr[i];
+  }
+  return total;
 }
 
 double YawCostProblem::Evaluate(std::span<const double> theta) const {

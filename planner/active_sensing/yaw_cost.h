@@ -10,7 +10,8 @@
 
 namespace canopy::planner::active_sensing {
 
-/// Weights of the yaw cost J = l1 f_ol + l2 f_v - l3 f_pv + l4 f_s (Eq. (4), Peng et al.), applied
+/// Weights of the yaw cost J = l1 f_ol + l2 f_v - l3 f_pv + l4 f_s (Eq. (4), Peng et al.) + l5 f_tr
+/// (ours: the overlap of the transition, below), applied
 /// to normalised terms so that the defaults weigh them comparably:
 /// - f_ol / A: A = one FOV triangle's area, so 1 = one full triangle of overlap (ordered pairs:
 ///   two identical triangles give 2);
@@ -25,7 +26,13 @@ struct YawCostWeights {
                             ///< agents fly).
   double perception = 1.0;  ///< l3, per frustum of unknown cells (normalised f_pv), >= 0.
   double smoothness = 0.1;  ///< l4, per rad^2 of f_s, >= 0.
-  void Validate() const;    ///< Throws std::invalid_argument naming the bad field.
+  /// l5, per triangle area of f_tr (normalised as f_ol), >= 0: the overlap of the yaws halfway
+  /// from Theta_{k-1} to Theta_k. The paper scores the overlap at the decisions only, and the yaw
+  /// flown between two decisions that both overlap little can sweep the cameras across each
+  /// other. Off by default (the paper's J): it lowers the flown overlap but turns cameras from
+  /// their paths (docs/results.md).
+  double transition_overlap = 0.0;
+  void Validate() const;  ///< Throws std::invalid_argument naming the bad field.
 };
 
 /// f_ol = sum over ordered pairs i != j of IntersectionArea(T_i, T_j), m^2 (Eq. (4)). Ordered pairs
@@ -66,6 +73,7 @@ struct YawCostTerms {
   double velocity = 0.0;    ///< f_v, rad^2.
   double perception = 0.0;  ///< f_pv, nats.
   double smoothness = 0.0;  ///< f_s, rad^2.
+  double transition = 0.0;  ///< f_tr, m^2: f_ol of the yaws halfway from Theta_{k-1}.
   double total = 0.0;       ///< J, dimensionless (normalised, weighted).
 };
 

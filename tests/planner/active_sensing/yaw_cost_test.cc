@@ -156,6 +156,7 @@ TEST(YawCostTest, ProblemCombinesNormalisedTerms) {
   w.velocity = 0.3;
   w.perception = 0.7;
   w.smoothness = 0.4;
+  w.transition_overlap = 0.6;
   const YawCostProblem problem(p, CalcVelocityHeadings(v, 0.1), {0.1, -0.1}, caches, camera,
                                table.MeanCellsInFrustum(), w);
   const std::vector<double> theta = {0.5, -0.4};
@@ -168,9 +169,15 @@ TEST(YawCostTest, ProblemCombinesNormalisedTerms) {
   EXPECT_GT(t.overlap, 0.0);
   EXPECT_NEAR(t.velocity, 0.25 + 0.16, 1e-12);
   EXPECT_NEAR(t.smoothness, 0.16 + 0.09, 1e-12);
+  // Halfway from (0.1, -0.1) to (0.5, -0.4): (0.3, -0.25).
+  const std::vector<FovTriangle> halfway = {
+      MakeFovTriangle(p[0].head<2>(), 0.3, camera.horizontal_fov, camera.max_depth),
+      MakeFovTriangle(p[1].head<2>(), -0.25, camera.horizontal_fov, camera.max_depth)};
+  EXPECT_NEAR(t.transition, OverlapCost(halfway), 1e-12);
+  EXPECT_GT(t.transition, 0.0);
   const double expected = 2.0 * t.overlap / area + 0.3 * t.velocity -
                           0.7 * t.perception / (table.MeanCellsInFrustum() * std::numbers::ln2) +
-                          0.4 * t.smoothness;
+                          0.4 * t.smoothness + 0.6 * t.transition / area;
   EXPECT_NEAR(t.total, expected, 1e-12);
   EXPECT_NEAR(problem.Evaluate(theta), expected, 1e-12);
   // An all-unknown frustum is worth about one normalised unit per UAV.
@@ -179,6 +186,44 @@ TEST(YawCostTest, ProblemCombinesNormalisedTerms) {
                std::invalid_argument);
   w.smoothness = -1.0;
   EXPECT_THROW(w.Validate(), std::invalid_argument);
+  w.smoothness = 0.4;
+  w.transition_overlap = -1.0;
+  EXPECT_THROW(w.Validate(), std::invalid_argument);
+}
+
+TEST(YawCostTest, TransitionTermCostsASweepAcrossTheOtherCamera) {
+  // UAV 0 at the origin turns from east to west; UAV 1, 2 m south, keeps looking south. Both ends
+  // of the turn leave the two views apart, but turning through south (the shorter way round to
+  // exactly west, pi, which wraps to -pi) sweeps UAV 0's camera over UAV 1's view; stopping 0.01
+  // rad short of west turns through north instead.
+  const CameraFrustum camera;
+  const testing::UniformOccupancy unknown(0.2);
+  const FrustumCellTable table(camera, 0.2, 90);
+  const std::vector<Eigen::Vector3d> p = {Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, -2, 1)};
+  const std::vector<Eigen::Vector3d> hovering(2, Eigen::Vector3d::Zero());
+  std::vector<PerceptionCache> caches;
+  for (const auto& pi : p) caches.push_back(BuildPerceptionCache(table, unknown, pi));
+  const double south = -0.5 * std::numbers::pi;
+  YawCostWeights w;
+  w.transition_overlap = 1.0;
+  const YawCostProblem problem(p, CalcVelocityHeadings(hovering, 0.1), {0.0, south}, caches, camera,
+                               table.MeanCellsInFrustum(), w);
+  // Off by default: the paper's J.
+  EXPECT_EQ(YawCostWeights{}.transition_overlap, 0.0);
+  const YawCostTerms through_south =
+      problem.EvaluateTerms(std::vector<double>{std::numbers::pi, south});
+  const YawCostTerms through_north =
+      problem.EvaluateTerms(std::vector<double>{std::numbers::pi - 0.01, south});
+  EXPECT_EQ(through_south.overlap, 0.0);
+  EXPECT_EQ(through_north.overlap, 0.0);
+  EXPECT_EQ(through_north.transition, 0.0);
+  // Halfway, both look south from 2 m apart along the view: they share a triangle similar to
+  // theirs, of height h - 2 (h = max_depth cos(fov / 2) to the far edge), counted once per order.
+  const double area = 0.5 * 25.0 * std::sin(camera.horizontal_fov);
+  const double h = camera.max_depth * std::cos(0.5 * camera.horizontal_fov);
+  EXPECT_NEAR(through_south.transition, 2.0 * area * std::pow((h - 2.0) / h, 2), 1e-9);
+  // J differs by l5 times that, normalised (0.58), less a little smoothness for the 0.01 rad.
+  EXPECT_GT(through_south.total, through_north.total + 0.5);
 }
 
 }  // namespace
