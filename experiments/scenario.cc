@@ -295,6 +295,9 @@ void VisitFields(V& v, planner::active_sensing::YawCostWeights& w) {
   v.Field("perception", w.perception);
   v.Field("smoothness", w.smoothness);
   v.Field("transition_overlap", w.transition_overlap);
+  v.Field("view_band", w.view_band);
+  v.Field("view_margin", w.view_margin);
+  v.Field("view_distance", w.view_distance);
 }
 
 // "mapping": sharing switches and the map parameters.

@@ -36,6 +36,12 @@ void AutopilotParams::Validate() const {
   positive("yaw_plan_spacing", yaw_plan_spacing);
   positive("max_yaw_rate", max_yaw_rate);
   positive("goal_reached_distance", goal_reached_distance);
+  if (yaw.weights.view_band > 0.0 && !(yaw.weights.view_distance < camera.max_depth)) {
+    throw std::invalid_argument(
+        "AutopilotParams: yaw.weights.view_distance = " +
+        std::to_string(yaw.weights.view_distance) +
+        " must be below the camera's max_depth = " + std::to_string(camera.max_depth));
+  }
   if (!(yaw_look_ahead >= 0.0 && yaw_look_ahead <= 10.0)) {
     throw std::invalid_argument("AutopilotParams: yaw_look_ahead = " +
                                 std::to_string(yaw_look_ahead) + " must be in [0, 10] s");

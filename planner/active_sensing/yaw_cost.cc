@@ -1,7 +1,9 @@
 #include "planner/active_sensing/yaw_cost.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <span>
 #include <vector>
@@ -61,6 +63,12 @@ void YawCostWeights::Validate() const {
                  "smoothness must be >= 0, got " << smoothness);
   CANOPY_REQUIRE(std::isfinite(transition_overlap) && transition_overlap >= 0.0,
                  "transition_overlap must be >= 0, got " << transition_overlap);
+  CANOPY_REQUIRE(std::isfinite(view_band) && view_band >= 0.0,
+                 "view_band must be >= 0, got " << view_band);
+  CANOPY_REQUIRE(std::isfinite(view_margin) && view_margin >= 0.0 && view_margin < std::numbers::pi,
+                 "view_margin must be in [0, pi) rad, got " << view_margin);
+  CANOPY_REQUIRE(std::isfinite(view_distance) && view_distance > 0.0,
+                 "view_distance must be > 0 m, got " << view_distance);
 }
 
 double OverlapCost(std::span<const FovTriangle> triangles, bool use_boost) {
@@ -132,6 +140,61 @@ double VelocityCost(std::span<const double> theta, const VelocityHeadings& headi
   return cost;
 }
 
+PathViews MakePathViews(std::span<const Eigen::Vector3d> p_W, const VelocityHeadings& headings,
+                        double distance, double max_depth) {
+  CANOPY_REQUIRE(headings.heading.size() == p_W.size() && headings.active.size() == p_W.size(),
+                 "headings size " << headings.heading.size() << " != " << p_W.size());
+  CANOPY_REQUIRE(std::isfinite(distance) && distance > 0.0 && distance < max_depth,
+                 "distance must be in (0, max_depth = " << max_depth << ") m, got " << distance);
+  PathViews views;
+  views.first.push_back(0);
+  for (std::size_t i = 0; i < p_W.size(); ++i) {
+    if (headings.active[i]) {
+      const Eigen::Vector2d point =
+          p_W[i].head<2>() +
+          distance * Eigen::Vector2d(std::cos(headings.heading[i]), std::sin(headings.heading[i]));
+      for (std::size_t j = 0; j < p_W.size(); ++j) {
+        const Eigen::Vector2d d = point - p_W[j].head<2>();
+        if (d.norm() > max_depth) continue;
+        views.viewer.push_back(static_cast<int>(j));
+        views.bearing.push_back(std::atan2(d.y(), d.x()));
+      }
+    }
+    views.first.push_back(views.viewer.size());
+  }
+  return views;
+}
+
+double PathViewCost(std::span<const double> theta, const PathViews& views, double half_width,
+                    std::vector<double>* gradient) {
+  CANOPY_REQUIRE(views.first.size() == theta.size() + 1,
+                 "views hold " << views.first.size() - 1 << " UAVs, theta " << theta.size());
+  if (gradient != nullptr) gradient->assign(theta.size(), 0.0);
+  double cost = 0.0;
+  for (std::size_t i = 0; i < theta.size(); ++i) {
+    if (views.first[i] == views.first[i + 1]) continue;
+    double best = std::numeric_limits<double>::infinity();
+    double best_e = 0.0;
+    std::size_t best_j = 0;
+    for (std::size_t v = views.first[i]; v < views.first[i + 1]; ++v) {
+      const std::size_t j = static_cast<std::size_t>(views.viewer[v]);
+      const double e = WrapAngle(views.bearing[v] - theta[j]);
+      const double beyond = std::max(0.0, std::abs(e) - half_width);
+      if (beyond < best) {
+        best = beyond;
+        best_e = e;
+        best_j = j;
+      }
+    }
+    cost += best * best;
+    // d|e| / d theta_j = -sign(e).
+    if (gradient != nullptr && best > 0.0) {
+      (*gradient)[best_j] += -2.0 * best * (best_e > 0.0 ? 1.0 : -1.0);
+    }
+  }
+  return cost;
+}
+
 double SmoothnessCost(std::span<const double> theta, std::span<const double> previous,
                       std::vector<double>* gradient) {
   CANOPY_REQUIRE(previous.size() == theta.size(),
@@ -191,6 +254,12 @@ YawCostProblem::YawCostProblem(std::vector<Eigen::Vector3d> p_C_W, VelocityHeadi
   overlap_scale_ =
       1.0 / (0.5 * camera_.max_depth * camera_.max_depth * std::sin(camera_.horizontal_fov));
   perception_scale_ = 1.0 / (mean_frustum_cells * std::numbers::ln2);
+  view_half_width_ = std::max(0.0, 0.5 * camera_.horizontal_fov - weights_.view_margin);
+  if (weights_.view_band > 0.0) {
+    path_views_ = MakePathViews(p_C_W_, headings_, weights_.view_distance, camera_.max_depth);
+  } else {
+    path_views_.first.assign(n + 1, 0);
+  }
 }
 
 YawCostTerms YawCostProblem::EvaluateTerms(std::span<const double> theta) const {
@@ -211,7 +280,10 @@ YawCostTerms YawCostProblem::EvaluateTerms(std::span<const double> theta) const 
   }
   // Eq. (4), Peng et al.: J = l1 f_ol + l2 f_v - l3 f_pv + l4 f_s (normalised, see weights),
   // and l5 f_tr.
-  terms.total = transition + weights_.overlap * overlap_scale_ * terms.overlap +
+  terms.view_band =
+      weights_.view_band > 0.0 ? PathViewCost(theta, path_views_, view_half_width_) : 0.0;
+  terms.total = transition + weights_.view_band * terms.view_band +
+                weights_.overlap * overlap_scale_ * terms.overlap +
                 weights_.velocity * terms.velocity -
                 weights_.perception * perception_scale_ * terms.perception +
                 weights_.smoothness * terms.smoothness;
@@ -245,6 +317,11 @@ double YawCostProblem::EvaluateWithGradient(std::span<const double> theta,
         l1 * g_ol[i] + weights_.velocity * g_v[i] - l3 * g_pv[i] + weights_.smoothness * g_s[i];
   }
   double total = l1 * f_ol + weights_.velocity * f_v - l3 * f_pv + weights_.smoothness * f_s;
+  if (weights_.view_band > 0.0) {
+    std::vector<double> g_vb;
+    total += weights_.view_band * PathViewCost(theta, path_views_, view_half_width_, &g_vb);
+    for (std::size_t i = 0; i < theta.size(); ++i) (*gradient)[i] += weights_.view_band * g_vb[i];
+  }
   if (weights_.transition_overlap > 0.0) {
     std::vector<double> halfway(theta.size());
     HalfwayYaws(theta, previous_yaw_, halfway);

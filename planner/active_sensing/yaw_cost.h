@@ -32,7 +32,16 @@ struct YawCostWeights {
   /// other. Off by default (the paper's J): it lowers the flown overlap but turns cameras from
   /// their paths (docs/results.md).
   double transition_overlap = 0.0;
-  void Validate() const;  ///< Throws std::invalid_argument naming the bad field.
+  /// l6, per rad^2 of f_vb, >= 0: a UAV's path ahead (the point view_distance along its heading)
+  /// that no camera of the swarm has in view, by the angle it lies outside the nearest FOV less
+  /// view_margin. Any UAV's map stops the swarm for an obstacle on any UAV's path, so a path need
+  /// not be in its own camera's view but in some camera's: the cameras may fan out as far as their
+  /// neighbours cover for them. Off by default: with f_tr it lowers the overlap, but a neighbour
+  /// covers a path in a sharp turn less well than the UAV's own camera (docs/results.md).
+  double view_band = 0.0;
+  double view_margin = 0.0;    ///< rad, in [0, pi): see view_band.
+  double view_distance = 2.0;  ///< m, > 0 and below the camera's max_depth: see view_band.
+  void Validate() const;       ///< Throws std::invalid_argument naming the bad field.
 };
 
 /// f_ol = sum over ordered pairs i != j of IntersectionArea(T_i, T_j), m^2 (Eq. (4)). Ordered pairs
@@ -57,6 +66,24 @@ VelocityHeadings CalcVelocityHeadings(std::span<const Eigen::Vector3d> v_W, doub
 double VelocityCost(std::span<const double> theta, const VelocityHeadings& headings,
                     std::vector<double>* gradient = nullptr);
 
+/// Where each UAV's path ahead lies as the swarm's cameras see it: for every UAV i whose heading is
+/// active, the point `distance` along its heading, and its bearing from every camera j (i itself
+/// included) within `max_depth` of it.
+struct PathViews {
+  std::vector<int> viewer;         ///< j of each view.
+  std::vector<double> bearing;     ///< Bearing of i's point from camera j, rad, W.
+  std::vector<std::size_t> first;  ///< Views of UAV i: [first[i], first[i + 1]); size n + 1.
+};
+PathViews MakePathViews(std::span<const Eigen::Vector3d> p_W, const VelocityHeadings& headings,
+                        double distance, double max_depth);
+
+/// f_vb = sum over the UAVs with views of min_j max(0, |wrap(bearing_ij - theta_j)| -
+/// half_width)^2, rad^2: how far each path point lies outside the nearest camera's horizontal FOV
+/// (half angle half_width). `gradient` gets d f_vb / d theta (through each minimising camera) when
+/// not null.
+double PathViewCost(std::span<const double> theta, const PathViews& views, double half_width,
+                    std::vector<double>* gradient = nullptr);
+
 /// f_s = || wrap(Theta_k - Theta_{k-1}) ||^2, rad^2 (Eq. (4)); `gradient` gets
 /// 2 wrap(theta_i - previous_i).
 double SmoothnessCost(std::span<const double> theta, std::span<const double> previous,
@@ -74,6 +101,7 @@ struct YawCostTerms {
   double perception = 0.0;  ///< f_pv, nats.
   double smoothness = 0.0;  ///< f_s, rad^2.
   double transition = 0.0;  ///< f_tr, m^2: f_ol of the yaws halfway from Theta_{k-1}.
+  double view_band = 0.0;   ///< f_vb, rad^2.
   double total = 0.0;       ///< J, dimensionless (normalised, weighted).
 };
 
@@ -112,6 +140,8 @@ class YawCostProblem final : public DpsoObjective {
   bool use_boost_overlap_;
   double overlap_scale_;     // 1 / triangle area.
   double perception_scale_;  // 1 / (mean frustum cells ln 2).
+  double view_half_width_;   // half FOV less view_margin, rad, >= 0.
+  PathViews path_views_;
 };
 
 }  // namespace canopy::planner::active_sensing

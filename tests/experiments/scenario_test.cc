@@ -178,6 +178,9 @@ TEST(ScenarioTest, EachBoundIsCheckedOnceAtTheKeysLine) {
        "AutopilotParams: yaw_plan_points = 0 must be >= 1"},
       {"active_sensing:\n  policy: dpso\n  look_ahead: -1\n", 3, "active_sensing.look_ahead",
        "AutopilotParams: yaw_look_ahead = -1.000000 must be in [0, 10] s"},
+      {"active_sensing:\n  policy: dpso\n  weights: {view_band: 20, view_distance: 6}\n", 3,
+       "active_sensing.weights",
+       "AutopilotParams: yaw.weights.view_distance = 6.000000 must be below"},
   };
   for (const Case& c : refused) {
     SCOPED_TRACE(c.yaml);

@@ -157,9 +157,18 @@ TEST(YawCostTest, ProblemCombinesNormalisedTerms) {
   w.perception = 0.7;
   w.smoothness = 0.4;
   w.transition_overlap = 0.6;
+  w.view_band = 5.0;
   const YawCostProblem problem(p, CalcVelocityHeadings(v, 0.1), {0.1, -0.1}, caches, camera,
                                table.MeanCellsInFrustum(), w);
+  // UAV 1 looks 1.2 rad right of its heading, its path 2 m ahead out of its own view; UAV 0's
+  // camera at 0.5 rad has it at 0.5 - atan2(1.5, 2) = -0.14 rad, inside: no f_vb.
   const std::vector<double> theta = {0.5, -0.4};
+  EXPECT_EQ(problem.EvaluateTerms(std::vector<double>{0.5, -1.2}).view_band, 0.0);
+  // Both cameras turned 1 rad left: UAV 0's point lies 1 - pi / 6 outside its own view and
+  // farther outside UAV 1's; UAV 1's point is 1 - atan2(1.5, 2) = 0.36 rad off UAV 0's axis, in
+  // view.
+  EXPECT_NEAR(problem.EvaluateTerms(std::vector<double>{1.0, 1.0}).view_band,
+              std::pow(1.0 - kPi / 6.0, 2), 1e-12);
   const YawCostTerms t = problem.EvaluateTerms(theta);
   const double area = 0.5 * 25.0 * std::sin(camera.horizontal_fov);
   const std::vector<FovTriangle> tri = {
@@ -177,7 +186,7 @@ TEST(YawCostTest, ProblemCombinesNormalisedTerms) {
   EXPECT_GT(t.transition, 0.0);
   const double expected = 2.0 * t.overlap / area + 0.3 * t.velocity -
                           0.7 * t.perception / (table.MeanCellsInFrustum() * std::numbers::ln2) +
-                          0.4 * t.smoothness + 0.6 * t.transition / area;
+                          0.4 * t.smoothness + 0.6 * t.transition / area + 5.0 * t.view_band;
   EXPECT_NEAR(t.total, expected, 1e-12);
   EXPECT_NEAR(problem.Evaluate(theta), expected, 1e-12);
   // An all-unknown frustum is worth about one normalised unit per UAV.
@@ -189,6 +198,77 @@ TEST(YawCostTest, ProblemCombinesNormalisedTerms) {
   w.smoothness = 0.4;
   w.transition_overlap = -1.0;
   EXPECT_THROW(w.Validate(), std::invalid_argument);
+  w.transition_overlap = 0.6;
+  w.view_distance = 0.0;
+  EXPECT_THROW(w.Validate(), std::invalid_argument);
+  w.view_distance = 2.0;
+  w.view_margin = -0.1;
+  EXPECT_THROW(w.Validate(), std::invalid_argument);
+}
+
+TEST(YawCostTest, PathViewTermGradientMatchesCentralDifferences) {
+  const CameraFrustum camera;
+  const testing::UniformOccupancy unknown(0.2);
+  const FrustumCellTable table(camera, 0.2, 90);
+  const std::vector<Eigen::Vector3d> p = {Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0.3, 1.5, 1),
+                                          Eigen::Vector3d(-0.5, 3.0, 1)};
+  const std::vector<Eigen::Vector3d> v(3, Eigen::Vector3d(1, 0.1, 0));
+  std::vector<PerceptionCache> caches;
+  for (const auto& pi : p) caches.push_back(BuildPerceptionCache(table, unknown, pi));
+  YawCostWeights w;
+  w.view_band = 20.0;
+  w.view_margin = 0.1;
+  const YawCostProblem problem(p, CalcVelocityHeadings(v, 0.1), {0.1, -0.1, 0.2}, caches, camera,
+                               table.MeanCellsInFrustum(), w);
+  Rng rng(9);
+  int outside = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    std::vector<double> theta(3);
+    for (double& t : theta) t = rng.Uniform(-1.5, 1.5);
+    outside += problem.EvaluateTerms(theta).view_band > 0.0 ? 1 : 0;
+    std::vector<double> analytic;
+    EXPECT_NEAR(problem.EvaluateWithGradient(theta, &analytic), problem.Evaluate(theta), 1e-12);
+    const auto numeric = NumericGradient(
+        [&](const std::vector<double>& x) { return problem.Evaluate(x); }, theta, 1e-7);
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_NEAR(analytic[i], numeric[i], 1e-4 * (1 + std::abs(numeric[i])));
+    }
+  }
+  EXPECT_GT(outside, 5);  // the term is active in a good part of the draws
+}
+
+TEST(YawCostTest, PathViewsHandComputed) {
+  // UAV 0 at the origin and UAV 1 2 m south fly east; UAV 2 hovers 10 m away. Their points 2 m
+  // ahead: (2, 0) and (2, -2).
+  const std::vector<Eigen::Vector3d> p = {Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, -2, 1),
+                                          Eigen::Vector3d(10, 0, 1)};
+  const std::vector<Eigen::Vector3d> v = {Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(1, 0, 0),
+                                          Eigen::Vector3d::Zero()};
+  const PathViews views = MakePathViews(p, CalcVelocityHeadings(v, 0.1), 2.0, 5.0);
+  ASSERT_EQ(views.first, (std::vector<std::size_t>{0, 2, 4, 4}));
+  // UAV 2's camera is 8 m from both points, beyond max_depth: no view from it.
+  EXPECT_EQ(views.viewer, (std::vector<int>{0, 1, 0, 1}));
+  EXPECT_NEAR(views.bearing[0], 0.0, 1e-15);
+  EXPECT_NEAR(views.bearing[1], kPi / 4.0, 1e-15);
+  EXPECT_NEAR(views.bearing[2], -kPi / 4.0, 1e-15);
+  EXPECT_NEAR(views.bearing[3], 0.0, 1e-15);
+  const double half = kPi / 6.0;
+  // Looking ahead, or UAV 0 turned away while UAV 1 covers for it: nothing out of view.
+  EXPECT_EQ(PathViewCost(std::vector<double>{0.0, 0.0, 3.0}, views, half), 0.0);
+  EXPECT_EQ(PathViewCost(std::vector<double>{1.2, 0.4, 3.0}, views, half), 0.0);
+  // UAV 0 turned 0.9 rad left, UAV 1 ahead: UAV 0's point is pi/4 - pi/6 outside UAV 1's view
+  // (its nearest), 0.9 - pi/6 outside its own.
+  std::vector<double> g;
+  const std::vector<double> theta = {0.9, 0.0, 3.0};
+  const double beyond = kPi / 4.0 - half;
+  EXPECT_NEAR(PathViewCost(theta, views, half, &g), beyond * beyond, 1e-12);
+  const auto numeric = NumericGradient(
+      [&](const std::vector<double>& x) { return PathViewCost(x, views, half); }, theta, 1e-7);
+  ASSERT_EQ(g.size(), 3u);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(g[i], numeric[i], 1e-6) << i;
+  EXPECT_NEAR(g[1], -2.0 * beyond, 1e-12);
+  // The point must lie within the camera's range.
+  EXPECT_THROW(MakePathViews(p, CalcVelocityHeadings(v, 0.1), 5.0, 5.0), std::invalid_argument);
 }
 
 TEST(YawCostTest, TransitionTermCostsASweepAcrossTheOtherCamera) {
