@@ -105,17 +105,24 @@ TEST(YawCostTest, GradientsMatchCentralDifferences) {
   }
 }
 
-TEST(YawCostTest, OverlapAndTotalGradientsMatchCentralDifferences) {
+// Three UAVs flying roughly east, 1.5 m apart, over an all-unknown map, with the given weights.
+const std::vector<Eigen::Vector3d> kThreeUavs = {
+    Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0.3, 1.5, 1), Eigen::Vector3d(-0.5, 3.0, 1)};
+YawCostProblem ThreeUavProblem(const YawCostWeights& w) {
   const CameraFrustum camera;
   const testing::UniformOccupancy unknown(0.2);
   const FrustumCellTable table(camera, 0.2, 90);
-  const std::vector<Eigen::Vector3d> p = {Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0.3, 1.5, 1),
-                                          Eigen::Vector3d(-0.5, 3.0, 1)};
   const std::vector<Eigen::Vector3d> v(3, Eigen::Vector3d(1, 0.1, 0));
   std::vector<PerceptionCache> caches;
-  for (const auto& pi : p) caches.push_back(BuildPerceptionCache(table, unknown, pi));
-  const YawCostProblem problem(p, CalcVelocityHeadings(v, 0.1), {0.1, -0.1, 0.2}, caches, camera,
-                               table.MeanCellsInFrustum(), YawCostWeights{});
+  for (const auto& pi : kThreeUavs) caches.push_back(BuildPerceptionCache(table, unknown, pi));
+  return YawCostProblem(kThreeUavs, CalcVelocityHeadings(v, 0.1), {0.1, -0.1, 0.2}, caches, camera,
+                        table.MeanCellsInFrustum(), w);
+}
+
+TEST(YawCostTest, OverlapAndTotalGradientsMatchCentralDifferences) {
+  const CameraFrustum camera;
+  const std::vector<Eigen::Vector3d>& p = kThreeUavs;
+  const YawCostProblem problem = ThreeUavProblem(YawCostWeights{});
   Rng rng(8);
   for (int trial = 0; trial < 20; ++trial) {
     std::vector<double> theta(3);
@@ -207,19 +214,10 @@ TEST(YawCostTest, ProblemCombinesNormalisedTerms) {
 }
 
 TEST(YawCostTest, PathViewTermGradientMatchesCentralDifferences) {
-  const CameraFrustum camera;
-  const testing::UniformOccupancy unknown(0.2);
-  const FrustumCellTable table(camera, 0.2, 90);
-  const std::vector<Eigen::Vector3d> p = {Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0.3, 1.5, 1),
-                                          Eigen::Vector3d(-0.5, 3.0, 1)};
-  const std::vector<Eigen::Vector3d> v(3, Eigen::Vector3d(1, 0.1, 0));
-  std::vector<PerceptionCache> caches;
-  for (const auto& pi : p) caches.push_back(BuildPerceptionCache(table, unknown, pi));
   YawCostWeights w;
   w.view_band = 20.0;
   w.view_margin = 0.1;
-  const YawCostProblem problem(p, CalcVelocityHeadings(v, 0.1), {0.1, -0.1, 0.2}, caches, camera,
-                               table.MeanCellsInFrustum(), w);
+  const YawCostProblem problem = ThreeUavProblem(w);
   Rng rng(9);
   int outside = 0;
   for (int trial = 0; trial < 20; ++trial) {
