@@ -50,7 +50,7 @@ struct AutopilotParams {
   /// mean velocity over [t_k, t_k + yaw_look_ahead]) instead of along its velocity at t_k, as
   /// ego-planner's trajectory server points the camera 1 s ahead: the camera looks into a turn
   /// before the UAV flies it. 0: the velocity at t_k (the paper's f_v); the velocity-yaw
-  /// baseline always follows the velocity, s, >= 0.
+  /// baseline always follows the velocity, s, in [0, 10].
   double yaw_look_ahead = 1.0;
   SafetyParams safety;            ///< Emergency stops and brakes (SafetyMonitor).
   double residual_loss = 0.005;   ///< Candidates, declines and stops go out in as many copies

@@ -270,7 +270,8 @@ YawCostTerms YawCostProblem::EvaluateTerms(std::span<const double> theta) const 
   terms.velocity = VelocityCost(theta, headings_);
   terms.perception = PerceptionCost(theta, caches_);
   terms.smoothness = SmoothnessCost(theta, previous_yaw_);
-  double transition = 0.0;  // l5 f_tr, normalised; with l5 = 0, J is the paper's to the bit.
+  // l5 f_tr, normalised; with l5 = l6 = 0, J is the paper's to the bit.
+  double transition = 0.0;
   if (weights_.transition_overlap > 0.0) {
     SwarmScratch<double> scratch(theta.size());
     const std::span<double> halfway = scratch.span();
@@ -279,7 +280,7 @@ YawCostTerms YawCostProblem::EvaluateTerms(std::span<const double> theta) const 
     transition = weights_.transition_overlap * overlap_scale_ * terms.transition;
   }
   // Eq. (4), Peng et al.: J = l1 f_ol + l2 f_v - l3 f_pv + l4 f_s (normalised, see weights),
-  // and l5 f_tr.
+  // and l5 f_tr + l6 f_vb.
   terms.view_band =
       weights_.view_band > 0.0 ? PathViewCost(theta, path_views_, view_half_width_) : 0.0;
   terms.total = transition + weights_.view_band * terms.view_band +
