@@ -97,7 +97,9 @@ TEST(AutopilotTest, DpsoHeadsForThePositionLookAheadOnThePlan) {
         if (ahead) {
           const Eigen::Vector3d mean = a.AgentReference(i, t + 1.0).p_W - now.p_W;
           EXPECT_LT((v - mean).norm(), 1e-12) << k << " " << i;
-          if (k == 0) EXPECT_GT(v.norm(), now.v_W.norm() + 0.1) << i;
+          if (k == 0) {
+            EXPECT_GT(v.norm(), now.v_W.norm() + 0.1) << i;
+          }
         } else {
           EXPECT_EQ(v, now.v_W) << k << " " << i;
         }
