@@ -43,6 +43,19 @@ double OverlapOfYaws(std::span<const Eigen::Vector3d> p_W, std::span<const doubl
   return OverlapCost(triangles, use_boost);
 }
 
+// The UAVs' FOV triangles at the yaws `theta` (on the heap: the gradient path, not the DPSO's).
+std::vector<FovTriangle> TrianglesOfYaws(std::span<const Eigen::Vector3d> p_W,
+                                         std::span<const double> theta,
+                                         const CameraFrustum& camera) {
+  std::vector<FovTriangle> triangles;
+  triangles.reserve(theta.size());
+  for (std::size_t i = 0; i < theta.size(); ++i) {
+    triangles.push_back(
+        MakeFovTriangle(p_W[i].head<2>(), theta[i], camera.horizontal_fov, camera.max_depth));
+  }
+  return triangles;
+}
+
 // The yaws halfway from `previous` to `theta`, each along the shorter way round.
 void HalfwayYaws(std::span<const double> theta, std::span<const double> previous,
                  std::span<double> halfway) {
@@ -296,12 +309,7 @@ double YawCostProblem::EvaluateWithGradient(std::span<const double> theta,
   CANOPY_REQUIRE(theta.size() == p_C_W_.size(),
                  "theta size " << theta.size() << " != " << p_C_W_.size());
   CANOPY_REQUIRE(gradient != nullptr, "gradient must not be null");
-  std::vector<FovTriangle> triangles;
-  triangles.reserve(theta.size());
-  for (std::size_t i = 0; i < theta.size(); ++i) {
-    triangles.push_back(
-        MakeFovTriangle(p_C_W_[i].head<2>(), theta[i], camera_.horizontal_fov, camera_.max_depth));
-  }
+  const std::vector<FovTriangle> triangles = TrianglesOfYaws(p_C_W_, theta, camera_);
   std::vector<double> g_ol;
   std::vector<double> g_v;
   std::vector<double> g_pv;
@@ -326,14 +334,9 @@ double YawCostProblem::EvaluateWithGradient(std::span<const double> theta,
   if (weights_.transition_overlap > 0.0) {
     std::vector<double> halfway(theta.size());
     HalfwayYaws(theta, previous_yaw_, halfway);
-    std::vector<FovTriangle> swept;
-    for (std::size_t i = 0; i < theta.size(); ++i) {
-      swept.push_back(MakeFovTriangle(p_C_W_[i].head<2>(), halfway[i], camera_.horizontal_fov,
-                                      camera_.max_depth));
-    }
     std::vector<double> g_tr;
     const double l5 = weights_.transition_overlap * overlap_scale_;
-    total += l5 * OverlapCostAndGradient(swept, &g_tr);
+    total += l5 * OverlapCostAndGradient(TrianglesOfYaws(p_C_W_, halfway, camera_), &g_tr);
     // Each halfway yaw moves at half the rate of its decision.
     for (std::size_t i = 0; i < theta.size(); ++i) (*gradient)[i] += l5 * 0.5 * g_tr[i];
   }
