@@ -475,11 +475,11 @@ std::optional<active_sensing::YawPlanRequest> Autopilot::MakeYawRequest() const 
   if (!schedule_.PlanAt(tick_t_start_)) return std::nullopt;
   active_sensing::YawPlanRequest req;
   const int n = num_agents();
+  const bool look_ahead = params_.yaw_policy == YawPolicy::kDpso && params_.yaw_look_ahead > 0.0;
   for (int k = 0; k < params_.yaw_plan_points; ++k) {
     const double t = tick_t_start_ + k * params_.yaw_plan_spacing;
     req.times.push_back(t);
     std::vector<Eigen::Vector3d> p(static_cast<size_t>(n)), v(static_cast<size_t>(n));
-    const bool look_ahead = params_.yaw_policy == YawPolicy::kDpso && params_.yaw_look_ahead > 0.0;
     for (int i = 0; i < n; ++i) {
       const TrackingReference r = AgentReference(i, t);
       p[static_cast<size_t>(i)] = r.p_W;

@@ -268,10 +268,9 @@ YawCostProblem::YawCostProblem(std::vector<Eigen::Vector3d> p_C_W, VelocityHeadi
       1.0 / (0.5 * camera_.max_depth * camera_.max_depth * std::sin(camera_.horizontal_fov));
   perception_scale_ = 1.0 / (mean_frustum_cells * std::numbers::ln2);
   view_half_width_ = std::max(0.0, 0.5 * camera_.horizontal_fov - weights_.view_margin);
+  // Only read when the term is on.
   if (weights_.view_band > 0.0) {
     path_views_ = MakePathViews(p_C_W_, headings_, weights_.view_distance, camera_.max_depth);
-  } else {
-    path_views_.first.assign(n + 1, 0);
   }
 }
 

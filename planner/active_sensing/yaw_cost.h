@@ -141,7 +141,7 @@ class YawCostProblem final : public DpsoObjective {
   double overlap_scale_;     // 1 / triangle area.
   double perception_scale_;  // 1 / (mean frustum cells ln 2).
   double view_half_width_;   // half FOV less view_margin, rad, >= 0.
-  PathViews path_views_;
+  PathViews path_views_;     // MakePathViews, when view_band > 0.
 };
 
 }  // namespace canopy::planner::active_sensing
