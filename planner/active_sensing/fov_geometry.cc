@@ -43,50 +43,40 @@ double Cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
   return a.x() * b.y() - a.y() * b.x();
 }
 
-// Convex polygon with at most 3 + 3 vertices (a triangle clipped by three half-planes).
-struct SmallPolygon {
-  std::array<Eigen::Vector2d, 9> v;
-  int n = 0;
-};
-
-// Keeps the part of `in` left of the directed edge a -> b (counter-clockwise interior). Each
-// vertex's side is computed once and read by both edges that share it.
-void ClipByEdge(const SmallPolygon& in, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
-                SmallPolygon* out) {
-  out->n = 0;
-  const int n = in.n;
-  if (n == 0) return;
+// Keeps the part of the polygon (in, n) left of the directed edge a -> b (counter-clockwise
+// interior), written to `out`. Returns the number of vertices kept, or -1 when every vertex is
+// inside (nothing is written: the polygon is its own result). Each vertex's side is computed once
+// and read by both edges that share it.
+int ClipByEdge(const Eigen::Vector2d* __restrict in, int n, const Eigen::Vector2d& a,
+               const Eigen::Vector2d& b, Eigen::Vector2d* __restrict out) {
   const Eigen::Vector2d edge = b - a;
   std::array<double, 9> side;
   int num_inside = 0;
   for (int k = 0; k < n; ++k) {
-    side[k] = Cross(edge, in.v[k] - a);
+    side[k] = Cross(edge, in[k] - a);
     num_inside += side[k] >= 0.0 ? 1 : 0;
   }
-  if (num_inside == 0) return;
-  if (num_inside == n) {
-    *out = in;
-    return;
-  }
+  if (num_inside == 0) return 0;
+  if (num_inside == n) return -1;
+  int m = 0;
   for (int k = 0; k < n; ++k) {
     const int next = k + 1 < n ? k + 1 : 0;  // Wraps without a modulo.
-    const Eigen::Vector2d& p = in.v[k];
-    const Eigen::Vector2d& q = in.v[next];
+    const Eigen::Vector2d& p = in[k];
+    const Eigen::Vector2d& q = in[next];
     const double sp = side[k];
     const double sq = side[next];
-    if (sp >= 0.0) out->v[out->n++] = p;
+    if (sp >= 0.0) out[m++] = p;
     if ((sp >= 0.0) != (sq >= 0.0)) {
       const double s = sp / (sp - sq);
-      out->v[out->n++] = p + s * (q - p);
+      out[m++] = p + s * (q - p);
     }
   }
+  return m;
 }
 
-double PolygonArea(const SmallPolygon& polygon) {
+double PolygonArea(const Eigen::Vector2d* v, int n) {
   double twice = 0.0;
-  for (int k = 0; k < polygon.n; ++k) {
-    twice += Cross(polygon.v[k], polygon.v[k + 1 < polygon.n ? k + 1 : 0]);
-  }
+  for (int k = 0; k < n; ++k) twice += Cross(v[k], v[k + 1 < n ? k + 1 : 0]);
   return 0.5 * twice;
 }
 
@@ -178,18 +168,30 @@ double IntersectionArea(const FovTriangle& a, const FovTriangle& b) {
 }
 
 double IntersectionArea(const PreparedTriangle& a, const PreparedTriangle& b) {
-  // Cheap rejection: the triangles lie in their discs.
-  if ((a.disc.center_W - b.disc.center_W).norm() > a.disc.radius + b.disc.radius) return 0.0;
-  SmallPolygon p0;
-  p0.n = 3;
-  p0.v[0] = a.ccw[0];
-  p0.v[1] = a.ccw[1];
-  p0.v[2] = a.ccw[2];
-  SmallPolygon p1;
-  ClipByEdge(p0, b.ccw[0], b.ccw[1], &p1);
-  ClipByEdge(p1, b.ccw[1], b.ccw[2], &p0);
-  ClipByEdge(p0, b.ccw[2], b.ccw[0], &p1);
-  return std::max(0.0, PolygonArea(p1));
+  // Cheap rejection: the triangles lie in their discs. Discs that overlap by more than rounding
+  // need no square root (a swarm's usually do); the others take the exact test.
+  const double reach = a.disc.radius + b.disc.radius;
+  const double d2 = (a.disc.center_W - b.disc.center_W).squaredNorm();
+  if (!(d2 <= reach * reach * (1.0 - 1e-9)) && std::sqrt(d2) > reach) return 0.0;
+  // Clip a by b's three edges, the polygon moving between two buffers only when a clip cuts it.
+  // A triangle clipped by three half-planes has at most 3 + 3 vertices, and 9 even when rounding
+  // bends it (a clip keeps at most n / 2 + n vertices of n: 3 -> 4 -> 6 -> 9).
+  std::array<Eigen::Vector2d, 9> buffers[2];
+  const Eigen::Vector2d* polygon = a.ccw.data();
+  int n = 3;
+  int next_buffer = 0;
+  for (int e = 0; e < 3; ++e) {
+    Eigen::Vector2d* out = buffers[next_buffer].data();
+    const int m = ClipByEdge(polygon, n, b.ccw[static_cast<std::size_t>(e)],
+                             b.ccw[static_cast<std::size_t>(e < 2 ? e + 1 : 0)], out);
+    if (m == 0) return 0.0;
+    if (m > 0) {
+      polygon = out;
+      n = m;
+      next_buffer ^= 1;
+    }
+  }
+  return std::max(0.0, PolygonArea(polygon, n));
 }
 
 double IntersectionAreaAndYawGradient(const FovTriangle& a, const FovTriangle& b, double* d_yaw_a,

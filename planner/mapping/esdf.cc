@@ -488,13 +488,19 @@ double Esdf::DistanceAndGradient(const Eigen::Vector3d& p_W, Eigen::Vector3d* gr
     i0[a] = std::min(static_cast<int>(std::floor(u)), size_[a] - 2);
     t[a] = u - i0[a];
   }
+  // The two storage planes of each axis (StorageIndex's wrap, once per plane, not per corner).
+  int s[3][2];
+  for (int a = 0; a < 3; ++a) {
+    for (int d = 0; d < 2; ++d) {
+      s[a][d] = i0[a] + d + base_[a];
+      if (s[a][d] >= size_[a]) s[a][d] -= size_[a];
+    }
+  }
   double c[2][2][2];
   for (int dz = 0; dz < 2; ++dz) {
     for (int dy = 0; dy < 2; ++dy) {
-      for (int dx = 0; dx < 2; ++dx) {
-        const Eigen::Vector3i cell = origin_ + Eigen::Vector3i(i0[0] + dx, i0[1] + dy, i0[2] + dz);
-        c[dx][dy][dz] = distance_[StorageIndex(cell)];
-      }
+      const int row = size_[0] * (s[1][dy] + size_[1] * s[2][dz]);
+      for (int dx = 0; dx < 2; ++dx) c[dx][dy][dz] = distance_[s[0][dx] + row];
     }
   }
   const double tx = t[0], ty = t[1], tz = t[2];
