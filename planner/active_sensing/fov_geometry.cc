@@ -47,8 +47,8 @@ double Cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
 // interior), written to `out`. Returns the number of vertices kept, or -1 when every vertex is
 // inside (nothing is written: the polygon is its own result). Each vertex's side is computed once
 // and read by both edges that share it.
-int ClipByEdge(const Eigen::Vector2d* __restrict in, int n, const Eigen::Vector2d& a,
-               const Eigen::Vector2d& b, Eigen::Vector2d* __restrict out) {
+int ClipByEdge(const Eigen::Vector2d* in, int n, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+               Eigen::Vector2d* out) {
   const Eigen::Vector2d edge = b - a;
   std::array<double, 9> side;
   int num_inside = 0;
