@@ -220,6 +220,36 @@ TEST(EsdfTest, InterpolatedGradientMatchesCentralDifferences) {
   EXPECT_GT(checked, 1500);
 }
 
+// After the window moved, its storage wraps round inside every axis: an interpolated query reads
+// the eight cells round it wherever they are stored, so it equals the trilinear interpolation of
+// their CellDistance values.
+TEST(EsdfTest, InterpolationReadsTheRingBufferAcrossItsWrap) {
+  OccupancyGrid grid(GridParams({24, 20, 12}));
+  grid.Recenter(Eigen::Vector3d(0.95, -0.75, 0.35));  // moves the window by (9, -8, 3) cells
+  Rng rng(9);
+  FillRandom(&grid, 0.02, &rng);
+  const Esdf esdf(EsdfParams{}, grid);
+  const double res = grid.resolution();
+  for (int i = 0; i < 2000; ++i) {
+    Eigen::Vector3d p;
+    for (int a = 0; a < 3; ++a) {
+      p[a] = rng.Uniform(esdf.MapMin()[a] + 0.5 * res, esdf.MapMax()[a] - 0.5 * res);
+    }
+    // The cell-centre cube holding p: its lower corner cell and p's place in it.
+    const Eigen::Vector3d u = p / res - Eigen::Vector3d::Constant(0.5);
+    const Eigen::Vector3i lo = u.array().floor().cast<int>();
+    const Eigen::Vector3d t = u - lo.cast<double>();
+    double expected = 0.0;
+    for (int corner = 0; corner < 8; ++corner) {
+      const Eigen::Vector3i d(corner & 1, (corner >> 1) & 1, (corner >> 2) & 1);
+      double w = 1.0;
+      for (int a = 0; a < 3; ++a) w *= d[a] != 0 ? t[a] : 1.0 - t[a];
+      expected += w * esdf.CellDistance(lo + d);
+    }
+    ASSERT_NEAR(esdf.Distance(p), expected, 1e-12) << p.transpose();
+  }
+}
+
 TEST(EsdfTest, InterpolatesCellValuesAndClampsOutside) {
   OccupancyGrid grid(GridParams({20, 20, 10}));
   Occupy(&grid, Eigen::Vector3i(0, 0, 0));
