@@ -206,7 +206,7 @@ void Esdf::MinPlusShort(std::int32_t* f, int n, std::ptrdiff_t stride) const {
 template <class F>
 void Esdf::ForEachRowPiece(const Eigen::Vector3i& first, int width, F&& f) const {
   const int n0 = size_.x();
-  const int sx0 = FloorMod(first.x() - origin_.x() + base_.x(), n0);
+  const int sx0 = StorageCoordinate(0, first.x() - origin_.x());
   const int row_start = StorageIndex(first) - sx0;
   for (int x = 0, sx = sx0; x < width; sx = 0) {
     const int piece = std::min(width - x, n0 - sx);
@@ -488,13 +488,10 @@ double Esdf::DistanceAndGradient(const Eigen::Vector3d& p_W, Eigen::Vector3d* gr
     i0[a] = std::min(static_cast<int>(std::floor(u)), size_[a] - 2);
     t[a] = u - i0[a];
   }
-  // The two storage planes of each axis (StorageIndex's wrap, once per plane, not per corner).
+  // The two storage planes of each axis, once per plane rather than per corner.
   int s[3][2];
   for (int a = 0; a < 3; ++a) {
-    for (int d = 0; d < 2; ++d) {
-      s[a][d] = i0[a] + d + base_[a];
-      if (s[a][d] >= size_[a]) s[a][d] -= size_[a];
-    }
+    for (int d = 0; d < 2; ++d) s[a][d] = StorageCoordinate(a, i0[a] + d);
   }
   double c[2][2][2];
   for (int dz = 0; dz < 2; ++dz) {

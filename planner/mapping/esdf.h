@@ -65,12 +65,14 @@ class Esdf : public DistanceField {
   void UpdateWhole(const OccupancyGrid& grid, bool none_occupied);
   /// The distance of a cell with no occupied cell within the cap, m.
   double CappedDistance() const;
+  /// Storage coordinate on `axis` of the window coordinate `w` (cell - origin, in [0, size)).
+  int StorageCoordinate(int axis, int w) const {
+    const int s = w + base_[axis];
+    return s >= size_[axis] ? s - size_[axis] : s;
+  }
   int StorageIndex(const Eigen::Vector3i& cell) const {
     int s[3];
-    for (int i = 0; i < 3; ++i) {
-      s[i] = cell[i] - origin_[i] + base_[i];
-      if (s[i] >= size_[i]) s[i] -= size_[i];
-    }
+    for (int i = 0; i < 3; ++i) s[i] = StorageCoordinate(i, cell[i] - origin_[i]);
     return s[0] + size_[0] * (s[1] + size_[1] * s[2]);
   }
   /// Transforms over `compute` (global cells, inside the window) and writes `write` (a subset).
