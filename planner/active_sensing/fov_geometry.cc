@@ -196,14 +196,12 @@ double IntersectionArea(const PreparedTriangle& a, const PreparedTriangle& b) {
 
 double IntersectionAreaAndYawGradient(const FovTriangle& a, const FovTriangle& b, double* d_yaw_a,
                                       double* d_yaw_b) {
-  const double area = IntersectionArea(a, b);
+  const PreparedTriangle pa = PrepareTriangle(a);
+  const PreparedTriangle pb = PrepareTriangle(b);
+  const double area = IntersectionArea(pa, pb);
   const bool touching = area > 0.0;
-  if (d_yaw_a != nullptr || d_yaw_b != nullptr) {
-    const std::array<Eigen::Vector2d, 3> va = CounterClockwise(a);
-    const std::array<Eigen::Vector2d, 3> vb = CounterClockwise(b);
-    if (d_yaw_a != nullptr) *d_yaw_a = touching ? YawRateOfOverlap(va, a.apex_W, vb) : 0.0;
-    if (d_yaw_b != nullptr) *d_yaw_b = touching ? YawRateOfOverlap(vb, b.apex_W, va) : 0.0;
-  }
+  if (d_yaw_a != nullptr) *d_yaw_a = touching ? YawRateOfOverlap(pa.ccw, a.apex_W, pb.ccw) : 0.0;
+  if (d_yaw_b != nullptr) *d_yaw_b = touching ? YawRateOfOverlap(pb.ccw, b.apex_W, pa.ccw) : 0.0;
   return area;
 }
 
