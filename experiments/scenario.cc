@@ -251,6 +251,7 @@ void VisitFields(V& v, planner::mapping::OccupancyGridParams& p) {
   v.Field("p_occupied", p.p_occupied);
   v.Field("max_range", p.max_range);
   v.Field("hit_thickness", p.hit_thickness);
+  v.Field("trunk_fill_max_radius", p.trunk_fill_max_radius);
   v.Field("miss_skip_distance", p.miss_skip_distance);
   v.Field("stop_at_cleared", p.stop_at_cleared);
 }

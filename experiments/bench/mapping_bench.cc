@@ -47,14 +47,16 @@ double MeanSize(const std::vector<std::vector<std::uint8_t>>& messages) {
 }
 
 // Receiving one message: parse, resample (GMM) and raycast into the grid.
-// `hit_thickness`, `miss_skip`: OccupancyGridParams::hit_thickness and miss_skip_distance (0 and
-// 0: the plain inverse sensor model; the defaults, as flown, are 0.5 m and 0.2 m).
+// `hit_thickness`, `miss_skip`, `trunk_fill`: OccupancyGridParams::hit_thickness,
+// miss_skip_distance and trunk_fill_max_radius (0, 0 and 0: the plain inverse sensor model; the
+// defaults, as flown, are 0.5 m, 0.2 m and 1 m).
 void RunInsert(benchmark::State& state, const std::vector<std::vector<std::uint8_t>>& messages,
-               double hit_thickness = 0.0, double miss_skip = 0.0) {
+               double hit_thickness = 0.0, double miss_skip = 0.0, double trunk_fill = 0.0) {
   const Prepared& data = Data();
   MapBuilderParams params;
   params.grid.hit_thickness = hit_thickness;
   params.grid.miss_skip_distance = miss_skip;
+  params.grid.trunk_fill_max_radius = trunk_fill;
   MapBuilder builder(params, data.flight.center_W);
   std::size_t i = 0;
   double total_ms = 0.0;
@@ -74,7 +76,7 @@ void BM_OccupancyInsert_GmmMessage(benchmark::State& state) {
 BENCHMARK(BM_OccupancyInsert_GmmMessage)->Unit(benchmark::kMillisecond);
 
 void BM_OccupancyInsert_GmmMessage_Thickness(benchmark::State& state) {
-  RunInsert(state, Data().gmm_messages, 0.5, 0.2);  // as flown
+  RunInsert(state, Data().gmm_messages, 0.5, 0.2, 1.0);  // as flown
 }
 BENCHMARK(BM_OccupancyInsert_GmmMessage_Thickness)->Unit(benchmark::kMillisecond);
 
@@ -82,6 +84,13 @@ void BM_OccupancyInsert_RawMessage(benchmark::State& state) {
   RunInsert(state, Data().raw_messages);
 }
 BENCHMARK(BM_OccupancyInsert_RawMessage)->Unit(benchmark::kMillisecond);
+
+// A raw cloud (what an own frame inserts) with the map's defaults: its points are measured, so
+// the trunks they show are fitted and filled (trunk_fill_max_radius). /0 without the fill.
+void BM_OccupancyInsert_RawMessage_AsFlown(benchmark::State& state) {
+  RunInsert(state, Data().raw_messages, 0.5, 0.2, state.range(0) != 0 ? 1.0 : 0.0);
+}
+BENCHMARK(BM_OccupancyInsert_RawMessage_AsFlown)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 // One frame's ESDF update: the map holds frames 0..9; each iteration starts from that state
 // (copied outside the timing), receives one later frame and updates the ESDF.

@@ -147,6 +147,7 @@ wire::Parsed<MapBuilder::ReceivedScan> MapBuilder::ParseScan(std::span<const std
     if (!message) return message.error();
     scan.origin_W = message->sensor_origin.cast<double>();
     scan.points_W = ResampleMessage(*message);
+    scan.kind = ScanPoints::kResampled;
   } else {
     const wire::Parsed<RawCloudMessage> message = ParseRawCloudMessage(bytes);
     if (!message) return message.error();
@@ -162,11 +163,11 @@ std::optional<wire::ParseError> MapBuilder::InsertParsed(std::span<const std::ui
   if (!scan) return scan.error();
   if (oracle_ != nullptr) return std::nullopt;  // in oracle mode parsed and counted only
   if (!message_grid_) {
-    grid_.InsertRays(scan->origin_W, scan->points_W);
+    grid_.InsertRays(scan->origin_W, scan->points_W, {}, scan->kind);
     return std::nullopt;
   }
   // One walk for both grids: they share params and window origin (the marks are exact).
-  const ScanMarks marks = grid_.MarkRays(scan->origin_W, scan->points_W);
+  const ScanMarks marks = grid_.MarkRays(scan->origin_W, scan->points_W, scan->kind);
   CANOPY_CHECK(grid_.ApplyScan(marks) && message_grid_->ApplyScan(marks));
   return std::nullopt;
 }
@@ -174,7 +175,7 @@ std::optional<wire::ParseError> MapBuilder::InsertParsed(std::span<const std::ui
 void MapBuilder::InsertOwnMessage(std::span<const std::uint8_t> bytes) {
   const wire::Parsed<ReceivedScan> scan = ParseScan(bytes);
   CANOPY_CHECK_MSG(scan.ok(), "own message rejected: " << scan.error().message);
-  message_grid_->InsertRays(scan->origin_W, scan->points_W);
+  message_grid_->InsertRays(scan->origin_W, scan->points_W, {}, scan->kind);
 }
 
 wire::Parsed<ScanMarks> MapBuilder::ScanMessage(std::span<const std::uint8_t> bytes) {
@@ -184,7 +185,7 @@ wire::Parsed<ScanMarks> MapBuilder::ScanMessage(std::span<const std::uint8_t> by
     ++stats_.messages_rejected;
     return scan.error();
   }
-  return grid_.MarkRays(scan->origin_W, scan->points_W);
+  return grid_.MarkRays(scan->origin_W, scan->points_W, scan->kind);
 }
 
 bool MapBuilder::InsertScan(const ScanMarks& marks) {

@@ -125,6 +125,7 @@ class MapBuilder {
   struct ReceivedScan {
     Eigen::Vector3d origin_W;
     std::vector<Eigen::Vector3d> points_W;
+    ScanPoints kind = ScanPoints::kMeasured;
   };
   static wire::Parsed<ReceivedScan> ParseScan(std::span<const std::uint8_t> bytes);
   /// Parses a map message and inserts its scan; the parse error when the bytes are malformed

@@ -91,6 +91,10 @@ void OccupancyGridParams::Validate() const {
   if (!(hit_thickness >= 0.0 && hit_thickness <= 2.0)) {
     fail("hit_thickness", std::to_string(hit_thickness));
   }
+  if (!(trunk_fill_max_radius == 0.0 ||
+        (trunk_fill_max_radius > resolution && trunk_fill_max_radius <= 5.0))) {
+    fail("trunk_fill_max_radius", std::to_string(trunk_fill_max_radius));
+  }
   if (!(p_hit > 0.5 && p_hit < 1.0)) fail("p_hit", std::to_string(p_hit));
   if (!(p_miss > 0.0 && p_miss < 0.5)) fail("p_miss", std::to_string(p_miss));
   if (!(p_min > 0.0 && p_min < 0.5)) fail("p_min", std::to_string(p_min));
@@ -382,22 +386,23 @@ void OccupancyGrid::AssignWindow(std::span<const Eigen::Vector3i> occupied) {
 
 void OccupancyGrid::MarkScan(const Eigen::Vector3d& origin_W,
                              std::span<const Eigen::Vector3d> points_W,
-                             std::span<const Eigen::Vector3d> free_ends_W) {
+                             std::span<const Eigen::Vector3d> free_ends_W, ScanPoints kind) {
   CANOPY_REQUIRE(origin_W.allFinite(), "origin_W is not finite");
+  const bool fit_trunks = kind == ScanPoints::kMeasured && params_.trunk_fill_max_radius > 0.0;
   // One loop compiled per mode (the walks differ in direction and in their stop test).
   if (params_.stop_at_cleared) {
-    MarkScan<true>(origin_W, points_W, true);
-    MarkScan<true>(origin_W, free_ends_W, false);
+    MarkScan<true>(origin_W, points_W, true, fit_trunks);
+    MarkScan<true>(origin_W, free_ends_W, false, false);
   } else {
-    MarkScan<false>(origin_W, points_W, true);
-    MarkScan<false>(origin_W, free_ends_W, false);
+    MarkScan<false>(origin_W, points_W, true, fit_trunks);
+    MarkScan<false>(origin_W, free_ends_W, false, false);
   }
 }
 
 void OccupancyGrid::InsertRays(const Eigen::Vector3d& origin_W,
                                std::span<const Eigen::Vector3d> points_W,
-                               std::span<const Eigen::Vector3d> free_ends_W) {
-  MarkScan(origin_W, points_W, free_ends_W);
+                               std::span<const Eigen::Vector3d> free_ends_W, ScanPoints kind) {
+  MarkScan(origin_W, points_W, free_ends_W, kind);
   std::uint8_t* update_flag = update_flag_.data();
   UpdateCells(touched_, [update_flag](std::size_t, int idx) CANOPY_ALWAYS_INLINE_LAMBDA {
     const std::uint8_t flag = update_flag[idx];
@@ -408,8 +413,8 @@ void OccupancyGrid::InsertRays(const Eigen::Vector3d& origin_W,
 }
 
 ScanMarks OccupancyGrid::MarkRays(const Eigen::Vector3d& origin_W,
-                                  std::span<const Eigen::Vector3d> points_W) {
-  MarkScan(origin_W, points_W, {});
+                                  std::span<const Eigen::Vector3d> points_W, ScanPoints kind) {
+  MarkScan(origin_W, points_W, {}, kind);
   ScanMarks marks;
   marks.window_origin = origin_;
   marks.cells = touched_;
@@ -486,11 +491,13 @@ bool ClipToBox(const Eigen::Vector3d& origin, const Eigen::Vector3d& d, const Ei
 
 template <bool kStopAtCleared>
 void OccupancyGrid::MarkScan(const Eigen::Vector3d& origin_W,
-                             std::span<const Eigen::Vector3d> points_W, bool hits) {
+                             std::span<const Eigen::Vector3d> points_W, bool hits,
+                             bool fit_trunks) {
   const double res = params_.resolution;
   const double eps = 1e-6 * res;
   const Eigen::Vector3d lo = WindowMin().array() + eps;
   const Eigen::Vector3d hi = WindowMax().array() - eps;
+  const bool trunk_fill = hits && fit_trunks;
   for (const Eigen::Vector3d& p : points_W) {
     if (!p.allFinite()) continue;
     Eigen::Vector3d d = p - origin_W;
@@ -564,6 +571,47 @@ void OccupancyGrid::MarkScan(const Eigen::Vector3d& origin_W,
       });
     }
     if (hit && params_.hit_thickness > 0.0) MarkBehindHit(end, d.normalized(), end_cell);
+    if (hit && trunk_fill) hit_points_.push_back(end);
+  }
+  if (trunk_fill) {
+    // After every ray of the scan: cells that a ray marked keep their marks.
+    TrunkCircleParams trunk;
+    trunk.cell_size = res;
+    trunk.max_radius = params_.trunk_fill_max_radius;
+    for (const TrunkCircle& circle : FitTrunkCircles(origin_W, hit_points_, trunk)) {
+      MarkTrunkInside(circle);
+    }
+    hit_points_.clear();
+  }
+}
+
+void OccupancyGrid::MarkTrunkInside(const TrunkCircle& circle) {
+  const double res = params_.resolution;
+  const double r2 = circle.radius * circle.radius;
+  auto cell = [res](double v) { return static_cast<int>(std::floor(v / res)); };
+  const int z_lo = cell(circle.z_min), z_hi = cell(circle.z_max);
+  const int y_lo = cell(circle.center_W.y() - circle.radius);
+  const int y_hi = cell(circle.center_W.y() + circle.radius);
+  for (int x = cell(circle.center_W.x() - circle.radius);
+       x <= cell(circle.center_W.x() + circle.radius); ++x) {
+    const int offset_x = StorageOffset(0, x);
+    if (offset_x < 0) continue;
+    const double dx = (x + 0.5) * res - circle.center_W.x();
+    for (int y = y_lo; y <= y_hi; ++y) {
+      const int offset_y = StorageOffset(1, y);
+      const double dy = (y + 0.5) * res - circle.center_W.y();
+      if (offset_y < 0 || dx * dx + dy * dy > r2) continue;
+      for (int z = z_lo; z <= z_hi; ++z) {
+        const int offset_z = StorageOffset(2, z);
+        if (offset_z < 0) continue;
+        const int idx = offset_x + offset_y + offset_z;
+        std::uint8_t& flag = update_flag_[idx];
+        if (flag == 0) {
+          touched_.push_back(idx);
+          flag = 3;
+        }
+      }
+    }
   }
 }
 

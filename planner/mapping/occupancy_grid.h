@@ -7,6 +7,7 @@
 
 #include "common/huge_pages.h"
 #include "planner/map_interfaces.h"
+#include "planner/mapping/trunk_circles.h"
 
 namespace canopy::planner::mapping {
 
@@ -30,6 +31,12 @@ struct OccupancyGridParams {
   /// space to the planner; observed cells are never changed this way and these inferred cells
   /// stay unknown. 0 disables, m, in [0, 2]; trunks are 0.25-1.05 m thick.
   double hit_thickness = 0.5;
+  /// The inside of each trunk that a scan of measured points saw from one side (an arc of hits
+  /// fitted by a vertical circle of radius up to this, FitTrunkCircles) counts as a hit for its
+  /// never-observed cells over the arc's heights: a trunk thicker than hit_thickness is
+  /// otherwise open at the back, where no camera has looked. Not for points resampled from a
+  /// mixture (ScanPoints). 0 disables, m, 0 or in (resolution, 5].
+  double trunk_fill_max_radius = 1.0;
   /// Cells of a hit ray closer than this to its end point get no miss: a ray that grazes a
   /// surface, or ends on a point resampled from a Gaussian a little behind it, does not carve
   /// the surface away. 0 disables, m, in [0, 1].
@@ -42,6 +49,14 @@ struct OccupancyGridParams {
   bool stop_at_cleared = false;
   bool operator==(const OccupancyGridParams&) const = default;
   void Validate() const;            ///< Throws std::invalid_argument naming the bad field.
+};
+
+/// What the points of a scan are.
+enum class ScanPoints {
+  kMeasured,  ///< Where rays ended on a surface (a depth frame, a raw cloud message).
+  /// Drawn from a mixture fitted to such points (a GMM message): they spread about the surface
+  /// by each component's extent, so the arcs they make are not the surface's (no trunk fill).
+  kResampled,
 };
 
 /// Axis-aligned box of global cell indices, both corners included.
@@ -60,7 +75,8 @@ struct CellBox {
 struct ScanMarks {
   Eigen::Vector3i window_origin = Eigen::Vector3i::Zero();
   std::vector<int> cells;  ///< Storage indices, each once.
-  /// Per cell: 1 miss, 2 hit, 3 inferred hit (hit_thickness; applies to unknown cells only),
+  /// Per cell: 1 miss, 2 hit, 3 inferred hit (hit_thickness, trunk_fill_max_radius; applies to
+  /// unknown cells only),
   /// 4 miss within miss_skip_distance of a hit (applies to unknown cells only).
   std::vector<std::uint8_t> flags;
 };
@@ -86,10 +102,13 @@ class OccupancyGrid : public OccupancyQuery {
   /// outside the window gives no hit. Non-finite points are skipped. W, m.
   /// `free_ends_W`: rays of the same scan that saw nothing up to their end (a depth pixel
   /// without a return, cut at the camera's range): their cells get a miss and nothing else.
+  /// `kind`: what the points are (the trunk fill applies to measured points only).
   void InsertRays(const Eigen::Vector3d& origin_W, std::span<const Eigen::Vector3d> points_W,
-                  std::span<const Eigen::Vector3d> free_ends_W = {});
-  /// The marks InsertRays(origin_W, points_W) would apply, without applying them.
-  ScanMarks MarkRays(const Eigen::Vector3d& origin_W, std::span<const Eigen::Vector3d> points_W);
+                  std::span<const Eigen::Vector3d> free_ends_W = {},
+                  ScanPoints kind = ScanPoints::kMeasured);
+  /// The marks InsertRays(origin_W, points_W, {}, kind) would apply, without applying them.
+  ScanMarks MarkRays(const Eigen::Vector3d& origin_W, std::span<const Eigen::Vector3d> points_W,
+                     ScanPoints kind = ScanPoints::kMeasured);
   /// Applies marks made by a grid with the same params (the caller's to ensure) and returns
   /// true, or returns false and changes nothing when marks.window_origin is not this window's.
   bool ApplyScan(const ScanMarks& marks);
@@ -162,16 +181,20 @@ class OccupancyGrid : public OccupancyQuery {
 
  private:
   /// Marks the scan's cells in update_flag_ and touched_.
-  /// `hits`: the points end their rays in a hit (false: the rays only clear).
+  /// `hits`: the points end their rays in a hit (false: the rays only clear); `fit_trunks`: and
+  /// the trunks they show are filled (trunk_fill_max_radius).
   template <bool kStopAtCleared>
   void MarkScan(const Eigen::Vector3d& origin_W, std::span<const Eigen::Vector3d> points_W,
-                bool hits);
+                bool hits, bool fit_trunks);
   void MarkScan(const Eigen::Vector3d& origin_W, std::span<const Eigen::Vector3d> points_W,
-                std::span<const Eigen::Vector3d> free_ends_W);
+                std::span<const Eigen::Vector3d> free_ends_W, ScanPoints kind);
   /// Marks the never-observed cells up to hit_thickness behind a hit that ended in end_cell at
   /// `end`, along the ray's unit `direction` (flag 3).
   void MarkBehindHit(const Eigen::Vector3d& end, const Eigen::Vector3d& direction,
                      const Eigen::Vector3i& end_cell);
+  /// Marks the cells whose centres lie inside `circle` over its heights (flag 3 where the scan
+  /// has not marked them otherwise).
+  void MarkTrunkInside(const TrunkCircle& circle);
   /// Updates cells[i] by the flag flag_of(i, cells[i]) returns.
   template <class FlagOf>
   void UpdateCells(std::span<const int> cells, FlagOf&& flag_of);
@@ -193,6 +216,7 @@ class OccupancyGrid : public OccupancyQuery {
   canopy::HugeVector<std::uint8_t>
       update_flag_;  ///< Per-scan scratch: 0 none, else ScanMarks' flags.
   std::vector<int> touched_;
+  std::vector<Eigen::Vector3d> hit_points_;  ///< Per-scan scratch: the scan's hits, for the fill.
   CellBox changed_;
   std::uint64_t window_version_ = 0;
 };

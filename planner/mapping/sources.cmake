@@ -5,6 +5,7 @@ list(APPEND CANOPY_PLANNER_SOURCES
   mapping/gmm_log_terms.cc
   mapping/map_message.cc
   mapping/resample.cc
+  mapping/trunk_circles.cc
   mapping/occupancy_grid.cc
   mapping/min_plus_rows.cc
   mapping/esdf.cc

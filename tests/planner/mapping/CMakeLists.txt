@@ -6,6 +6,7 @@ canopy_add_test(planner_mapping_test
     map_message_test.cc
     resample_test.cc
     raycast_test.cc
+    trunk_circles_test.cc
     occupancy_grid_test.cc
     min_plus_rows_test.cc
     esdf_test.cc

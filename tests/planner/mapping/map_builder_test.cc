@@ -11,6 +11,7 @@
 #include "planner/mapping/resample.h"
 #include "planner/mapping/voxel_downsample.h"
 #include "test_support/forest_frames.h"
+#include "world_gen/world_description.h"
 
 namespace canopy::planner::mapping {
 namespace {
@@ -48,7 +49,9 @@ testing::ForestFlight* ForestFlightTest::flight_ = nullptr;
 
 // The map one UAV rebuilds from its GMM messages alone (its own frames through its own
 // message, as a receiver rebuilds them) against the map of the raw clouds, and the bytes each
-// kind of message takes, at a downsampling voxel edge.
+// kind of message takes, at a downsampling voxel edge. Without the trunk fill: this compares
+// what the messages carry, and the fill (which finds a trunk in one map and not in the other
+// where an arc is near its limits) is measured against the world itself below.
 struct RebuiltMap {
   double recall = 0.0;     // raw map's cells with a GMM map cell within 0.2 m
   double precision = 0.0;  // and the converse
@@ -60,8 +63,8 @@ RebuiltMap RebuildFromGmms(const testing::ForestFlight& flight, double voxel_siz
   MapBuilderParams gmm_params;
   gmm_params.voxel_size = voxel_size;
   gmm_params.own_frames_raw = false;
-  MapBuilderParams raw_params;
-  raw_params.voxel_size = voxel_size;
+  gmm_params.grid.trunk_fill_max_radius = 0.0;
+  MapBuilderParams raw_params = gmm_params;
   raw_params.share_mode = ShareMode::kRawCloud;
   MapBuilder gmm_map(gmm_params, flight.center_W);
   MapBuilder raw_map(raw_params, flight.center_W);
@@ -153,6 +156,67 @@ TEST_F(ForestFlightTest, AtHalfACellVoxelTheRawCloudIsFortyTimesTheGmm) {
   EXPECT_GE(r.recall, 0.95);
   EXPECT_GE(r.precision, 0.90);
   EXPECT_GE(r.raw_to_gmm_bytes, 40.0);
+}
+
+// Occupied cells of a map by their centre's horizontal distance to the nearest trunk.
+struct CellsAgainstTruth {
+  int inside = 0;  // in a trunk
+  int near = 0;    // within 0.1 m of its surface (the surface's own cells)
+  int beyond = 0;
+};
+
+CellsAgainstTruth ClassifyOccupied(const OccupancyGrid& grid,
+                                   const world_gen::WorldDescription& world) {
+  CellsAgainstTruth out;
+  for (const Eigen::Vector3i& c : grid.OccupiedCells()) {
+    const Eigen::Vector2d x = grid.CellCenter(c).head<2>();
+    double nearest = 1e9;
+    for (const world_gen::Cylinder& trunk : world.cylinders) {
+      nearest = std::min(nearest, (x - trunk.center_W).norm() - trunk.radius);
+    }
+    ++(nearest <= 0.0 ? out.inside : nearest <= 0.1 ? out.near : out.beyond);
+  }
+  return out;
+}
+
+// The trunk fill against the world: along the flight it adds a third again as many occupied
+// cells inside trunks (their insides, which no frame sees) and none elsewhere. A map of
+// resampled GMM messages is not filled (ScanPoints::kResampled): it stays as it was.
+TEST_F(ForestFlightTest, TrunkFillAddsCellsInsideTrunksOnly) {
+  for (const bool gmm : {false, true}) {
+    CellsAgainstTruth by_fill[2];
+    for (const bool fill : {false, true}) {
+      MapBuilderParams p;
+      p.grid.trunk_fill_max_radius = fill ? 1.0 : 0.0;
+      if (gmm) {
+        p.own_frames_raw = false;
+      } else {
+        p.share_mode = ShareMode::kRawCloud;
+      }
+      MapBuilder map(p, flight_->center_W);
+      Rng rng(2024);
+      for (const testing::CameraFrame& frame : flight_->frames) {
+        map.OnOwnFrame(0.0, frame.origin_W, frame.points_W, &rng);
+      }
+      by_fill[fill ? 1 : 0] = ClassifyOccupied(map.grid(), flight_->world.world);
+    }
+    const CellsAgainstTruth& off = by_fill[0];
+    const CellsAgainstTruth& on = by_fill[1];
+    std::cout << (gmm ? "gmm" : "raw") << " inside / near / beyond, fill off " << off.inside
+              << " / " << off.near << " / " << off.beyond << ", on " << on.inside << " / "
+              << on.near << " / " << on.beyond << "\n";
+    if (gmm) {
+      EXPECT_EQ(on.inside, off.inside);
+      EXPECT_EQ(on.near, off.near);
+      EXPECT_EQ(on.beyond, off.beyond);
+      continue;
+    }
+    EXPECT_GT(on.inside, off.inside * 1.25);
+    const int added = (on.inside + on.near + on.beyond) - (off.inside + off.near + off.beyond);
+    EXPECT_GT(added, 0);
+    EXPECT_LE(on.beyond - off.beyond, 0.01 * added);
+    EXPECT_GE(on.beyond, off.beyond);  // the fill only adds
+  }
 }
 
 // At the grid's cell the voxel filter keeps one point per cell a frame hits (its voxels are the

@@ -11,6 +11,8 @@
 
 #include "common/random.h"
 #include "planner/mapping/raycast.h"
+#include "planner/mapping/voxel_downsample.h"
+#include "test_support/forest_frames.h"
 
 namespace canopy::planner::mapping {
 namespace {
@@ -99,6 +101,58 @@ TEST(OccupancyGridTest, HitThicknessFillsUnseenCellsBehindAHitOnly) {
   fresh.InsertRays(C(11, 5, 0), std::vector<Eigen::Vector3d>{C(11, -5, 0)});
   EXPECT_TRUE(fresh.IsKnown(C(11, 0, 0)));
   EXPECT_NEAR(fresh.LogOdds(C(11, 0, 0)), 3 * hit + miss, 1e-6);
+}
+
+// A 1 m trunk seen three times from 3 m: with the trunk fill its whole inside is occupied (a
+// hit_thickness of 0.5 m reaches only the front half of it), and nothing more outside it than
+// without (where the rays that graze its sides run on for hit_thickness).
+TEST(OccupancyGridTest, TrunkFillOccupiesTheUnseenInsideOfAThickTrunkOnly) {
+  world_gen::WorldDescription world;
+  world_gen::Cylinder trunk;
+  trunk.id = 1;
+  trunk.center_W = Eigen::Vector2d(3.0, 0.4);
+  trunk.radius = 0.5;
+  world.cylinders.push_back(trunk);
+  const Eigen::Vector3d origin(0.0, 0.0, 1.0);
+  const std::vector<Eigen::Vector3d> frame =
+      VoxelDownsample(testing::RenderDepthFrame(world, origin, 0.0, testing::CameraSpec{}), 0.1);
+  std::vector<int> outside_occupied_by_mode;
+  for (const double max_radius : {1.0, 0.0}) {
+    OccupancyGridParams params;
+    params.size_cells = Eigen::Vector3i(100, 60, 30);
+    params.trunk_fill_max_radius = max_radius;
+    OccupancyGrid grid(params, Eigen::Vector3d(3.0, 0.0, 1.0));
+    for (int k = 0; k < 3; ++k) grid.InsertRays(origin, frame);
+    // Cells of the layer at z = 1 m by their centre's distance to the trunk's axis.
+    int inside = 0, inside_occupied = 0, outside_occupied = 0;
+    for (int x = 20; x < 45; ++x) {
+      for (int y = -8; y < 17; ++y) {
+        const Eigen::Vector3d c = grid.CellCenter(Eigen::Vector3i(x, y, 10));
+        const double r = (c.head<2>() - trunk.center_W).norm();
+        if (r < trunk.radius - 0.1) {
+          ++inside;
+          inside_occupied += grid.IsOccupied(c) ? 1 : 0;
+        } else if (r > trunk.radius + 0.15) {
+          outside_occupied += grid.IsOccupied(c) ? 1 : 0;
+        }
+      }
+    }
+    ASSERT_GT(inside, 50);
+    const double fraction = static_cast<double>(inside_occupied) / inside;
+    if (max_radius > 0.0) {
+      EXPECT_GT(fraction, 0.95);
+    } else {
+      EXPECT_LT(fraction, 0.8);
+    }
+    outside_occupied_by_mode.push_back(outside_occupied);
+    // The far rim, 0.05 m inside, on the line through the axis.
+    const Eigen::Vector3d axis(trunk.center_W.x(), trunk.center_W.y(), 1.0);
+    const Eigen::Vector3d far_rim = axis + (axis - origin).normalized() * (trunk.radius - 0.05);
+    EXPECT_EQ(grid.IsOccupied(far_rim), max_radius > 0.0);
+    EXPECT_FALSE(grid.IsKnown(far_rim));
+  }
+  EXPECT_EQ(outside_occupied_by_mode[0], outside_occupied_by_mode[1]);
+  EXPECT_LE(outside_occupied_by_mode[1], 5);
 }
 
 bool SameCells(const OccupancyGrid& a, const OccupancyGrid& b) {
