@@ -588,20 +588,21 @@ void OccupancyGrid::MarkScan(const Eigen::Vector3d& origin_W,
 void OccupancyGrid::MarkTrunkInside(const TrunkCircle& circle) {
   const double res = params_.resolution;
   const double r2 = circle.radius * circle.radius;
-  auto cell = [res](double v) { return static_cast<int>(std::floor(v / res)); };
-  const int z_lo = cell(circle.z_min), z_hi = cell(circle.z_max);
-  const int y_lo = cell(circle.center_W.y() - circle.radius);
-  const int y_hi = cell(circle.center_W.y() + circle.radius);
-  for (int x = cell(circle.center_W.x() - circle.radius);
-       x <= cell(circle.center_W.x() + circle.radius); ++x) {
+  // The cells of the circle's bounding box over its heights.
+  const Eigen::Vector3i lo = CellIndex(Eigen::Vector3d(
+      circle.center_W.x() - circle.radius, circle.center_W.y() - circle.radius, circle.z_min));
+  const Eigen::Vector3i hi = CellIndex(Eigen::Vector3d(
+      circle.center_W.x() + circle.radius, circle.center_W.y() + circle.radius, circle.z_max));
+  for (int x = lo.x(); x <= hi.x(); ++x) {
     const int offset_x = StorageOffset(0, x);
     if (offset_x < 0) continue;
+    // The cell centre inline (as CellCenter computes it).
     const double dx = (x + 0.5) * res - circle.center_W.x();
-    for (int y = y_lo; y <= y_hi; ++y) {
+    for (int y = lo.y(); y <= hi.y(); ++y) {
       const int offset_y = StorageOffset(1, y);
       const double dy = (y + 0.5) * res - circle.center_W.y();
       if (offset_y < 0 || dx * dx + dy * dy > r2) continue;
-      for (int z = z_lo; z <= z_hi; ++z) {
+      for (int z = lo.z(); z <= hi.z(); ++z) {
         const int offset_z = StorageOffset(2, z);
         if (offset_z < 0) continue;
         const int idx = offset_x + offset_y + offset_z;
