@@ -412,6 +412,8 @@ void VisitFields(V& v, ActiveSensingSection& s) {
   v.Field("inertia", d.inertia);
   v.Field("cognitive", d.cognitive);
   v.Field("social", d.social);
+  v.Field("warm_start", d.warm_start);
+  v.Field("reachable_yaws", a.yaw.reachable_yaws);
   v.Section("weights", a.yaw.weights);
   v.Field("yaw_points", a.yaw_plan_points, AtMost(100));
   v.Field("yaw_spacing", a.yaw_plan_spacing);

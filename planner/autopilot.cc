@@ -494,6 +494,8 @@ std::optional<active_sensing::YawPlanRequest> Autopilot::MakeYawRequest() const 
   for (int i = 0; i < n; ++i) req.current_yaw.push_back(schedule_.LatestYawAt(i, tick_t_start_));
   req.camera = params_.camera;
   req.map = &map_.grid();
+  req.max_yaw_rate = params_.max_yaw_rate;
+  req.lead_time = params_.lead_time;
   return req;
 }
 

@@ -40,9 +40,39 @@ DpsoAgent::DpsoAgent(int agent_id, const DpsoParams& params)
   params_.Validate();
 }
 
-void DpsoAgent::Initialise(const DpsoObjective& problem, Rng& rng) {
+bool DpsoAgent::Project(int d, double* angle) const {
+  if (bounds_ == nullptr) return false;
+  const std::size_t ud = static_cast<std::size_t>(d);
+  const double w = bounds_->half_width[ud];
+  if (w >= std::numbers::pi) return false;
+  const double offset = WrapAngle(*angle - bounds_->centre[ud]);
+  if (std::abs(offset) <= w) return false;
+  *angle = WrapAngle(bounds_->centre[ud] + std::copysign(w, offset));
+  return true;
+}
+
+void DpsoAgent::Initialise(const DpsoObjective& problem, Rng& rng, std::span<const double> seed,
+                           const DpsoBounds* bounds) {
   const int n = problem.dimension();
   CANOPY_REQUIRE(n >= 1, "problem dimension must be >= 1, got " << n);
+  CANOPY_REQUIRE(seed.empty() || static_cast<int>(seed.size()) == n,
+                 "seed size " << seed.size() << " != dimension " << n);
+  for (std::size_t d = 0; d < seed.size(); ++d) {
+    CANOPY_REQUIRE(std::isfinite(seed[d]), "seed[" << d << "] is not finite");
+  }
+  if (bounds != nullptr) {
+    CANOPY_REQUIRE(static_cast<int>(bounds->centre.size()) == n &&
+                       static_cast<int>(bounds->half_width.size()) == n,
+                   "bounds sizes " << bounds->centre.size() << ", " << bounds->half_width.size()
+                                   << " != dimension " << n);
+    for (int d = 0; d < n; ++d) {
+      const std::size_t ud = static_cast<std::size_t>(d);
+      CANOPY_REQUIRE(std::isfinite(bounds->centre[ud]), "bounds centre " << d << " not finite");
+      CANOPY_REQUIRE(bounds->half_width[ud] > 0.0,
+                     "bounds half_width " << d << " must be > 0, got " << bounds->half_width[ud]);
+    }
+  }
+  bounds_ = bounds;
   problem_ = &problem;
   dimension_ = n;
   rng_ = Rng(rng.NextU64());
@@ -55,6 +85,20 @@ void DpsoAgent::Initialise(const DpsoObjective& problem, Rng& rng) {
   for (std::size_t k = 0; k < size; ++k) {
     position_[k] = rng_.Uniform(-std::numbers::pi, std::numbers::pi);
     velocity_[k] = rng_.Uniform(-params_.max_velocity, params_.max_velocity);
+  }
+  if (bounds_ != nullptr) {
+    // The same draws, scaled from [-pi, pi) into each bounded angle's interval.
+    for (std::size_t k = 0; k < size; ++k) {
+      const std::size_t d = k % static_cast<std::size_t>(n);
+      const double w = bounds_->half_width[d];
+      if (w < std::numbers::pi) {
+        position_[k] = WrapAngle(bounds_->centre[d] + position_[k] * (w / std::numbers::pi));
+      }
+    }
+  }
+  for (std::size_t d = 0; d < seed.size(); ++d) {
+    position_[d] = WrapAngle(seed[d]);
+    Project(static_cast<int>(d), &position_[d]);
   }
   best_position_ = position_;
   best_cost_.assign(static_cast<std::size_t>(params_.num_particles),
@@ -96,6 +140,7 @@ void DpsoAgent::Iterate() {
       v = std::clamp(v, -params_.max_velocity, params_.max_velocity);
       velocity_[k] = v;
       position_[k] = WrapAngle(position_[k] + v);
+      if (Project(d, &position_[k])) velocity_[k] = 0.0;
     }
   }
   ++iteration_;
@@ -165,7 +210,8 @@ bool AllAgree(const std::vector<DpsoAgent>& agents) {
 
 DpsoRoundResult RunDpsoRound(std::span<const DpsoObjective* const> problems,
                              const DpsoParams& params, std::uint64_t plan_id, int k_index, Rng& rng,
-                             const DpsoDeliveryFn& delivered) {
+                             const DpsoDeliveryFn& delivered, std::span<const double> start,
+                             const DpsoBounds* bounds) {
   params.Validate();
   CANOPY_REQUIRE(!problems.empty(), "problems must hold at least one agent");
   CANOPY_REQUIRE(problems.size() <= 65535, "at most 65535 agents, got " << problems.size());
@@ -183,7 +229,8 @@ DpsoRoundResult RunDpsoRound(std::span<const DpsoObjective* const> problems,
   for (std::size_t a = 0; a < problems.size(); ++a) {
     agents.emplace_back(static_cast<int>(a), params);
     Rng agent_rng = Rng::ForStream(seed, a);
-    agents.back().Initialise(*problems[a], agent_rng);
+    agents.back().Initialise(*problems[a], agent_rng,
+                             params.warm_start ? start : std::span<const double>{}, bounds);
   }
   DpsoRoundResult result;
   std::vector<bool> broadcasting(agents.size());

@@ -43,7 +43,19 @@ struct DpsoParams {
   /// rounds when every round's delivered links form a strongly connected graph).
   int consensus_rounds = 10;
   DpsoYawEncoding yaw_encoding = DpsoYawEncoding::kFloat32;  ///< Broadcast precision.
+  /// Start every group's first particle at the seed RunDpsoRound is given (the yaw planner's
+  /// Theta_{k-1}) instead of a random draw, so that a round whose optimum has several near-equal
+  /// basins keeps the one the swarm flies unless another is strictly better (false: Alg. 1's
+  /// random start for all particles; the draws are the same either way).
+  bool warm_start = false;
   void Validate() const;  ///< Throws std::invalid_argument naming the bad field.
+};
+
+/// Where each angle may lie: within half_width[d] of centre[d] on the circle (rad; a half width
+/// of pi or more leaves the angle free). Both of size n, centre finite, half_width > 0.
+struct DpsoBounds {
+  std::vector<double> centre;
+  std::vector<double> half_width;
 };
 
 /// A candidate Theta with the cost its origin computed. Order (IsBetter): lower cost, ties broken
@@ -74,8 +86,12 @@ class DpsoAgent {
 
   /// Draws positions uniformly in [-pi, pi)^n and velocities uniformly in
   /// [-max_velocity, max_velocity]^n (Alg. 1 line 1) from a generator seeded by one draw of
-  /// `rng`; clears the bests. `problem` must outlive the agent's use of it.
-  void Initialise(const DpsoObjective& problem, Rng& rng);
+  /// `rng`; clears the bests. A non-empty `seed` (size n, finite) replaces the first particle's
+  /// position (wrapped), the draws staying the same. With `bounds`, each bounded angle's draw is
+  /// scaled into its interval, the seed projected onto it, and every move that would leave it stops
+  /// at its edge with that velocity zeroed. `problem` and `bounds` must outlive the agent's use.
+  void Initialise(const DpsoObjective& problem, Rng& rng, std::span<const double> seed = {},
+                  const DpsoBounds* bounds = nullptr);
   /// One iteration: evaluate every particle, update its best and the group best (Alg. 1 lines
   /// 3-8), then move every particle (line 9): v <- w v + c1 r1 wrap(pbest - x) +
   /// c2 r2 wrap(gbest - x), clamped to max_velocity; x <- wrap(x + v). r1, r2 uniform per angle.
@@ -112,6 +128,9 @@ class DpsoAgent {
   std::vector<double> velocity_;       // same layout
   std::vector<double> best_position_;  // same layout
   std::vector<double> best_cost_;      // [particle]
+  const DpsoBounds* bounds_ = nullptr;
+  // Angle d within its bounds (unchanged when free); true when it was moved.
+  bool Project(int d, double* angle) const;
   DpsoCandidate group_best_;
 };
 
@@ -135,9 +154,13 @@ struct DpsoRoundResult {
 /// last iteration every agent takes the best it holds, then up to consensus_rounds flooding
 /// rounds spread the best (ties: lowest origin id). problems[a] is agent a's view of the problem
 /// (the same object for all in a shared map). Agent a's generator: Rng::ForStream(seed, a), seed
-/// one draw of `rng`. For tests, the benchmark and a simulator that exchanges synchronously.
+/// one draw of `rng`. With params.warm_start, every agent's first particle starts at `start`
+/// (size: the dimension) when it is not empty; with `bounds` every agent searches within them
+/// (see DpsoAgent::Initialise). For tests, the benchmark and a simulator that exchanges
+/// synchronously.
 DpsoRoundResult RunDpsoRound(std::span<const DpsoObjective* const> problems,
                              const DpsoParams& params, std::uint64_t plan_id, int k_index, Rng& rng,
-                             const DpsoDeliveryFn& delivered);
+                             const DpsoDeliveryFn& delivered, std::span<const double> start = {},
+                             const DpsoBounds* bounds = nullptr);
 
 }  // namespace canopy::planner::active_sensing

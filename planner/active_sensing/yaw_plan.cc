@@ -35,6 +35,9 @@ void YawPlanRequest::Validate() const {
   for (std::size_t i = 0; i < n; ++i) {
     CANOPY_REQUIRE(std::isfinite(current_yaw[i]), "current_yaw[" << i << "] is not finite");
   }
+  CANOPY_REQUIRE(max_yaw_rate > 0.0, "max_yaw_rate must be > 0 rad/s, got " << max_yaw_rate);
+  CANOPY_REQUIRE(std::isfinite(lead_time) && lead_time >= 0.0,
+                 "lead_time must be >= 0 s, got " << lead_time);
 }
 
 void YawPlannerConfig::Validate() const {
@@ -124,7 +127,17 @@ YawPlan PlanYawsDpso(const YawPlanRequest& request, const YawPlannerConfig& conf
     for (std::size_t a = 0; a < agent_maps.size(); ++a) {
       objectives.push_back(&problems[problem_of_agent[a]]);
     }
-    DpsoRoundResult round = RunDpsoRound(objectives, config.dpso, plan_id, k, rng, delivered);
+    // The yaws within reach of Theta_{k-1} by t_k.
+    const double dt = k == 0 ? request.lead_time
+                             : request.times[static_cast<std::size_t>(k)] -
+                                   request.times[static_cast<std::size_t>(k) - 1];
+    std::optional<DpsoBounds> reach;
+    if (config.reachable_yaws && std::isfinite(request.max_yaw_rate) && dt > 0.0) {
+      reach.emplace(
+          DpsoBounds{previous, std::vector<double>(previous.size(), request.max_yaw_rate * dt)});
+    }
+    DpsoRoundResult round = RunDpsoRound(objectives, config.dpso, plan_id, k, rng, delivered,
+                                         previous, reach ? &*reach : nullptr);
     const DpsoCandidate& chosen = round.final_best.front();
     std::vector<double> theta = chosen.theta;
     for (double& y : theta) y = WrapAngle(y);

@@ -2,6 +2,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -23,6 +24,11 @@ struct YawPlanRequest {
   std::vector<double> current_yaw;                ///< [i] Theta_{-1}, rad.
   CameraFrustum camera;                           ///< FOV, aspect ratio, max depth.
   const OccupancyQuery* map = nullptr;            ///< Needed by PlanYawsDpso only; not owned.
+  /// The airframe's yaw reference rate limit, rad/s, > 0 (infinity: none), and the time from
+  /// current_yaw to t_0, s, >= 0: with YawPlannerConfig::reachable_yaws, DPSO chooses each
+  /// Theta_k within max_yaw_rate (t_k - t_{k-1}) of Theta_{k-1} (t_{-1} = t_0 - lead_time).
+  double max_yaw_rate = std::numeric_limits<double>::infinity();
+  double lead_time = 0.0;
   int num_agents() const { return static_cast<int>(current_yaw.size()); }
   int num_times() const { return static_cast<int>(times.size()); }
   /// Throws std::invalid_argument naming the bad field (sizes, order, finiteness). The map is
@@ -36,7 +42,11 @@ struct YawPlannerConfig {
   YawCostWeights weights;  ///< Eq. (4) weights.
   double min_speed = 0.1;  ///< Below this horizontal speed f_v ignores a UAV, m/s, >= 0.
   bool use_boost_overlap =
-      false;              ///< f_ol by Boost.Geometry (the paper's way) instead of clipping.
+      false;  ///< f_ol by Boost.Geometry (the paper's way) instead of clipping.
+  /// Search only the yaws the airframe reaches by each decision time (the request's max_yaw_rate),
+  /// so that the plan is flown as chosen; false: the whole circle (the paper's Alg. 1), the rate
+  /// limiter then moving each decision as far towards the chosen yaw as it can.
+  bool reachable_yaws = false;
   void Validate() const;  ///< Throws std::invalid_argument naming the bad field.
 };
 

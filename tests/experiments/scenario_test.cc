@@ -232,6 +232,18 @@ TEST(ScenarioTest, RayStopIsOffByDefaultAndParsedAsABool) {
                  "s.yaml:3: mapping.grid.stop_at_cleared: expected");
 }
 
+TEST(ScenarioTest, DpsoWarmStartAndReachableYawsAreParsedAsBools) {
+  const Scenario d = ParseScenario("name: x\n", "s.yaml");
+  EXPECT_FALSE(d.autopilot.yaw.dpso.warm_start);
+  EXPECT_FALSE(d.autopilot.yaw.reachable_yaws);
+  const Scenario on = ParseScenario(
+      "active_sensing:\n  policy: dpso\n  warm_start: true\n  reachable_yaws: true\n", "s.yaml");
+  EXPECT_TRUE(on.autopilot.yaw.dpso.warm_start);
+  EXPECT_TRUE(on.autopilot.yaw.reachable_yaws);
+  ExpectRejected("active_sensing:\n  policy: dpso\n  reachable_yaws: 2\n",
+                 "s.yaml:3: active_sensing.reachable_yaws: expected");
+}
+
 TEST(ScenarioTest, PresetThenOverrides) {
   const Scenario s =
       ParseScenario("vehicle:\n  preset: crazyflie2x\n  overrides:\n    mass: 0.03\n", "s.yaml");

@@ -236,5 +236,78 @@ TEST(DpsoTest, SameSeedSameResultDifferentSeedDifferent) {
   EXPECT_NE(ra.final_best.front().theta, rc.final_best.front().theta);
 }
 
+TEST(DpsoTest, BoundedAnglesStayWithinReachAndEndAtTheNearestEdge) {
+  // The unbounded minimum (0.3, -1.2, -2.5) lies outside the intervals of the first and the
+  // third angle (the third's, [2.7, 3.3], across the seam); the second angle is free.
+  const TorusRastrigin f({0.3, -1.2, -2.5}, 0.0);
+  const DpsoBounds bounds{{1.5, 0.0, 3.0}, {0.4, kPi, 0.3}};
+  const std::vector<const DpsoObjective*> problems(3, &f);
+  DpsoParams params;
+  params.yaw_encoding = DpsoYawEncoding::kFloat64;
+  DpsoAgent agent(0, params);
+  Rng rng(7);
+  agent.Initialise(f, rng, {}, &bounds);
+  for (int it = 0; it < params.num_iterations; ++it) {
+    for (std::size_t k = 0; k < agent.positions().size(); ++k) {
+      const std::size_t d = k % 3;
+      if (d == 1) continue;
+      EXPECT_LE(std::abs(WrapAngle(agent.positions()[k] - bounds.centre[d])),
+                bounds.half_width[d] + 1e-12)
+          << "iteration " << it << " entry " << k;
+    }
+    agent.Iterate();
+  }
+  Rng round_rng(7);
+  const DpsoRoundResult r = RunDpsoRound(
+      problems, params, 1, 0, round_rng, [](int, int, int) { return true; }, {}, &bounds);
+  const std::vector<double>& theta = r.final_best.front().theta;
+  EXPECT_NEAR(theta[0], 1.1, 1e-3);              // The edge nearer 0.3.
+  EXPECT_NEAR(theta[1], -1.2, 2e-2);             // Free: the minimum.
+  EXPECT_NEAR(theta[2], 3.3 - 2.0 * kPi, 1e-3);  // The edge 3.3, past the seam.
+  EXPECT_TRUE(r.consensus);
+  const DpsoBounds wrong{{0.0, 0.0}, {1.0, 1.0}};
+  EXPECT_THROW(agent.Initialise(f, rng, {}, &wrong), std::invalid_argument);
+  const DpsoBounds flat{{0.0, 0.0, 0.0}, {1.0, 0.0, 1.0}};
+  EXPECT_THROW(agent.Initialise(f, rng, {}, &flat), std::invalid_argument);
+}
+
+TEST(DpsoTest, AWarmStartNeverEndsWorseThanItsSeed) {
+  // A narrow global minimum that random particles rarely find: a warm start at it keeps it.
+  class Needle final : public DpsoObjective {
+   public:
+    int dimension() const override { return 4; }
+    double Evaluate(std::span<const double> x) const override {
+      double wide = 0.0;
+      double narrow = 0.0;
+      for (std::size_t d = 0; d < 4; ++d) {
+        wide += 1.0 - std::cos(x[d] + 2.0);
+        narrow += 1.0 - std::cos(x[d] - 1.0);
+      }
+      return std::min(wide, narrow > 0.02 ? 1e9 : narrow - 1.0);
+    }
+  };
+  const Needle f;
+  const std::vector<double> seed = {1.0, 1.0, 1.0, 1.0};
+  const std::vector<const DpsoObjective*> problems(4, &f);
+  int cold_found = 0;
+  for (std::uint64_t s = 1; s <= 10; ++s) {
+    DpsoParams params;
+    params.warm_start = true;
+    Rng warm_rng(s);
+    const DpsoRoundResult warm = RunDpsoRound(
+        problems, params, 1, 0, warm_rng, [](int, int, int) { return true; }, seed);
+    EXPECT_LE(warm.final_best.front().cost, f.Evaluate(seed)) << "seed " << s;
+    params.warm_start = false;
+    Rng cold_rng(s);
+    const DpsoRoundResult cold = RunDpsoRound(
+        problems, params, 1, 0, cold_rng, [](int, int, int) { return true; }, seed);
+    if (cold.final_best.front().cost < 0.0) ++cold_found;
+  }
+  EXPECT_LT(cold_found, 10);  // Without the seed some rounds end in the wide basin.
+  DpsoAgent agent(0, DpsoParams{});
+  Rng rng(1);
+  EXPECT_THROW(agent.Initialise(f, rng, std::vector<double>{1.0}), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace canopy::planner::active_sensing

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -97,6 +98,53 @@ TEST(YawPlanTest, RateLimiterCapsTheTurnAndCrossesTheSeam) {
   EXPECT_NEAR(limited.yaw[1][0], 2.0, 1e-12);
   // 2 -> -2 is 2.28 rad the short way (across pi): 1 rad of it.
   EXPECT_NEAR(limited.yaw[2][0], 3.0, 1e-12);
+}
+
+TEST(YawPlanTest, ReachableYawsAreFlownAsPlanned) {
+  // Cameras facing away from the flight: the cost pulls them round by pi, more than the rate
+  // limit allows by the first decisions.
+  const testing::UniformOccupancy map(0.2);
+  YawPlanRequest r = LineFormation(&map, 4);
+  r.current_yaw = {3.0, -3.0, 2.5, -2.5};
+  r.max_yaw_rate = 1.5;
+  r.lead_time = 0.25;
+  const FrustumCellTable table(r.camera, 0.2, 180);
+  YawPlannerConfig config;
+  config.reachable_yaws = true;
+  Rng rng(3);
+  const YawPlan plan = PlanYawsDpso(r, config, table, 4, 1, rng, kAlways);
+  std::vector<double> previous = r.current_yaw;
+  for (std::size_t k = 0; k < plan.yaw.size(); ++k) {
+    const double reach = r.max_yaw_rate * (k == 0 ? r.lead_time : r.times[k] - r.times[k - 1]);
+    for (std::size_t i = 0; i < previous.size(); ++i) {
+      // float32 broadcast rounding: about 1e-7 rad.
+      EXPECT_LE(std::abs(WrapAngle(plan.yaw[k][i] - previous[i])), reach + 1e-6)
+          << "k " << k << " uav " << i;
+    }
+    previous = plan.yaw[k];
+  }
+  // The rate limiter then has nothing left to do.
+  const YawPlan flown = RateLimitYaw(plan, r.current_yaw, r.times.front() - r.lead_time, 1.5);
+  for (std::size_t k = 0; k < plan.yaw.size(); ++k) {
+    for (std::size_t i = 0; i < 4; ++i) EXPECT_NEAR(flown.yaw[k][i], plan.yaw[k][i], 1e-6);
+  }
+  // Each camera turns towards its heading (0) as fast as it may: the first decision at the edge.
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_NEAR(std::abs(WrapAngle(plan.yaw[0][i] - r.current_yaw[i])), 0.375, 1e-3) << i;
+  }
+  config.reachable_yaws = false;
+  Rng free_rng(3);
+  const YawPlan free = PlanYawsDpso(r, config, table, 4, 1, free_rng, kAlways);
+  double largest = 0.0;
+  for (std::size_t i = 0; i < 4; ++i) {
+    largest = std::max(largest, std::abs(WrapAngle(free.yaw[0][i] - r.current_yaw[i])));
+  }
+  EXPECT_GT(largest, 1.0);  // The whole circle: a decision no airframe flies by t_0.
+  r.max_yaw_rate = 0.0;
+  EXPECT_THROW(r.Validate(), std::invalid_argument);
+  r.max_yaw_rate = 1.5;
+  r.lead_time = -0.1;
+  EXPECT_THROW(r.Validate(), std::invalid_argument);
 }
 
 TEST(YawPlanTest, SameSeedGivesTheSameYawPlan) {
