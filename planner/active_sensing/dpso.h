@@ -47,7 +47,7 @@ struct DpsoParams {
   /// Theta_{k-1}) instead of a random draw, so that a round whose optimum has several near-equal
   /// basins keeps the one the swarm flies unless another is strictly better (false: Alg. 1's
   /// random start for all particles; the draws are the same either way).
-  bool warm_start = false;
+  bool warm_start = true;
   void Validate() const;  ///< Throws std::invalid_argument naming the bad field.
 };
 

@@ -29,9 +29,8 @@ struct YawCostWeights {
   /// l5, per triangle area of f_tr (normalised as f_ol), >= 0: the overlap of the yaws halfway
   /// from Theta_{k-1} to Theta_k. The paper scores the overlap at the decisions only, and the yaw
   /// flown between two decisions that both overlap little can sweep the cameras across each
-  /// other. Off by default (the paper's J): it lowers the flown overlap but turns cameras from
-  /// their paths (docs/results.md).
-  double transition_overlap = 0.0;
+  /// other; with reachable yaws the halfway yaws are those flown. 0: the paper's J.
+  double transition_overlap = 1.0;
   /// l6, per rad^2 of f_vb, >= 0: a UAV's path ahead (the point view_distance along its heading)
   /// that no camera of the swarm has in view, by the angle it lies outside the nearest FOV less
   /// view_margin. Any UAV's map stops the swarm for an obstacle on any UAV's path, so a path need

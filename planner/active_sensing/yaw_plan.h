@@ -46,7 +46,7 @@ struct YawPlannerConfig {
   /// Search only the yaws the airframe reaches by each decision time (the request's max_yaw_rate),
   /// so that the plan is flown as chosen; false: the whole circle (the paper's Alg. 1), the rate
   /// limiter then moving each decision as far towards the chosen yaw as it can.
-  bool reachable_yaws = false;
+  bool reachable_yaws = true;
   void Validate() const;  ///< Throws std::invalid_argument naming the bad field.
 };
 

@@ -232,14 +232,15 @@ TEST(ScenarioTest, RayStopIsOffByDefaultAndParsedAsABool) {
                  "s.yaml:3: mapping.grid.stop_at_cleared: expected");
 }
 
-TEST(ScenarioTest, DpsoWarmStartAndReachableYawsAreParsedAsBools) {
+TEST(ScenarioTest, DpsoWarmStartAndReachableYawsAreOnByDefaultAndParsedAsBools) {
   const Scenario d = ParseScenario("name: x\n", "s.yaml");
-  EXPECT_FALSE(d.autopilot.yaw.dpso.warm_start);
-  EXPECT_FALSE(d.autopilot.yaw.reachable_yaws);
-  const Scenario on = ParseScenario(
-      "active_sensing:\n  policy: dpso\n  warm_start: true\n  reachable_yaws: true\n", "s.yaml");
-  EXPECT_TRUE(on.autopilot.yaw.dpso.warm_start);
-  EXPECT_TRUE(on.autopilot.yaw.reachable_yaws);
+  EXPECT_TRUE(d.autopilot.yaw.dpso.warm_start);
+  EXPECT_TRUE(d.autopilot.yaw.reachable_yaws);
+  EXPECT_EQ(d.autopilot.yaw.weights.transition_overlap, 1.0);
+  const Scenario off = ParseScenario(
+      "active_sensing:\n  policy: dpso\n  warm_start: false\n  reachable_yaws: false\n", "s.yaml");
+  EXPECT_FALSE(off.autopilot.yaw.dpso.warm_start);
+  EXPECT_FALSE(off.autopilot.yaw.reachable_yaws);
   ExpectRejected("active_sensing:\n  policy: dpso\n  reachable_yaws: 2\n",
                  "s.yaml:3: active_sensing.reachable_yaws: expected");
 }

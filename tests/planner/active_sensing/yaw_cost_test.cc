@@ -286,8 +286,7 @@ TEST(YawCostTest, TransitionTermCostsASweepAcrossTheOtherCamera) {
   w.transition_overlap = 1.0;
   const YawCostProblem problem(p, CalcVelocityHeadings(hovering, 0.1), {0.0, south}, caches, camera,
                                table.MeanCellsInFrustum(), w);
-  // Off by default: the paper's J.
-  EXPECT_EQ(YawCostWeights{}.transition_overlap, 0.0);
+  EXPECT_EQ(YawCostWeights{}.transition_overlap, 1.0);  // On by default; 0 is the paper's J.
   const YawCostTerms through_south =
       problem.EvaluateTerms(std::vector<double>{std::numbers::pi, south});
   const YawCostTerms through_north =
