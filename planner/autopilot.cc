@@ -259,9 +259,9 @@ SolveResult Autopilot::PlanTick(std::uint32_t tick) {
     map_centre_W_.head<2>() = centre.head<2>();
     map_.Recenter(map_centre_W_);
   }
-  const bool solves = params_.planners_per_tick == 0 || safety_.braking() ||
-                      !adopted_last_tick_ ||
-                      DrawnToSolve(id_, num_agents(), tick, params_.planners_per_tick);
+  const bool drawn = DrawnToSolve(id_, num_agents(), tick, params_.planners_per_tick);
+  const bool solves = drawn || safety_.braking() || !adopted_last_tick_;
+  request.full_cascade = drawn;
   if (!solves) {
     out.decline = decline;
     return out;

@@ -82,7 +82,9 @@ struct AutopilotParams {
   /// STGO candidates per tick, >= 0 (0: every UAV). A swarm of more UAVs than this solves with
   /// this many of them per tick, drawn afresh each tick (DrawnToSolve); the others decline and
   /// skip the solve and its ESDF update. Every UAV still adopts the lowest-cost candidate, and
-  /// a UAV that brakes or found no candidate at its last tick always solves. The default is the
+  /// a UAV that brakes or found no candidate at its last tick always solves: when it is not
+  /// drawn, at cruise speed only (FormationPlanRequest::full_cascade false), a multi-start that
+  /// leaves the slower and routed re-solves to the drawn UAVs. The default is the
   /// paper's largest swarm: formations of up to 6 UAVs solve at every UAV as in the paper, and
   /// 16 UAVs stop paying for (and hearing) 16 solves per tick.
   int planners_per_tick = 6;

@@ -522,7 +522,7 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
   // Unsafe at cruise speed (typically: squeezing into a column from a hover right before a
   // narrow gap): once more with a slower allocation, which gives the agents time to line up.
   std::vector<double> speeds = {params.cruise_speed};
-  if (params.slow_retry_factor < 1.0) {
+  if (params.slow_retry_factor < 1.0 && request.full_cascade) {
     speeds.push_back(params.slow_retry_factor * params.cruise_speed);
   }
   solve(setup, speeds[0]);
@@ -530,7 +530,7 @@ FormationPlan PlanFormation(const FormationPlanRequest& request,
     ++plan.num_retries;
     solve(setup, speeds[k]);
   }
-  if (!safe) {
+  if (!safe && request.full_cascade) {
     // Still unsafe: an agent's straight leg to its slot may run through a trunk, from where the
     // distance gradient can keep its trajectory inside or push it out on the wrong side. The
     // same slots once more, with such legs routed round by A* (at the same speeds).

@@ -88,6 +88,9 @@ struct FormationPlanRequest {
   /// Centre path of the plan being flown, from the start on (may be empty): the front end
   /// prefers to stay near it (FrontEndParams::prior_discount).
   std::vector<Eigen::Vector3d> prior_center_path;
+  /// false: only the solve at cruise speed (with its max_retries re-optimisations); the slow
+  /// retry and the re-solve with routed legs, each as costly as the first, are skipped.
+  bool full_cascade = true;
 };
 
 enum class PlanStatus {

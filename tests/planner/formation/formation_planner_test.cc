@@ -246,6 +246,18 @@ TEST(PlanFormation, UnsafeEndsInUnsafeAfterBoundedRetries) {
   EXPECT_EQ(slow.status, PlanStatus::kUnsafe);
   EXPECT_EQ(slow.num_retries, 2 * params.max_retries + 1);
   EXPECT_EQ(slow.trajectories.size(), 2u);
+  // Without the full cascade the slow solve is skipped: the result is the first solve's, to the
+  // bit, at its cost.
+  req.full_cascade = false;
+  const FormationPlan quick = PlanFormation(req, params, nullptr);
+  EXPECT_EQ(quick.status, PlanStatus::kUnsafe);
+  EXPECT_EQ(quick.num_retries, params.max_retries);
+  EXPECT_EQ(quick.num_evaluations, plan.num_evaluations);
+  EXPECT_LT(quick.num_evaluations, slow.num_evaluations);
+  ASSERT_EQ(quick.trajectories.size(), 2u);
+  for (size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(quick.trajectories[i].control_points(), plan.trajectories[i].control_points()) << i;
+  }
 }
 
 // Squeeze per waypoint -> weight per control point: control point j follows the squeeze at
