@@ -16,6 +16,7 @@
 #include <stdexcept>
 
 #include "experiments/config_io.h"
+#include "experiments/metrics.h"
 #include "experiments/process.h"
 #include "experiments/run_directory.h"
 #include "experiments/scenario.h"
@@ -342,15 +343,14 @@ int SummariseBatch(const fs::path& dir) {
     for (double x : v) sum += x;
     const size_t n = v.size();
     agg["metrics"][k] = {{"mean", sum / n},
-                         {"median", n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2])},
+                         {"median", MedianOf(v)},
                          {"min", v.front()},
                          {"max", v.back()},
                          {"count", n}};
   }
   agg["failure_causes"] = causes;
   if (!rtf.empty()) {
-    std::sort(rtf.begin(), rtf.end());
-    agg["real_time_factor_median"] = rtf[rtf.size() / 2];
+    agg["real_time_factor_median"] = MedianOf(rtf);
   }
   WriteFileAtomic(dir / "summary.csv", csv);
   WriteFileAtomic(dir / "summary.json", agg.dump(2) + "\n");

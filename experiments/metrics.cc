@@ -4,6 +4,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "common/check.h"
 #include "planner/formation/formation_distortion.h"
 
 namespace canopy::experiments {
@@ -142,12 +143,16 @@ std::optional<double> TimingStats::Percentile(double q) const {
   return s[std::min(s.size() - 1, rank == 0 ? 0 : rank - 1)];
 }
 
+double MedianOf(std::vector<double> values) {
+  CANOPY_REQUIRE(!values.empty(), "the median of no values");
+  std::sort(values.begin(), values.end());
+  const size_t n = values.size();
+  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
 std::optional<double> TimingStats::Median() const {
   if (samples_ms.empty()) return std::nullopt;
-  std::vector<double> s = samples_ms;
-  std::sort(s.begin(), s.end());
-  const size_t n = s.size();
-  return n % 2 ? s[n / 2] : 0.5 * (s[n / 2 - 1] + s[n / 2]);
+  return MedianOf(samples_ms);
 }
 
 std::optional<double> TimingStats::Max() const {

@@ -12,6 +12,10 @@
 
 namespace canopy::experiments {
 
+/// The median of `values` (the mean of the middle two for an even count); throws
+/// std::invalid_argument when there are none.
+double MedianOf(std::vector<double> values);
+
 /// Wall-time statistics of one kind of onboard call, ms.
 struct TimingStats {
   std::vector<double> samples_ms;

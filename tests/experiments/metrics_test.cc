@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 
 namespace canopy::experiments {
 namespace {
@@ -17,6 +18,15 @@ TEST(TimingStatsTest, MedianPercentileMax) {
   EXPECT_DOUBLE_EQ(*s.Percentile(0.4), 2.0);
   s.Add(6.0);
   EXPECT_DOUBLE_EQ(*s.Median(), 3.5);
+}
+
+// A batch's median real-time factor is the same statistic as a timing's: the mean of the middle
+// two of an even count (the upper middle one alone overstates a 10-trial median).
+TEST(MedianOfTest, MiddleValueOrMeanOfTheMiddleTwo) {
+  EXPECT_DOUBLE_EQ(MedianOf({3.0, 1.0, 2.0}), 2.0);
+  EXPECT_DOUBLE_EQ(MedianOf({0.3, 1.2, 1.0, 1.5}), 1.1);
+  EXPECT_DOUBLE_EQ(MedianOf({7.0}), 7.0);
+  EXPECT_THROW(MedianOf({}), std::invalid_argument);
 }
 
 TEST(MetricsJsonTest, AbsentFiguresAreNull) {
