@@ -102,7 +102,7 @@ mission: {mode: formation, time_limit_s: 60}
 active_sensing: {policy: dpso}
 )"},
       {"forest_grid16",
-       "16 UAVs in a 4 x 4 grid cross a 60-tree forest (below real time: issue 20)",
+       "16 UAVs in a 4 x 4 grid cross a 60-tree forest",
        R"(name: forest_grid16
 world: {generator: forest, forest: {num_trees: 60}}
 formation: {shape: grid, rows: 4, columns: 4}
