@@ -11,7 +11,7 @@
 namespace canopy::planner::active_sensing {
 
 /// Weights of the yaw cost J = l1 f_ol + l2 f_v - l3 f_pv + l4 f_s (Eq. (4), Peng et al.), plus our
-/// optional l5 f_tr + l6 f_vb (below; 0 by default), applied to normalised terms so that the
+/// l5 f_tr (on by default) and l6 f_vb (off by default), applied to normalised terms so that the
 /// defaults weigh them comparably:
 /// - f_ol / A: A = one FOV triangle's area, so 1 = one full triangle of overlap (ordered pairs:
 ///   two identical triangles give 2);
