@@ -131,8 +131,9 @@ struct MissionSpec {
   ReferenceSpec reference;
   bool takeoff = false;            ///< Start landed on the ground instead of hovering.
   double goal_radius = 2.5;        ///< A UAV has arrived within this distance of the goal, m
-                                   ///< (in a formation, at least its slot's distance from the
-                                   ///< centre plus planner.goal_reached_distance).
+                                   ///< (in a formation, at least its slot's reach from the
+                                   ///< centre, formation::SlotReaches, plus
+                                   ///< planner.goal_reached_distance).
   double time_limit_s = 60.0;      ///< Trial ends (failed unless all arrived), s, > 0.
 };
 

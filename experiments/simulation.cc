@@ -10,6 +10,7 @@
 #include "experiments/config_io.h"
 #include "experiments/trial_builder.h"
 #include "planner/active_sensing/fov_geometry.h"
+#include "planner/formation/astar_front_end.h"
 #include "planner/formation/formation_distortion.h"
 #include "vehicles/flatness.h"
 
@@ -53,12 +54,15 @@ Simulation::Simulation(const Scenario& scenario)
   arrival_radius_.assign(uavs_.size(), scenario_.mission.goal_radius);
   if (const planner::formation::Formation* f = mission_->formation()) {
     // The formation's centre stops planning within goal_reached_distance of the goal, so a UAV
-    // ends about its slot's distance from the centre farther out (the ends of a line of 8 are
-    // 4.2 m from it): it has arrived within that much, if that is more than goal_radius.
-    for (size_t i = 0; i < arrival_radius_.size() && i < f->points_ref.size(); ++i) {
+    // ends up to its slot's reach from the centre farther out: its slot's distance (the ends of
+    // a line of 8 are 4.2 m from it), or its place in the column of files that trees near the
+    // goal squeeze a large swarm into (16 UAVs in two files of 8: up to 3.2 m). It has arrived
+    // within that much, if that is more than goal_radius.
+    const std::vector<double> reaches =
+        planner::formation::SlotReaches(*f, scenario_.autopilot.planner.front_end);
+    for (size_t i = 0; i < arrival_radius_.size() && i < reaches.size(); ++i) {
       arrival_radius_[i] =
-          std::max(arrival_radius_[i], f->points_ref[i].head<2>().norm() +
-                                           scenario_.autopilot.goal_reached_distance);
+          std::max(arrival_radius_[i], reaches[i] + scenario_.autopilot.goal_reached_distance);
     }
   }
   metrics_.scenario = scenario_.name;

@@ -652,6 +652,24 @@ ColumnPlaces ColumnOffsets(const std::vector<Eigen::Vector3d>& agent_starts_W, d
   return c;
 }
 
+// How many files side by side PlaceAgentPaths may string a swarm into: one while a single file
+// fits the horizon (at most `longest` agents, column_spacing apart, within max_path_length), else
+// between `fewest` (every file within the horizon) and max(fewest, most), most =
+// ceil(N / column_max_agents).
+struct FileCounts {
+  double longest = 1.0;
+  int fewest = 1;
+  int most = 1;
+};
+
+FileCounts CountFiles(int num_agents, const FrontEndParams& params) {
+  FileCounts c;
+  c.longest = std::floor(params.max_path_length / params.column_spacing) + 1.0;
+  c.fewest = static_cast<int>(std::ceil(num_agents / c.longest));
+  c.most = (num_agents + params.column_max_agents - 1) / params.column_max_agents;
+  return c;
+}
+
 // Smallest scale at which the formation's slots keep slot_separation apart (at least
 // shrink_scale, at most 1).
 double MinSlotScale(const Formation& formation, const FrontEndParams& params) {
@@ -704,25 +722,21 @@ void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
   };
 
   const double first_yaw = path.Heading(0.5, 0.0);
-  // One file while it fits the horizon (at most `longest` agents, column_spacing apart, within
-  // max_path_length). Else as many files as fit the tightest room along this path (half-width
-  // (F - 1) column_spacing / 2 within it), at most ceil(N / column_max_agents) and at least as
-  // many as keep every file within the horizon.
-  const double longest = std::floor(params.max_path_length / params.column_spacing) + 1.0;
+  // One file while it fits the horizon, else as many files as fit the tightest room along this
+  // path (half-width (F - 1) column_spacing / 2 within it), within CountFiles' range.
+  const FileCounts counts = CountFiles(num_agents, params);
   int num_files = 1;
-  if (num_agents > longest) {
+  if (num_agents > counts.longest) {
     double tightest = std::numeric_limits<double>::infinity();
     for (size_t w = 1; w < num_wp; ++w) {
       const double room = window_clearance(sigma[w], params.squeeze_window);
       tightest = std::min(tightest, room - params.slot_clearance);
     }
-    const int fewest = static_cast<int>(std::ceil(num_agents / longest));
-    const int most = (num_agents + params.column_max_agents - 1) / params.column_max_agents;
     // Capped at N before the cast: an open map's clearance may be infinite.
     const double fit_width = std::min(2.0 * tightest / params.column_spacing,
                                       static_cast<double>(num_agents));
     const int fit = tightest > 0.0 ? static_cast<int>(std::floor(fit_width)) + 1 : 1;
-    num_files = std::clamp(fit, fewest, std::max(fewest, most));
+    num_files = std::clamp(fit, counts.fewest, std::max(counts.fewest, counts.most));
   }
   const ColumnPlaces column =
       ColumnOffsets(agent_starts_W, first_yaw, params.column_spacing, num_files);
@@ -795,6 +809,33 @@ void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
                                       Eigen::Vector3d(0.0, 0.0, scale * r.z()));
     }
   }
+}
+
+std::vector<double> SlotReaches(const Formation& formation, const FrontEndParams& params) {
+  formation.Validate();
+  params.Validate();
+  const int num_agents = formation.num_agents();
+  const FileCounts counts = CountFiles(num_agents, params);
+  const bool in_files = num_agents > counts.longest;
+  const int first = in_files ? counts.fewest : 1;
+  const int last = in_files ? std::max(counts.fewest, counts.most) : 1;
+  // The column's largest offsets along and across the path, over the file counts it may take
+  // (ColumnOffsets: ranks and files centred on the waypoint, column_spacing apart).
+  double along = 0.0;
+  double lateral = 0.0;
+  for (int files = first; files <= last; ++files) {
+    const int f = std::min(files, num_agents);
+    const int ranks = (num_agents + f - 1) / f;
+    along = std::max(along, 0.5 * (ranks - 1) * params.column_spacing);
+    lateral = std::max(lateral, 0.5 * (f - 1) * params.column_spacing);
+  }
+  std::vector<double> reaches;
+  reaches.reserve(static_cast<size_t>(num_agents));
+  for (const Eigen::Vector3d& r : formation.points_ref) {
+    reaches.push_back(
+        std::hypot(std::max(std::abs(r.x()), along), std::max(std::abs(r.y()), lateral)));
+  }
+  return reaches;
 }
 
 }  // namespace canopy::planner::formation

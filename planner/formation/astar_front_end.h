@@ -148,6 +148,14 @@ void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
 bool RouteBlockedLegs(const DistanceField& map, const FrontEndParams& params,
                       FrontEndResult* result);
 
+/// Per agent, how far from a waypoint (xy, m) PlaceAgentPaths can put its slot on a straight
+/// path: its slot in the formation at full scale, in the column of files that a squeeze strings
+/// the swarm into (any number of files the swarm may take), or in a blend of the two, whose
+/// offsets along and across the path each lie between the shape's and the column's. A swarm
+/// that ends squeezed beside trees near its goal ends that far out. Where the path bends
+/// the offsets follow it, which keeps a slot within a few centimetres of this.
+std::vector<double> SlotReaches(const Formation& formation, const FrontEndParams& params);
+
 /// The full front end for a formation whose agents start at `agent_starts_W` (one per agent, in
 /// the formation's agent order): centre path from their centroid towards goal_W (formation
 /// centre), turning points, waypoints, and each agent's initial path through its slots (see the

@@ -271,6 +271,46 @@ TEST(AstarFrontEnd, ALargeSwarmTakesAsManyFilesAsTheGapHolds) {
   plan.ExpectSlotClearance(0.4);
 }
 
+// Every placed slot lies within its SlotReaches value of its waypoint (1 cm more where the path
+// bends), through gaps that squeeze the grid into two and into three files.
+TEST(AstarFrontEnd, SlotsStayWithinTheirReach) {
+  const FrontEndParams params;
+  const std::vector<double> reaches = SlotReaches(Grid(4, 4), params);
+  for (const double first_center : {1.4, 1.8}) {
+    const GridThroughGap plan(first_center);
+    const FrontEndResult& r = plan.result;
+    ASSERT_EQ(r.status, FrontEndStatus::kOk) << ToString(r.status);
+    for (size_t k = 1; k < r.waypoints.size(); ++k) {
+      for (int i = 0; i < 16; ++i) {
+        EXPECT_LE((r.agent_paths[i][k] - r.waypoints[k]).head<2>().norm(), reaches[i] + 0.01)
+            << "agent " << i << " waypoint " << k << " gap centre " << first_center;
+      }
+    }
+  }
+}
+
+// The reach is the slot's own distance unless the column reaches farther: a diamond's single
+// file of 4 (ranks +-1.35 m), a 4 x 4 grid's two files of 8 (+-3.15 m along, +-0.45 m across)
+// or three of 6 (+-2.25 m, +-0.9 m).
+TEST(AstarFrontEnd, SlotReachesCoverTheShapeAndItsColumn) {
+  const FrontEndParams params;
+  const Formation diamond = Diamond();
+  const std::vector<double> d = SlotReaches(diamond, params);
+  for (int i = 0; i < diamond.num_agents(); ++i) {
+    const Eigen::Vector3d& r = diamond.points_ref[static_cast<size_t>(i)];
+    EXPECT_NEAR(d[static_cast<size_t>(i)],
+                std::hypot(std::max(std::abs(r.x()), 1.35), std::abs(r.y())), 1e-12);
+    EXPECT_GE(d[static_cast<size_t>(i)], r.head<2>().norm());
+  }
+  const Formation grid = Grid(4, 4);
+  const std::vector<double> g = SlotReaches(grid, params);
+  for (int i = 0; i < 16; ++i) {
+    const Eigen::Vector3d& r = grid.points_ref[static_cast<size_t>(i)];
+    EXPECT_NEAR(g[static_cast<size_t>(i)],
+                std::hypot(std::max(std::abs(r.x()), 3.15), std::max(std::abs(r.y()), 0.9)), 1e-12);
+  }
+}
+
 // Smallest obstacle distance along a-b, sampled every centimetre.
 double LegClearance(const DistanceField& map, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   const int steps = std::max(1, static_cast<int>(std::ceil((b - a).norm() / 0.01)));
