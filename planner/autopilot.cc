@@ -262,6 +262,11 @@ SolveResult Autopilot::PlanTick(std::uint32_t tick) {
   const bool drawn = DrawnToSolve(id_, num_agents(), tick, params_.planners_per_tick);
   const bool solves = drawn || safety_.braking() || !adopted_last_tick_;
   request.full_cascade = drawn;
+  // A UAV that solves beyond the tick's draw (the swarm brakes, or adopted nothing) looks for a
+  // way the whole swarm fits through: a swarm too long for one file that stopped before a gap
+  // only one file passes finds every solve through it unsafe, tick after tick, while the drawn
+  // planners keep offering the narrowest ways; STGO adopts the cheapest safe candidate of both.
+  request.column_clearance = !drawn;
   if (!solves) {
     out.decline = decline;
     return out;

@@ -811,6 +811,14 @@ void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
   }
 }
 
+double NarrowestColumnHalfWidth(int num_agents, const FrontEndParams& params) {
+  params.Validate();
+  CANOPY_REQUIRE(num_agents >= 1, "num_agents must be >= 1, got " << num_agents);
+  const FileCounts counts = CountFiles(num_agents, params);
+  if (!(num_agents > counts.longest)) return 0.0;
+  return 0.5 * (std::min(counts.fewest, num_agents) - 1) * params.column_spacing;
+}
+
 std::vector<double> SlotReaches(const Formation& formation, const FrontEndParams& params) {
   formation.Validate();
   params.Validate();

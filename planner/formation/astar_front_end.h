@@ -148,6 +148,12 @@ void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
 bool RouteBlockedLegs(const DistanceField& map, const FrontEndParams& params,
                       FrontEndResult* result);
 
+/// Half the width of the narrowest column PlaceAgentPaths can squeeze `num_agents` into, m: 0 for
+/// a single file, and for a swarm too long for one file within the horizon, its fewest files side
+/// by side, column_spacing apart. A centre path narrower than this plus agent_clearance lets the
+/// swarm's outer file into a trunk however it squeezes.
+double NarrowestColumnHalfWidth(int num_agents, const FrontEndParams& params);
+
 /// Per agent, how far from a waypoint (xy, m) PlaceAgentPaths can put its slot on a straight
 /// path: its slot in the formation at full scale, in the column of files that a squeeze strings
 /// the swarm into (any number of files the swarm may take), or in a blend of the two, whose

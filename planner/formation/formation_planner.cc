@@ -325,13 +325,26 @@ bool RunFrontEnd(const FormationPlanRequest& request, const FormationPlannerPara
   Eigen::Vector3d center = Eigen::Vector3d::Zero();
   for (const Eigen::Vector3d& p : starts_p) center += p;
   center /= request.formation.num_agents();
-  // Hard clearance: one agent's; more is preferred (see FrontEndParams).
+  // Hard clearance: one agent's, or with request.column_clearance first one agent's beside the
+  // narrowest column the swarm can squeeze into; more is preferred (see FrontEndParams). Where
+  // no such way leads on, the search falls back to one agent's clearance, then to
+  // fallback_inflation.
   const double preferred = PreferredClearance(request.formation, params.front_end);
   const double inflation = params.front_end.agent_clearance;
   FrontEndParams front_end = params.front_end;
   front_end.boundary_margin += FormationRadius(request.formation);
-  FindCenterPath(map, center, request.goal_W, inflation, preferred, front_end, &plan->front_end,
-                 &request.prior_center_path);
+  const double column_half_width =
+      request.column_clearance
+          ? NarrowestColumnHalfWidth(request.formation.num_agents(), params.front_end)
+          : 0.0;
+  if (column_half_width > 0.0) {
+    FindCenterPath(map, center, request.goal_W, inflation + column_half_width, preferred, front_end,
+                   &plan->front_end, &request.prior_center_path);
+  }
+  if (column_half_width <= 0.0 || plan->front_end.status != FrontEndStatus::kOk) {
+    FindCenterPath(map, center, request.goal_W, inflation, preferred, front_end, &plan->front_end,
+                   &request.prior_center_path);
+  }
   if (plan->front_end.status == FrontEndStatus::kNoPath && params.fallback_inflation < inflation) {
     FindCenterPath(map, center, request.goal_W, params.fallback_inflation, preferred, front_end,
                    &plan->front_end, &request.prior_center_path);

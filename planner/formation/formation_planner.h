@@ -91,6 +91,11 @@ struct FormationPlanRequest {
   /// false: only the solve at cruise speed (with its max_retries re-optimisations); the slow
   /// retry and the re-solve with routed legs, each as costly as the first, are skipped.
   bool full_cascade = true;
+  /// true: the centre path is searched first at one agent's clearance beside the swarm's
+  /// narrowest column (NarrowestColumnHalfWidth), so that it keeps out of gaps that only one
+  /// file passes where the swarm cannot form one; without such a way on, and for a swarm that
+  /// fits one file, at one agent's clearance as otherwise.
+  bool column_clearance = false;
 };
 
 enum class PlanStatus {

@@ -150,6 +150,72 @@ TEST(PlanFormation, FreeSpaceReachesTheGoalInFormation) {
   EXPECT_LT(plan.breakdown.formation, 1e-2);
 }
 
+// A fence of 0.3 m trunks across x = 0, 0.1 m apart, with a 1 m gap at y = 0 (between trunks
+// centred at +-0.8: one file passes at 0.4 m clearance) and, when `wide_gap`, a 2.4 m gap at
+// y = 4 (two files pass).
+world_gen::WorldDescription FenceWithGaps(bool wide_gap) {
+  world_gen::WorldDescription w;
+  auto trunk = [&w](double y) {
+    world_gen::Cylinder c;
+    c.center_W = Eigen::Vector2d(0.0, y);
+    c.radius = 0.3;
+    w.cylinders.push_back(c);
+  };
+  for (double y = 0.8; y < 10.0; y += 0.7) {
+    trunk(-y);
+    if (!wide_gap || y < 2.6 || y > 5.4) trunk(y);
+  }
+  if (wide_gap) {
+    trunk(2.8 - 0.3 + 1e-3);
+    trunk(5.2 + 0.3);
+  }
+  return w;
+}
+
+// Where the fence's centre path crosses x = 0.
+double CrossingY(const FormationPlan& plan) {
+  const std::vector<Eigen::Vector3d>& path = plan.front_end.center_path;
+  size_t k = 0;
+  for (size_t j = 1; j < path.size(); ++j) {
+    if (std::abs(path[j].x()) < std::abs(path[k].x())) k = j;
+  }
+  return path[k].y();
+}
+
+// Sixteen UAVs cannot string out into one file within their 8 m horizon, so a gap that only
+// one file passes is no way for them: asked for the column's clearance, the front end takes the
+// wide gap, at two files' clearance, and keeps one agent's clearance for where there is no other
+// way; not asked, it takes the shorter way through the narrow gap.
+TEST(PlanFormation, ASwarmTooLongForOneFileKeepsOutOfOneFileGaps) {
+  FormationPlannerParams params;
+  params.lbfgs.max_time_s = 10.0;
+  ASSERT_DOUBLE_EQ(NarrowestColumnHalfWidth(16, params.front_end),
+                   0.5 * params.front_end.column_spacing);        // two files at the least
+  EXPECT_EQ(NarrowestColumnHalfWidth(9, params.front_end), 0.0);  // one file of 9 fits 8 m
+  for (const bool wide_gap : {true, false}) {
+    const WorldDistanceField map(FenceWithGaps(wide_gap), {-10, -10, 0}, {10, 10, 3});
+    FormationPlanRequest req;
+    req.map = &map;
+    req.formation = Grid(4, 4);
+    req.starts = StartsAt(req.formation, {-5, 0, 1});
+    req.goal_W = {5, 0, 1};
+    const FormationPlan narrowest = PlanFormation(req, params, nullptr);
+    ASSERT_EQ(narrowest.front_end.status, FrontEndStatus::kOk);
+    EXPECT_LT(std::abs(CrossingY(narrowest)), 0.3);
+    req.column_clearance = true;
+    const FormationPlan plan = PlanFormation(req, params, nullptr);
+    ASSERT_EQ(plan.front_end.status, FrontEndStatus::kOk) << "wide gap " << wide_gap;
+    if (wide_gap) {
+      EXPECT_GT(CrossingY(plan), 3.0);
+      EXPECT_DOUBLE_EQ(plan.front_end.inflation,
+                       params.front_end.agent_clearance + 0.5 * params.front_end.column_spacing);
+    } else {
+      EXPECT_LT(std::abs(CrossingY(plan)), 0.3);
+      EXPECT_DOUBLE_EQ(plan.front_end.inflation, params.front_end.agent_clearance);
+    }
+  }
+}
+
 TEST(PlanFormation, DeterministicForTheSameSeedAndPlannerId) {
   const world_gen::GeneratedWorld g = world_gen::GenerateForest(world_gen::ForestParams{}, 3);
   const Eigen::Vector3d c = g.start_W + Eigen::Vector3d(4, 0, 0);
