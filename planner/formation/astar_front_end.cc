@@ -653,20 +653,22 @@ ColumnPlaces ColumnOffsets(const std::vector<Eigen::Vector3d>& agent_starts_W, d
 }
 
 // How many files side by side PlaceAgentPaths may string a swarm into: one while a single file
-// fits the horizon (at most `longest` agents, column_spacing apart, within max_path_length), else
-// between `fewest` (every file within the horizon) and max(fewest, most), most =
+// fits the horizon (at most floor(max_path_length / column_spacing) + 1 agents), else from
+// `fewest` (every file within the horizon, so at least 2) to `most`, the larger of that and
 // ceil(N / column_max_agents).
 struct FileCounts {
-  double longest = 1.0;
   int fewest = 1;
   int most = 1;
 };
 
 FileCounts CountFiles(int num_agents, const FrontEndParams& params) {
+  const double longest = std::floor(params.max_path_length / params.column_spacing) + 1.0;
   FileCounts c;
-  c.longest = std::floor(params.max_path_length / params.column_spacing) + 1.0;
-  c.fewest = static_cast<int>(std::ceil(num_agents / c.longest));
-  c.most = (num_agents + params.column_max_agents - 1) / params.column_max_agents;
+  if (num_agents > longest) {
+    c.fewest = static_cast<int>(std::ceil(num_agents / longest));
+    c.most =
+        std::max(c.fewest, (num_agents + params.column_max_agents - 1) / params.column_max_agents);
+  }
   return c;
 }
 
@@ -726,7 +728,7 @@ void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
   // path (half-width (F - 1) column_spacing / 2 within it), within CountFiles' range.
   const FileCounts counts = CountFiles(num_agents, params);
   int num_files = 1;
-  if (num_agents > counts.longest) {
+  if (counts.fewest > 1) {
     double tightest = std::numeric_limits<double>::infinity();
     for (size_t w = 1; w < num_wp; ++w) {
       const double room = window_clearance(sigma[w], params.squeeze_window);
@@ -736,7 +738,7 @@ void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
     const double fit_width = std::min(2.0 * tightest / params.column_spacing,
                                       static_cast<double>(num_agents));
     const int fit = tightest > 0.0 ? static_cast<int>(std::floor(fit_width)) + 1 : 1;
-    num_files = std::clamp(fit, counts.fewest, std::max(counts.fewest, counts.most));
+    num_files = std::clamp(fit, counts.fewest, counts.most);
   }
   const ColumnPlaces column =
       ColumnOffsets(agent_starts_W, first_yaw, params.column_spacing, num_files);
@@ -814,9 +816,7 @@ void PlaceAgentPaths(const DistanceField& map, const Formation& formation,
 double NarrowestColumnHalfWidth(int num_agents, const FrontEndParams& params) {
   params.Validate();
   CANOPY_REQUIRE(num_agents >= 1, "num_agents must be >= 1, got " << num_agents);
-  const FileCounts counts = CountFiles(num_agents, params);
-  if (!(num_agents > counts.longest)) return 0.0;
-  return 0.5 * (std::min(counts.fewest, num_agents) - 1) * params.column_spacing;
+  return 0.5 * (CountFiles(num_agents, params).fewest - 1) * params.column_spacing;
 }
 
 std::vector<double> SlotReaches(const Formation& formation, const FrontEndParams& params) {
@@ -824,18 +824,14 @@ std::vector<double> SlotReaches(const Formation& formation, const FrontEndParams
   params.Validate();
   const int num_agents = formation.num_agents();
   const FileCounts counts = CountFiles(num_agents, params);
-  const bool in_files = num_agents > counts.longest;
-  const int first = in_files ? counts.fewest : 1;
-  const int last = in_files ? std::max(counts.fewest, counts.most) : 1;
   // The column's largest offsets along and across the path, over the file counts it may take
   // (ColumnOffsets: ranks and files centred on the waypoint, column_spacing apart).
   double along = 0.0;
   double lateral = 0.0;
-  for (int files = first; files <= last; ++files) {
-    const int f = std::min(files, num_agents);
-    const int ranks = (num_agents + f - 1) / f;
+  for (int files = counts.fewest; files <= counts.most; ++files) {
+    const int ranks = (num_agents + files - 1) / files;
     along = std::max(along, 0.5 * (ranks - 1) * params.column_spacing);
-    lateral = std::max(lateral, 0.5 * (f - 1) * params.column_spacing);
+    lateral = std::max(lateral, 0.5 * (files - 1) * params.column_spacing);
   }
   std::vector<double> reaches;
   reaches.reserve(static_cast<size_t>(num_agents));
